@@ -1,6 +1,9 @@
-"""Engine-neutral core (Scene, Trajectory, observables, placement) and the numpy soft-disk reference engine.
+"""Engine-neutral core (Scene, Trajectory, observables, placement, cells) and, in ``reference_dem.dem``, the numpy
+soft-disk reference engine.
 
-Imports numpy only: never pymunk. CGS units throughout (cm, g, s).
+The core is what every engine shares: ``swirl_pymunk`` imports these modules and never ``reference_dem.dem``.
+``DemConfig`` and ``simulate`` are re-exported here lazily (PEP 562), so importing the core does not load the
+soft-disk engine. Imports numpy only: never pymunk. CGS units throughout (cm, g, s).
 """
 
 from .errors import SimulationError, StabilityError
@@ -22,7 +25,13 @@ __all__ = [
     "place_disks",
 ]
 
-from .config import DemConfig  # noqa: E402
-from .engine import simulate  # noqa: E402
-
 __all__ += ["DemConfig", "simulate"]
+
+
+def __getattr__(name: str):
+    # The soft-disk engine is loaded on first use of its names, not by importing the core.
+    if name in ("DemConfig", "simulate"):
+        from . import dem
+
+        return getattr(dem, name)
+    raise AttributeError(f"module 'reference_dem' has no attribute {name!r}")

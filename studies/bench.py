@@ -566,7 +566,7 @@ def write_scaling_md(path, args, sizes, bat, sp, elapsed, load0, load1) -> None:
 # ================================================================== profile ===============================
 def cmd_profile(args: argparse.Namespace) -> int:
     from reference_dem import DemConfig, Scene
-    from reference_dem import engine as dem
+    from reference_dem.dem import engine as dem
     from swirl_pymunk import PymunkConfig
     from swirl_pymunk import engine as pm
 

@@ -28,7 +28,7 @@ import pandas as pd  # noqa: E402
 
 from reference_dem import DemConfig, Scene, SimulationError, StabilityError, simulate  # noqa: E402
 from reference_dem import observables as obs  # noqa: E402
-from reference_dem.dem_impacts import harmonic_pair, impact_errors, slope  # noqa: E402
+from reference_dem.dem.impacts import harmonic_pair, impact_errors, slope  # noqa: E402
 
 RESULTS = Path(__file__).resolve().parent / "results"
 

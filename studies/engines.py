@@ -12,7 +12,7 @@ from reference_dem import Scene, Trajectory
 
 #: engine name -> (module with ``simulate``, config class path)
 ENGINES: dict[str, tuple[str, str]] = {
-    "dem": ("reference_dem.engine", "reference_dem.config:DemConfig"),
+    "dem": ("reference_dem.dem.engine", "reference_dem.dem.config:DemConfig"),
     "pymunk": ("swirl_pymunk.engine", "swirl_pymunk.config:PymunkConfig"),
 }
 

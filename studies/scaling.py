@@ -23,7 +23,7 @@ import numpy as np
 import pandas as pd
 
 from reference_dem import DemConfig, Scene, initial_state
-from reference_dem import engine as dem_engine
+from reference_dem.dem import engine as dem_engine
 from swirl_pymunk import PymunkConfig
 from swirl_pymunk import engine as pm_engine
 

@@ -48,7 +48,7 @@ from typing import Any
 import numpy as np
 
 from reference_dem import Scene, SimulationError, StabilityError
-from reference_dem.config import DemConfig
+from reference_dem.dem.config import DemConfig
 from reference_dem.placement import initial_state
 
 from .executor import run_tasks
@@ -184,7 +184,7 @@ def _simulate(
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", RuntimeWarning)
         if engine == "dem":
-            from reference_dem.engine import simulate
+            from reference_dem.dem.engine import simulate
 
             while todo:
                 try:
@@ -267,7 +267,7 @@ def stability_class(result, *, undriven: bool = False) -> tuple[str, str, float,
 
 def dem_impacts(integrator: str, stiffness: float, dt: float) -> dict[str, float]:
     """Restitution errors (disk, wall; vs exact) and oblique-impact spin (absolute) of the DEM at ``dt``."""
-    from reference_dem.dem_impacts import head_on, impact_scene, oblique_wall
+    from reference_dem.dem.impacts import head_on, impact_scene, oblique_wall
 
     out = {}
     with np.errstate(all="ignore"):
@@ -529,7 +529,7 @@ def work_long(task: dict, report) -> list[dict]:  # noqa: ANN001
         warnings.simplefilter("ignore", RuntimeWarning)
         try:
             if engine == "dem":
-                from reference_dem.engine import simulate
+                from reference_dem.dem.engine import simulate
             else:
                 from swirl_pymunk.engine import simulate
             traj = simulate(
@@ -604,7 +604,7 @@ def work_cost(task: dict, report) -> list[dict]:  # noqa: ANN001
     sc = Scene(n=task["n"])
     cfg = make_config(engine, "verlet", None, force=False)
     if engine == "dem":
-        from reference_dem.engine import simulate
+        from reference_dem.dem.engine import simulate
     else:
         from swirl_pymunk.engine import simulate
     steps = round(task["periods"] * sc.period / cfg.dt)
@@ -646,7 +646,7 @@ def spin_references(settings: dict) -> dict[str, dict[str, float]]:
 
 def theory_limits(integrator: str, factor: float) -> dict[str, float]:
     """Theoretical dt limits [s] of one contact at stiffness PAPER_Y * factor (paper's other values)."""
-    from reference_dem.stability import dt_limit
+    from reference_dem.dem.stability import dt_limit
 
     sc = Scene(n=2, stiffness=PAPER_Y * factor)
     rep = DemConfig(integrator=integrator).stability(sc)

@@ -30,9 +30,9 @@ import numpy as np
 import pandas as pd
 
 from reference_dem import DemConfig, Scene
-from reference_dem import engine as dem_engine
 from reference_dem import observables as obs
-from reference_dem.dem_impacts import head_on, oblique_wall
+from reference_dem.dem import engine as dem_engine
+from reference_dem.dem.impacts import head_on, oblique_wall
 from swirl_pymunk import PymunkConfig
 from swirl_pymunk import engine as pm_engine
 

@@ -33,8 +33,8 @@ import numpy as np
 import pymunk
 import pymunk.batch as pb
 
+from reference_dem.cells import cell_pairs
 from reference_dem.errors import SimulationError, StabilityError
-from reference_dem.neighbours import cell_pairs
 from reference_dem.placement import initial_state
 from reference_dem.scene import Scene
 from reference_dem.schedule import make_schedule

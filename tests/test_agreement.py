@@ -19,8 +19,8 @@ import pytest
 
 from reference_dem import Scene
 from reference_dem import observables as obs
-from reference_dem.config import DemConfig
-from reference_dem.engine import simulate as dem_simulate
+from reference_dem.dem.config import DemConfig
+from reference_dem.dem.engine import simulate as dem_simulate
 from swirl_pymunk.config import PymunkConfig
 from swirl_pymunk.engine import simulate as pymunk_simulate
 

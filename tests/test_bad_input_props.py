@@ -15,8 +15,8 @@ from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
 from reference_dem import Scene, StabilityError
-from reference_dem.config import DemConfig
-from reference_dem.engine import simulate as dem_simulate
+from reference_dem.dem.config import DemConfig
+from reference_dem.dem.engine import simulate as dem_simulate
 from reference_dem.schedule import make_schedule
 from swirl_pymunk.config import PymunkConfig
 from swirl_pymunk.engine import simulate as pymunk_simulate

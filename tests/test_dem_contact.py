@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from reference_dem.contact import ContactForces
-from reference_dem.dem_impacts import head_on, impact_errors, impact_scene, oblique_wall, slope
+from reference_dem.dem.contact import ContactForces
+from reference_dem.dem.impacts import head_on, impact_errors, impact_scene, oblique_wall, slope
 from reference_dem.scene import Scene
 
 INTEGRATORS = ("verlet", "gear5")

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from reference_dem import DemConfig, Scene, SimulationError, make_schedule, simulate
-from reference_dem.neighbours import NeighbourList
+from reference_dem.dem.neighbours import NeighbourList
 
 
 @pytest.mark.parametrize("sense", [1, -1])
@@ -122,7 +122,7 @@ def test_neighbour_list_finds_every_close_pair_of_each_system():
 
 
 def test_never_imports_pymunk():
-    code = "import sys, reference_dem, reference_dem.engine; assert 'pymunk' not in sys.modules"
+    code = "import sys, reference_dem, reference_dem.dem.engine; assert 'pymunk' not in sys.modules"
     subprocess.run([sys.executable, "-c", code], check=True)
 
 

@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 
 from reference_dem import DemConfig, Scene, StabilityError, simulate
-from reference_dem.dem_impacts import harmonic_pair, impact_errors, slope
-from reference_dem.integrators import INTEGRATORS, make_integrator
-from reference_dem.stability import dt_limit, spectral_radius
+from reference_dem.dem.impacts import harmonic_pair, impact_errors, slope
+from reference_dem.dem.integrators import INTEGRATORS, make_integrator
+from reference_dem.dem.stability import dt_limit, spectral_radius
 
 
 def _energy(scene: Scene, pos: np.ndarray, vel: np.ndarray) -> np.ndarray:

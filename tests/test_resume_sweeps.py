@@ -150,8 +150,8 @@ def test_result_table_rejects_rows_lacking_columns(tmp_path):
 
 @pytest.fixture(scope="module")
 def traj_file(tmp_path_factory) -> Path:
-    from reference_dem.config import DemConfig
-    from reference_dem.engine import simulate
+    from reference_dem.dem.config import DemConfig
+    from reference_dem.dem.engine import simulate
 
     tr = simulate(Scene(n=2), DemConfig(), periods=0.05, sample_every=10)
     return tr.save(tmp_path_factory.mktemp("traj") / "t.npz")

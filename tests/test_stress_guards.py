@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 
 from reference_dem import Scene, SimulationError, StabilityError
-from reference_dem.config import DemConfig
-from reference_dem.engine import simulate as dem_simulate
+from reference_dem.dem.config import DemConfig
+from reference_dem.dem.engine import simulate as dem_simulate
 from swirl_pymunk.config import PymunkConfig
 from swirl_pymunk.engine import simulate as pymunk_simulate
 
@@ -155,7 +155,7 @@ def test_pymunk_nan_during_run_detected(monkeypatch):
 
 def test_dem_nan_during_run_detected(monkeypatch):
     """A force turning NaN mid-run is caught within check_every steps."""
-    from reference_dem import contact
+    from reference_dem.dem import contact
 
     real = contact.ContactForces.__call__
     calls = {"n": 0}

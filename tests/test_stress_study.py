@@ -9,7 +9,7 @@ import pandas as pd
 import pytest
 
 from reference_dem import Scene, StabilityError
-from reference_dem.config import DemConfig
+from reference_dem.dem.config import DemConfig
 from studies import stress
 
 

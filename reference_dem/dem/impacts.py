@@ -22,9 +22,9 @@ import math
 
 import numpy as np
 
+from ..scene import Scene
 from .contact import ContactForces
 from .integrators import make_integrator
-from .scene import Scene
 
 
 def _integrate(scene: Scene, q0, v0, integrator: str, dt: float, steps: int, clip: bool = False,

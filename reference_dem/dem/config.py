@@ -8,7 +8,7 @@ import warnings
 from dataclasses import dataclass
 from typing import Any
 
-from .errors import StabilityError
+from ..errors import StabilityError
 from .stability import NORMAL_MARGIN
 
 

@@ -5,7 +5,7 @@ An integrator never knows which force it integrates: it is handed a function ``a
 stacking (x, y, angle) columns into ``q``.
 
 The whole state of an integrator is one array ``R`` of shape ``(k, *q.shape)``; the one-step map is linear
-for a linear force, which :mod:`reference_dem.stability` uses to compute the amplification matrix (and so
+for a linear force, which :mod:`reference_dem.dem.stability` uses to compute the amplification matrix (and so
 the stability limit) by calling :meth:`step` itself on the test problem q'' = -w0^2 q - c q'.
 
 Every operation is elementwise numpy (no BLAS, no reductions), so each element of a batched run is

@@ -12,14 +12,14 @@ from collections.abc import Callable, Sequence
 
 import numpy as np
 
+from ..errors import SimulationError
+from ..placement import initial_state
+from ..scene import Scene
+from ..schedule import make_schedule
+from ..trajectory import OPTIONAL_FIELDS, Trajectory
 from .config import DemConfig
 from .contact import ContactForces
-from .errors import SimulationError
 from .integrators import make_integrator
-from .placement import initial_state
-from .scene import Scene
-from .schedule import make_schedule
-from .trajectory import OPTIONAL_FIELDS, Trajectory
 
 #: Most progress callbacks per run.
 PROGRESS_CALLS = 200
