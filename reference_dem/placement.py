@@ -13,7 +13,9 @@ Random sequential placement jams long before close packing, so the routine picks
 3. otherwise (large dishes): a hexagonal lattice with a seeded offset and orientation, keeping the
    sites nearest the centre.
 
-The same rule decides how many disks fit (:func:`max_disks`), so "fits" means "this routine places it".
+The same rule decides how many disks fit (:func:`max_disks`, :func:`max_n`), so "fits" means "this routine
+places it". The check runs here, where disks are placed (:func:`check_fits`, called by :func:`initial_state`),
+not when a Scene is built: ``scene`` does not import this module.
 """
 
 from __future__ import annotations
@@ -36,7 +38,7 @@ RELAX_MAX_N = 300
 
 
 class PlacementError(ValueError):
-    """The requested number of disks could not be placed without overlap."""
+    """The requested number of disks could not be placed without overlap (a ValueError: bad input)."""
 
 
 @functools.cache
@@ -221,8 +223,28 @@ def max_disks(dish_radius: float, disk_radius: float) -> int:
     return lo
 
 
+def max_n(scene: Scene) -> int:
+    """The most disks :func:`place_disks` fits in ``scene``'s dish (same radii, any n) [-]."""
+    return max_disks(scene.dish_radius, scene.disk_radius)
+
+
+def check_fits(scene: Scene) -> None:
+    """Raise :class:`PlacementError` (one line naming ``Scene.n`` and its allowed range) if ``scene.n``
+    disks do not fit its dish by this module's rule (decided with seed 0, cached); cheap when they fit."""
+    if not fits(scene.n, scene.dish_radius, scene.disk_radius):
+        raise PlacementError(
+            f"Scene.n={scene.n} disks of radius {scene.disk_radius} cm do not fit in a dish of radius "
+            f"{scene.dish_radius} cm: allowed range [1, {max_n(scene)}] (found by the placement routine)"
+        )
+
+
 def initial_state(scene: Scene, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
-    """Lab-frame positions (N, 2) [cm] and velocities (N, 2) [cm/s] at t = 0, at rest in the dish frame."""
+    """Lab-frame positions (N, 2) [cm] and velocities (N, 2) [cm/s] at t = 0, at rest in the dish frame.
+
+    Raises :class:`PlacementError` (a ValueError) naming ``Scene.n`` and its allowed range if the disks do
+    not fit (:func:`check_fits`); engines call this before any step.
+    """
+    check_fits(scene)
     rel = place_disks(scene.n, scene.dish_radius, scene.disk_radius, seed=seed)
     pos = rel + scene.dish_position(0.0)[None, :]
     vel = np.repeat(scene.dish_velocity(0.0)[None, :], scene.n, axis=0)

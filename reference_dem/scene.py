@@ -53,7 +53,8 @@ class Scene:
     coefficients, so both engines see the same effective collision.
 
     Attributes:
-        n: number of disks, 1 <= n <= the most the placement routine fits (42 with paper values, and more).
+        n: number of disks, >= 1; at most what the placement routine fits (``placement.max_n``: 42 with the
+            paper's values), checked when the disks are placed (``placement.initial_state``), not here.
         dish_radius: inner radius of the dish [cm] (paper: 4.5).
         amplitude: radius of the circle the dish centre follows [cm] (paper: 1.27).
         frequency: swirl frequency [1/s] (paper: 2.5).
@@ -106,14 +107,9 @@ class Scene:
                 f"got {self.disk_radius}"
             )
         if self.n < 1:
-            raise ValueError(f"Scene.n must be >= 1 (allowed range [1, {self.max_n}]), got {self.n}")
-        from .placement import fits
-
-        if not fits(self.n, self.dish_radius, self.disk_radius):
-            raise ValueError(
-                f"Scene.n={self.n} disks of radius {self.disk_radius} cm do not fit in a dish of radius "
-                f"{self.dish_radius} cm: allowed range [1, {self.max_n}] (found by the placement routine)"
-            )
+            raise ValueError(f"Scene.n must be >= 1 (allowed range [1, inf)), got {self.n}")
+        # How many disks fit is decided where they are placed (placement.check_fits, called by
+        # placement.initial_state before any engine steps), not here: a Scene is validated in microseconds.
         for kind in ("disk", "wall"):
             if self.overdamped(kind):
                 raise ValueError(
@@ -205,13 +201,6 @@ class Scene:
     def peak_acceleration(self) -> float:
         """Magnitude of the dish's acceleration A w^2 [cm/s^2] (paper: 313, about 0.32 g)."""
         return self.amplitude * self.omega**2
-
-    @property
-    def max_n(self) -> int:
-        """The most disks the placement routine fits in this dish (same radii, any n)."""
-        from .placement import max_disks
-
-        return max_disks(self.dish_radius, self.disk_radius)
 
     # ---- drive --------------------------------------------------------------------------------------
     def dish_position(self, t):  # noqa: ANN001, ANN201 - float or array in, same shape + (2,) out

@@ -41,6 +41,7 @@ import numpy as np
 import pandas as pd
 
 from reference_dem import Scene
+from reference_dem.placement import check_fits
 
 from . import engines
 from .executor import run_tasks
@@ -133,7 +134,7 @@ def run_grid(
                             todo.append((n, s))
                 if not todo:
                     continue
-                Scene(n=max(n for n, _ in todo), **c["scene"])  # fail early on a bad cell
+                check_fits(Scene(n=max(n for n, _ in todo), **c["scene"]))  # fail early on a bad cell
                 base = {
                     "engine": engine, "periods": settings["periods"], "settle": settings["settle"],
                     "config": cfg, "dt": cfg.get("dt"), "config_json": json.dumps(cfg, sort_keys=True),

@@ -25,6 +25,7 @@ import numpy as np
 import pandas as pd
 
 from reference_dem import Scene, SimulationError, observables
+from reference_dem.placement import check_fits
 
 from . import engines
 from .executor import balanced_chunks, run_tasks
@@ -232,7 +233,7 @@ def _settings_from_args(args: argparse.Namespace) -> dict[str, Any]:
         if not math.isfinite(value) or value < (1 if name == "periods" else 0):
             raise ValueError(f"--{name} must be finite and >= {1 if name == 'periods' else 0}, got {value}")
     for n in ns:
-        Scene(n=n)  # fail before any work on an N that does not fit
+        check_fits(Scene(n=n))  # fail before any work on an N that does not fit
     from .cli import parse_settings
 
     per_engine = {

@@ -17,6 +17,7 @@ from hypothesis import strategies as st
 from reference_dem import Scene, StabilityError
 from reference_dem.dem.config import DemConfig
 from reference_dem.dem.engine import simulate as dem_simulate
+from reference_dem.placement import check_fits, max_n
 from reference_dem.schedule import make_schedule
 from swirl_pymunk.config import PymunkConfig
 from swirl_pymunk.engine import simulate as pymunk_simulate
@@ -65,11 +66,20 @@ def test_scene_rejects_wrong_types(name, value):
 
 
 @FEW
-@given(n=st.one_of(st.integers(max_value=0), st.integers(min_value=Scene().max_n + 1, max_value=10_000)))
-def test_scene_rejects_n_that_does_not_fit(n):
+@given(n=st.integers(max_value=0))
+def test_scene_rejects_n_below_one(n):
     with pytest.raises(ValueError) as err:
         Scene(n=n)
-    assert "Scene.n" in str(err.value) and str(Scene().max_n) in str(err.value)
+    assert "Scene.n" in str(err.value)
+
+
+@FEW
+@given(n=st.integers(min_value=max_n(Scene()) + 1, max_value=10_000))
+def test_placement_rejects_n_that_does_not_fit(n):
+    # The fit check runs where disks are placed (issue 11), not in Scene.
+    with pytest.raises(ValueError) as err:
+        check_fits(Scene(n=n))
+    assert "Scene.n" in str(err.value) and str(max_n(Scene())) in str(err.value)
 
 
 @FEW

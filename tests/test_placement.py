@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 
 from reference_dem import PlacementError, Scene, initial_state, place_disks
-from reference_dem.placement import max_disks
+from reference_dem.placement import check_fits, max_disks, max_n
 
 R, r = 4.5, 0.6115
 
@@ -32,8 +32,24 @@ def test_reproducible_and_seed_dependent():
 
 def test_paper_dish_holds_exactly_42():
     assert max_disks(R, r) == 42
+    assert max_n(Scene()) == 42
     with pytest.raises(PlacementError):
         place_disks(43, R, r)
+
+
+def test_too_many_disks_fail_where_they_are_placed():
+    check_fits(Scene(n=42))
+    for call in (lambda: check_fits(Scene(n=43)), lambda: initial_state(Scene(n=43), seed=3)):
+        with pytest.raises(PlacementError, match=r"^Scene.n=43 .* allowed range \[1, 42\]") as err:
+            call()
+        assert isinstance(err.value, ValueError) and "\n" not in str(err.value)
+
+
+def test_engines_refuse_too_many_disks_before_stepping():
+    from reference_dem.dem import simulate
+
+    with pytest.raises(PlacementError, match="Scene.n=43"):
+        simulate(Scene(n=43), periods=1.0)
 
 
 def test_large_dish_same_packing_fraction():

@@ -1,4 +1,5 @@
 import math
+import time
 
 import pytest
 
@@ -43,7 +44,6 @@ def test_packing_fraction_and_drive():
     "field, value, match",
     [
         ("n", 0, r"Scene.n must be >= 1"),
-        ("n", 43, r"Scene.n=43 .* allowed range \[1, 42\]"),
         ("n", 2.5, r"Scene.n must be an integer"),
         ("dish_radius", -1.0, r"Scene.dish_radius must be > 0"),
         ("disk_radius", 0.0, r"Scene.disk_radius must be > 0"),
@@ -77,3 +77,24 @@ def test_round_trip_dict():
     assert Scene.from_dict(s.to_dict()) == s
     with pytest.raises(ValueError, match="unknown Scene field"):
         Scene.from_dict({**s.to_dict(), "gravity": 981.0})
+
+
+def test_scene_is_validated_without_placing_disks():
+    # The fit check runs where disks are placed (placement.check_fits), so a big Scene builds at once.
+    start = time.perf_counter()
+    scene = Scene(n=300, dish_radius=15)
+    assert time.perf_counter() - start < 0.05
+    assert Scene(n=43).n == 43  # valid fields; placing them is what fails (tests/test_placement.py)
+    assert scene.n == 300
+
+
+def test_scene_module_does_not_import_placement():
+    import ast
+    import inspect
+
+    import reference_dem.scene as scene_module
+
+    tree = ast.parse(inspect.getsource(scene_module))
+    names = [a.name for node in ast.walk(tree) if isinstance(node, ast.Import) for a in node.names]
+    names += [node.module or "" for node in ast.walk(tree) if isinstance(node, ast.ImportFrom)]
+    assert not [n for n in names if "placement" in n], names
