@@ -2,7 +2,7 @@
 
 Every field has a default chosen for the paper's scene (disk radius 0.6115 cm, dish radius 4.5 cm,
 A = 1.27 cm, 2.5 Hz) and documented with the reason; the evidence for the measured ones (``dt``,
-``spatial_index``, ``wall_segments``) is produced by ``studies/bench_pymunk.py`` and stored in
+``spatial_index``, ``wall_segments``) is produced by ``swirl bench pymunk`` (``studies/bench/pymunk.py``) and stored in
 ``studies/results/bench_pymunk*.csv``.
 """
 
@@ -176,3 +176,8 @@ class PymunkConfig:
                     f"exceeds {limit:.4g} cm = {TRAVEL_FRACTION} * min(wall_thickness, disk diameter); "
                     f"use dt <= {dt_max:.4g} s, a thicker wall, or force=True"
                 )
+
+
+#: The "straightforward" pymunk set-up of issue 4, against which the defaults' cost is measured (benchmarks):
+#: dt = 2.5e-4 s, 20 solver iterations, a 96-segment ring, the default spatial index.
+STRAIGHTFORWARD = PymunkConfig(dt=2.5e-4, iterations=20, wall_segments=96, spatial_index="bbtree")

@@ -210,7 +210,8 @@ class PymunkSystem:
         self.dish.velocity = (float((x1[0] - x0[0]) / dt), float((x1[1] - x0[1]) / dt))
 
 
-_COL = {
+#: Column of each field in the rows of :meth:`PymunkSystem.read` ("pos"/"vel": the x column, y follows).
+COLUMNS = {
     "angle": _LAYOUT[pb.BodyFields.ANGLE][0],
     "pos": _LAYOUT[pb.BodyFields.POSITION][0],
     "vel": _LAYOUT[pb.BodyFields.VELOCITY][0],
@@ -260,20 +261,23 @@ def build_space(
     rows = system.read()
     expect = np.concatenate([[[0.0, 0.0]], pos])
     expect[0] = scene.dish_position(t0)
-    if not np.array_equal(rows[:, _COL["pos"] : _COL["pos"] + 2], expect):
+    if not np.array_equal(rows[:, COLUMNS["pos"] : COLUMNS["pos"] + 2], expect):
         raise RuntimeError("pymunk.batch body order differs from insertion order; cannot map disks")
     return system
 
 
-def check_state(system: PymunkSystem, rows: np.ndarray, t: float) -> None:
+def check_state(system: PymunkSystem, rows: np.ndarray, t: float, gram_max_n: int | None = None) -> None:
     """Raise SimulationError on NaN, a disk outside the dish or an overlap deeper than configured.
 
-    The fast path (no problem) costs a few numpy calls: squared distances from the Gram matrix.
+    ``rows``: :meth:`PymunkSystem.read` (N+1, 6); ``t`` [s] names the time in the error. The fast path
+    (no problem) costs a few numpy calls: squared distances from the Gram matrix for up to ``gram_max_n``
+    disks (default ``GRAM_MAX_N``), candidate pairs from a cell list above (``studies/bench/profile.py``
+    times both paths by passing 0 or a huge value).
     """
     scene, cfg = system.scene, system.config
     r, big_r = scene.disk_radius, scene.dish_radius
     limit = cfg.max_overlap_fraction * r
-    c = _COL["pos"]
+    c = COLUMNS["pos"]
     if not np.isfinite(rows).all():
         bad = ~np.isfinite(rows[1:]).all(axis=1)
         raise SimulationError("NaN or infinite disk state", disk=int(np.argmax(bad)), time=t)
@@ -296,7 +300,7 @@ def check_state(system: PymunkSystem, rows: np.ndarray, t: float) -> None:
             time=t,
         )
     n = len(p)
-    if n > GRAM_MAX_N:
+    if n > (GRAM_MAX_N if gram_max_n is None else gram_max_n):
         # Big dishes: candidate pairs from the reference engine's cell list, O(N) instead of the N x N Gram
         # matrix (which cost 20 ms a check at N = 1000, 50 Chipmunk steps; studies/results/bench_scaling.md).
         ci, cj = cell_pairs(p, np.zeros(n, dtype=np.int64), 1, big_r + r, 2 * r)
@@ -327,8 +331,9 @@ def check_state(system: PymunkSystem, rows: np.ndarray, t: float) -> None:
             )
 
 
-def _dish_schedule(scene: Scene, dt: float, k0: int, k1: int) -> tuple[list, list]:
-    """Per-step (position, velocity) to set before steps k0..k1-1 (see module docstring)."""
+def dish_schedule(scene: Scene, dt: float, k0: int, k1: int) -> tuple[list, list]:
+    """Per-step dish (position [cm], velocity [cm/s]) to set before steps k0..k1-1 (module docstring:
+    "Drive without drift"); two lists of k1 - k0 (x, y) tuples, at time step ``dt`` [s]."""
     k = np.arange(k0 + 1, k1 + 2, dtype=float)
     x = scene.dish_position(k * dt)  # x_d(t_{k+1}) ... x_d(t_{k1+1})
     u = (x[1:] - x[:-1]) / dt  # chord velocity over [t_{k+1}, t_{k+2}]
@@ -341,7 +346,7 @@ def run_steps(system: PymunkSystem, k0: int, k1: int) -> None:
     if k1 <= k0:
         return
     dt = system.config.dt
-    ps, us = _dish_schedule(system.scene, dt, k0, k1)
+    ps, us = dish_schedule(system.scene, dt, k0, k1)
     dish = system.dish
     step = system.space.step
     for p, u in zip(ps, us, strict=True):
@@ -447,16 +452,16 @@ def simulate(
         check_state(system, rows, t)
         j = frame_of.get(k)
         if j is not None:
-            dpos = rows[0, _COL["pos"] : _COL["pos"] + 2]
+            dpos = rows[0, COLUMNS["pos"] : COLUMNS["pos"] + 2]
             dish_pos[j] = dpos
             dish_err = max(dish_err, float(np.hypot(*(dpos - scene.dish_position(t)))))
-            out_pos[j] = rows[1:, _COL["pos"] : _COL["pos"] + 2]
+            out_pos[j] = rows[1:, COLUMNS["pos"] : COLUMNS["pos"] + 2]
             if out_vel is not None:
-                out_vel[j] = rows[1:, _COL["vel"] : _COL["vel"] + 2]
+                out_vel[j] = rows[1:, COLUMNS["vel"] : COLUMNS["vel"] + 2]
             if out_angle is not None:
-                out_angle[j] = rows[1:, _COL["angle"]]
+                out_angle[j] = rows[1:, COLUMNS["angle"]]
             if out_spin is not None:
-                out_spin[j] = rows[1:, _COL["spin"]]
+                out_spin[j] = rows[1:, COLUMNS["spin"]]
         if progress is not None and (i_stop % every == 0 or i_stop == len(stops) - 1):
             progress(k / total if total else 1.0)
 

@@ -144,7 +144,7 @@ def test_pymunk_nan_during_run_detected(monkeypatch):
         rows = real(self)
         calls["n"] += 1
         if calls["n"] > 3:
-            rows[2, pe._COL["pos"]] = math.nan
+            rows[2, pe.COLUMNS["pos"]] = math.nan
         return rows
 
     monkeypatch.setattr(pe.PymunkSystem, "read", corrupt)
@@ -197,7 +197,7 @@ def test_stress_classifier_on_known_cases():
 
     sc = Scene(n=2, amplitude=0.0)
     init = {"pos": np.array([[-0.65, 0.0], [0.65, 0.0]]), "vel": np.array([[5.0, 0.0], [-5.0, 0.0]])}
-    (ok,) = stress._simulate("dem", [sc], DemConfig(), periods=0.05, seeds=[0], initial=[init])
+    (ok,) = stress.run_batch("dem", [sc], DemConfig(), periods=0.05, seeds=[0], initial=[init])
     cls, reason, ov, ratio = stress.stability_class(ok, undriven=True)
     assert cls == "ok" and ratio <= 1.0 + 1e-9 and 0 < ov < stress.OVERLAP_INACCURATE
     err = SimulationError("non-finite state (NaN/inf)", disk=1, time=0.1)
@@ -210,12 +210,13 @@ def test_stress_classifier_on_known_cases():
 
 def test_stress_impact_accuracy_matches_known_errors():
     """At t_c/dt = 20 Verlet's restitution error is 0.6-0.9 % (bench table); Gear-5's is far smaller."""
-    from studies import stress
+    from studies import engines, stress
 
     y = Scene().stiffness
     tc = Scene(n=2).contact_time("disk")
-    v = stress.dem_impacts("verlet", y, tc / 20)
-    g = stress.dem_impacts("gear5", y, tc / 20)
+    dem = engines.get("dem")
+    v = dem.impacts(DemConfig(integrator="verlet", dt=tc / 20), y)
+    g = dem.impacts(DemConfig(integrator="gear5", dt=tc / 20), y)
     assert 1e-3 < v["e_disk_err"] < stress.ACCURACY_THRESHOLD
     assert g["e_disk_err"] < v["e_disk_err"] / 10
 

@@ -40,7 +40,9 @@ def test_pymunk_guard_limit_matches_validate():
     from swirl_pymunk.config import PymunkConfig
 
     sc = Scene()
-    lim = stress.pymunk_guard_limit(sc)
+    from studies import engines
+
+    lim = engines.get("pymunk").guard_limit(sc, PymunkConfig())
     assert 0 < lim < math.inf
     PymunkConfig(dt=0.999 * lim).validate(sc)
     with pytest.raises(StabilityError):

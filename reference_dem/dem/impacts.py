@@ -190,3 +190,34 @@ def impact_errors(kind: str, integrator: str, tc_over_dt: float, n_phase: int = 
         "tc_exact": res[0]["tc_exact"],
         "tc_err_worst": float(max(r["tc_rel_err"] for r in res)),
     }
+
+
+def probe(config, stiffness: float | None = None) -> dict[str, float]:
+    """The engine's two-body impact probe at ``config`` (its ``integrator`` and ``dt`` [s]). CGS units.
+
+    Head-on disk-disk and disk-wall impacts (10 cm/s, onset phase 0.37) at stiffness ``stiffness`` [dyn/cm]
+    (default the paper's Y): ``e_disk``, ``e_wall`` and their relative errors ``e_disk_err``, ``e_wall_err``
+    against exp(-gamma_N t_c / 2); and ``spin`` [rad/s], the spin left by an oblique wall impact (v_n =
+    10 cm/s, slip 1 cm/s, mu_wall = 0.5, unclipped normal force). A blow-up (non-finite e, a contact that
+    does not end) gives an infinite error (and e) or a NaN spin instead of raising.
+    """
+    stiffness = Scene().stiffness if stiffness is None else stiffness
+    integrator, dt = config.integrator, config.dt
+    out: dict[str, float] = {}
+    with np.errstate(all="ignore"):
+        for kind in ("disk", "wall"):
+            sc = impact_scene(kind, stiffness=stiffness)
+            try:
+                r = head_on(kind, integrator, sc.contact_time(kind) / dt, scene=sc)
+                out[f"e_{kind}_err"] = float(r["e_rel_err"]) if np.isfinite(r["e"]) else math.inf
+                out[f"e_{kind}"] = float(r["e"])
+            except (RuntimeError, FloatingPointError, ValueError):
+                out[f"e_{kind}_err"] = math.inf
+                out[f"e_{kind}"] = math.inf
+        sc = impact_scene("wall", mu_wall=0.5, dish_radius=1e4, stiffness=stiffness)
+        try:
+            r = oblique_wall(integrator, 10.0, 1.0, sc.contact_time("wall") / dt, clip=False, scene=sc)
+            out["spin"] = float(r["dspin"])
+        except (RuntimeError, FloatingPointError, ValueError):
+            out["spin"] = math.nan
+    return out
