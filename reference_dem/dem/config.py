@@ -47,6 +47,9 @@ class DemConfig:
         check_every: steps between NaN / escape / deep-overlap checks (default 100; a check costs less
             than a step).
         force: run even past the integrator's stability limit, with a warning (default False: refuse).
+        tangential: the tangential contact law, by name in ``laws.TANGENTIAL_LAWS``: ``"viscous"`` (default;
+            the paper's F_T = -sign(v_rel) min(m_eff gamma_T |v_rel|, mu |F_N|), no memory). A config dict
+            written before this field existed loads as ``"viscous"`` (what those runs used).
     """
 
     integrator: str = "verlet"
@@ -56,9 +59,16 @@ class DemConfig:
     max_overlap_fraction: float = 0.2
     check_every: int = 100
     force: bool = False
+    tangential: str = "viscous"
 
     def __post_init__(self) -> None:
         from .integrators import INTEGRATORS
+        from .laws import TANGENTIAL_LAWS
+
+        if not isinstance(self.tangential, str) or self.tangential not in TANGENTIAL_LAWS:
+            raise ValueError(
+                f"DemConfig.tangential must be one of {sorted(TANGENTIAL_LAWS)}, got {self.tangential!r}"
+            )
 
         if not isinstance(self.integrator, str) or self.integrator not in INTEGRATORS:
             raise ValueError(
@@ -107,7 +117,7 @@ class DemConfig:
         term and the integrator's dt limits for ``scene`` (see :func:`stability.stability_report`)."""
         from .stability import stability_report
 
-        return stability_report(scene, self.integrator, self.dt)
+        return stability_report(scene, self.integrator, self.dt, self)
 
     def validate(self, scene) -> dict[str, Any]:
         """Raise :class:`StabilityError` if dt is past the integrator's limit (warn if ``force``)."""

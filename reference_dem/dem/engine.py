@@ -3,6 +3,10 @@
 All systems of a batch live in one set of flat arrays (rows offsets[s]:offsets[s+1] belong to system s);
 pairs are formed only inside a system, and every per-element operation is the same as for the system run
 alone, so a batched system reproduces its lone trajectory to round-off (in practice bit for bit).
+
+The loop: ``integ.step()`` then ``forces.commit()`` (the accepted step's last force evaluation stores any
+per-contact law state, see :mod:`.laws`), then the checks every ``check_every`` steps and the recording.
+Every Trajectory's ``config`` is the DemConfig's ``to_dict()``, which names the tangential law.
 """
 
 from __future__ import annotations
@@ -98,12 +102,7 @@ def simulate(
     dt = config.dt
     sched = make_schedule(scene_list[0].period, dt, periods, settle, sample_every)
 
-    forces = ContactForces(
-        scene_list,
-        clip_attraction=config.clip_attraction,
-        skin=config.skin,
-        max_overlap_fraction=config.max_overlap_fraction,
-    )
+    forces = ContactForces(scene_list, config)
     dim = 3 if forces.friction else 2
     states = [_initial(sc, sd, ini) for sc, sd, ini in zip(scene_list, seeds, inits, strict=True)]
     pos0 = np.concatenate([s[0] for s in states])
@@ -145,6 +144,7 @@ def simulate(
         if want_spin:
             rec_spin[frame] = v[:, 2] if dim == 3 else spin0
 
+    commit = forces.commit
     wall0 = time.perf_counter()
     integ.start(0.0, q0, v0)
     check(0)
@@ -159,6 +159,7 @@ def simulate(
         frame, next_rec = 1, every
     for k in range(1, total + 1):
         integ.step()
+        commit()  # the step is accepted: laws with per-contact state store it (trial evaluations do not)
         if k % check_every == 0:
             check(k)
         if k == next_rec:

@@ -2,7 +2,10 @@
 
 An integrator never knows which force it integrates: it is handed a function ``accel(t, q, v) -> a``
 (arrays of any common shape) and only calls it. Translation and rotation are integrated together by
-stacking (x, y, angle) columns into ``q``.
+stacking (x, y, angle) columns into ``q``. Every call is a *trial* evaluation (Gear-5's start evaluates at
+t0 and t0 +- dt): a force with per-contact state (e.g. a tangential spring) must not change it there; the
+engine loop calls the force's ``commit()`` after each accepted :meth:`Integrator.step`, whose one
+evaluation (at the new time) is the one committed.
 
 The whole state of an integrator is one array ``R`` of shape ``(k, *q.shape)``; the one-step map is linear
 for a linear force, which :mod:`reference_dem.dem.stability` uses to compute the amplification matrix (and so

@@ -1,8 +1,8 @@
 """Stability limits of the integrators, computed from the integrators themselves. CGS units (s).
 
-For the linear test problem q'' = -w0^2 q - c q' (a spring-dashpot contact in its relative coordinate:
-w0^2 = Y / m_eff, c = gamma_N; or the viscous tangential term: w0 = 0, c = gamma_T (1 + 1/k) with
-k = I / (m r^2), the decay rate of the slip velocity of a disk on the wall or of a disk pair), one step of
+For the linear test problem q'' = -w0^2 q - c q' (each contact law supplies its own, see
+:meth:`laws.Law.stability`: e.g. a spring-dashpot contact in its relative coordinate, w0^2 = Y / m_eff,
+c = gamma_N; or the viscous tangential term, w0 = 0, c = gamma_T (1 + 1/k) with k = I / (m r^2)), one step of
 any registered integrator is a linear map of its state. Its matrix is obtained by stepping the identity
 (each column an independent copy of the test problem), and the step is stable while the spectral radius
 is <= 1. The limit dt is found by bisection on the spectral radius.
@@ -71,34 +71,20 @@ def dt_limit(integrator: str, omega0: float, c: float) -> float:
 NORMAL_MARGIN = 0.6
 
 
-def stability_report(scene, integrator: str, dt: float) -> dict:
-    """Contact times, t_c/dt and the integrator's dt limits for ``scene`` (all in s; JSON-ready)."""
-    kinds = {}
-    for kind in ("disk", "wall"):
-        m_eff = scene.m_eff(kind)
-        w0 = math.sqrt(scene.stiffness / m_eff)
-        tc = scene.contact_time(kind)
-        kinds[kind] = {
-            "m_eff": m_eff,
-            "omega0": w0,
-            "contact_time": tc,
-            "tc_over_dt": tc / dt,
-            "dt_limit": dt_limit(integrator, w0, scene.gamma_n),
-        }
+def stability_report(scene, integrator: str, dt: float, config=None) -> dict:
+    """Contact times, t_c/dt and the integrator's dt limits for ``scene`` (all in s; JSON-ready).
+
+    Asks the laws (the engine's normal law and ``config.tangential``, default the paper's viscous law): each
+    gives its section of the report and its named limits; the binding limit is the smallest of them.
+    """
+    from .laws import NORMAL_LAW, NORMAL_LAWS, TANGENTIAL_LAWS
+
+    normal = NORMAL_LAWS[NORMAL_LAW]
+    tangential = TANGENTIAL_LAWS[getattr(config, "tangential", "viscous")]
+    kinds, limits = normal.stability(scene, config, integrator, dt)
+    tang, t_limits = tangential.stability(scene, config, integrator, dt)
+    limits = {**limits, **t_limits}
     stiffest = min(kinds, key=lambda k: kinds[k]["contact_time"])
-    friction = scene.gamma_t > 0 and (scene.mu_disk > 0 or scene.mu_wall > 0)
-    rate_t = scene.gamma_t * (1.0 + 1.0 / scene.inertia_factor)
-    tang = {
-        "active": friction,
-        "slip_decay_rate": rate_t,
-        "euler_limit": 2.0 / rate_t if rate_t > 0 else math.inf,
-        "dt_limit": dt_limit(integrator, 0.0, rate_t) if friction else math.inf,
-    }
-    # A disk squeezed by several neighbours sees a stiffer spring than one isolated contact: the N = 37 pack
-    # blew up at 0.71-0.89 of the isolated spring-dashpot limit (studies/results/stress.md), so the guard
-    # keeps a margin of NORMAL_MARGIN on it. The viscous tangential limit needs none (Coulomb caps it).
-    limits = {f"normal_{k}": NORMAL_MARGIN * v["dt_limit"] for k, v in kinds.items()}
-    limits["tangential_viscous"] = tang["dt_limit"]
     binding = min(limits, key=limits.get)
     return {
         "integrator": integrator,
@@ -108,6 +94,7 @@ def stability_report(scene, integrator: str, dt: float) -> dict:
         "tc_over_dt": kinds[stiffest]["tc_over_dt"],
         "contacts": kinds,
         "tangential": tang,
+        "limits": limits,
         "dt_limit": limits[binding],
         "binding_limit": binding,
         "stable": dt <= limits[binding],
