@@ -278,11 +278,22 @@ def phase_lag(traj: Trajectory) -> Estimate:
     return Estimate(mean + est.value, est.err, est.block_s, est.n_blocks, est.reason)
 
 
-def summary(traj: Trajectory) -> dict[str, Any]:
-    """The standard observables of a run as a flat dict (the keys of ``swirl run --json`` and study tables).
+#: The keys of :func:`summary`, in the order of the study tables: the one list from which the study
+#: tables' columns (``studies/sweep.py``), ``swirl run --json`` and its printed table are derived. A key
+#: ``X`` with a partner ``X_err`` is an estimate with a block-average error bar. Adding an observable:
+#: compute it in :func:`summary` and name it here (``tests/test_observables.py`` checks the two agree).
+SUMMARY_KEYS: tuple[str, ...] = (
+    "f", "f_err", "omega_l", "omega_l_err", "omega_wall", "omega_wall_err", "D", "D_err",
+    "phase_lag", "phase_lag_err", "com_radius", "max_overlap", "contacts_per_disk", "block_s", "measured_s",
+)  # fmt: skip
 
-    Keys: f, f_err, omega_l, omega_l_err, omega_wall, omega_wall_err, D, D_err, phase_lag, phase_lag_err,
-    com_radius [cm], block_s [s], max_overlap [cm], contacts_per_disk, measured_s [s].
+
+def summary(traj: Trajectory) -> dict[str, Any]:
+    """The standard observables of a run as a flat dict with the keys :data:`SUMMARY_KEYS`, in that order.
+
+    Angular velocities f, omega_l, omega_wall [rad/s] (each with ``_err``, its block-average standard
+    error), D [cm^2/s], phase_lag [rad], com_radius [cm], max_overlap [cm], contacts_per_disk, block_s [s]
+    (the block length of the error bars), measured_s [s].
     """
     out: dict[str, Any] = {}
     for key, est in (
@@ -302,4 +313,4 @@ def summary(traj: Trajectory) -> dict[str, Any]:
     out["max_overlap"] = float(max(ov["max_overlap_disk"].max(), ov["max_overlap_wall"].max()))
     out["contacts_per_disk"] = float(ov["contacts_per_disk"].mean())
     out["measured_s"] = float(traj.t[-1] - traj.t[0])
-    return out
+    return {key: out[key] for key in SUMMARY_KEYS}

@@ -14,19 +14,58 @@ import json
 import math
 import sys
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from typing import Any
 
 from reference_dem import Scene, SimulationError, StabilityError
+from reference_dem.observables import SUMMARY_KEYS
 from reference_dem.scene import SCENE_FIELDS
 
-#: Modules that add subcommands (each has ``register(subparsers, groups)``); missing ones are skipped.
-SUBCOMMAND_MODULES = ("studies.reversal", "studies.plots", "studies.bench", "studies.stress", "studies.beyond")
+#: Modules that add subcommands, each with ``register(subparsers, groups)``. A missing or mistyped name
+#: fails ``swirl`` at once (ModuleNotFoundError naming it): edit this one constant to add or move a study.
+SUBCOMMAND_MODULES = ("studies.reversal", "studies.plots", "studies.ablation", "studies.phase", "studies.bench",
+                      "studies.stress")
 
-#: Keys of ``swirl run --json`` (a contract with scripts: extend, never rename).
+#: Keys of ``swirl run --json`` (a contract with scripts: extend, never rename): the run's identity, every
+#: observable of ``reference_dem.observables.SUMMARY_KEYS``, then how it ran.
 RUN_JSON_KEYS = (
-    "engine", "n", "seed", "f", "f_err", "omega_l", "omega_l_err", "omega_wall", "D", "wall_s", "steps", "dt",
-)
+    "engine", "contact_model", "n", "seed", *SUMMARY_KEYS, "wall_s", "steps", "dt", "periods", "settle",
+)  # fmt: skip
+#: How ``swirl run`` prints an estimate (a summary key with an ``_err`` partner): label and unit. An
+#: estimate not listed here prints under its key.
+RUN_LABELS = {
+    "f": ("f (paper eq. measure)", "rad/s"),
+    "omega_l": ("Omega_L (moment-weighted)", "rad/s"),
+    "omega_wall": ("wall-layer angular velocity", "rad/s"),
+    "D": ("D (paper eq. diffusion)", "cm^2/s"),
+    "phase_lag": ("phase lag behind inertial force", "rad"),
+}
+
+
+def add_command(group: argparse._SubParsersAction, name: str, doc: str | None, help_: str,
+                func: Callable[[argparse.Namespace], int], epilog: str = "") -> argparse.ArgumentParser:
+    """Add subcommand ``name`` to ``group`` (e.g. the sub-parsers of ``swirl study``): one line of ``help_``
+    in the group's list, the module docstring ``doc`` (+ ``epilog``) as its ``--help``, run by ``func``."""
+    p = group.add_parser(name, help=help_, description=(doc or help_) + epilog,
+                         formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.set_defaults(func=func)
+    return p
+
+
+def add_plot_command(group: argparse._SubParsersAction, name: str, doc: str | None, help_: str,
+                     draw: Callable[..., list], folder_help: str) -> argparse.ArgumentParser:
+    """A ``swirl plot NAME FOLDER`` command: ``draw(Path(folder))`` returns the files written, printed."""
+
+    def cmd(args: argparse.Namespace) -> int:
+        from pathlib import Path
+
+        for path in draw(Path(args.folder)):
+            print(path)
+        return 0
+
+    p = add_command(group, name, doc, help_, cmd)
+    p.add_argument("folder", help=folder_help)
+    return p
 
 
 def add_scene_options(parser: argparse.ArgumentParser, with_n: bool = True) -> None:
@@ -80,54 +119,37 @@ def _finite_or_none(value: Any) -> Any:
 def cmd_run(args: argparse.Namespace) -> int:
     from reference_dem import observables
     from studies import engines
-
-    scene = scene_from_args(args)
-    config = engines.make_config(args.engine, parse_settings(args.settings), dt=args.dt)
     from studies.progress import Progress
 
+    scene = scene_from_args(args)
+    engine = engines.get(args.engine)
+    config = engine.make_config(parse_settings(args.settings), dt=args.dt)
     bar = Progress(1.0, f"{args.engine} N={scene.n}") if args.progress else None
     t0 = time.perf_counter()
-    (traj,) = engines.simulate(
-        args.engine,
-        [scene],
-        config,
-        periods=args.periods,
-        settle=args.settle,
-        seeds=[args.seed],
-        sample_every=args.sample_every,
-        progress=None if bar is None else bar.update,
-    )
+    traj = engine.simulate_one(scene, config, periods=args.periods, settle=args.settle, seed=args.seed,
+                               sample_every=args.sample_every, progress=None if bar is None else bar.update)
     if bar is not None:
         bar.close()
     wall = time.perf_counter() - t0
     summary = observables.summary(traj)
-    result = {
-        "engine": args.engine,
-        "n": scene.n,
-        "seed": args.seed,
-        **summary,
-        "wall_s": traj.info.get("wall_s", wall),
-        "steps": traj.info.get("steps"),
-        "dt": traj.info.get("dt", getattr(config, "dt", None)),
-        "periods": args.periods,
-        "settle": args.settle,
-    }
+    values = {
+        "engine": args.engine, "contact_model": engine.contact_model, "n": scene.n, "seed": args.seed, **summary,
+        "wall_s": traj.info.get("wall_s", wall), "steps": traj.info.get("steps"),
+        "dt": traj.info.get("dt", getattr(config, "dt", None)), "periods": args.periods, "settle": args.settle,
+    }  # fmt: skip
+    result = {k: values[k] for k in RUN_JSON_KEYS}
     if args.out:
-        path = traj.save(args.out)
-        result["out"] = str(path)
+        result["out"] = str(traj.save(args.out))
     if args.json:
         print(json.dumps({k: _finite_or_none(v) for k, v in result.items()}, sort_keys=False))
         return 0
-    print(f"engine {args.engine}  N = {scene.n}  seed {args.seed}  dt = {result['dt']} s  steps {result['steps']}")
+    print(f"engine {args.engine} ({engine.contact_model})  N = {scene.n}  seed {args.seed}  dt = {result['dt']} s  "
+          f"steps {result['steps']}")
     print(f"  measured {args.periods} periods after {args.settle} settling periods ({summary['measured_s']:.3g} s)")
-    for key, label, unit in (
-        ("f", "f (paper eq. measure)", "rad/s"),
-        ("omega_l", "Omega_L (moment-weighted)", "rad/s"),
-        ("omega_wall", "wall-layer angular velocity", "rad/s"),
-        ("D", "D (paper eq. diffusion)", "cm^2/s"),
-        ("phase_lag", "phase lag behind inertial force", "rad"),
-    ):
-        print(f"  {label:34s} {summary[key]: .5g} +- {summary[key + '_err']:.2g} {unit}")
+    for key in SUMMARY_KEYS:
+        if key + "_err" in SUMMARY_KEYS:
+            label, unit = RUN_LABELS.get(key, (key, ""))
+            print(f"  {label:34s} {summary[key]: .5g} +- {summary[key + '_err']:.2g} {unit}")
     print(f"  wall time {result['wall_s']:.3g} s")
     if "out" in result:
         print(f"  trajectory written to {result['out']}")
@@ -137,7 +159,7 @@ def cmd_run(args: argparse.Namespace) -> int:
 def cmd_config(args: argparse.Namespace) -> int:
     from studies import engines
 
-    cfg = engines.config_class(args.engine)()
+    cfg = engines.get(args.engine).default_config()
     print(f"{type(cfg).__name__} settings (swirl ... --set KEY=VALUE):")
     for f in dataclasses.fields(cfg):
         print(f"  {f.name} = {getattr(cfg, f.name)!r}")
@@ -149,10 +171,12 @@ def cmd_config(args: argparse.Namespace) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
+    from studies import engines
+
     parser = argparse.ArgumentParser(
         prog="swirl",
-        description="Swirling granular matter (Scherer et al., PRE 54, R4560, 1996) in two engines: "
-        "'dem', the paper's soft-disk law in numpy, and 'pymunk', Chipmunk's impulse contacts. CGS units.",
+        description="Swirling granular matter (Scherer et al., PRE 54, R4560, 1996) in several engines: "
+        + "; ".join(f"'{e.name}', {e.label}" for e in engines.ENGINES.values()) + ". CGS units.",
     )
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     sub.required = True
@@ -165,7 +189,8 @@ def build_parser() -> argparse.ArgumentParser:
         + ", ".join(RUN_JSON_KEYS)
         + " (and more).",
     )
-    run.add_argument("--engine", choices=("dem", "pymunk"), default="dem", help="engine (default dem)")
+    run.add_argument("--engine", choices=engines.names(), default=engines.names()[0],
+                     help=f"engine (default {engines.names()[0]})")
     run.add_argument("--periods", type=float, default=20.0, help="measured drive periods (default 20)")
     run.add_argument("--settle", type=float, default=10.0, help="unrecorded settling periods first (default 10)")
     run.add_argument("--seed", type=int, default=0, help="seed of the initial placement (default 0)")
@@ -178,7 +203,7 @@ def build_parser() -> argparse.ArgumentParser:
     run.set_defaults(func=cmd_run)
 
     cfg = sub.add_parser("config", help="list an engine's settings and defaults")
-    cfg.add_argument("--engine", choices=("dem", "pymunk"), default="dem")
+    cfg.add_argument("--engine", choices=engines.names(), default=engines.names()[0])
     cfg.set_defaults(func=cmd_config)
 
     groups = {
@@ -191,13 +216,7 @@ def build_parser() -> argparse.ArgumentParser:
         group_subs[key] = group_parser.add_subparsers(dest=f"{key}_command", metavar="WHICH")
         group_subs[key].required = True
     for name in SUBCOMMAND_MODULES:
-        try:
-            module = importlib.import_module(name)
-        except ModuleNotFoundError as exc:
-            if exc.name == name:
-                continue
-            raise
-        module.register(sub, group_subs)
+        importlib.import_module(name).register(sub, group_subs)
     return parser
 
 

@@ -34,9 +34,15 @@ def _quiet(_fraction: float) -> None:
     return None
 
 
-def _run_one(worker: Callable, task: dict[str, Any]) -> list[dict[str, Any]]:
+def _run_one(worker: Callable, task: Any) -> list[dict[str, Any]]:
     """Executed on a Dask worker."""
     return worker(task, _quiet)
+
+
+def _runs(task: Any) -> int:
+    """How many runs a task holds (a studies.sweep.Task, or a dict task with or without "points")."""
+    points = task.get("points", []) if isinstance(task, dict) else getattr(task, "points", [])
+    return len(points)
 
 
 def _client_for(scheduler: Any):  # noqa: ANN202
@@ -57,9 +63,9 @@ def _client_for(scheduler: Any):  # noqa: ANN202
 
 
 def run_on_dask(
-    tasks: Sequence[dict[str, Any]],
-    worker: Callable[[dict[str, Any], Callable[[float], None]], list[dict[str, Any]]],
-    on_done: Callable[[dict[str, Any], list[dict[str, Any]]], None],
+    tasks: Sequence[Any],
+    worker: Callable[[Any, Callable[[float], None]], list[dict[str, Any]]],
+    on_done: Callable[[Any, list[dict[str, Any]]], None],
     *,
     scheduler: Any,
     weights: Sequence[float] | None = None,
@@ -97,8 +103,7 @@ def run_on_dask(
                 exc = fut.exception()
                 msg = f"{type(exc).__name__}: {exc}"
                 lost.append((k, msg))
-                print(f"warning: task {k} ({len(tasks[k].get('points', []))} run(s)) lost on the cluster: {msg}",
-                      file=sys.stderr)
+                print(f"warning: task {k} ({_runs(tasks[k])} run(s)) lost on the cluster: {msg}", file=sys.stderr)
             fut.release()
     finally:
         if own:

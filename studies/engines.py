@@ -24,7 +24,10 @@ Subclass :class:`Engine`, set the class attributes and implement :meth:`Engine.s
     True if one call integrates many systems together (one task may then carry many points).
 ``cost_per_disk_step``
     seconds of one core per disk per step at the default config, for progress ETAs and task balancing
-    (measured, see the subclass); :meth:`cost` turns it into a run's estimate.
+    (measured, see the subclass); :meth:`cost` turns it into a run's estimate. The sweep runner
+    (``studies/sweep.py``) uses only :meth:`cost`, ``batched``, ``contact_model`` and :meth:`simulate`.
+
+``DEFAULT_STUDY_ENGINES`` names the engines the studies run unless ``--engines`` says otherwise.
 
 :meth:`simulate` takes a sequence of Scenes (one seed each) and returns, per system and in order, either
 its :class:`~reference_dem.Trajectory` (with ``engine == name``) or the :class:`~reference_dem.SimulationError`
@@ -262,6 +265,10 @@ class PymunkEngine(Engine):
 #: The engines by name, in the order CLIs list them.
 ENGINES: dict[str, Engine] = {e.name: e for e in (DemEngine(), PymunkEngine())}
 
+#: The engines a study runs when ``--engines`` is not given: the set behind the committed results (kept
+#: fixed for their reproducibility); an engine added to ``ENGINES`` later joins a study by ``--engines``.
+DEFAULT_STUDY_ENGINES: tuple[str, ...] = ("dem", "pymunk")
+
 
 def names() -> list[str]:
     """Engine names, in registry order (CLI choices)."""
@@ -300,4 +307,4 @@ def simulate(name: str, scenes: Sequence[Scene], config: Any, *, seeds: Sequence
     return out
 
 
-__all__ = ["DEFAULT_FIELDS", "ENGINES", "DemEngine", "Engine", "PymunkEngine", "get", "names"]
+__all__ = ["DEFAULT_FIELDS", "DEFAULT_STUDY_ENGINES", "ENGINES", "DemEngine", "Engine", "PymunkEngine", "get", "names"]

@@ -1,8 +1,9 @@
 """Run a study's independent tasks: inline, on a local process pool (default), or on a Dask cluster.
 
-A task is a picklable dict; ``worker(task, report)`` returns a list of result rows and calls
-``report(fraction)`` now and then. Results reach ``on_done(task, rows)`` in the parent as each task
-finishes, so the caller can append them to its table at once: an interruption loses only running tasks.
+A task is any picklable object (the studies' :class:`studies.sweep.Task`, or a dict); ``worker(task,
+report)`` returns a list of result rows and calls ``report(fraction)`` now and then. Results reach
+``on_done(task, rows)`` in the parent as each task finishes, so the caller can append them to its table at
+once: an interruption loses only running tasks.
 """
 
 from __future__ import annotations
@@ -15,7 +16,7 @@ from typing import Any
 
 from .progress import Progress
 
-Worker = Callable[[dict[str, Any], Callable[[float], None]], list[dict[str, Any]]]
+Worker = Callable[[Any, Callable[[float], None]], list[dict[str, Any]]]
 
 
 class _Reporter:
@@ -28,14 +29,14 @@ class _Reporter:
         self.shared[self.key] = float(fraction)
 
 
-def _call(worker: Worker, task: dict[str, Any], shared: Any, key: int) -> list[dict[str, Any]]:
+def _call(worker: Worker, task: Any, shared: Any, key: int) -> list[dict[str, Any]]:
     return worker(task, _Reporter(shared, key))
 
 
 def run_tasks(
-    tasks: Sequence[dict[str, Any]],
+    tasks: Sequence[Any],
     worker: Worker,
-    on_done: Callable[[dict[str, Any], list[dict[str, Any]]], None],
+    on_done: Callable[[Any, list[dict[str, Any]]], None],
     *,
     jobs: int = 2,
     weights: Sequence[float] | None = None,

@@ -1,4 +1,4 @@
-"""``swirl study phase``: f over (N, amplitude), (N, frequency) and (N, mu) and the N_c line, both engines.
+"""``swirl study phase``: f over (N, amplitude), (N, frequency) and (N, mu) and the N_c line, per engine.
 
 Each *axis* varies one drive or material parameter away from the paper's set-up, everything else at the
 paper's values: ``amplitude`` (Scene.amplitude, cm), ``frequency`` (Scene.frequency, 1/s; runs last the
@@ -12,6 +12,10 @@ Output folder (default studies/results/phase):
     nc_line.csv       per (axis, value, engine): N_c from f with a 95 % bootstrap interval, the number of sign
                       changes, the fraction of bootstrap replicas without a crossing, f at the smallest and largest N,
                       the most negative seed-mean f (f_min +- f_min_err at n_at_f_min), the peak acceleration
+
+``swirl plot phase DIR`` writes ``DIR/figures/fig_phase.png``: f (colour, rad/s) over (N, parameter), one
+column per axis and one row per engine, with the N_c line (points with 95 % intervals) and the paper's
+point (N_c = 32 at the paper's parameters) marked.
 
 Units: angular velocities rad/s (positive counterclockwise), amplitude cm, frequency 1/s.
 """
@@ -28,8 +32,10 @@ import pandas as pd
 
 from reference_dem import Scene
 
-from .ablation import add_grid_options, cell, grid_settings, run_grid, select_cells
-from .reversal import critical_n
+from .critical import PAPER_NC, curve_row, nc_text, tag
+from .figures import engine_order, figures_dir, read_runs, use_agg
+from .grid import add_grid_options, grid_settings, run_grid, select_cells
+from .sweep import Cell
 
 AXES: dict[str, dict[str, Any]] = {
     "amplitude": {"values": (0.8, 1.27, 1.8, 2.3), "paper": 1.27, "unit": "cm", "fields": ("amplitude",)},
@@ -47,22 +53,21 @@ PRESETS: dict[str, dict[str, Any]] = {
 PHASE_TAGS = ["axis", "value", "cell"]
 
 
-def phase_cells(axes: dict[str, dict[str, Any]] | None = None) -> list[dict[str, Any]]:
+def phase_cells(axes: dict[str, dict[str, Any]] | None = None) -> list[Cell]:
     """One cell per off-paper axis value, and one "paper" cell shared by all axes (run once)."""
-    cells = [cell({"axis": "paper", "value": 0.0, "cell": "paper"})]
+    cells = [Cell({"axis": "paper", "value": 0.0, "cell": "paper"})]
     for axis, spec in (axes or AXES).items():
         for v in spec["values"]:
             if v == spec["paper"]:
                 continue
-            cells.append(cell({"axis": axis, "value": float(v), "cell": f"{axis}={v:g}"},
+            cells.append(Cell({"axis": axis, "value": float(v), "cell": f"{axis}={v:g}"},
                               {f: float(v) for f in spec["fields"]}))
     return cells
 
 
 def load_runs(out: Path) -> pd.DataFrame:
     """``runs.csv`` with the shared paper-point rows copied into every axis at its paper value."""
-    df = pd.read_csv(out / "runs.csv")
-    df = df[df["status"] == "ok"]
+    df = read_runs(out)
     paper = df[df["axis"] == "paper"]
     parts = [df[df["axis"] != "paper"]]
     for axis, spec in AXES.items():
@@ -72,22 +77,16 @@ def load_runs(out: Path) -> pd.DataFrame:
 
 def nc_line(out: Path, n_boot: int = 1000) -> pd.DataFrame:
     """Write and return ``nc_line.csv`` (see the module docstring)."""
-    from .plots import seed_means
-
     df = load_runs(out)
     rows = []
     for (axis, value, engine), g in df.groupby(["axis", "value", "engine"], sort=True):
-        nc = critical_n(g, "f", n_boot=n_boot)
         spec = AXES.get(axis, {"fields": ()})
         scene = Scene(**{f: float(value) for f in spec["fields"]})
-        by_n = g.groupby("n")["f"].mean()
-        m = seed_means(g, "f").set_index("n")
-        n_low = int(m["mean"].idxmin())
+        curve = curve_row(g, "f", n_boot)
         rows.append({
-            "axis": axis, "value": value, "engine": engine, "N_c": nc["N_c"], "ci_low": nc["ci_low"],
-            "ci_high": nc["ci_high"], "sign_changes": nc["sign_changes"],
-            "boot_no_crossing": nc["boot_no_crossing"], "f_at_n_min": by_n.iloc[0], "f_at_n_max": by_n.iloc[-1],
-            "f_min": m.loc[n_low, "mean"], "f_min_err": m.loc[n_low, "err"], "n_at_f_min": n_low,
+            "axis": axis, "value": value, "engine": engine,
+            **{k: curve[k] for k in ("N_c", "ci_low", "ci_high", "sign_changes", "boot_no_crossing", "f_at_n_min",
+                                     "f_at_n_max", "f_min", "f_min_err", "n_at_f_min")},
             "peak_acceleration": scene.peak_acceleration, "runs": len(g),
         })  # fmt: skip
     t = pd.DataFrame(rows)
@@ -96,13 +95,8 @@ def nc_line(out: Path, n_boot: int = 1000) -> pd.DataFrame:
 
 
 def format_nc_line(t: pd.DataFrame) -> str:
-    lines = [f"{'axis':10s} {'value':>6s} {'engine':7s} {'N_c':>6s}  95% interval   f(N_min)  f(N_max)"]
-    for _, r in t.iterrows():
-        nc = "none" if not np.isfinite(r["N_c"]) else f"{r['N_c']:.1f}"
-        ci = "" if not np.isfinite(r["ci_low"]) else f"[{r['ci_low']:.1f}, {r['ci_high']:.1f}]"
-        lines.append(f"{r['axis']:10s} {r['value']:6g} {r['engine']:7s} {nc:>6s}  {ci:14s} "
-                     f"{r['f_at_n_min']:+8.2f}  {r['f_at_n_max']:+8.2f}")
-    return "\n".join(lines)
+    return nc_text(t, [tag("axis", 10), tag("value", -6, "g"), tag("engine", 10)],
+                   [tag("f_at_n_min", -8, "+.2f", "f(N_min)"), tag("f_at_n_max", -9, "+.2f", "f(N_max)")])
 
 
 def cmd_phase(args: argparse.Namespace) -> int:
@@ -110,29 +104,95 @@ def cmd_phase(args: argparse.Namespace) -> int:
     if not args.summary_only:
         preset = PRESETS["full" if args.full else "reduced"]
         cells = phase_cells()
-        settings = grid_settings(args, preset, "phase", {"cells": cells})
+        settings = grid_settings(args, preset, "phase", cells)
         chosen = select_cells(cells, args.only, "cell")
         if args.axes:
-            chosen = [c for c in chosen if c["tags"]["axis"] in args.axes + ["paper"]]
-        run_grid(out, settings, chosen, PHASE_TAGS, ["axis", "value"], engine_names=args.engines,
-                 jobs=args.jobs, scheduler=args.scheduler, batch_disks=args.batch_disks, label="phase")
+            chosen = [c for c in chosen if c.tags["axis"] in args.axes + ["paper"]]
+        run_grid(args, settings, chosen, PHASE_TAGS, ["axis", "value"], "phase")
     t = nc_line(out, n_boot=args.n_boot)
     print(format_nc_line(t), flush=True)
     print(f"tables in {out}; draw the figures with: swirl plot phase {out}", file=sys.stderr)
     return 0
 
 
-def register_phase(groups: dict[str, argparse._SubParsersAction]) -> None:
-    p = groups["study"].add_parser(
-        "phase",
-        help="f over (N, amplitude), (N, frequency), (N, mu) and the N_c line, both engines",
-        description=__doc__ + "\nPresets: --reduced (default; the committed run) and --full. Explicit options "
-        "override the preset. Rerunning the same command resumes; --axes and --only choose what runs now.",
-        formatter_class=argparse.RawDescriptionHelpFormatter,
-    )
+# ---- figure ------------------------------------------------------------------------------------------
+
+
+def _edges(values: np.ndarray) -> np.ndarray:
+    v = np.asarray(sorted(values), float)
+    if v.size == 1:
+        return np.array([v[0] - 0.5, v[0] + 0.5])
+    mid = (v[1:] + v[:-1]) / 2
+    return np.concatenate([[v[0] - (mid[0] - v[0])], mid, [v[-1] + (v[-1] - mid[-1])]])
+
+
+def plot_phase(folder: Path, out: Path | None = None) -> list[Path]:
+    """``fig_phase.png`` (see the module docstring) from ``folder``; returns the files written."""
+    plt = use_agg()
+    from matplotlib.colors import TwoSlopeNorm
+
+    out = figures_dir(folder, out)
+    df = load_runs(folder)
+    line = nc_line(folder)
+    engines = engine_order(df["engine"])
+    axes_names = [a for a in AXES if a in set(df["axis"])]
+    means = df.groupby(["axis", "value", "engine", "n"])["f"].mean().reset_index()
+    # Two slopes: the reversed (negative) side is ~10x weaker than the forward side and would vanish on
+    # a symmetric scale.
+    vmax = max(float(np.nanmax(means["f"])), 1e-3)
+    vmin = min(float(np.nanmin(means["f"])), -1e-3)
+    norm = TwoSlopeNorm(vmin=vmin, vcenter=0.0, vmax=vmax)
+    fig, axs = plt.subplots(len(engines), len(axes_names), figsize=(4.2 * len(axes_names), 3.4 * len(engines)),
+                            squeeze=False, sharex=True)
+    mesh = None
+    for i, engine in enumerate(engines):
+        for j, axis in enumerate(axes_names):
+            ax = axs[i, j]
+            m = means[(means["axis"] == axis) & (means["engine"] == engine)]
+            ns = np.array(sorted(m["n"].unique()), float)
+            vs = np.array(sorted(m["value"].unique()), float)
+            grid = np.full((vs.size, ns.size), np.nan)
+            for _, r in m.iterrows():
+                grid[np.searchsorted(vs, r["value"]), np.searchsorted(ns, r["n"])] = r["f"]
+            mesh = ax.pcolormesh(_edges(ns), _edges(vs), np.ma.masked_invalid(grid), cmap="RdBu_r",
+                                 norm=norm, shading="flat")
+            ln = line[(line["axis"] == axis) & (line["engine"] == engine)].sort_values("value")
+            ok = np.isfinite(ln["N_c"])
+            lo = np.where(np.isfinite(ln["ci_low"]), ln["N_c"] - ln["ci_low"], 0)[ok]
+            hi = np.where(np.isfinite(ln["ci_high"]), ln["ci_high"] - ln["N_c"], 0)[ok]
+            ax.errorbar(ln["N_c"][ok], ln["value"][ok], xerr=[lo, hi], color="k", marker="o", ms=4, capsize=2,
+                        lw=1.2, label="N_c (95 % CI)")
+            for _, r in ln[~ok].iterrows():
+                ax.text(ns[-1] + 0.3, r["value"], "no N_c", fontsize=7, va="center", ha="right")
+            paper = AXES[axis]["paper"]
+            ax.plot([PAPER_NC], [paper], marker="*", color="gold", mec="k", ms=13, ls="", label="paper (N_c=32)")
+            unit = AXES[axis]["unit"]
+            ax.set_ylabel(f"{axis}" + (f" [{unit}]" if unit else " (mu_disk = mu_wall)"))
+            ax.set_title(f"{engine}: f over (N, {axis})", fontsize=10)
+            if i == len(engines) - 1:
+                ax.set_xlabel("number of disks N")
+            if i == 0 and j == 0:
+                ax.legend(fontsize=7, loc="upper left")
+    fig.tight_layout(rect=(0, 0, 0.92, 1))
+    cax = fig.add_axes((0.935, 0.15, 0.015, 0.7))
+    fig.colorbar(mesh, cax=cax, label="f [rad/s] (red: with the swirl, blue: reversed; two linear scales)")
+    path = out / "fig_phase.png"
+    fig.savefig(path, dpi=130)
+    plt.close(fig)
+    return [path]
+
+
+def register(sub: argparse._SubParsersAction, groups: dict[str, argparse._SubParsersAction]) -> None:
+    from .cli import add_command, add_plot_command
+
+    p = add_command(groups["study"], "phase", __doc__, "f over (N, amplitude), (N, frequency), (N, mu) and the "
+                    "N_c line, per engine", cmd_phase, "\nPresets: --reduced (default; the committed run) and "
+                    "--full. Explicit options override the preset. Rerunning the same command resumes; --axes and "
+                    "--only choose what runs now.")
     mode = p.add_mutually_exclusive_group()
     mode.add_argument("--reduced", action="store_true", help="reduced preset (default): 8 N, 1 seed, 8 periods")
     mode.add_argument("--full", action="store_true", help="full preset: N = 10..42 step 2, 3 seeds, 30 periods")
     p.add_argument("--axes", nargs="+", choices=sorted(AXES), default=None, help="axes to run now (default all)")
     add_grid_options(p, "studies/results/phase")
-    p.set_defaults(func=cmd_phase)
+    add_plot_command(groups["plot"], "phase", __doc__, "phase diagrams from a `swirl study phase` folder",
+                     plot_phase, "a `swirl study phase` output folder")

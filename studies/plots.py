@@ -13,52 +13,29 @@ each run's own noise); with one seed, the run's block-average standard error.
 from __future__ import annotations
 
 import argparse
-import math
 from pathlib import Path
 
-import matplotlib
+import numpy as np
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-import pandas as pd  # noqa: E402
+from reference_dem import Trajectory
 
-from reference_dem import Trajectory  # noqa: E402
+from .critical import PAPER_NC, seed_means
+from .figures import ENGINE_STYLE, engine_order, engine_style, figures_dir, read_runs, use_agg
 
-ENGINE_STYLE = {
-    "dem": {"color": "#1f4e9c", "marker": "o", "label": "soft disks (numpy, paper's law)"},
-    "pymunk": {"color": "#c0392b", "marker": "s", "label": "impulse contacts (pymunk)"},
-}
-PAPER_NC, LOW_N, HIGH_N = 32, 26, 37
+LOW_N, HIGH_N = 26, 37
 
-
-def seed_means(df: pd.DataFrame, column: str) -> pd.DataFrame:
-    """Per N: mean over seeds of ``column`` and its error bar (see the module docstring)."""
-    rows = []
-    for n, g in df.groupby("n"):
-        vals = g[column].to_numpy(float)
-        errs = g[column + "_err"].to_numpy(float) if column + "_err" in g else np.full(vals.size, np.nan)
-        ok = np.isfinite(vals)
-        if not ok.any():
-            continue
-        vals, errs = vals[ok], errs[ok]
-        if vals.size > 1:
-            err = vals.std(ddof=1) / math.sqrt(vals.size)
-        else:
-            err = errs[0]
-        rows.append({"n": n, "mean": vals.mean(), "err": err, "seeds": vals.size})
-    return pd.DataFrame(rows)
+__all__ = ["ENGINE_STYLE", "HIGH_N", "LOW_N", "PAPER_NC", "animate", "plot_reversal", "plot_snapshots", "seed_means"]
 
 
 def plot_reversal(folder: Path, out: Path | None = None) -> list[Path]:
     """Fig. 3 of the paper from ``folder/runs.csv``; returns the files written."""
-    out = out or folder / "figures"
-    out.mkdir(parents=True, exist_ok=True)
-    df = pd.read_csv(folder / "runs.csv")
-    df = df[df["status"] == "ok"]
+    plt = use_agg()
+    out = figures_dir(folder, out)
+    df = read_runs(folder)
     fig, (ax_f, ax_d) = plt.subplots(2, 1, figsize=(6.4, 7.2), sharex=True, gridspec_kw={"height_ratios": [3, 2]})
-    for engine, g in df.groupby("engine"):
-        st = ENGINE_STYLE.get(engine, {"color": "k", "marker": "x", "label": engine})
+    for engine in engine_order(df["engine"]):
+        g = df[df["engine"] == engine]
+        st = engine_style(engine)
         f = seed_means(g, "f")
         ax_f.errorbar(f["n"], f["mean"], yerr=f["err"], color=st["color"], marker=st["marker"], ms=4, lw=1.2,
                       capsize=2, label=f"{st['label']}: f")
@@ -107,10 +84,12 @@ def _highlight(traj: Trajectory, count: int = 5) -> np.ndarray:
 def _draw_frame(ax, traj: Trajectory, k: int, marked: np.ndarray) -> None:  # noqa: ANN001
     s = traj.scene
     rel = traj.pos[k] - traj.dish_pos[k]
-    ax.add_patch(plt.Circle((0, 0), s.dish_radius, fill=False, lw=1.5, color="0.2"))
+    from matplotlib.patches import Circle
+
+    ax.add_patch(Circle((0, 0), s.dish_radius, fill=False, lw=1.5, color="0.2"))
     for i, (x, y) in enumerate(rel):
         white = i in marked
-        ax.add_patch(plt.Circle((x, y), s.disk_radius, facecolor="white" if white else "0.35",
+        ax.add_patch(Circle((x, y), s.disk_radius, facecolor="white" if white else "0.35",
                                 edgecolor="0.1", lw=0.6))
     d = traj.dish_pos[k]
     u = d / max(np.hypot(*d), 1e-12)  # inertial force -m a_d = m w^2 x_d points along x_d
@@ -131,8 +110,9 @@ def _snapshot_frames(traj: Trajectory, count: int = 6) -> list[int]:
 
 
 def plot_snapshots(folder: Path, n: int, out: Path | None = None) -> list[Path]:
-    out = out or folder / "figures"
-    out.mkdir(parents=True, exist_ok=True)
+    """The paper's Fig. 1 or 2: six frames of every saved run with ``n`` disks; returns the files written."""
+    plt = use_agg()
+    out = figures_dir(folder, out)
     files = sorted((folder / "traj").glob(f"*_N{n}_seed*.npz"))
     trajs = [Trajectory.load(p) for p in files]
     if not trajs:
@@ -145,7 +125,7 @@ def plot_snapshots(folder: Path, n: int, out: Path | None = None) -> list[Path]:
             _draw_frame(ax, traj, k, marked)
             if row == 0:
                 ax.set_title(f"{'abcdef'[col]})  t = {col}T/5", fontsize=9)
-        axes[row, 0].set_ylabel(ENGINE_STYLE.get(traj.engine, {}).get("label", traj.engine), fontsize=8)
+        axes[row, 0].set_ylabel(engine_style(traj.engine)["label"], fontsize=8)
     fig.suptitle(f"N = {n}, dish frame, counterclockwise swirl; arrow: momentary inertial force", fontsize=10)
     fig.tight_layout()
     paths = [out / f"fig_snapshots_N{n}.png", out / f"fig_snapshots_N{n}.pdf"]
@@ -156,10 +136,11 @@ def plot_snapshots(folder: Path, n: int, out: Path | None = None) -> list[Path]:
 
 
 def animate(folder: Path, out: Path | None = None, fps: int = 20) -> list[Path]:
+    """One GIF per saved trajectory (25 frames a drive period); returns the files written."""
+    plt = use_agg()
     from matplotlib.animation import FuncAnimation, PillowWriter
 
-    out = out or folder / "figures"
-    out.mkdir(parents=True, exist_ok=True)
+    out = figures_dir(folder, out)
     paths = []
     for file in sorted((folder / "traj").glob("*.npz")):
         traj = Trajectory.load(file)
@@ -196,12 +177,9 @@ def cmd_plot_reversal(args: argparse.Namespace) -> int:
 
 
 def register(sub: argparse._SubParsersAction, groups: dict[str, argparse._SubParsersAction]) -> None:
-    p = groups["plot"].add_parser(
-        "reversal",
-        help="the paper's Figs. 1-3 and animations from a reversal study folder",
-        description=__doc__,
-        formatter_class=argparse.RawDescriptionHelpFormatter,
-    )
+    from .cli import add_command
+
+    p = add_command(groups["plot"], "reversal", __doc__, "the paper's Figs. 1-3 and animations from a reversal "
+                    "study folder", cmd_plot_reversal)
     p.add_argument("folder", help="a `swirl study reversal` output folder")
     p.add_argument("--no-gif", action="store_true", help="skip the animated GIFs")
-    p.set_defaults(func=cmd_plot_reversal)

@@ -3,6 +3,8 @@
 A sweep writes ``settings.json`` beside its table. Rerunning with the same settings skips the rows
 already present; different settings are refused (so a table never mixes two studies). A row cut short
 by a crash (no final newline or the wrong number of fields) is dropped on the next open, with a warning.
+A table written by an older version with fewer columns resumes: its rows get the new columns empty, with
+one warning naming them (a table with a column this study does not know is refused).
 """
 
 from __future__ import annotations
@@ -16,7 +18,7 @@ import os
 import subprocess
 import sys
 import time
-from collections.abc import Iterable, Iterator, Sequence
+from collections.abc import Callable, Iterable, Iterator, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -80,11 +82,14 @@ def _flatten(d: dict[str, Any], prefix: str = "") -> dict[str, Any]:
     return out
 
 
-def check_settings(folder: Path, settings: dict[str, Any]) -> None:
+def check_settings(folder: Path, settings: dict[str, Any],
+                   upgrade: Callable[[dict[str, Any]], dict[str, Any]] | None = None) -> None:
     """Write ``settings.json`` in a new folder; in an existing one, refuse settings that differ.
 
     A setting that exists now but not in the stored file (a field added by a newer version of an engine
-    config, whose default keeps the old behaviour) is reported as a warning, not refused.
+    config, whose default keeps the old behaviour) is reported as a warning, not refused. ``upgrade``, if
+    given, reads the stored settings of an older version in today's shape before comparing (the file is
+    left as it is).
     """
     folder.mkdir(parents=True, exist_ok=True)
     path = folder / "settings.json"
@@ -94,6 +99,8 @@ def check_settings(folder: Path, settings: dict[str, Any]) -> None:
             stored = json.loads(path.read_text())
         except (json.JSONDecodeError, UnicodeDecodeError) as exc:
             raise TableError(f"{path}: corrupt settings file ({exc}); move it away to start afresh") from exc
+        if upgrade is not None and isinstance(stored, dict):
+            stored = upgrade(stored)
         old, now = _flatten(stored), _flatten(clean)
         diff = sorted(k for k in set(old) | set(now) if k in old and old.get(k) != now.get(k))
         added = sorted(set(now) - set(old))
@@ -120,6 +127,7 @@ class ResultTable:
         self.columns = list(columns)
         self.key = list(key)
         self.rows: list[dict[str, str]] = []
+        self._stale_header = False
         if self.path.exists():
             self._load()
         else:
@@ -139,19 +147,28 @@ class ResultTable:
             self._rewrite([])
             return
         header = next(csv.reader([lines[0]]))
-        if header != self.columns:
+        unknown = [c for c in header if c not in self.columns]
+        if unknown or len(set(header)) != len(header) or not set(self.key) <= set(header):
             raise TableError(
                 f"{self.path}: columns {header[:6]}... differ from this study's {self.columns[:6]}...; "
                 "it was written by another study or version: choose another --out folder"
             )
+        missing = [c for c in self.columns if c not in header]
+        if missing:
+            # A table from a version with fewer columns (an observable or column added since): its rows
+            # keep their values, the new columns are empty for them; the file gets the new header (rewritten
+            # atomically) before the first new row is appended, and not at all if nothing is appended.
+            print(f"warning: {self.path} predates the columns {missing}; its rows resume with them empty",
+                  file=sys.stderr)
         good: list[dict[str, str]] = []
         dropped = 0
         for line in lines[1:]:
             fields = next(csv.reader([line]), [])
-            if not line.endswith("\n") or len(fields) != len(self.columns):
+            if not line.endswith("\n") or len(fields) != len(header):
                 dropped += 1
                 continue
-            good.append(dict(zip(self.columns, fields, strict=True)))
+            good.append({c: "" for c in missing} | dict(zip(header, fields, strict=True)))
+        self._stale_header = header != self.columns
         if dropped:
             print(f"warning: {self.path}: dropped {dropped} incomplete row(s) left by an interrupted run",
                   file=sys.stderr)
@@ -167,6 +184,7 @@ class ResultTable:
         tmp = self.path.with_name(self.path.name + ".tmp")
         tmp.write_text(buf.getvalue())
         tmp.replace(self.path)
+        self._stale_header = False
 
     def key_of(self, row: dict[str, Any]) -> tuple[str, ...]:
         return tuple(_fmt(row[k]) for k in self.key)
@@ -181,6 +199,8 @@ class ResultTable:
             raise TableError(f"row lacks columns {missing}")
         buf = io.StringIO()
         csv.writer(buf, lineterminator="\n").writerow([_fmt(row[c]) for c in self.columns])
+        if self._stale_header:
+            self._rewrite(self.rows)
         try:
             with open(self.path, "a") as fh:
                 fh.write(buf.getvalue())

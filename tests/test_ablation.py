@@ -25,15 +25,16 @@ def test_gamma_for_paper_restitution_is_paper_gamma():
 
 def test_cells_are_valid_scenes_and_unique():
     cells = ablation_cells()
-    names = [c["tags"]["variant"] for c in cells]
+    names = [c.tags["variant"] for c in cells]
     assert len(names) == len(set(names))
     assert {"baseline", "no_wall_friction", "no_disk_friction", "no_friction", "sphere_inertia"} <= set(names)
     for c in cells:
-        Scene(n=40, **c["scene"])  # fits and is not overdamped
-    clip = next(c for c in cells if c["tags"]["variant"] == "clipped_force")
-    assert clip["engines"] == ["dem"] and clip["dem"] == {"clip_attraction": True}
-    no_wall = next(c for c in cells if c["tags"]["variant"] == "no_wall_friction")
-    assert no_wall["scene"] == {"mu_wall": 0.0}
+        Scene(n=40, **c.scene)  # fits and is not overdamped
+    clip = next(c for c in cells if c.tags["variant"] == "clipped_force")
+    assert clip.engines == ("dem",) and clip.config == {"dem": {"clip_attraction": True}}
+    assert not clip.runs_on("pymunk") and all(c.runs_on("pymunk") for c in cells if c is not clip)
+    no_wall = next(c for c in cells if c.tags["variant"] == "no_wall_friction")
+    assert no_wall.scene == {"mu_wall": 0.0}
 
 
 def test_paired_change():

@@ -1,22 +1,30 @@
-"""The committed main-study tables (studies/results/full) load and are complete (issue 5 regression)."""
+"""The committed study tables (studies/results/full, ablation, phase) load, are complete (issue 5
+regression), and still resume and plot although they predate columns added since (issue 11)."""
 
 import json
+import shutil
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
+import pytest
 
 from reference_dem import Trajectory
 from studies import reversal
+from studies.cli import main
 
-FULL = Path(__file__).resolve().parents[1] / "studies" / "results" / "full"
+RESULTS = Path(__file__).resolve().parents[1] / "studies" / "results"
+FULL = RESULTS / "full"
+#: Columns added to the study tables after the committed folders were written.
+ADDED_SINCE = {"measured_s", "contact_model"}
 
 
 def test_full_study_table_is_complete():
     settings = json.loads((FULL / "settings.json").read_text())
     assert settings["n"] == list(range(1, 43)) and len(settings["seeds"]) >= 4 and settings["periods"] >= 50
     df = pd.read_csv(FULL / "runs.csv")
-    assert list(df.columns) == reversal.COLUMNS
+    assert [c for c in reversal.COLUMNS if c in df.columns] == list(df.columns)
+    assert set(reversal.COLUMNS) - set(df.columns) <= ADDED_SINCE
     expected = {(e, n, s) for e in ("dem", "pymunk") for n in settings["n"] for s in settings["seeds"]}
     assert set(zip(df.engine, df.n, df.seed, strict=True)) == expected
     assert len(df) == len(expected)
@@ -42,3 +50,40 @@ def test_snapshot_trajectories_load():
             traj = Trajectory.load(FULL / "traj" / f"{engine}_N{n}_seed0.npz")
             assert traj.n == n and traj.engine == engine
             assert traj.t[-1] - traj.t[0] >= traj.scene.period
+
+
+def _copy(name: str, tmp_path: Path) -> Path:
+    out = tmp_path / name
+    out.mkdir()
+    for f in ("runs.csv", "settings.json", "provenance.json"):
+        shutil.copy(RESULTS / name / f, out / f)
+    return out
+
+
+# The commands that wrote the committed folders (their provenance.json), run again on copies: nothing to do.
+RESUME = {
+    "full": ["study", "reversal", "--full"],
+    "ablation": ["study", "ablation", "--seeds", "2", "--engines", "dem", "--dt-pymunk", "0.001", "--set-pymunk",
+                 "check_every=25"],
+    "phase": ["study", "phase"],
+}
+
+
+@pytest.mark.parametrize("name", sorted(RESUME))
+def test_committed_folder_resumes_with_a_warning_naming_new_columns(name, tmp_path, capsys):
+    out = _copy(name, tmp_path)
+    before = (out / "runs.csv").read_bytes()
+    assert main([*RESUME[name], "--jobs", "1", "--n-boot", "10", "--out", str(out)]) == 0
+    err = capsys.readouterr().err
+    assert "0 runs to do" in err and "predates the columns" in err
+    warning = next(line for line in err.splitlines() if "predates the columns" in line)
+    assert all(c in warning for c in set(reversal.COLUMNS) - set(pd.read_csv(RESULTS / name / "runs.csv").columns))
+    assert (out / "runs.csv").read_bytes() == before  # nothing appended: the file is left as it was
+
+
+@pytest.mark.parametrize("name", ["ablation", "phase"])
+def test_committed_grid_folder_plots(name, tmp_path):
+    out = _copy(name, tmp_path)
+    assert main(["plot", name, str(out)]) == 0
+    figures = list((out / "figures").glob("*.png"))
+    assert figures and all(p.stat().st_size > 1000 for p in figures)

@@ -79,19 +79,16 @@ def test_study_on_dask_matches_local_and_resumes(cluster, tmp_path, capsys):
 
 def test_killed_worker_loses_only_its_task(tmp_path):
     """Two worker processes; one is SIGKILLed after the first result: every run still arrives exactly once."""
-    import json
     import os
     import signal
     import threading
     import time
 
     from studies import engines
-    from studies.reversal import run_points
+    from studies.sweep import Task, run_task
 
-    cfg = engines.make_config("pymunk", {}).to_dict()
-    tasks = [{"engine": "pymunk", "points": [(8, s)], "periods": 4.0, "settle": 0.0, "config": cfg,
-              "dt": cfg["dt"], "config_json": json.dumps(cfg), "git_rev": "test", "traj_dir": str(tmp_path),
-              "save": []} for s in range(6)]
+    cfg = engines.get("pymunk").default_config().to_dict()
+    tasks = [Task("pymunk", cfg, ((8, s),), 4.0, 0.0, "test", traj_dir=str(tmp_path)) for s in range(6)]
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
                                   dashboard_address=":0") as c, distributed.Client(c) as client:
         pids = list(client.run(os.getpid).values())
@@ -106,7 +103,7 @@ def test_killed_worker_loses_only_its_task(tmp_path):
 
         killer = threading.Thread(target=kill_one, daemon=True)
         killer.start()
-        run_on_dask(tasks, run_points, lambda t, rows: got.extend(rows), scheduler=c.scheduler_address,
+        run_on_dask(tasks, run_task, lambda t, rows: got.extend(rows), scheduler=c.scheduler_address,
                     weights=None, bar=None)
         killer.join(timeout=5)
     assert killed and killed[0] < len(tasks)  # the worker died while tasks were still running

@@ -170,3 +170,11 @@ def test_summary_keys():
     s = obs.summary(rigid_rotation())
     for key in ("f", "f_err", "omega_l", "omega_l_err", "omega_wall", "D", "D_err", "phase_lag", "block_s"):
         assert key in s
+
+
+def test_summary_keys_are_the_one_list():
+    """summary() returns exactly SUMMARY_KEYS, in order (the study columns and `swirl run --json` use it)."""
+    traj = rigid_rotation()
+    out = obs.summary(traj)
+    assert tuple(out) == obs.SUMMARY_KEYS
+    assert all(k[:-4] in out for k in out if k.endswith("_err"))  # every error bar has its estimate

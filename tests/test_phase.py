@@ -10,17 +10,17 @@ from studies.phase import AXES, load_runs, phase_cells
 
 def test_cells_share_one_paper_point():
     cells = phase_cells()
-    names = [c["tags"]["cell"] for c in cells]
+    names = [c.tags["cell"] for c in cells]
     assert names.count("paper") == 1 and len(names) == len(set(names))
     for c in cells:
-        axis = c["tags"]["axis"]
+        axis = c.tags["axis"]
         if axis == "paper":
-            assert c["scene"] == {}
+            assert c.scene == {}
             continue
-        assert c["tags"]["value"] != AXES[axis]["paper"]
-        assert set(c["scene"]) == set(AXES[axis]["fields"])
-    mu = [c for c in cells if c["tags"]["axis"] == "mu"]
-    assert all(c["scene"]["mu_disk"] == c["scene"]["mu_wall"] for c in mu)
+        assert c.tags["value"] != AXES[axis]["paper"]
+        assert set(c.scene) == set(AXES[axis]["fields"])
+    mu = [c for c in cells if c.tags["axis"] == "mu"]
+    assert all(c.scene["mu_disk"] == c.scene["mu_wall"] for c in mu)
 
 
 def test_tiny_phase_run_line_and_plot(tmp_path):

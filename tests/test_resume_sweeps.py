@@ -13,7 +13,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-import studies.reversal as reversal
+import studies.sweep as sweep_mod
 import studies.table as table_mod
 from reference_dem import Scene, Trajectory, TrajectoryFileError
 from studies.cli import main
@@ -269,7 +269,7 @@ def test_cli_run_out_on_full_disk_gives_message(tmp_path, monkeypatch, capsys):
 
 def test_ctrl_c_mid_sweep_keeps_finished_rows_and_resumes(tmp_path, monkeypatch, capsys):
     out = tmp_path / "ctrlc"
-    real = reversal.run_points
+    real = sweep_mod.run_task
     calls = {"n": 0}
 
     def interrupted(task, report):
@@ -278,7 +278,7 @@ def test_ctrl_c_mid_sweep_keeps_finished_rows_and_resumes(tmp_path, monkeypatch,
             raise KeyboardInterrupt
         return real(task, report)
 
-    monkeypatch.setattr(reversal, "run_points", interrupted)
+    monkeypatch.setattr(sweep_mod, "run_task", interrupted)
     assert sweep(out) == 130
     err = capsys.readouterr().err
     assert "interrupted; finished results are kept" in err

@@ -1,0 +1,73 @@
+"""What every figure of the studies shares: the headless matplotlib set-up, the figures folder, the
+results table, and one style per engine (from the registry ``studies.engines.ENGINES``)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import pandas as pd
+
+from . import engines
+
+#: Styles of the engines known when the committed figures were drawn; others take the next fallback.
+KNOWN_STYLES: dict[str, dict[str, str]] = {
+    "dem": {"color": "#1f4e9c", "marker": "o"},
+    "pymunk": {"color": "#c0392b", "marker": "s"},
+    "dem-spring": {"color": "#1e8449", "marker": "^"},
+}
+FALLBACK_STYLES = (
+    {"color": "#8e44ad", "marker": "D"}, {"color": "#d35400", "marker": "v"}, {"color": "#7f8c8d", "marker": "P"},
+)  # fmt: skip
+#: Line styles and marker faces of the 1st, 2nd, ... engine where one figure draws all engines in one colour.
+LINESTYLES = ("-", "--", ":", "-.")
+
+
+def use_agg() -> Any:
+    """Select matplotlib's headless Agg backend (figures go to files, never to a window); returns pyplot."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def engine_style(name: str) -> dict[str, str]:
+    """Colour, marker and legend label (the registry's ``label``) of engine ``name``; an engine missing from
+    the registry (a table from elsewhere) is drawn in grey crosses labelled with its name."""
+    if name not in engines.ENGINES:
+        return {"color": "0.4", "marker": "x", "label": name}
+    fallback = iter(FALLBACK_STYLES * len(engines.ENGINES))
+    for known in engines.ENGINES:
+        style = KNOWN_STYLES.get(known) or next(fallback)
+        if known == name:
+            return {**style, "label": engines.get(name).label}
+    raise AssertionError("unreachable")  # pragma: no cover
+
+
+#: Every registered engine's style, in registry order.
+ENGINE_STYLE: dict[str, dict[str, str]] = {name: engine_style(name) for name in engines.ENGINES}
+
+
+def engine_order(present: Any) -> list[str]:
+    """The engine names in ``present`` (e.g. a table's column): registry order first, unknown ones after."""
+    present = list(dict.fromkeys(present))
+    return [e for e in engines.ENGINES if e in present] + sorted(e for e in present if e not in engines.ENGINES)
+
+
+def figures_dir(folder: Path, out: Path | None = None) -> Path:
+    """The folder a study's figures go to (``out``, default ``folder/figures``), created."""
+    out = Path(out) if out is not None else Path(folder) / "figures"
+    out.mkdir(parents=True, exist_ok=True)
+    return out
+
+
+def read_runs(folder: Path, ok_only: bool = True) -> pd.DataFrame:
+    """``folder/runs.csv`` (only the rows with status "ok" unless ``ok_only`` is False); a ValueError naming
+    the folder if it has no table."""
+    path = Path(folder) / "runs.csv"
+    if not path.exists():
+        raise ValueError(f"{folder} has no runs.csv: run the study with --out {folder} first")
+    df = pd.read_csv(path)
+    return df[df["status"] == "ok"] if ok_only else df

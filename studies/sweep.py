@@ -1,0 +1,330 @@
+"""The one sweep runner of the studies (reversal, ablation, phase): typed tasks, one chunking, one cost
+model, one failure handling, one column list. CGS units (times s, lengths cm, angular velocities rad/s).
+
+A :class:`Sweep` is a grid of :class:`Cell` s (Scene and per-engine config overrides, tagged by table
+columns) x engines x N x seeds, run for ``settle + periods`` drive periods each. :meth:`Sweep.run` skips
+the rows already in ``out/runs.csv``, splits the rest into :class:`Task` s (an engine with ``batched``
+integrates many points in one task, sized by ``--batch-disks`` and balanced by ``Engine.cost``; another
+runs one point per task), runs them on the local pool or a Dask cluster (``studies.executor``) with an ETA
+weighted by ``Engine.cost``, and appends each task's rows (fsync'd) as it finishes. A system the engine
+could not finish becomes a row with status ``error: <message>``; the others are kept.
+
+Columns: the cell's tags, then :data:`BASE_COLUMNS`, whose observables are
+``reference_dem.observables.SUMMARY_KEYS`` (so adding an observable adds a column, and older tables
+resume with it empty, see ``studies.table``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+import time
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from reference_dem import Scene, Trajectory, observables
+from reference_dem.placement import check_fits
+
+from . import engines
+from .cli import parse_settings
+from .executor import balanced_chunks, run_tasks
+from .table import ResultTable, check_settings, provenance
+
+#: Columns of every study table after the cell's tags (a contract: extend, never rename).
+BASE_COLUMNS = [
+    "engine", "n", "seed", "status", *observables.SUMMARY_KEYS,
+    "periods", "settle", "dt", "wall_s", "steps", "config", "git_rev", "contact_model",
+]  # fmt: skip
+#: Columns that identify a row after the cell's key tags.
+KEY = ["engine", "n", "seed"]
+#: Drive periods kept in the snapshot trajectories a sweep saves.
+SNAPSHOT_PERIODS = 2.0
+
+Point = tuple[int, int]  # (N, seed)
+
+
+def parse_int_list(text: str) -> list[int]:
+    """ "1-5,8,10-12" -> [1, 2, 3, 4, 5, 8, 10, 11, 12]."""
+    out: list[int] = []
+    for part in text.split(","):
+        part = part.strip()
+        if not part:
+            continue
+        if "-" in part[1:]:
+            a, b = part.split("-", 1)
+            lo, hi = int(a), int(b)
+            if hi < lo:
+                raise ValueError(f"empty range {part!r}")
+            out.extend(range(lo, hi + 1))
+        else:
+            out.append(int(part))
+    if not out:
+        raise ValueError(f"no integers in {text!r}")
+    return sorted(set(out))
+
+
+# ---- cells and tasks ---------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class Cell:
+    """One point of a study's parameter grid.
+
+    ``tags`` are table columns naming the cell; ``scene`` overrides Scene fields; ``config`` maps an engine
+    name to overrides of its config fields (e.g. ``{"dem": {"clip_attraction": True}}``); ``engines``, if
+    given, limits the cell to those engines (otherwise it runs on every engine chosen for the sweep).
+    """
+
+    tags: Mapping[str, Any] = field(default_factory=dict)
+    scene: Mapping[str, Any] = field(default_factory=dict)
+    config: Mapping[str, Mapping[str, Any]] = field(default_factory=dict)
+    engines: tuple[str, ...] | None = None
+
+    def runs_on(self, engine: str) -> bool:
+        return self.engines is None or engine in self.engines
+
+    def to_json(self) -> dict[str, Any]:
+        """The cell as recorded in ``settings.json``."""
+        return {"tags": dict(self.tags), "scene": dict(self.scene),
+                "config": {e: dict(v) for e, v in self.config.items() if v},
+                "engines": None if self.engines is None else list(self.engines)}  # fmt: skip
+
+
+def upgrade_cells(stored: dict[str, Any]) -> dict[str, Any]:
+    """Stored settings with cells in the pre-registry shape (the config overrides under an engine-name key,
+    always listing the then default engines) read as :meth:`Cell.to_json` writes them, so the committed
+    ablation and phase folders resume."""
+    cells = stored.get("cells")
+    if not isinstance(cells, list):
+        return stored
+    new = []
+    for c in cells:
+        if isinstance(c, dict) and "config" not in c:
+            listed = c.get("engines")
+            c = {"tags": c.get("tags", {}), "scene": c.get("scene", {}),
+                 "config": {k: v for k, v in c.items() if k not in ("tags", "scene", "engines") and v},
+                 "engines": None if sorted(listed or []) == sorted(engines.DEFAULT_STUDY_ENGINES) else listed}
+        new.append(c)
+    return {**stored, "cells": new}
+
+
+@dataclass(frozen=True)
+class Task:
+    """Work for one worker: ``points`` (N, seed) of one cell on one engine (picklable, for pools and Dask).
+
+    ``config`` is the engine config's ``to_dict()``; ``save`` lists points whose last
+    :data:`SNAPSHOT_PERIODS` periods go to ``traj_dir/<engine>_N<n>_seed<k>.npz``.
+    """
+
+    engine: str
+    config: Mapping[str, Any]
+    points: tuple[Point, ...]
+    periods: float
+    settle: float
+    git_rev: str = "unknown"
+    scene: Mapping[str, Any] = field(default_factory=dict)
+    tags: Mapping[str, Any] = field(default_factory=dict)
+    save: tuple[Point, ...] = ()
+    traj_dir: str = ""
+
+    def scenes(self) -> list[Scene]:
+        return [Scene(n=n, **self.scene) for n, _ in self.points]
+
+
+def _row(task: Task, point: Point, result: Trajectory | Exception, wall: float | None) -> dict[str, Any]:
+    """The table row of one system: its observables, or status "error: ..." and NaN observables."""
+    row: dict[str, Any] = {c: math.nan for c in BASE_COLUMNS}
+    ok = isinstance(result, Trajectory)
+    info = dict(result.info) if ok else {}
+    if ok:
+        row.update(observables.summary(result))
+    row.update(task.tags)
+    row.update(
+        engine=task.engine, contact_model=engines.get(task.engine).contact_model, n=point[0], seed=point[1],
+        status="ok" if ok else f"error: {result}", periods=task.periods, settle=task.settle,
+        dt=info.get("dt", task.config.get("dt")), wall_s=info.get("wall_s", math.nan) if wall is None else wall,
+        steps=info.get("steps", ""), config=json.dumps(dict(task.config), sort_keys=True), git_rev=task.git_rev,
+    )  # fmt: skip
+    return row
+
+
+def run_task(task: Task, report: Callable[[float], None] | None = None) -> list[dict[str, Any]]:
+    """Worker: simulate ``task.points`` on ``task.engine``; one row per point, in order."""
+    engine = engines.get(task.engine)
+    config = engine.config_from_dict(dict(task.config))
+    t0 = time.perf_counter()
+    results = engine.simulate(task.scenes(), config, periods=task.periods, settle=task.settle,
+                              seeds=[s for _, s in task.points], progress=report)
+    wall = time.perf_counter() - t0
+    disks = sum(n for n, _ in task.points)
+    rows = []
+    for point, result in zip(task.points, results, strict=True):
+        # A batch shares its wall time by disk count, so rows compare across engines; a lone run keeps the
+        # engine's own timing (or the elapsed time if it failed).
+        share = wall * point[0] / disks if len(task.points) > 1 else (None if isinstance(result, Trajectory)
+                                                                     else wall)
+        rows.append(_row(task, point, result, share))
+        if point in task.save and isinstance(result, Trajectory):
+            keep = result.after(result.t[-1] - SNAPSHOT_PERIODS * result.scene.period)
+            Path(task.traj_dir).mkdir(parents=True, exist_ok=True)
+            keep.save(Path(task.traj_dir) / f"{task.engine}_N{point[0]}_seed{point[1]}.npz")
+    return rows
+
+
+def chunk(engine: engines.Engine, todo: Sequence[Point], costs: Sequence[float], batch_disks: int,
+          min_chunks: int = 1) -> list[list[Point]]:
+    """Split points into tasks: a batched engine gets at least ``min_chunks`` tasks of at most about
+    ``batch_disks`` disks, balanced by ``costs``; another engine one point per task, dearest first."""
+    if engine.batched:
+        n_chunks = max(min_chunks, math.ceil(sum(n for n, _ in todo) / batch_disks))
+        return balanced_chunks(list(todo), list(costs), n_chunks)
+    order = sorted(range(len(todo)), key=lambda k: -costs[k])
+    return [[todo[k]] for k in order]
+
+
+# ---- the sweep ---------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class Sweep:
+    """A study's grid: ``cells`` x ``engines`` (run now) x ``n`` x the engine's ``seeds``.
+
+    ``configs`` maps each engine to its config's ``to_dict()``; ``tag_columns`` are the cells' tag columns
+    (table columns before :data:`BASE_COLUMNS`), ``key_tags`` those that identify a row.
+    """
+
+    label: str
+    out: Path
+    n: tuple[int, ...]
+    seeds: Mapping[str, Sequence[int]]
+    periods: float
+    settle: float
+    configs: Mapping[str, Mapping[str, Any]]
+    engines: tuple[str, ...]
+    cells: tuple[Cell, ...] = (Cell(),)
+    tag_columns: tuple[str, ...] = ()
+    key_tags: tuple[str, ...] = ()
+    save: tuple[Point, ...] = ()
+    batch_disks: int = 1000
+    min_chunks: int = 1
+
+    @property
+    def columns(self) -> list[str]:
+        return [*self.tag_columns, *BASE_COLUMNS]
+
+    def table(self) -> ResultTable:
+        return ResultTable(self.out / "runs.csv", self.columns, [*self.key_tags, *KEY])
+
+    def validate(self) -> None:
+        """Fail before any work (and before settings.json is written) on an N or cell that does not fit."""
+        for c in self.cells:
+            for n in self.n:
+                check_fits(Scene(n=n, **c.scene))
+
+    def plan(self, table: ResultTable, git_rev: str) -> tuple[list[Task], list[float]]:
+        """The tasks not yet in ``table`` (dearest first) and their estimated costs [CPU s]."""
+        done = table.done()
+        tasks, weights = [], []
+        for c in self.cells:
+            for name in self.engines:
+                if not c.runs_on(name):
+                    continue
+                todo = [(n, s) for s in self.seeds[name] for n in self.n
+                        if table.key_of({**c.tags, "engine": name, "n": n, "seed": s}) not in done]
+                if not todo:
+                    continue
+                engine = engines.get(name)
+                cfg = {**self.configs[name], **c.config.get(name, {})}
+                config = engine.config_from_dict(cfg)
+                cost = {n: engine.cost(Scene(n=n, **c.scene), config, self.periods, self.settle)
+                        for n in sorted({n for n, _ in todo})}
+                for points in chunk(engine, todo, [cost[n] for n, _ in todo], self.batch_disks, self.min_chunks):
+                    tasks.append(Task(name, cfg, tuple(points), self.periods, self.settle, git_rev, dict(c.scene),
+                                      dict(c.tags), tuple(p for p in self.save if p in points), str(self.out / "traj")))
+                    weights.append(sum(cost[n] for n, _ in points))
+        order = sorted(range(len(tasks)), key=lambda k: -weights[k])  # the pool's last tasks are short ones
+        return [tasks[k] for k in order], [weights[k] for k in order]
+
+    def run(self, settings: dict[str, Any], *, growable: Sequence[str] = (), jobs: int = 2,
+            scheduler: str | None = None) -> ResultTable:
+        """Check ``settings`` against ``out/settings.json`` (except the ``growable`` ones, which only add rows
+        and are recorded in provenance.json), then run every missing row, appending rows as tasks finish."""
+        self.validate()
+        check_settings(self.out, {k: v for k, v in settings.items() if k not in growable}, upgrade=upgrade_cells)
+        with provenance(self.out, **{k: settings[k] for k in growable}) as entry:
+            table = self.table()
+            done = len(table.done())
+            tasks, weights = self.plan(table, entry["git_rev"])
+            n_runs = sum(len(t.points) for t in tasks)
+            print(f"{self.label} study in {self.out}: {n_runs} runs to do, {done} already done, in {len(tasks)} "
+                  f"tasks; jobs = {jobs}" + (f", scheduler {scheduler}" if scheduler else ""), file=sys.stderr)
+            entry["runs"] = n_runs
+
+            def on_done(task: Task, rows: list[dict[str, Any]]) -> None:
+                for row in rows:
+                    table.append(row)
+
+            run_tasks(tasks, run_task, on_done, jobs=jobs, weights=weights, label=self.label, scheduler=scheduler)
+        return table
+
+
+# ---- command-line options, shared by the studies --------------------------------------------------------
+
+
+def dest(kind: str, engine: str) -> str:
+    """The argparse attribute of a per-engine option, e.g. ``dest("dt", "dem-spring") == "dt_dem_spring"``."""
+    return f"{kind}_{engine.replace('-', '_')}"
+
+
+def add_engine_options(p: argparse.ArgumentParser, engines_help: str, seeds_per_engine: bool = False) -> None:
+    """``--engines`` and, per registered engine E, ``--dt-E``, ``--set-E KEY=VALUE`` (and ``--seeds-E``)."""
+    p.add_argument("--engines", nargs="+", choices=engines.names(), default=list(engines.DEFAULT_STUDY_ENGINES),
+                   help=f"{engines_help} (default: {' '.join(engines.DEFAULT_STUDY_ENGINES)})")
+    for name, engine in engines.ENGINES.items():
+        p.add_argument(f"--dt-{name}", dest=dest("dt", name), type=float, default=None, metavar="DT",
+                       help=f"time step of engine {name} ({engine.label}) [s]")
+        p.add_argument(f"--set-{name}", dest=dest("set", name), action="append", default=[], metavar="KEY=VALUE",
+                       help=f"engine {name} setting, repeatable (`swirl config --engine {name}` lists them)")
+        if seeds_per_engine:
+            p.add_argument(f"--seeds-{name}", dest=dest("seeds", name), type=int, default=None, metavar="K",
+                           help=f"engine {name}: seeds 0..K-1 (default: the preset's, else --seeds)")
+
+
+def engine_configs(args: argparse.Namespace, names: Sequence[str]) -> dict[str, dict[str, Any]]:
+    """Each engine's config from its ``--dt-E`` and ``--set-E`` options, as ``to_dict()``."""
+    out = {}
+    for name in names:
+        settings = parse_settings(getattr(args, dest("set", name)))
+        out[name] = engines.get(name).make_config(settings, dt=getattr(args, dest("dt", name))).to_dict()
+    return out
+
+
+def recorded_engines(chosen: Sequence[str]) -> list[str]:
+    """The default study engines and the chosen ones, in registry order (whose configs a grid records)."""
+    return [e for e in engines.names() if e in engines.DEFAULT_STUDY_ENGINES or e in chosen]
+
+
+def run_length(args: argparse.Namespace, preset: Mapping[str, Any]) -> tuple[float, float]:
+    """(periods, settle) from the options or the preset; a ValueError naming the option if out of range."""
+    periods = args.periods if args.periods is not None else preset["periods"]
+    settle = args.settle if args.settle is not None else preset["settle"]
+    for name, value, low in (("periods", periods, 1), ("settle", settle, 0)):
+        if not math.isfinite(value) or value < low:
+            raise ValueError(f"--{name} must be finite and >= {low}, got {value}")
+    return float(periods), float(settle)
+
+
+def add_run_options(p: argparse.ArgumentParser, batch_disks: int, n_boot: int) -> None:
+    """Run length, jobs, batching, bootstrap and scheduler options shared by the studies."""
+    p.add_argument("--periods", type=float, default=None, help="measured drive periods per run")
+    p.add_argument("--settle", type=float, default=None, help="unrecorded periods before measuring")
+    p.add_argument("--jobs", type=int, default=2, help="worker processes (default 2, both cores)")
+    p.add_argument("--batch-disks", type=int, default=batch_disks,
+                   help=f"batched engines: at most about this many disks per task (default {batch_disks}); "
+                   "smaller batches lose less on interruption, larger ones run faster")
+    p.add_argument("--n-boot", type=int, default=n_boot, help="bootstrap replicas for N_c intervals")
+    p.add_argument("--scheduler", default=None, help="Dask scheduler address tcp://host:port (optional extra)")
