@@ -20,14 +20,14 @@ import pytest
 from reference_dem import Scene
 from reference_dem import observables as obs
 from reference_dem.dem.config import DemConfig
-from reference_dem.dem.engine import simulate as dem_simulate
+from studies import engines
 from swirl_pymunk.config import PymunkConfig
-from swirl_pymunk.engine import simulate as pymunk_simulate
 
-ENGINES = {
-    "dem": lambda scene, cfg=None, **kw: dem_simulate(scene, cfg or DemConfig(), **kw),
-    "pymunk": lambda scene, cfg=None, **kw: pymunk_simulate(scene, cfg or PymunkConfig(), **kw),
-}
+
+def _simulate(engine, scene, cfg=None, **kw):
+    """One system on ``engine`` through the registry (its default config unless ``cfg``)."""
+    e = engines.get(engine)
+    return e.simulate_one(scene, cfg or e.default_config(), **kw)
 
 
 def _fine_dem(scene, **changes):
@@ -39,7 +39,7 @@ def _run(engine, scene, pos, vel, spin=None, duration=0.02, cfg=None):
     initial = {"pos": np.asarray(pos, float), "vel": np.asarray(vel, float)}
     if spin is not None:
         initial["spin"] = np.asarray(spin, float)
-    return ENGINES[engine](scene, cfg, periods=duration / scene.period, settle=0.0, initial=initial, sample_every=1)
+    return _simulate(engine, scene, cfg, periods=duration / scene.period, settle=0.0, initial=initial, sample_every=1)
 
 
 @pytest.mark.parametrize("kind", ["disk", "wall"])
@@ -51,8 +51,9 @@ def test_head_on_restitution_agrees(kind):
     else:
         pos, vel = [[20.0 - r - 0.05, 0.0]], [[10.0, 0.0]]
     e = {}
-    for engine in ENGINES:
-        cfg = _fine_dem(scene) if engine == "dem" else None
+    fine = {"dem": _fine_dem}  # the soft model itself, not its discretisation; others at their defaults
+    for engine in engines.names():
+        cfg = fine[engine](scene) if engine in fine else None
         v = _run(engine, scene, pos, vel, cfg=cfg).vel[-1]
         e[engine] = (v[1, 0] - v[0, 0]) / 20.0 if kind == "disk" else -v[0, 0] / 10.0
     assert e["pymunk"] == pytest.approx(e["dem"], rel=0.03)
@@ -109,7 +110,7 @@ def _locked_single_disk(scene):
 
 
 def _single_disk_rotation(engine, scene, cfg=None):
-    traj = ENGINES[engine](scene, cfg, periods=10, settle=2, initial=_locked_single_disk(scene))
+    traj = _simulate(engine, scene, cfg, periods=10, settle=2, initial=_locked_single_disk(scene))
     w = obs.block_average(obs.omega_dish_series(traj, wall_only=False), traj.t, min_block_s=scene.period)
     return w, obs.phase_lag(traj)
 
@@ -140,8 +141,8 @@ def test_few_disks_cluster_and_wall_rotation_agree():
     # seed-to-seed spread (measured: Omega_L 5.8 +- 0.2 and 6.1 +- 0.1 rad/s; wall layer 7.9 and 8.0 rad/s).
     scenes = [Scene(n=10)] * 3
     seeds = [0, 1, 2]
-    dem = dem_simulate(scenes, DemConfig(), periods=8, settle=4, seed=seeds)
-    pm = [pymunk_simulate(s, PymunkConfig(), periods=8, settle=4, seed=k) for s, k in zip(scenes, seeds, strict=True)]
+    dem = engines.get("dem").simulate(scenes, DemConfig(), periods=8, settle=4, seeds=seeds)
+    pm = engines.get("pymunk").simulate(scenes, PymunkConfig(), periods=8, settle=4, seeds=seeds)
     for name, fn in (("omega_l", obs.omega_l), ("omega_wall", obs.omega_wall)):
         a = np.array([fn(t).value for t in dem])
         b = np.array([fn(t).value for t in pm])

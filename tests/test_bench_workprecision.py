@@ -1,4 +1,4 @@
-"""Smoke tests of the benchmark code paths (studies/workprecision.py, scaling.py, bench.py) on tiny inputs."""
+"""Smoke tests of the benchmark code paths (studies/bench/: workprecision, scaling, accuracy) on tiny inputs."""
 
 from __future__ import annotations
 
@@ -9,8 +9,9 @@ import pandas as pd
 import pytest
 
 from reference_dem import DemConfig
-from studies import bench, scaling
-from studies import workprecision as wp
+from studies import bench
+from studies.bench import accuracy, scaling
+from studies.bench import workprecision as wp
 from swirl_pymunk import PymunkConfig
 
 
@@ -69,16 +70,17 @@ def test_bench_commands_registered():
     from studies.cli import build_parser
 
     p = build_parser()
-    for which in ("accuracy", "scaling", "profile"):
+    for which in ("accuracy", "scaling", "profile", "profile-check", "pymunk"):
         args = p.parse_args(["bench", which, "--out", "/tmp/x"])
         assert callable(args.func)
-    assert bench.obs_plan(True)["seeds"] == 1
+    assert callable(p.parse_args(["bench", "dem", "speed", "--out", "/tmp/x"]).func)
+    assert accuracy.obs_plan(True)["seeds"] == 1
 
 
 def test_rewrite_keeps_hand_notes(tmp_path):
     p = tmp_path / "x.md"
-    bench._write_keeping_notes(p, "# one")
+    bench.write_keeping_notes(p, "# one")
     p.write_text(p.read_text() + "my notes\n")
-    bench._write_keeping_notes(p, "# two")
+    bench.write_keeping_notes(p, "# two")
     text = p.read_text()
     assert text.startswith("# two") and text.rstrip().endswith("my notes") and "# one" not in text

@@ -5,7 +5,7 @@ For each n it maximises the common radius a of n disks in the unit circle (const
 |x_i| <= 1 - a) from several hexagonal and random starts, and stores the best centres with ratio = 1/a.
 The placement routine scales these to the dish; a dish holds n disks when R/r >= ratio.
 
-    python studies/make_close_packings.py --n 39 40 41 42 43 44 --starts 24
+    python studies/tools/make_close_packings.py --n 39 40 41 42 43 44 --starts 24
 
 With the paper's dish (R/r = 7.3590) this found ratio 7.3497 for n = 42 and 7.4199 for n = 43, so 42 fit
 and 43 do not, in line with the paper's "42 corresponds to the closest packing".
@@ -20,7 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
-OUT = Path(__file__).resolve().parents[1] / "reference_dem" / "data" / "close_packings.json"
+OUT = Path(__file__).resolve().parents[2] / "reference_dem" / "data" / "close_packings.json"
 
 
 def _hex_start(n: int, rng: np.random.Generator) -> np.ndarray:

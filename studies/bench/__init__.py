@@ -1,0 +1,91 @@
+"""``swirl bench ...``: the benchmarks (run time against error, cost against size, profiles, per engine). CGS units.
+
+    swirl bench accuracy [--quick] [--jobs 2] [--repeats 3] [--engines dem,pymunk] [--out studies/results]
+    swirl bench scaling  [--quick] [--repeats 3] [--out studies/results]
+    swirl bench profile  [--out studies/results]
+    swirl bench profile-check [--out studies/results]   # pymunk's overlap check: Gram matrix vs cell list
+    swirl bench dem {speed,impacts,dt,all} [...]        # the reference engine's speed, impacts, dt choice
+    swirl bench pymunk [--quick] [--only ...] [...]     # pymunk: speed, cost split, index x segments, dt, iterations
+    swirl bench oblique [--out studies/results]         # oblique-impact table (when studies/bench/oblique.py exists)
+
+Modules: ``families`` (per-engine settings families, as data keyed by engine name), ``workprecision``
+(cost and the three kinds of error of one setting), ``accuracy`` and ``accuracy_notes`` (the accuracy
+command, its CSVs, notes and figures), ``scaling``, ``profile``, ``dem``, ``pymunk``; ``common`` (the results
+folder, machine note, notes-keeping writer). Every run goes through ``studies.engines``. Timings are medians
+of repeats made one after the other in the same process.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import importlib.util
+
+from studies import engines
+
+from .common import RESULTS, write_keeping_notes
+
+__all__ = ["RESULTS", "register", "write_keeping_notes"]
+
+
+def _cmd_dem(args: argparse.Namespace) -> int:
+    from .dem import run
+
+    return run(args)
+
+
+def _cmd_pymunk(args: argparse.Namespace) -> int:
+    from .pymunk import run
+
+    return run(args)
+
+
+def _cmd_oblique(args: argparse.Namespace) -> int:
+    module = importlib.import_module("studies.bench.oblique")
+    result = module.run(args.out)
+    return result if isinstance(result, int) else 0
+
+
+def register(sub: argparse._SubParsersAction, groups: dict[str, argparse._SubParsersAction]) -> None:
+    from . import accuracy, dem, profile, pymunk, scaling
+
+    bench = groups["bench"]
+    raw = argparse.RawDescriptionHelpFormatter
+    p = bench.add_parser("accuracy", help="work-precision: wall time against impact, short-horizon and observable "
+                         "error", description=accuracy.__doc__, formatter_class=raw)  # fmt: skip
+    p.add_argument("--quick", action="store_true", help="tiny smoke run (seconds), writes *_quick files")
+    p.add_argument("--jobs", type=int, default=2, help="processes for the observable runs (default 2)")
+    p.add_argument("--repeats", type=int, default=3, help="timing repeats, median quoted (default 3)")
+    p.add_argument("--engines", default=",".join(engines.names()),
+                   help=f"comma list (default {','.join(engines.names())})")
+    p.add_argument("--out", default=str(RESULTS), help="output folder (default studies/results)")
+    p.add_argument("--reuse-observables", default=None, metavar="CSV",
+                   help="take the observable runs from this bench_accuracy_obs_runs.csv instead of rerunning them "
+                   "(the slow part, ~15 min on 2 cores); cost, impact and short-horizon are always measured")
+    p.set_defaults(func=accuracy.cmd_accuracy)
+    s = bench.add_parser("scaling", help="cost per step against N (paper dish and big dishes), batched throughput",
+                         description=scaling.__doc__, formatter_class=raw)
+    s.add_argument("--quick", action="store_true", help="tiny smoke run, writes *_quick files")
+    s.add_argument("--repeats", type=int, default=3, help="timing repeats, median quoted (default 3)")
+    s.add_argument("--out", default=str(RESULTS), help="output folder (default studies/results)")
+    s.set_defaults(func=scaling.cmd_scaling)
+    pr = bench.add_parser("profile", help="cProfile of the hot loops -> studies/results/profile_*.txt",
+                          description=profile.__doc__, formatter_class=raw)
+    pr.add_argument("--out", default=str(RESULTS), help="output folder (default studies/results)")
+    pr.set_defaults(func=profile.cmd_profile)
+    pc = bench.add_parser("profile-check", help="pymunk overlap check before/after (Gram matrix vs cell list) -> "
+                          "profile_pymunk_check.{csv,md}", description=profile.__doc__, formatter_class=raw)
+    pc.add_argument("--out", default=str(RESULTS), help="output folder (default studies/results)")
+    pc.set_defaults(func=profile.cmd_profile_check)
+    d = bench.add_parser("dem", help="reference engine: speed, impact convergence and orders, dt choice",
+                         description=dem.__doc__, formatter_class=raw)
+    dem.add_arguments(d)
+    d.set_defaults(func=_cmd_dem)
+    pm = bench.add_parser("pymunk", help="pymunk engine: speed, cost split, spatial index x segments, dt, iterations",
+                          description=pymunk.__doc__, formatter_class=raw)
+    pymunk.add_arguments(pm)
+    pm.set_defaults(func=_cmd_pymunk)
+    if importlib.util.find_spec("studies.bench.oblique") is not None:
+        ob = bench.add_parser("oblique", help="oblique-impact table of the soft-disk engine (studies/bench/oblique.py)")
+        ob.add_argument("--out", default=str(RESULTS), help="output folder (default studies/results)")
+        ob.set_defaults(func=_cmd_oblique)

@@ -1,0 +1,121 @@
+"""``swirl bench profile`` (cProfile of the hot loops) and ``swirl bench profile-check`` (the before/after of
+the one optimisation made after profiling: pymunk's overlap check in big dishes). CGS units.
+
+``bench scaling`` found pymunk's cost growing as N^1.5 in big dishes because ``check_state`` built the N x N
+Gram matrix of disk positions. Above ``GRAM_MAX_N`` disks it now takes candidate pairs from the core's cell
+list. profile-check times both paths on the same state (median of repeats, CPU time, one core) and writes
+profile_pymunk_check.{csv,md} (formerly ``python -m studies.profile_check``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import cProfile
+import io
+import pstats
+import statistics
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from reference_dem import Scene, initial_state
+from reference_dem.placement import place_disks
+from studies import engines
+
+from .common import machine_note, table
+
+
+def cmd_profile(args: argparse.Namespace) -> int:
+    """profile_<engine>_<case>.txt in --out: cProfile of each engine's stepping, sorted by own time."""
+    from .scaling import big_scene
+
+    dem, pm = engines.get("dem"), engines.get("pymunk")
+    dem_cfg, pm_cfg = dem.default_config(), pm.default_config()
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+
+    # Placement (FIRE relaxation, ~1 s at N = 37) and the cached stability limits are one-off costs, not the
+    # hot loop: place first, warm the caches with a tiny run, then profile the stepping alone.
+    def init(n: int, seed: int = 0) -> dict:
+        pos, vel = initial_state(Scene(n=n), seed)
+        return {"pos": pos, "vel": vel}
+
+    i37 = init(37)
+    batch = [Scene(n=n) for n in range(1, 43)]
+    ib = [init(n, n) for n in range(1, 43)]
+    dem.simulate_one(Scene(n=37), dem_cfg, periods=0.01, initial=i37)
+    pm.simulate_one(Scene(n=37), pm_cfg, periods=0.1, initial=i37)
+    big = big_scene(1000)
+    i1000 = dict(zip(("pos", "vel"), initial_state(big, 0), strict=True))
+    cases = {
+        "profile_dem_n37": lambda: dem.simulate_one(Scene(n=37), dem_cfg, periods=0.5, initial=i37),
+        "profile_dem_batch42": lambda: dem.simulate(batch, dem_cfg, periods=0.25, seeds=[0] * len(batch), initial=ib),
+        "profile_pymunk_n37": lambda: pm.simulate_one(Scene(n=37), pm_cfg, periods=10.0, initial=i37),
+        # big dish (phi = 0.59, N = 1000): 200 steps each
+        "profile_dem_n1000": lambda: dem.simulate_one(big, dem_cfg, periods=200 * dem_cfg.dt / big.period,
+                                                      initial=i1000),
+        "profile_pymunk_n1000": lambda: pm.simulate_one(big, pm_cfg, periods=200 * pm_cfg.dt / big.period,
+                                                        initial=i1000, sample_every=50),
+    }  # fmt: skip
+    for name, fn in cases.items():
+        prof = cProfile.Profile()
+        t0 = time.perf_counter()
+        prof.enable()
+        fn()
+        prof.disable()
+        wall = time.perf_counter() - t0
+        buf = io.StringIO()
+        st = pstats.Stats(prof, stream=buf).strip_dirs().sort_stats("tottime")
+        st.print_stats(25)
+        text = (f"# {name}: `swirl bench profile` (cProfile, sorted by own time; wall {wall:.2f} s with the "
+                f"profiler on; machine {machine_note()})\n\n" + buf.getvalue())
+        (out / f"{name}.txt").write_text(text)
+        print(f"wrote {out / name}.txt ({wall:.1f} s)", file=sys.stderr)
+    return 0
+
+
+def _time_check(system, rows: np.ndarray, gram_max_n: int, repeats: int = 7) -> float:  # noqa: ANN001
+    from swirl_pymunk.engine import check_state
+
+    times = []
+    for _ in range(repeats):
+        t = time.process_time()
+        for _ in range(10):
+            check_state(system, rows, 0.0, gram_max_n=gram_max_n)
+        times.append((time.process_time() - t) / 10)
+    return statistics.median(times)
+
+
+def cmd_profile_check(args: argparse.Namespace) -> int:
+    """profile_pymunk_check.{csv,md} in --out: Gram matrix against cell list, N = 42 ... 2000."""
+    from swirl_pymunk import PymunkConfig, build_space
+    from swirl_pymunk.engine import GRAM_MAX_N
+
+    rows_out = []
+    for n in (42, 150, 250, 300, 1000, 2000):
+        scene = Scene(n=n, dish_radius=4.5 * (n / 30) ** 0.5)  # the packing fraction of N = 30 in the paper's dish
+        pos = place_disks(n, scene.dish_radius, scene.disk_radius, seed=1) + scene.dish_position(0.0)
+        vel = np.repeat(scene.dish_velocity(0.0)[None], n, 0)
+        system = build_space(scene, PymunkConfig(), pos, vel, None, None, t0=0.0)
+        rows = system.read()
+        gram = _time_check(system, rows, 10**9)
+        cells = _time_check(system, rows, 0)
+        rows_out.append({"n": n, "gram_ms": 1e3 * gram, "cell_list_ms": 1e3 * cells, "speedup": gram / cells,
+                         "used": "gram" if n <= GRAM_MAX_N else "cell list"})
+    df = pd.DataFrame(rows_out)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    df.to_csv(out / "profile_pymunk_check.csv", index=False)
+    text = (
+        "# pymunk overlap check: Gram matrix against cell list (before/after)\n\n"
+        "Made by `swirl bench profile-check` (formerly `python -m studies.profile_check`; CPU time per check, "
+        "median of 7 x 10 calls).\n\n"
+        + table(df)
+        + f"\n\nThe engine switches to the cell list above GRAM_MAX_N = {GRAM_MAX_N} disks.\n"
+    )
+    (out / "profile_pymunk_check.md").write_text(text)
+    print(text)
+    return 0

@@ -1,0 +1,229 @@
+"""Cost against scene size for both engines, and the numpy engine's batched throughput (issue 6). CGS units.
+
+* paper dish (R = 4.5 cm), N = 1...42: wall time per step and per simulated second of one system alone,
+  reference (default DemConfig) and pymunk (default and the "straightforward" set-up);
+* larger dishes at the packing fraction of N = 32 in the paper's dish (phi = 32 (r/R)^2 = 0.59),
+  N up to 2000 (``place_disks`` uses a lattice there): cost per step, and the fitted exponent of
+  cost ~ N^b (b near 1 = the pair culling works);
+* reference batched ensembles: system-steps per second against batch size B (systems cycling through
+  N = 1..42), and the N = 1..42 ensemble's microseconds per system-step (``swirl bench dem speed``).
+
+Medians of repeats in one process; the timings are process CPU time (single-threaded: the wall time on
+an idle core), with the wall time alongside (``wall_us_per_step``), since the machine is shared.
+``swirl bench scaling`` runs it (writes bench_scaling*.csv, bench_scaling.png, bench_scaling.md); every run
+goes through studies.engines, the configs per engine are data (``PAPER_CASES``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import statistics
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from reference_dem import Scene, initial_state
+from studies import engines
+
+from .common import command, machine_note, table, write_keeping_notes
+from .families import FAMILIES
+
+PAPER_NS = (1, 2, 5, 10, 15, 20, 26, 32, 37, 42)
+BIG_NS = (42, 100, 300, 1000, 2000)
+PHI = 32 * (Scene().disk_radius / Scene().dish_radius) ** 2
+
+
+#: The engine whose batched throughput is measured (the reference engine; its target: <= 10 us/system-step).
+BATCHED_ENGINE = "dem"
+
+
+def paper_cases() -> list[tuple[str, str, object]]:
+    """(engine, label, config) timed in the paper dish: every engine's default, and its cost baseline."""
+    out = []
+    for name, e in engines.ENGINES.items():
+        out.append((name, "default", e.default_config()))
+        if FAMILIES[name].cost_baseline is not None:
+            out.append((name, "straightforward", FAMILIES[name].cost_baseline))
+    return out
+
+
+def big_scene(n: int, phi: float = PHI) -> Scene:
+    r = Scene().disk_radius
+    return Scene(n=n, dish_radius=r * math.sqrt(n / phi))
+
+
+def _time_run(engine: str, scenes, cfg, steps: int, settle_steps: int, repeats: int, seed=0) -> list[float]:  # noqa: ANN001
+    """Wall seconds per step of ``steps`` steps after ``settle_steps`` (the settling is timed apart and
+    subtracted: two runs per repeat would double the cost, so settle + measure is timed as one run and
+    the settle part measured once)."""
+    dt = cfg.dt
+    period = (scenes[0] if isinstance(scenes, list) else scenes).period
+    out, walls = [], []
+    e = engines.get(engine)
+    # place once, outside the timing (FIRE relaxation / lattice placement is a one-off cost)
+    scenes = list(scenes) if isinstance(scenes, list) else [scenes]
+    seeds = seed if isinstance(seed, list) else [seed] * len(scenes)
+    init = [dict(zip(("pos", "vel"), initial_state(s, k), strict=True)) for s, k in zip(scenes, seeds, strict=True)]
+    if FAMILIES[engine].short_runs:  # warm-up
+        e.simulate(scenes, cfg, periods=min(10, steps) * dt / period, seeds=seeds, initial=init, fields=())
+    for _rep in range(repeats):
+        c0, t0 = time.process_time(), time.perf_counter()
+        e.simulate(scenes, cfg, periods=steps * dt / period, settle=settle_steps * dt / period, seeds=seeds,
+                   initial=init, fields=())
+        out.append((time.process_time() - c0) / (steps + settle_steps))
+        walls.append((time.perf_counter() - t0) / (steps + settle_steps))
+    _time_run.last_wall = walls
+    return out
+
+
+def per_step(engine: str, scene: Scene, cfg, sim_seconds: float, repeats: int) -> dict:
+    steps = max(50, int(round(sim_seconds / cfg.dt)))
+    ts = _time_run(engine, scene, cfg, steps, 0, repeats)
+    med = statistics.median(ts)
+    walls = _time_run.last_wall
+    return {"us_per_step": med * 1e6, "us_min": min(ts) * 1e6, "us_max": max(ts) * 1e6,
+            "s_per_sim_s": med / cfg.dt, "wall_us_per_step": statistics.median(walls) * 1e6,
+            "steps": steps, "repeats": repeats}
+
+
+def paper_dish(repeats: int = 3, ns=PAPER_NS, sim_seconds: float = 0.2) -> pd.DataFrame:
+    rows = []
+    for n in ns:
+        for engine, label, cfg in paper_cases():
+            r = per_step(engine, Scene(n=n), cfg, sim_seconds, repeats)
+            rows.append({"dish": "paper", "engine": engine, "config": label, "n": n, "dish_radius": 4.5,
+                         "dt": cfg.dt, **r})
+    return pd.DataFrame(rows)
+
+
+def big_dishes(repeats: int = 3, ns=BIG_NS, sim_seconds: float = 0.02) -> pd.DataFrame:
+    rows = []
+    for n in ns:
+        sc = big_scene(n)
+        for engine, label, cfg in [c for c in paper_cases() if c[1] == "default"]:
+            r = per_step(engine, sc, cfg, max(sim_seconds, 60 * cfg.dt), repeats)
+            rows.append({"dish": f"phi={PHI:.3f}", "engine": engine, "config": label, "n": n,
+                         "dish_radius": sc.dish_radius, "dt": cfg.dt, **r})
+    return pd.DataFrame(rows)
+
+
+def exponent(df: pd.DataFrame, engine: str, n_min: int = 100) -> float:
+    g = df[(df.engine == engine) & (df.n >= n_min)]
+    return float(np.polyfit(np.log(g.n), np.log(g.us_per_step), 1)[0])
+
+
+def batched(batch_sizes=(1, 2, 4, 8, 16, 42, 84, 168), repeats: int = 3, steps: int = 1000) -> pd.DataFrame:
+    """System-steps/s of the reference engine for B systems whose N cycle through a fixed shuffle of 1..42."""
+    order = np.random.default_rng(0).permutation(np.arange(1, 43))
+    cfg = engines.get(BATCHED_ENGINE).default_config()
+    rows = []
+    for b in batch_sizes:
+        ns = [int(order[k % 42]) for k in range(b)] if b != 42 else list(range(1, 43))
+        scenes = [Scene(n=n) for n in ns]
+        ts = _time_run(BATCHED_ENGINE, scenes, cfg, steps, 0, repeats, seed=list(range(b)))
+        med = statistics.median(ts)
+        wall = statistics.median(_time_run.last_wall)
+        rows.append({"batch": b, "mean_n": float(np.mean(ns)), "disks": int(sum(ns)),
+                     "us_per_step": med * 1e6, "us_per_system_step": med / b * 1e6,
+                     "us_per_disk_step": med / sum(ns) * 1e6, "system_steps_per_s": b / med,
+                     "us_min": min(ts) * 1e6, "us_max": max(ts) * 1e6, "wall_us_per_step": wall * 1e6,
+                     "steps": steps, "repeats": repeats})
+    return pd.DataFrame(rows)
+
+
+def cmd_scaling(args: argparse.Namespace) -> int:
+    from .dem import speed
+
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    prefix = "bench_scaling" + ("_quick" if args.quick else "")
+    t0 = time.perf_counter()
+    load0 = machine_note()
+    q = args.quick
+    paper = paper_dish(args.repeats, ns=(1, 10) if q else PAPER_NS, sim_seconds=0.02 if q else 0.2)
+    big = big_dishes(args.repeats, ns=(42, 100) if q else BIG_NS, sim_seconds=0.002 if q else 0.02)
+    sizes = pd.concat([paper, big], ignore_index=True)
+    sizes.to_csv(out / f"{prefix}_n.csv", index=False)
+    bat = batched(batch_sizes=(1, 4) if q else (1, 2, 4, 8, 16, 42, 84, 168), repeats=args.repeats,
+                     steps=100 if q else 1000)
+    bat.to_csv(out / f"{prefix}_batch.csv", index=False)
+    sp = speed(periods=0.02 if q else 0.25, repeats=args.repeats, n_max=5 if q else 42)
+    sp.to_csv(out / f"{prefix}_ensemble.csv", index=False)
+    if not q:
+        plot_scaling(sizes, bat, out / f"{prefix}.png")
+    elapsed = time.perf_counter() - t0
+    write_scaling_md(out / f"{prefix}.md", args, sizes, bat, sp, elapsed, load0, machine_note())
+    print(f"wrote {out / prefix}.* in {elapsed:.0f} s", file=sys.stderr)
+    return 0
+
+
+def plot_scaling(sizes: pd.DataFrame, bat: pd.DataFrame, path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, (a, b) = plt.subplots(1, 2, figsize=(12, 4.8))
+    for (dish, engine, cfg), g in sizes.groupby(["dish", "engine", "config"], sort=False):
+        g = g.sort_values("n")
+        a.errorbar(g.n, g.us_per_step, yerr=[g.us_per_step - g.us_min, g.us_max - g.us_per_step], fmt="o-" if
+                   dish == "paper" else "s--", capsize=2, label=f"{engine} {cfg}, {dish} dish")
+    nn = np.array([40, 2000])
+    a.plot(nn, 2.0 * nn, "k:", label="~ N (2 us per disk)")
+    a.set_xscale("log")
+    a.set_yscale("log")
+    a.set_xlabel("N disks")
+    a.set_ylabel("CPU us per step (one system, median)")
+    a.legend(fontsize=7)
+    a.grid(True, which="both", alpha=0.3)
+    b.plot(bat.batch, bat.system_steps_per_s, "o-", label="system-steps / s")
+    b.set_xscale("log")
+    b.set_yscale("log")
+    b.set_xlabel("batch size B (systems with N cycling over 1..42)")
+    b.set_ylabel("system-steps per second (reference engine, one core)")
+    b2 = b.twinx()
+    b2.plot(bat.batch, bat.us_per_system_step, "s--", color="C1", label="us per system-step")
+    b2.set_ylabel("us per system-step", color="C1")
+    b.grid(True, which="both", alpha=0.3)
+    fig.suptitle("swirl bench scaling")
+    fig.tight_layout()
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+
+
+def write_scaling_md(path, args, sizes, bat, sp, elapsed, load0, load1) -> None:
+    cmd = command("scaling" + (" --quick" if args.quick else "") + f" --repeats {args.repeats}")
+    L = [f"# Cost against size (`{cmd}`)\n",
+         f"Produced by `{cmd}` (bench_scaling_n.csv, bench_scaling_batch.csv, bench_scaling_ensemble.csv, "
+         f"bench_scaling.png), {elapsed:.0f} s wall. Machine: {load0} at start, {load1} at the end (shared; "
+         f"medians of {args.repeats} repeats, min/max in the CSVs). One process, so one core: numpy's "
+         "element-wise kernels are single-threaded (OMP_NUM_THREADS=1 pins BLAS too).\n",
+         "## One system: cost per step against N\n",
+         f"Paper dish (R = 4.5 cm) N = 1..42 from rest-in-dish placements; larger dishes at the packing fraction "
+         f"of N = 32 in the paper dish (phi = {PHI:.3f}), placed on a lattice.\n",
+         table(sizes[["dish", "engine", "config", "n", "dish_radius", "dt", "us_per_step", "us_min", "us_max",
+                          "s_per_sim_s", "wall_us_per_step"]]), "",
+         "(us_per_step, min, max: process CPU time; wall_us_per_step: wall time, inflated by the other users.)\n"]
+    if (sizes.n >= 100).sum() >= 2:
+        big = sizes[sizes.dish != "paper"]
+        for engine in big.engine.unique():
+            L.append(f"- {engine}: cost ~ N^{exponent(big, engine):.2f} for N >= 100 (least squares on log-log).")
+        L.append("")
+    b42 = bat[bat.batch == 42].iloc[0] if (bat.batch == 42).any() else sp[sp.case.str.contains("batched")].iloc[0]
+    L += ["## Reference engine: batched ensembles (CPU time)\n",
+          table(bat[["batch", "mean_n", "disks", "us_per_step", "us_per_system_step", "system_steps_per_s",
+                         "us_min", "us_max"]]), "",
+          "B = 42 is exactly the N = 1..42 ensemble. The same ensemble timed by `swirl bench dem speed` (reused; "
+          "bench_scaling_ensemble.csv; wall time, so inflated by the other users) against one system at a time:\n",
+          table(sp[["case", "systems", "us_per_step", "us_per_system_step", "steps_per_s"]]), "",
+          f"**Target (<= 10 us per system-step, batched N = 1..42, one core; CPU time, B = 42 above): "
+          f"{b42.us_per_system_step:.2f} us -> "
+          f"{'met' if b42.us_per_system_step <= 10 else 'NOT met'}**; batched is "
+          f"{sp.attrs.get('speedup', math.nan):.1f}x "
+          "cheaper per system than one at a time.\n"]
+    write_keeping_notes(path, "\n".join(L))
+
