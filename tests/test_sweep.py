@@ -186,3 +186,23 @@ def test_no_engine_name_branches_or_hard_coded_choices(name):
     text = (STUDIES / name).read_text()
     assert not re.search(r"""(engine|name) *[!=]= *['"](dem|pymunk)""", text)
     assert not re.search(r"""choices=\(["']dem""", text)
+
+
+def test_a_third_engine_runs_in_a_study_and_draws_its_own_curve(monkeypatch, tmp_path):
+    monkeypatch.setitem(engines.ENGINES, "third-engine", _Third())
+    monkeypatch.setattr(cli, "SUBCOMMAND_MODULES", ("studies.reversal", "studies.plots"))
+    out = tmp_path / "three"
+    assert cli.main(["study", "reversal", "--engines", "dem", "third-engine", "--n", "2,3", "--seeds", "1",
+                     "--periods", "1", "--settle", "0", "--jobs", "1", "--n-boot", "10", "--out", str(out)]) == 0
+    df = pd.read_csv(out / "runs.csv")
+    assert set(df["engine"]) == {"dem", "third-engine"} and (df["status"] == "ok").all()
+    assert (out / "nc_third-engine.csv").exists()
+    import matplotlib.pyplot as plt
+
+    from studies import plots
+
+    drawn = []
+    monkeypatch.setattr(plt, "close", lambda fig: drawn.append(fig))
+    plots.plot_reversal(out)
+    labels = [t.get_text() for t in drawn[0].axes[1].get_legend().get_texts()]
+    assert labels == [engines.get("dem").label, "a third engine"]
