@@ -51,8 +51,9 @@ def test_short_horizon_and_cost_tiny():
 
 
 def test_observable_job_combine_and_errors():
-    rows = wp.observable_job(("pymunk", "x", PymunkConfig().to_dict(), (3,), (0, 1), 0.2, 1.0))
-    rows += wp.observable_job(("pymunk", "reference", PymunkConfig(dt=5e-4).to_dict(), (3,), (0,), 0.2, 1.0))
+    rows = accuracy.observable_runs("pymunk", "x", PymunkConfig(), (3,), (0, 1), 0.2, 1.0)
+    rows += accuracy.observable_runs("pymunk", "reference", PymunkConfig(dt=5e-4), (3,), (0,), 0.2, 1.0)
+    assert [r["status"] for r in rows] == ["ok"] * 3
     comb = wp.combine_seeds(pd.DataFrame(rows))
     err = wp.observable_errors(comb, "reference")
     assert len(err) == 1 and err.eff_f.iloc[0] >= 2 * err.sigma_f.iloc[0]

@@ -17,7 +17,6 @@ import math
 import statistics
 import sys
 import time
-from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -26,7 +25,7 @@ from reference_dem import Scene
 from studies import engines
 
 from . import workprecision as wp
-from .common import machine_note
+from .common import machine_note, output
 from .families import FAMILIES
 
 IMPACT_KEYS = ("e_disk", "e_wall", "tc_disk", "tc_wall", "spin_wall", "wall_kick")
@@ -44,24 +43,43 @@ def obs_plan(quick: bool) -> dict:
             "refs": refs}
 
 
-def _obs_worker(task: dict, report) -> list[dict]:  # noqa: ANN001
-    rows = wp.observable_job((task["engine"], task["label"], task["config"], tuple(task["ns"]),
-                              tuple(task["seeds"]), task["settle"], task["periods"]))
-    report(1.0)
+#: Columns of bench_accuracy_obs_runs.csv (a contract), taken from the sweep runner's rows.
+OBS_RUN_COLUMNS = ["engine", "label", "n", "seed", "settle", "periods", "task_wall_s", "status", "f", "f_err",
+                   "omega_l", "omega_l_err"]  # fmt: skip
+
+
+def _obs_worker(task, report) -> list[dict]:  # noqa: ANN001
+    """The sweep runner's worker (studies.sweep.run_task), its rows cut to OBS_RUN_COLUMNS."""
+    from studies.sweep import run_task
+
+    rows = []
+    for row in run_task(task, report):
+        status = row["status"] if row["status"] == "ok" else row["status"].removeprefix("error: ")
+        rows.append({**{c: row.get(c) for c in OBS_RUN_COLUMNS}, "task_wall_s": row["wall_s"], "status": status})
     return rows
 
 
 def _obs_tasks(engine: str, label: str, cfg, plan: dict, seeds: list[int], periods: float,
-               factor: float = 1.0) -> tuple[list[dict], list[float]]:
-    """One task for all N on a batched engine, one per N otherwise; weights from Engine.cost [CPU s]."""
+               factor: float = 1.0) -> tuple[list, list[float]]:
+    """studies.sweep Tasks of every (N, seed) of one setting (the sweep's chunking: one batch on a batched
+    engine, one point a task otherwise) and their weights from Engine.cost [CPU s]."""
+    from studies.sweep import Task, chunk
+
     e = engines.get(engine)
-    groups = [list(plan["ns"])] if e.batched else [[n] for n in plan["ns"]]
+    points = [(n, sd) for n in plan["ns"] for sd in seeds]
+    cost = {n: factor * e.cost(Scene(n=n), cfg, periods, plan["settle"]) for n in plan["ns"]}
     tasks, weights = [], []
-    for ns in groups:
-        tasks.append({"engine": engine, "label": label, "config": cfg.to_dict(), "ns": ns, "seeds": seeds,
-                      "settle": plan["settle"], "periods": periods})
-        weights.append(factor * len(seeds) * sum(e.cost(Scene(n=n), cfg, periods, plan["settle"]) for n in ns))
+    for group in chunk(e, points, [cost[n] for n, _ in points], batch_disks=10**6):
+        tasks.append(Task(engine, cfg.to_dict(), tuple(group), periods, plan["settle"], tags={"label": label}))
+        weights.append(sum(cost[n] for n, _ in group))
     return tasks, weights
+
+
+def observable_runs(engine: str, label: str, cfg, ns, seeds, settle: float, periods: float) -> list[dict]:
+    """f and Omega_L of every (N, seed) of one setting, in this process: rows of OBS_RUN_COLUMNS."""
+    plan = {"ns": tuple(ns), "settle": settle}
+    tasks, _ = _obs_tasks(engine, label, cfg, plan, list(seeds), periods)
+    return [row for t in tasks for row in _obs_worker(t, lambda x: None)]
 
 
 def run_observables(settings, plan: dict, jobs: int, obs_labels: dict[str, set[str] | None]) -> pd.DataFrame:
@@ -189,9 +207,7 @@ def pareto_verdicts(kinds: pd.DataFrame) -> pd.DataFrame:
 def cmd_accuracy(args: argparse.Namespace) -> int:
     from .accuracy_notes import plot_accuracy, write_accuracy_md
 
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
-    prefix = "bench_accuracy" + ("_quick" if args.quick else "")
+    out, prefix = output(args.out, "bench_accuracy", args.quick)
     t_start = time.perf_counter()
     names = [e.strip() for e in args.engines.split(",") if e.strip()]
     for name in names:

@@ -16,10 +16,9 @@ from .families import CROSS_CHECK, FAMILIES
 
 
 def plot_accuracy(kinds: pd.DataFrame, obs_err: pd.DataFrame, out: Path) -> list[Path]:
-    import matplotlib
+    from studies.figures import use_agg
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = use_agg()
 
     from .workprecision import pareto_mask
 

@@ -18,6 +18,13 @@ def table(df: pd.DataFrame, digits: int = 3, index: bool = False) -> str:
     return md_table(df, index=index, digits=digits)
 
 
+def output(out: str | Path, stem: str, quick: bool) -> tuple[Path, str]:
+    """The output folder (created) and the file prefix ``stem`` (``stem_quick`` for a quick run)."""
+    path = Path(out)
+    path.mkdir(parents=True, exist_ok=True)
+    return path, stem + ("_quick" if quick else "")
+
+
 def machine_note() -> str:
     try:
         load = os.getloadavg()

@@ -29,7 +29,6 @@ from pathlib import Path
 import pandas as pd
 
 from reference_dem import Scene, initial_state
-from reference_dem.observables import f as f_estimate
 from studies import engines
 from studies.executor import run_tasks
 from swirl_pymunk import PymunkConfig, build_space
@@ -56,12 +55,6 @@ def scene_for(n: int) -> Scene:
     except ValueError:
         print(f"N={n} cannot be placed yet; benchmarking N=40", file=sys.stderr)
         return Scene(n=40)
-
-
-def f_of(traj) -> tuple[float, float]:
-    """The paper's f [rad/s] and its block-average standard error (the shared observable)."""
-    est = f_estimate(traj)
-    return est.value, est.err
 
 
 def to_md(df: pd.DataFrame, index: bool = False) -> str:
@@ -140,30 +133,21 @@ def split(scene: Scene, config: PymunkConfig, steps: int, repeats: int) -> dict:
 
 
 # ---- dt and iterations: f -----------------------------------------------------------------------------
-def _f_job(args: tuple) -> dict:
+def _f_job(args: tuple, report=None) -> dict:  # noqa: ANN001
+    """One f run (n, dt, iterations, seed, settle, periods) on the sweep runner's worker (studies.sweep)."""
+    from studies.sweep import Task, run_task
+
     n, dt, iterations, seed, settle, periods = args
-    scene = Scene(n=n)
     # force: measure f even at a dt validate() refuses; the run-time guards still stop bad runs.
     cfg = PymunkConfig(dt=dt, iterations=iterations, force=True)
     t0 = time.perf_counter()
     try:
-        tr = simulate(scene, cfg, periods=periods, settle=settle, seed=seed, fields=("vel",))
-        value, err = f_of(tr)
-        status = "ok"
-    except Exception as exc:  # a failed dt is a result, not a crash
+        (row,) = run_task(Task(PYMUNK.name, cfg.to_dict(), ((n, seed),), periods, settle), report)
+        value, err, status = row["f"], row["f_err"], row["status"]
+    except Exception as exc:  # noqa: BLE001 - a refused dt is a result, not a crash
         value, err, status = math.nan, math.nan, f"{type(exc).__name__}: {exc}"[:200]
-    return {
-        "n": n,
-        "dt": dt,
-        "iterations": iterations,
-        "seed": seed,
-        "f": value,
-        "f_err": err,
-        "status": status,
-        "wall_s": time.perf_counter() - t0,
-        "settle": settle,
-        "periods": periods,
-    }
+    return {"n": n, "dt": dt, "iterations": iterations, "seed": seed, "f": value, "f_err": err,
+            "status": status[:200], "wall_s": time.perf_counter() - t0, "settle": settle, "periods": periods}
 
 
 def combine(df: pd.DataFrame) -> pd.DataFrame:
@@ -214,9 +198,7 @@ def dt_verdict(comb: pd.DataFrame, ladder: list[float], ns: list[int], iteration
 
 
 def _f_worker(task: dict, report) -> list[dict]:  # noqa: ANN001
-    row = _f_job(task["job"])
-    report(1.0)
-    return [row]
+    return [_f_job(task["job"], report)]
 
 
 def add_arguments(ap: argparse.ArgumentParser) -> None:

@@ -29,7 +29,7 @@ import pandas as pd
 from reference_dem import Scene, initial_state
 from studies import engines
 
-from .common import command, machine_note, table, write_keeping_notes
+from .common import command, machine_note, output, table, write_keeping_notes
 from .families import FAMILIES
 
 PAPER_NS = (1, 2, 5, 10, 15, 20, 26, 32, 37, 42)
@@ -138,9 +138,7 @@ def batched(batch_sizes=(1, 2, 4, 8, 16, 42, 84, 168), repeats: int = 3, steps: 
 def cmd_scaling(args: argparse.Namespace) -> int:
     from .dem import speed
 
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
-    prefix = "bench_scaling" + ("_quick" if args.quick else "")
+    out, prefix = output(args.out, "bench_scaling", args.quick)
     t0 = time.perf_counter()
     load0 = machine_note()
     q = args.quick
@@ -162,10 +160,9 @@ def cmd_scaling(args: argparse.Namespace) -> int:
 
 
 def plot_scaling(sizes: pd.DataFrame, bat: pd.DataFrame, path: Path) -> None:
-    import matplotlib
+    from studies.figures import use_agg
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = use_agg()
 
     fig, (a, b) = plt.subplots(1, 2, figsize=(12, 4.8))
     for (dish, engine, cfg), g in sizes.groupby(["dish", "engine", "config"], sort=False):

@@ -29,8 +29,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import pandas as pd
 
-from reference_dem import Scene, SimulationError
-from reference_dem import observables as obs
+from reference_dem import Scene
 from studies import engines
 
 from .families import (  # noqa: F401 - re-exported: the benchmark's vocabulary
@@ -138,35 +137,6 @@ class ShortHorizon:
 
 
 # ---- observables --------------------------------------------------------------------------------------
-def observable_job(args: tuple) -> list[dict]:
-    """One task: engine, config dict, ns, seeds, settle, periods -> per (n, seed) f and Omega_L."""
-    engine, label, cfg_dict, ns, seeds, settle, periods = args
-    e = engines.get(engine)
-    t0 = time.perf_counter()
-    cfg = e.config_from_dict(cfg_dict)
-    scenes = [Scene(n=n) for n in ns for _ in seeds]
-    sl = [s for _ in ns for s in seeds]
-    try:
-        results = e.simulate(scenes, cfg, periods=periods, settle=settle, seeds=sl, fields=("vel",))
-    except Exception as exc:  # noqa: BLE001 - a refused or failed setting is a result
-        results = [f"{type(exc).__name__}: {exc}"[:160]] * len(scenes)
-    results = [f"{type(r).__name__}: {r}"[:160] if isinstance(r, SimulationError) else r for r in results]
-    items = list(zip(scenes, sl, results, strict=True))
-    rows = []
-    wall = time.perf_counter() - t0
-    for sc, seed, tr in items:
-        row = {"engine": engine, "label": label, "n": sc.n, "seed": seed, "settle": settle, "periods": periods,
-               "task_wall_s": wall}
-        if isinstance(tr, str):
-            row.update(status=tr, f=math.nan, f_err=math.nan, omega_l=math.nan,
-                       omega_l_err=math.nan)
-        else:
-            fe, oe = obs.f(tr), obs.omega_l(tr)
-            row.update(status="ok", f=fe.value, f_err=fe.err, omega_l=oe.value, omega_l_err=oe.err)
-        rows.append(row)
-    return rows
-
-
 def combine_seeds(raw: pd.DataFrame) -> pd.DataFrame:
     """Per (engine, label, n): seed mean; error = max(block errors combined, seed scatter / sqrt k)."""
     rows = []

@@ -123,10 +123,9 @@ def _plot_long(df, out: Path, plt) -> Path | None:  # noqa: ANN001
 
 def plot_maps(out: Path) -> list[Path]:
     """map_dt.png, map_drive.png and long.png in ``out`` from its dt.csv, drive.csv, long_series.csv."""
-    import matplotlib
+    from studies.figures import use_agg
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = use_agg()
     import pandas as pd
     from matplotlib.patches import Patch
 
