@@ -6,6 +6,11 @@ with their block-average standard errors ``f_err``. Here the rows are combined o
 (:func:`crossing`) with a 95 % bootstrap interval (:func:`critical_n`), and the N_c tables are printed
 (:func:`nc_text`).
 
+The interval (``ci_low``, ``ci_high``) is taken over the bootstrap replicas whose curve does cross; the
+fraction that does not is ``boot_no_crossing``. A printed table therefore always shows that fraction, and
+shows no interval when the seed-mean curve itself does not cross (N_c "none"): the crossings of a few
+replicas are then not an interval around anything.
+
 Error bars of a seed mean: with several seeds, the standard error of the mean over seeds (the spread
 between seeds includes each run's own noise); with one seed, that run's block-average standard error.
 """
@@ -122,12 +127,20 @@ def _nc(r: pd.Series) -> str:
 
 
 def _ci(r: pd.Series) -> str:
-    return "" if not np.isfinite(r["ci_low"]) else f"[{r['ci_low']:.1f}, {r['ci_high']:.1f}]"
+    if not (np.isfinite(r["N_c"]) and np.isfinite(r["ci_low"])):
+        return ""
+    return f"[{r['ci_low']:.1f}, {r['ci_high']:.1f}]"
+
+
+def _no_crossing(r: pd.Series) -> str:
+    frac = r.get("boot_no_crossing", math.nan)
+    return "" if not np.isfinite(frac) else f"{100 * frac:.0f} %"
 
 
 def nc_text(table: pd.DataFrame, lead: Sequence[Column], tail: Sequence[Column] = (), note: str = "") -> str:
-    """The N_c table every study prints: the ``lead`` columns, N_c, its 95 % interval, the ``tail`` columns."""
-    cols = [*lead, ("N_c", -7, _nc), ("95% interval", 16, _ci), *tail]
+    """The N_c table every study prints: the ``lead`` columns, N_c, its 95 % interval (none when N_c is none),
+    the percentage of bootstrap replicas without a crossing, the ``tail`` columns."""
+    cols = [*lead, ("N_c", -7, _nc), ("95% interval", 16, _ci), ("boot no crossing", -16, _no_crossing), *tail]
 
     def cell(text: str, width: int) -> str:
         return f"{text:>{-width}s}" if width < 0 else f"{text:{width}s}"
