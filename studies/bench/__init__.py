@@ -7,6 +7,7 @@
     swirl bench dem {speed,impacts,dt,all} [...]        # the reference engine's speed, impacts, dt choice
     swirl bench pymunk [--quick] [--only ...] [...]     # pymunk: speed, cost split, index x segments, dt, iterations
     swirl bench oblique [--out studies/results]         # oblique-impact table (when studies/bench/oblique.py exists)
+    swirl bench pymunk-wall [--only facets,toi,f] [...] # pymunk: the faceted wall and the missing time of impact
 
 Modules: ``families`` (per-engine settings families, as data keyed by engine name), ``workprecision``
 (cost and the three kinds of error of one setting), ``accuracy`` and ``accuracy_notes`` (the accuracy
@@ -56,8 +57,8 @@ def register(sub: argparse._SubParsersAction, groups: dict[str, argparse._SubPar
     p.add_argument("--quick", action="store_true", help="tiny smoke run (seconds), writes *_quick files")
     p.add_argument("--jobs", type=int, default=2, help="processes for the observable runs (default 2)")
     p.add_argument("--repeats", type=int, default=3, help="timing repeats, median quoted (default 3)")
-    p.add_argument("--engines", default=",".join(engines.names()),
-                   help=f"comma list (default {','.join(engines.names())})")
+    default = ",".join(engines.DEFAULT_STUDY_ENGINES)
+    p.add_argument("--engines", default=default, help=f"comma list of {', '.join(engines.names())} (default {default})")
     p.add_argument("--out", default=str(RESULTS), help="output folder (default studies/results)")
     p.add_argument("--reuse-observables", default=None, metavar="CSV",
                    help="take the observable runs from this bench_accuracy_obs_runs.csv instead of rerunning them "
@@ -85,6 +86,13 @@ def register(sub: argparse._SubParsersAction, groups: dict[str, argparse._SubPar
                           description=pymunk.__doc__, formatter_class=raw)
     pymunk.add_arguments(pm)
     pm.set_defaults(func=_cmd_pymunk)
+    from . import pymunk_wall
+
+    pw = bench.add_parser("pymunk-wall", help="pymunk: oblique wall hits on the 96-segment ring, the disk-disk normal "
+                          "without a time of impact, f with a finer ring", description=pymunk_wall.__doc__,
+                          formatter_class=raw)
+    pymunk_wall.add_arguments(pw)
+    pw.set_defaults(func=pymunk_wall.run)
     if importlib.util.find_spec("studies.bench.oblique") is not None:
         ob = bench.add_parser("oblique", help="oblique-impact table of the soft-disk engine (studies/bench/oblique.py)")
         ob.add_argument("--out", default=str(RESULTS), help="output folder (default studies/results)")
