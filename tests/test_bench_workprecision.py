@@ -85,3 +85,20 @@ def test_rewrite_keeps_hand_notes(tmp_path):
     bench.write_keeping_notes(p, "# two")
     text = p.read_text()
     assert text.startswith("# two") and text.rstrip().endswith("my notes") and "# one" not in text
+
+
+def test_a_third_registered_engine_gets_a_generic_bench_family(monkeypatch):
+    from studies import engines
+    from studies.bench.families import family
+
+    class Third(engines.DemEngine):
+        name = "third-engine"
+
+    monkeypatch.setitem(engines.ENGINES, "third-engine", Third())
+    fam = family("third-engine")
+    (s,) = fam.settings(True)
+    assert s.default and s.row()["engine"] == "third-engine"
+    err = fam.impact_errors(s.config)
+    assert 0 <= err["e_disk"] < 0.05 and 0 <= err["e_wall"] < 0.05
+    assert fam.reference_config().dt < s.config.dt
+    assert "third-engine" in accuracy.obs_plan(True)["refs"]

@@ -69,3 +69,24 @@ def test_theory_limits_are_the_stability_module_s():
     assert t["spring_2_over_w0"] == pytest.approx(2 / w0)
     assert t["spring_undamped"] == pytest.approx(2 / w0, rel=1e-6)  # Verlet's textbook limit
     assert t["tangential_viscous"] < t["normal_damped_disk"] < t["spring_2_over_w0"]
+
+
+def test_a_third_registered_engine_is_stressed_with_generic_settings(monkeypatch):
+    """An engine with no per-engine data (ladder, spin reference, theory) still gets every section's tasks."""
+    from studies import engines
+
+    class Third(engines.DemEngine):
+        name = "third-engine"
+        label = "a third engine"
+
+    monkeypatch.setitem(engines.ENGINES, "third-engine", Third())
+    settings = dict(stress.PRESETS["tiny"], stiffness=[1])
+    done = {name: set() for name in stress.TABLES}
+    tasks = stress.build_tasks(settings, list(stress.SECTIONS), done, "test", ["dem", "third-engine"])
+    third = [t for t in tasks if t["engine"] == "third-engine"]
+    assert {t["section"] for t in third} == set(stress.SECTIONS)
+    assert all(t["weight"] > 0 for t in third)
+    (dt_task,) = [t for t in third if t["section"] == "dt"][:1]
+    assert dt_task["integrator"] == "third-engine" and dt_task["spin_ref"] == {}
+    rows = stress.run_task({**dt_task, "n_stab": 3, "stab_s": 0.005}, lambda x: None)
+    assert rows[0]["engine"] == "third-engine" and rows[0]["cls"] in stress.CLASSES

@@ -26,7 +26,7 @@ from studies import engines
 
 from . import workprecision as wp
 from .common import machine_note, output
-from .families import FAMILIES
+from .families import family
 
 IMPACT_KEYS = ("e_disk", "e_wall", "tc_disk", "tc_wall", "spin_wall", "wall_kick")
 OBS_NS = (10, 20, 32, 37)
@@ -35,7 +35,7 @@ PLOT_OBS_NS = (10, 32, 37)
 def obs_plan(quick: bool) -> dict:
     """Seeds, settle and recorded periods of the observable level, its N, and per engine the converged
     reference config (``refs``) with its seeds and periods."""
-    refs = {name: fam.obs_reference(quick) for name, fam in FAMILIES.items()}
+    refs = {name: family(name).obs_reference(quick) for name in engines.names()}
     if quick:
         return {"seeds": 1, "settle": 0.5, "periods": 1.0, "ref_seeds": 1, "ref_periods": 1.5, "ns": (10,),
                 "refs": refs}
@@ -90,7 +90,7 @@ def run_observables(settings, plan: dict, jobs: int, obs_labels: dict[str, set[s
     ref_seeds = list(range(plan["ref_seeds"]))
     tasks, weights = [], []
     for s in settings:
-        fam = FAMILIES[s.engine]
+        fam = family(s.engine)
         subset = obs_labels.get(s.engine)
         if subset is not None and s.label not in subset:
             continue
@@ -120,7 +120,7 @@ def cost_ratio(engine: str, ns=(10, 20, 32, 37, 42), repeats: int = 3, periods: 
     from reference_dem import initial_state
 
     e = engines.get(engine)
-    default, baseline = e.default_config(), FAMILIES[engine].cost_baseline
+    default, baseline = e.default_config(), family(engine).cost_baseline
     rows = []
     for n in ns:
         sc = Scene(n=n)
@@ -212,7 +212,7 @@ def cmd_accuracy(args: argparse.Namespace) -> int:
     names = [e.strip() for e in args.engines.split(",") if e.strip()]
     for name in names:
         engines.get(name)  # an unknown name fails here, naming the choices
-    settings = wp.unique([s for name in names for s in FAMILIES[name].settings(args.quick)])
+    settings = wp.unique([s for name in names for s in family(name).settings(args.quick)])
     load0 = machine_note()
     print(f"{len(settings)} settings; {load0}", file=sys.stderr)
     wide = []
@@ -240,7 +240,7 @@ def cmd_accuracy(args: argparse.Namespace) -> int:
 
     plan = obs_plan(args.quick)
     obs_labels = {} if args.quick else {
-        name: FAMILIES[name].obs_subset([s for s in settings if s.engine == name]) for name in names}
+        name: family(name).obs_subset([s for s in settings if s.engine == name]) for name in names}
     if args.reuse_observables:
         raw = pd.read_csv(args.reuse_observables)
         print(f"observable runs reused from {args.reuse_observables} ({len(raw)} runs)", file=sys.stderr)
@@ -252,7 +252,7 @@ def cmd_accuracy(args: argparse.Namespace) -> int:
     obs_err.to_csv(out / f"{prefix}_obs.csv", index=False)
 
     # bench_accuracy_cost.csv: the (one) engine whose family names a cost baseline (pymunk: straightforward)
-    with_baseline = [name for name in names if FAMILIES[name].cost_baseline is not None]
+    with_baseline = [name for name in names if family(name).cost_baseline is not None]
     ratio = pd.DataFrame()
     if with_baseline:
         ratio = cost_ratio(with_baseline[0], ns=(10,) if args.quick else (10, 20, 32, 37, 42),

@@ -12,7 +12,7 @@ from studies import engines as registry
 
 from .accuracy import PLOT_OBS_NS, obs_pass_table
 from .common import command, table, write_keeping_notes
-from .families import CROSS_CHECK, FAMILIES
+from .families import CROSS_CHECK, family
 
 
 def plot_accuracy(kinds: pd.DataFrame, obs_err: pd.DataFrame, out: Path) -> list[Path]:
@@ -53,7 +53,7 @@ def plot_accuracy(kinds: pd.DataFrame, obs_err: pd.DataFrame, out: Path) -> list
             floor = 1e-17
             for fam in families:
                 h = gg[gg.family == fam]
-                if FAMILIES[engine].anchor_at_default and fam != "straightforward" and not h.is_default.any():
+                if family(engine).anchor_at_default and fam != "straightforward" and not h.is_default.any():
                     h = pd.concat([h, gg[gg.is_default]])  # each one-knob family is anchored at the default
                 h = h.sort_values(xcol)
                 if h.empty:
@@ -85,9 +85,9 @@ def plot_accuracy(kinds: pd.DataFrame, obs_err: pd.DataFrame, out: Path) -> list
 
 def write_accuracy_md(path, args, kinds, verdicts, obs_err, comb, ratio, plan, plots, elapsed, load0, load1):
     """bench_accuracy.md: how it was made, the Pareto verdicts, the observable checks, the issue's targets."""
-    refs = "; ".join(f"{name}: {FAMILIES[name].describe_reference(cfg)}" for name, cfg in plan["refs"].items())
+    refs = "; ".join(f"{name}: {family(name).describe_reference(cfg)}" for name, cfg in plan["refs"].items())
     cmd = command("accuracy" + (" --quick" if args.quick else "") + f" --jobs {args.jobs} --repeats {args.repeats}"
-                   + (f" --engines {args.engines}" if args.engines != ",".join(registry.names()) else "")
+                   + (f" --engines {args.engines}" if args.engines != ",".join(registry.DEFAULT_STUDY_ENGINES) else "")
                    + (f" --reuse-observables {args.reuse_observables}" if args.reuse_observables else ""))
     L = [f"# Work-precision of both engines (`{cmd}`)\n",
          f"Produced by `{cmd}` (every bench_accuracy*.csv and .png here), {elapsed:.0f} s wall. Machine: "

@@ -14,6 +14,7 @@ from typing import Any
 
 from reference_dem import DemConfig, Scene
 from reference_dem.dem.impacts import head_on, oblique_wall
+from studies import engines
 from swirl_pymunk import PymunkConfig
 from swirl_pymunk.config import STRAIGHTFORWARD
 from swirl_pymunk.impacts import errors as pymunk_impact_errors
@@ -47,7 +48,7 @@ class Setting:
     def row(self) -> dict:
         d = {"engine": self.engine, "family": self.family, "label": self.label, "is_default": self.default,
              "dt": self.config.dt}
-        d.update(FAMILIES[self.engine].columns(self.config))
+        d.update(family(self.engine).columns(self.config))
         return d
 
 
@@ -174,3 +175,23 @@ FAMILIES: dict[str, Family] = {
 
 #: The issue's cross-engine target: (candidate, reference) engine whose default f must agree.
 CROSS_CHECK = ("pymunk", "dem")
+
+
+def _generic(name: str) -> Family:
+    """The family of an engine not in FAMILIES: its default config alone, errors from its impact probe,
+    references at dt / 8 (short horizon) and at the default (observables)."""
+    e = engines.get(name)
+    d = e.default_config()
+
+    def probe_errors(c: Any) -> dict:
+        imp = e.impacts(c)
+        return {"e_disk": imp["e_disk_err"], "e_wall": imp["e_wall_err"]}
+
+    return Family(settings=lambda quick: [Setting(name, "default", "default", d, True)], columns=lambda c: {},
+                  impact_errors=probe_errors, reference_config=lambda: d.replace(dt=snap(d.dt / 8)),
+                  obs_reference=lambda quick: d, describe_reference=lambda c: f"dt = {c.dt:g} s")  # fmt: skip
+
+
+def family(name: str) -> Family:
+    """The benchmark family of engine ``name`` (FAMILIES, or a generic one from the registry)."""
+    return FAMILIES[name] if name in FAMILIES else _generic(name)

@@ -30,7 +30,7 @@ from reference_dem import Scene, initial_state
 from studies import engines
 
 from .common import command, machine_note, output, table, write_keeping_notes
-from .families import FAMILIES
+from .families import family
 
 PAPER_NS = (1, 2, 5, 10, 15, 20, 26, 32, 37, 42)
 BIG_NS = (42, 100, 300, 1000, 2000)
@@ -42,12 +42,13 @@ BATCHED_ENGINE = "dem"
 
 
 def paper_cases() -> list[tuple[str, str, object]]:
-    """(engine, label, config) timed in the paper dish: every engine's default, and its cost baseline."""
+    """(engine, label, config) timed in the paper dish: each study engine's default, and its cost baseline."""
     out = []
-    for name, e in engines.ENGINES.items():
+    for name in engines.DEFAULT_STUDY_ENGINES:
+        e = engines.get(name)
         out.append((name, "default", e.default_config()))
-        if FAMILIES[name].cost_baseline is not None:
-            out.append((name, "straightforward", FAMILIES[name].cost_baseline))
+        if family(name).cost_baseline is not None:
+            out.append((name, "straightforward", family(name).cost_baseline))
     return out
 
 
@@ -68,7 +69,7 @@ def _time_run(engine: str, scenes, cfg, steps: int, settle_steps: int, repeats: 
     scenes = list(scenes) if isinstance(scenes, list) else [scenes]
     seeds = seed if isinstance(seed, list) else [seed] * len(scenes)
     init = [dict(zip(("pos", "vel"), initial_state(s, k), strict=True)) for s, k in zip(scenes, seeds, strict=True)]
-    if FAMILIES[engine].short_runs:  # warm-up
+    if family(engine).short_runs:  # warm-up
         e.simulate(scenes, cfg, periods=min(10, steps) * dt / period, seeds=seeds, initial=init, fields=())
     for _rep in range(repeats):
         c0, t0 = time.process_time(), time.perf_counter()

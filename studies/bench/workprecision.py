@@ -41,6 +41,7 @@ from .families import (  # noqa: F401 - re-exported: the benchmark's vocabulary
     Setting,
     dem_impact_errors,
     dem_settings,
+    family,
     pymunk_impact_errors,
     pymunk_settings,
     snap,
@@ -58,7 +59,7 @@ def unique(settings: list[Setting]) -> list[Setting]:
 
 
 def impact_errors(s: Setting) -> dict:
-    return FAMILIES[s.engine].impact_errors(s.config)
+    return family(s.engine).impact_errors(s.config)
 
 
 # ---- short horizon and timing -------------------------------------------------------------------------
@@ -81,7 +82,7 @@ def one_period(engine: str, n: int, cfg, start: dict, periods: float = 1.0,
     every = max(1, round(min(horizon, periods * sc.period) / cfg.dt))
     # Engines with short runs (pymunk: a period takes only ~30 ms, too short to time on a shared machine)
     # run SHORT_RUN_TIMING_PERIODS periods (cost per simulated second is unchanged); read the one-period frame.
-    run = periods * (SHORT_RUN_TIMING_PERIODS if FAMILIES[engine].short_runs and periods >= 1 else 1)
+    run = periods * (SHORT_RUN_TIMING_PERIODS if family(engine).short_runs and periods >= 1 else 1)
     sim = engines.get(engine).simulate_one
     c0, t0 = time.process_time(), time.perf_counter()
     tr = sim(sc, cfg, periods=run, settle=0.0, seed=0, initial=start, fields=(), sample_every=every)
@@ -92,7 +93,7 @@ def one_period(engine: str, n: int, cfg, start: dict, periods: float = 1.0,
 
 def reference_config(engine: str):
     """The 'much smaller dt' of the short-horizon reference: t_c/200 Gear-5; pymunk dt = 3.125e-5, 40 it."""
-    return FAMILIES[engine].reference_config()
+    return family(engine).reference_config()
 
 
 @dataclass
@@ -113,7 +114,7 @@ class ShortHorizon:
         out = {}
         r = Scene().disk_radius
         sim_s = self.periods * Scene().period
-        short = FAMILIES[self.engine].short_runs
+        short = family(self.engine).short_runs
         reps = 2 * repeats + 1 if short else repeats  # short runs (pymunk): more repeats
         for n in self.ns:
             walls, cpus = [], []

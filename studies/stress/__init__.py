@@ -71,7 +71,7 @@ from .limits import measured_limits, theory_limits, write_limits
 from .long import LONG_SKIP
 from .plots import plot_maps
 from .report import format_report, format_summary
-from .tasks import PRESETS, SECTIONS, TABLES, build_settings, build_tasks, long_key
+from .tasks import PRESETS, SECTIONS, TABLES, build_settings, build_tasks, long_default, long_key
 from .workers import WORKERS, dt_families, hard_cases, run_task, spin_references
 
 __all__ = [
@@ -102,8 +102,12 @@ def cmd_stress(args: argparse.Namespace) -> int:
     check_settings(out, settings)
     tables = open_tables(out)
     done = {name: t.done() for name, t in tables.items()}
-    with provenance(out, argv=args.argv, sections=sections) as entry:
-        tasks = build_tasks(settings, sections, done, entry["git_rev"])
+    names = list(args.engines)
+    # The engines are not a setting (an engine added later joins a finished folder, which resumes): they go
+    # to provenance.json, and only when they are not the default set.
+    extra = {} if names == list(engines.DEFAULT_STUDY_ENGINES) else {"engines": names}
+    with provenance(out, argv=args.argv, sections=sections, **extra) as entry:
+        tasks = build_tasks(settings, sections, done, entry["git_rev"], names)
         print(f"stress study in {out}: {len(tasks)} tasks to do; jobs = {args.jobs}", file=sys.stderr)
 
         def on_done(task: dict, rows: list[dict]) -> None:
@@ -135,8 +139,10 @@ def register(sub: argparse._SubParsersAction, groups: dict[str, argparse._SubPar
     p.add_argument("--only", default=None, help=f"comma-separated sections (default all): {','.join(SECTIONS)}")
     p.add_argument("--out", default="studies/results/stress", help="output folder (default studies/results/stress)")
     p.add_argument("--jobs", type=int, default=2, help="worker processes (default 2)")
+    p.add_argument("--engines", nargs="+", choices=engines.names(), default=list(engines.DEFAULT_STUDY_ENGINES),
+                   help=f"engines to stress (default: {' '.join(engines.DEFAULT_STUDY_ENGINES)})")
     for name in engines.names():
-        preset = PRESETS["default"].get(long_key(name))
+        preset = long_default(PRESETS["default"], name)
         p.add_argument(f"--long-{name}", dest=long_key(name), type=float, default=None,
                        help=f"periods of the long {name} run (default preset: {preset:g})")
     p.add_argument("--no-plots", action="store_true", help="skip the PNG maps")

@@ -29,14 +29,21 @@ CLASSES = ("accurate", "inaccurate", "unstable", "refused")
 CLASS_COLOURS = {"accurate": "#2e8b57", "inaccurate": "#f0a500", "unstable": "#c0392b", "refused": "#888888"}
 
 
+def has_field(config_or_class: Any, name: str) -> bool:
+    return name in {f.name for f in dataclasses.fields(config_or_class)}
+
+
 def make_config(engine: str, force: bool, **overrides: Any) -> Any:
-    """Engine ``engine``'s default config with ``force`` and ``overrides`` (e.g. dt, integrator)."""
-    return engines.get(engine).make_config(force=force, **overrides)
+    """Engine ``engine``'s default config with ``force`` (if the config has it) and ``overrides`` (e.g. dt,
+    integrator)."""
+    e = engines.get(engine)
+    forced = {"force": force} if has_field(e.config_class, "force") else {}
+    return e.make_config(**forced, **overrides)
 
 
 def guard_verdict(engine: str, config: Any, scene: Scene) -> tuple[str, float]:
     """("allowed" | "refused", the guard's dt limit [s]) of the engine's validate() without force."""
-    cfg = dataclasses.replace(config, force=False)
+    cfg = dataclasses.replace(config, force=False) if has_field(config, "force") else config
     limit = engines.get(engine).guard_limit(scene, cfg)
     try:
         cfg.validate(scene)

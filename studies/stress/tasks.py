@@ -9,7 +9,7 @@ from typing import Any
 from reference_dem import Scene
 from studies import engines
 
-from .classify import ACCURACY_THRESHOLD, ENERGY_GROWTH, OVERLAP_INACCURATE, OVERLAP_UNSTABLE, make_config
+from .classify import ACCURACY_THRESHOLD, ENERGY_GROWTH, OVERLAP_INACCURATE, OVERLAP_UNSTABLE, has_field, make_config
 from .long import LONG_COLUMNS
 from .workers import drive_scenes, dt_families, dt_ladder, hard_cases, spin_references
 
@@ -61,10 +61,18 @@ def long_key(engine: str) -> str:
     return f"long_{engine}"
 
 
+def long_default(preset: dict[str, Any], engine: str) -> float:
+    """Periods of ``engine``'s long run in ``preset``: its own value, else the shortest listed one."""
+    listed = [v for k, v in preset.items() if k.startswith("long_") and k != "long_n"]
+    return preset.get(long_key(engine), min(listed))
+
+
 def build_settings(args: argparse.Namespace) -> dict[str, Any]:
     preset = dict(PRESETS[args.preset])
     for name in engines.names():
         key = long_key(name)
+        if key not in preset and getattr(args, key, None) is None:
+            continue  # an engine the preset does not list runs long_default periods (settings unchanged)
         if getattr(args, key, None) is not None:
             preset[key] = getattr(args, key)
         v = preset.get(key)
@@ -88,10 +96,12 @@ def _cost(engine: str, scenes: list[Scene], config: Any, periods: float) -> floa
     return sum(e.cost(sc, config, periods) for sc in scenes)
 
 
-def build_tasks(settings: dict, sections: list[str], done: dict[str, set], rev: str) -> list[dict]:
-    """The tasks not yet in ``done`` (per table: the keys already written), longest first."""
+def build_tasks(settings: dict, sections: list[str], done: dict[str, set], rev: str,
+                names: list[str] | None = None) -> list[dict]:
+    """The tasks of engines ``names`` (default ``engines.DEFAULT_STUDY_ENGINES``) not yet in ``done`` (per
+    table: the keys already written), longest first."""
     tasks = []
-    names = engines.names()
+    names = list(engines.DEFAULT_STUDY_ENGINES) if names is None else list(names)
     if "dt" in sections:
         spin_ref = spin_references(settings)
         n = settings["n_stab"]
@@ -129,8 +139,8 @@ def build_tasks(settings: dict, sections: list[str], done: dict[str, set], rev: 
                     tasks.append({"section": "hard", "engine": engine, "case": case, "git_rev": rev,
                                   "weight": _cost(engine, [spec["scene"]], cfg, spec["periods"])})  # fmt: skip
     if "cost" in sections:
-        for engine in names:
-            if (engine,) not in done["cost"]:
+        for engine in names:  # the cost of the safety checks, for engines that have check_every
+            if (engine,) not in done["cost"] and has_field(engines.get(engine).config_class, "check_every"):
                 p = settings.get("cost_periods", 2.0)
                 cfg = make_config(engine, False)
                 tasks.append({"section": "cost", "engine": engine, "n": settings["long_n"], "periods": p,
@@ -139,7 +149,7 @@ def build_tasks(settings: dict, sections: list[str], done: dict[str, set], rev: 
     if "long" in sections:
         for engine in names:
             if (engine,) not in done["long"]:
-                p = settings[long_key(engine)]
+                p = long_default(settings, engine)
                 cfg = make_config(engine, False)
                 tasks.append({"section": "long", "engine": engine, "long_n": settings["long_n"], "periods": p,
                               "git_rev": rev,

@@ -40,17 +40,26 @@ def dt_families(engine: str) -> tuple[tuple[str, dict[str, Any]], ...]:
     return DT_FAMILIES.get(engine, ((engine, {}),))
 
 
-def _dem_ladder(settings: dict, label: str, overrides: dict) -> list[float]:
+def _dem_ladder(settings: dict, engine: str, label: str, overrides: dict) -> list[float]:
     # Steps of sqrt 2 around the viscous tangential limit of one contact at the paper's parameters.
     base = make_config("dem", False, **overrides).stability(Scene(n=2))["tangential"]["dt_limit"]
     lo, hi = settings["ladder"][label]
     return [float(f"{base * 2 ** (k / 2):.4g}") for k in range(lo, hi + 1)]
 
 
-#: dt ladders [s] per engine: (settings, family label, overrides) -> list of dt.
+def _guard_ladder(settings: dict, engine: str, label: str, overrides: dict) -> list[float]:
+    # An engine without its own ladder: steps of sqrt 2 from 1/4 to 2x its guard limit at N = 2.
+    e = engines.get(engine)
+    base = e.guard_limit(Scene(n=2), make_config(engine, False, **overrides))
+    lo, hi = settings["ladder"].get(label, [-4, 2])
+    return [float(f"{base * 2 ** (k / 2):.4g}") for k in range(lo, hi + 1)]
+
+
+#: dt ladders [s] per engine: (settings, engine, family label, overrides) -> list of dt (default: around the
+#: engine's guard limit).
 DT_LADDERS = {
     "dem": _dem_ladder,
-    "pymunk": lambda settings, label, overrides: list(settings["pymunk_dt"]),
+    "pymunk": lambda settings, engine, label, overrides: list(settings["pymunk_dt"]),
 }
 
 #: Converged oblique-impact spin per engine: (settings, scene) -> config overrides of the reference run
@@ -62,7 +71,7 @@ SPIN_REFERENCE = {
 
 
 def dt_ladder(settings: dict, engine: str, label: str, overrides: dict) -> list[float]:
-    return DT_LADDERS[engine](settings, label, overrides)
+    return DT_LADDERS.get(engine, _guard_ladder)(settings, engine, label, overrides)
 
 
 def spin_references(settings: dict) -> dict[str, dict[str, float]]:
