@@ -263,7 +263,25 @@ class PymunkEngine(Engine):
 
 
 #: The engines by name, in the order CLIs list them.
-ENGINES: dict[str, Engine] = {e.name: e for e in (DemEngine(), PymunkEngine())}
+class DemSpringEngine(DemEngine):
+    """The numpy soft-disk engine with the Cundall-Strack tangential spring (``DemConfig.tangential="spring"``,
+    ``reference_dem.dem.laws.CundallStrack``): the same engine and normal law, a different tangential law."""
+
+    name = "dem-spring"
+    label = "soft disks, Cundall-Strack spring"
+    contact_model = "soft spring-dashpot, Cundall-Strack tangential spring with history (default k_t = 2/7 Y)"
+    config_defaults = {"tangential": "spring"}
+    #: Measured: the spring law costs 1.3x the viscous law per system-step in the batched N = 1..42 ensemble
+    #: (142 vs 109 us per batch step, same run; H1's report for issue 12).
+    cost_per_disk_step = 5.2e-7
+
+    def simulate(self, scenes, config, **kw):
+        out = super().simulate(scenes, config, **kw)
+        # The soft-disk engine labels its Trajectories "dem"; this entry's runs carry their own name.
+        return [dataclasses.replace(r, engine=self.name) if isinstance(r, Trajectory) else r for r in out]
+
+
+ENGINES: dict[str, Engine] = {e.name: e for e in (DemEngine(), DemSpringEngine(), PymunkEngine())}
 
 #: The engines a study runs when ``--engines`` is not given: the set behind the committed results (kept
 #: fixed for their reproducibility); an engine added to ``ENGINES`` later joins a study by ``--engines``.
@@ -307,4 +325,5 @@ def simulate(name: str, scenes: Sequence[Scene], config: Any, *, seeds: Sequence
     return out
 
 
-__all__ = ["DEFAULT_FIELDS", "DEFAULT_STUDY_ENGINES", "ENGINES", "DemEngine", "Engine", "PymunkEngine", "get", "names"]
+__all__ = ["DEFAULT_FIELDS", "DEFAULT_STUDY_ENGINES", "ENGINES", "DemEngine", "DemSpringEngine", "Engine",
+           "PymunkEngine", "get", "names"]

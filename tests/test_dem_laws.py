@@ -132,9 +132,9 @@ class _Counting(laws.ViscousCoulomb):
         self.count = new
         _Counting.log.append(("remap", len(old_row)))
 
-    def force(self, vt, fn, coef, rows):
+    def force(self, vt, fn, xi, vn, coef, rows):
         self.trial = (rows, self.count[rows] + 1)
-        return super().force(vt, fn, coef, rows)
+        return super().force(vt, fn, xi, vn, coef, rows)
 
     def commit(self):
         rows, value = self.trial

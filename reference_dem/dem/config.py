@@ -48,8 +48,15 @@ class DemConfig:
             than a step).
         force: run even past the integrator's stability limit, with a warning (default False: refuse).
         tangential: the tangential contact law, by name in ``laws.TANGENTIAL_LAWS``: ``"viscous"`` (default;
-            the paper's F_T = -sign(v_rel) min(m_eff gamma_T |v_rel|, mu |F_N|), no memory). A config dict
-            written before this field existed loads as ``"viscous"`` (what those runs used).
+            the paper's F_T = -sign(v_rel) min(m_eff gamma_T |v_rel|, mu |F_N|), no memory) or ``"spring"``
+            (Cundall-Strack: a tangential spring with history, F_T = -k_t zeta - m_eff gamma_t v_rel capped at
+            mu |F_N|; see laws.CundallStrack; needs ``integrator="verlet"``). A config dict written before
+            these fields existed loads as ``"viscous"`` with the defaults below (what those runs used).
+        tangential_stiffness_ratio: ``spring`` only: k_t / Y [-], the tangential spring constant k_t
+            [dyn/cm] in units of the Scene's normal stiffness; > 0. Default 2/7 (the common choice in the
+            granular literature and DEM codes; for disks, k = 1/2, omega_t / omega_n = sqrt(6/7)).
+        tangential_damping_ratio: ``spring`` only: gamma_t / gamma_N [-], the tangential dashpot rate in
+            units of the Scene's gamma_n (the force is -m_eff gamma_t v_rel); >= 0. Default 1/2.
     """
 
     integrator: str = "verlet"
@@ -60,6 +67,8 @@ class DemConfig:
     check_every: int = 100
     force: bool = False
     tangential: str = "viscous"
+    tangential_stiffness_ratio: float = 2.0 / 7.0
+    tangential_damping_ratio: float = 0.5
 
     def __post_init__(self) -> None:
         from .integrators import INTEGRATORS
@@ -68,6 +77,19 @@ class DemConfig:
         if not isinstance(self.tangential, str) or self.tangential not in TANGENTIAL_LAWS:
             raise ValueError(
                 f"DemConfig.tangential must be one of {sorted(TANGENTIAL_LAWS)}, got {self.tangential!r}"
+            )
+        for name, low in (("tangential_stiffness_ratio", "> 0"), ("tangential_damping_ratio", ">= 0")):
+            value = getattr(self, name)
+            ok = not isinstance(value, bool) and isinstance(value, (int, float)) and math.isfinite(value)
+            if not ok or not (value > 0 if low == "> 0" else value >= 0):
+                raise ValueError(f"DemConfig.{name} must be a finite number {low} [-], got {value!r}")
+            object.__setattr__(self, name, float(value))
+        if self.tangential == "spring" and self.integrator != "verlet":
+            raise ValueError(
+                f"DemConfig.tangential='spring' needs integrator='verlet', got {self.integrator!r}: the spring "
+                "elongation is a history variable advanced once per accepted step (by the contact point's "
+                "displacement, as Verlet moves positions), which Gear's predictor-corrector neither predicts "
+                "nor corrects, so its order would not hold"
             )
 
         if not isinstance(self.integrator, str) or self.integrator not in INTEGRATORS:

@@ -136,6 +136,8 @@ class ContactForces:
             arr[:, :2] = np.reshape(self.inv_mass, (-1, 1)) if np.ndim(self.inv_mass) else self.inv_mass
         self._inv[3][:, 2] = self.inv_inertia
         self._buf = {}
+        self._disp = bool(getattr(self.tangential, "needs_displacement", False))
+        self._q_trial = self._q_committed = None
         self._rows_built = -1
         self.rows = 0
         self.n_pairs = 0
@@ -190,6 +192,28 @@ class ContactForces:
         """The last evaluation was an accepted step: laws with per-contact state store it."""
         self.tangential.commit()
         self.normal.commit()
+        if self._q_trial is not None:
+            self._q_committed = self._q_trial
+
+    def _displacement(self, q, drive, i, j, nx, ny, c) -> np.ndarray:
+        """Tangential displacement [cm] of each touching row's contact point since the last accepted step:
+        (dx_i - dx_j) . t - R_i dphi_i - R_j dphi_j (the wall: the dish's displacement, no turn). The first
+        evaluation (the initial state) counts as accepted."""
+        m = self.m
+        qe = np.zeros((m + self.n_systems, 3))
+        qe[:m] = q
+        qe[m:, :2] = drive[:, :2]
+        self._q_trial = qe
+        if self._q_committed is None:
+            self._q_committed = qe
+        dq = qe - self._q_committed
+        di, dj = dq.take(i, axis=0), dq.take(j, axis=0)
+        dd = di - dj
+        if isinstance(self.radius, float):
+            turn = self.radius * (di[:, 2] + dj[:, 2])
+        else:
+            turn = self._ri[c] * di[:, 2] + self._rj[c] * dj[:, 2]
+        return dd[:, 1] * nx - dd[:, 0] * ny - turn
 
     # ---- forces -----------------------------------------------------------------------------------
     def __call__(self, t: float, q: np.ndarray, v: np.ndarray) -> np.ndarray:
@@ -230,7 +254,8 @@ class ContactForces:
             value = coefs[name]
             return value if isinstance(value, float) else value.take(c)
 
-        fn = self.normal.force(xi.take(c), dvx * nx + dvy * ny, coef)
+        xic, vn = xi.take(c), dvx * nx + dvy * ny
+        fn = self.normal.force(xic, vn, coef)
         idx = np.concatenate((i[:k], j[:k], i[k:]))
         b = idx * dim
         if fric:
@@ -239,7 +264,10 @@ class ContactForces:
                 vt = dvy * nx - dvx * ny - r * (vi[:, 2] + vj[:, 2])
             else:
                 vt = dvy * nx - dvx * ny - (self._ri[c] * vi[:, 2] + self._rj[c] * vj[:, 2])
-            ft = self.tangential.force(vt, fn, coef, c)
+            if self._disp:
+                ft = self.tangential.force(vt, fn, xic, vn, coef, c, disp=self._displacement(q, drive, i, j, nx, ny, c))
+            else:
+                ft = self.tangential.force(vt, fn, xic, vn, coef, c)
             px = fn * nx - ft * ny
             py = fn * ny + ft * nx
             if isinstance(r, float):

@@ -28,8 +28,8 @@ from .integrators import make_integrator
 
 
 def _integrate(scene: Scene, q0, v0, integrator: str, dt: float, steps: int, clip: bool = False,
-               record=None, dish_radius: float | None = None):
-    forces = ContactForces([scene], clip_attraction=clip, skin=0.1)
+               record=None, dish_radius: float | None = None, tangential: str = "viscous"):
+    forces = ContactForces([scene], clip_attraction=clip, skin=0.1, tangential=tangential)
     if dish_radius is not None:  # a wall tighter than Scene allows (harmonic_pair): patch the force
         inner = dish_radius - scene.disk_radius
         forces.inner, forces.inner2, forces.escape2 = inner, inner * inner, dish_radius**2
@@ -43,6 +43,7 @@ def _integrate(scene: Scene, q0, v0, integrator: str, dt: float, steps: int, cli
     integ.start(0.0, q, v)
     for _ in range(steps):
         integ.step()
+        forces.commit()  # accepted step: stateful laws (the tangential spring) store their state
         if record is not None:
             record(integ)
     return integ
@@ -55,7 +56,7 @@ def impact_scene(kind: str, **changes) -> Scene:
 
 
 def head_on(kind: str, integrator: str, tc_over_dt: float, phase: float = 0.37, v0: float = 10.0,
-            scene: Scene | None = None, clip: bool = False) -> dict:
+            scene: Scene | None = None, clip: bool = False, tangential: str = "viscous") -> dict:
     """Head-on disk-disk (``kind="disk"``) or disk-wall impact; relative errors of e and t_c."""
     scene = impact_scene(kind) if scene is None else scene
     tc = scene.contact_time(kind)
@@ -70,7 +71,7 @@ def head_on(kind: str, integrator: str, tc_over_dt: float, phase: float = 0.37, 
     else:
         q0 = [[scene.dish_radius - r - g0, 0.0]]
         vv = [[v0, 0.0]]
-    integ = _integrate(scene, q0, vv, integrator, dt, steps, clip)
+    integ = _integrate(scene, q0, vv, integrator, dt, steps, clip, tangential=tangential)
     q, v, t = integ.q, integ.v, integ.t
     if kind == "disk":
         gap = q[1, 0] - q[0, 0] - 2 * r
@@ -98,7 +99,7 @@ def head_on(kind: str, integrator: str, tc_over_dt: float, phase: float = 0.37, 
 
 
 def oblique_wall(integrator: str, vn: float, slip: float, tc_over_dt: float = 200.0, clip: bool = True,
-                 scene: Scene | None = None) -> dict:
+                 scene: Scene | None = None, tangential: str = "viscous") -> dict:
     """A disk hits the wall (at +x) with normal speed ``vn`` and tangential velocity ``slip`` (+y), no spin.
 
     Returns the changes of the normal and tangential velocity (along t = (0, -1) for the contact at +x)
@@ -113,7 +114,7 @@ def oblique_wall(integrator: str, vn: float, slip: float, tc_over_dt: float = 20
     steps = int(math.ceil((g0 / vn + 2.0 * tc) / dt)) + 3
     q0 = [[scene.dish_radius - r - g0, 0.0, 0.0]]
     v0 = [[vn, slip, 0.0]]
-    integ = _integrate(scene, q0, v0, integrator, dt, steps, clip)
+    integ = _integrate(scene, q0, v0, integrator, dt, steps, clip, tangential=tangential)
     v = integ.v[0]
     # At the contact (+x side): n = (-1, 0), t = z x n = (0, -1); slip = v.t - r W.
     vt0, vt1 = -slip, -v[1]

@@ -55,6 +55,25 @@ def viscous_coulomb(vt, fn, c_t, mu):  # noqa: ANN001, ANN201
     return np.minimum(np.maximum(-c_t * vt, -cap), cap)
 
 
+def cundall_strack(vt, disp, fn, xi, vn, zeta, touch, dt, k_t, c_t, mu):  # noqa: ANN001, ANN201
+    """Cundall-Strack tangential force [dyn] and the new spring elongation zeta [cm] of one step.
+
+    Inputs per contact: ``vt`` v_rel [cm/s] at this evaluation, ``disp`` the tangential displacement of the
+    contact point since the last accepted step [cm], ``fn`` F_N [dyn], ``xi`` overlap [cm], ``vn`` [cm/s];
+    the state committed at the last accepted step: ``zeta`` [cm] and ``touch`` (1.0 if the contact existed
+    then, else 0.0); ``dt`` [s], ``k_t`` [dyn/cm], ``c_t`` = m_eff gamma_t [g/s], ``mu`` [-]. See
+    :class:`CundallStrack` for the conventions.
+    """
+    # A new contact touched tau = xi / |vn| (<= dt) ago: it keeps that last part of the step's displacement.
+    tau = xi / np.maximum(-vn, xi / dt)
+    z = touch * (zeta + disp) + (1.0 - touch) * (disp * (tau / dt))
+    # Coulomb: the spring alone is held at the bound (zeta only ever shrinks), and the total force with the
+    # dashpot is clamped to it too.
+    cap = mu * np.abs(fn)
+    z = np.minimum(np.maximum(z, -cap / k_t), cap / k_t)
+    return np.minimum(np.maximum(-k_t * z - c_t * vt, -cap), cap), z
+
+
 # ---- registered classes ------------------------------------------------------------------------------
 class Law:
     """Base of the registered laws (see the module docstring). Stateless unless ``stateful``."""
@@ -62,6 +81,9 @@ class Law:
     name: ClassVar[str] = ""
     params: ClassVar[tuple[str, ...]] = ()
     stateful: ClassVar[bool] = False
+    #: A tangential law that wants ``disp`` (the contact point's tangential displacement since the last
+    #: accepted step [cm]) as a keyword of :meth:`force`.
+    needs_displacement: ClassVar[bool] = False
 
     def __init__(self, config: Any = None):
         self.config = config
@@ -131,7 +153,9 @@ class ViscousCoulomb(Law):
         """Whether a contact of ``scene`` can exert a tangential force (else spins are not integrated)."""
         return scene.gamma_t > 0 and (scene.mu_disk > 0 or scene.mu_wall > 0)
 
-    def force(self, vt: np.ndarray, fn: np.ndarray, coef: Coef, rows: np.ndarray) -> np.ndarray:
+    def force(self, vt: np.ndarray, fn: np.ndarray, xi: np.ndarray, vn: np.ndarray, coef: Coef,
+              rows: np.ndarray) -> np.ndarray:
+        """F_T [dyn] of the touching rows ``rows`` (v_rel ``vt``, F_N ``fn``, overlap ``xi``, ``vn``)."""
         return viscous_coulomb(vt, fn, coef("c_t"), coef("mu"))
 
     @classmethod
@@ -150,12 +174,115 @@ class ViscousCoulomb(Law):
         return section, {"tangential_viscous": section["dt_limit"]}
 
 
+class CundallStrack(Law):
+    """Cundall & Strack (1979): a linear tangential spring with history, a dashpot and a Coulomb cap.
+
+    Per contact row a spring elongation zeta [cm], a scalar along t: in 2-D the tangent line turns with the
+    normal and zeta turns with it, unchanged (no projection is needed). Each evaluation is a trial:
+
+    * zeta = zeta_n + disp, with disp = (dx_i - dx_j) . t - R_i dphi_i - R_j dphi_j the contact point's
+      tangential displacement since the last accepted step (dx, dphi: displacements and turns of the
+      bodies; the wall moves with the dish and does not turn), t at the current evaluation. This is
+      "zeta += v_rel dt" integrated as Verlet integrates positions (dx = dt v_n + dt^2/2 a_n), so on one
+      contact the law's step is velocity Verlet on the oscillator m_t u' = -k_t zeta - c_t u (second order,
+      the same stability limit); a new contact, which touched tau = min(xi / |v_n|, dt) ago, starts from
+      zeta = disp tau / dt;
+    * Coulomb, with the bound mu |F_N| (|F_N| as in the viscous law: the attractive end of the unclipped
+      F_N bounds it too): first the spring alone, if k_t |zeta| > mu |F_N| the contact slides and zeta is
+      rescaled so that the spring alone gives the bound, zeta = sign(zeta) mu |F_N| / k_t; then the force
+      F_T = -k_t zeta - m_eff gamma_t v_rel (v_rel at the evaluation, i.e. Verlet's predicted velocity, as
+      for the normal dashpot) is clamped to [-mu |F_N|, mu |F_N|]. So the dashpot enters the force's
+      Coulomb test but not the memory: testing the total and rescaling zeta to -F_T / k_t would *raise*
+      zeta (and store energy) whenever the dashpot alone exceeds the bound, which is common in impacts
+      (m_eff gamma_t |v_rel| ~ 1e4 dyn against mu F_N ~ 4e3 dyn); with this order the contact's energy
+      (kinetic + spring) never grows: its rate is v_rel (F_T + k_t zeta) <= 0 in every case;
+    * :meth:`commit` (after each accepted step) keeps zeta and "touching" for the touching rows and zeroes
+      every other row: zeta is deleted when a contact opens, and a pair that meets again starts afresh.
+      Rows follow pairs (i, j) through neighbour-list rebuilds (:meth:`remap`); wall rows are per disk.
+
+    Parameters (DemConfig): k_t = tangential_stiffness_ratio * Y [dyn/cm] (default 2/7),
+    gamma_t = tangential_damping_ratio * gamma_N [1/s] (default 1/2); mu from the Scene. The Scene's
+    gamma_T (the viscous law's) is not used.
+    """
+
+    name = "spring"
+    params = ("k_t", "c_t", "mu", "dt")
+    stateful = True
+    #: The engine passes each touching row's tangential displacement since the last accepted step.
+    needs_displacement = True
+    pointwise = staticmethod(cundall_strack)
+
+    @classmethod
+    def coefficients(cls, scene, config, kind):
+        return {
+            "k_t": config.tangential_stiffness_ratio * scene.stiffness,
+            "c_t": scene.m_eff(kind) * config.tangential_damping_ratio * scene.gamma_n,
+            "mu": scene.mu_disk if kind == "disk" else scene.mu_wall,
+            "dt": config.dt,
+        }
+
+    @classmethod
+    def active(cls, scene, config) -> bool:
+        return scene.mu_disk > 0 or scene.mu_wall > 0
+
+    def start(self, rows: int) -> None:
+        #: Committed state per row: columns zeta [cm], touching (1.0 / 0.0).
+        self.state = np.zeros((rows, 2))
+        self._trial = (np.zeros(0, dtype=np.int64), np.zeros((0, 2)))
+
+    def remap(self, old_row: np.ndarray) -> None:
+        state = np.zeros((len(old_row), 2))
+        keep = np.flatnonzero(old_row >= 0)
+        state[keep] = self.state[old_row[keep]]
+        self.state = state
+
+    def force(self, vt, fn, xi, vn, coef, rows, disp=None):
+        s = self.state.take(rows, axis=0)
+        ft, z = cundall_strack(vt, disp, fn, xi, vn, s[:, 0], s[:, 1], coef("dt"), coef("k_t"), coef("c_t"),
+                               coef("mu"))
+        new = np.ones((len(rows), 2))
+        new[:, 0] = z
+        self._trial = (rows, new)
+        return ft
+
+    def commit(self) -> None:
+        rows, new = self._trial
+        self.state.fill(0.0)
+        self.state[rows] = new
+
+    @property
+    def zeta(self) -> np.ndarray:
+        """Committed spring elongation per contact row [cm] (0 for rows not touching)."""
+        return self.state[:, 0]
+
+    @classmethod
+    def stability(cls, scene, config, integrator: str, dt: float) -> tuple[dict, dict[str, float]]:
+        """Tangential oscillator of a contact: the relative surface velocity u of a disk pair or a disk on
+        the wall obeys m_t u' = F_T with 1/m_t = 1/m_i + 1/m_j + R_i^2/I_i + R_j^2/I_j, i.e. m_t = m_eff k/(1+k)
+        (k = I/(m r^2); m_eff = m/2 or m), so omega_t = sqrt(k_t / m_t) and the dashpot rate is
+        gamma_t (1 + 1/k): test problem q'' = -omega_t^2 q - gamma_t (1 + 1/k) q', whose Verlet step is the
+        law's. The guard keeps the normal law's multi-contact margin (several springs on one disk stiffen
+        it the same way)."""
+        k = scene.inertia_factor
+        rate = config.tangential_damping_ratio * scene.gamma_n * (1.0 + 1.0 / k)
+        kinds = {}
+        for kind in ("disk", "wall"):
+            m_t = scene.m_eff(kind) * k / (1.0 + k)
+            w_t = math.sqrt(config.tangential_stiffness_ratio * scene.stiffness / m_t)
+            w_n = math.sqrt(scene.stiffness / scene.m_eff(kind))
+            kinds[kind] = {"m_t": m_t, "omega_t": w_t, "omega_t_over_omega_n": w_t / w_n,
+                           "dt_limit": dt_limit(integrator, w_t, rate)}
+        section = {"law": cls.name, "active": cls.active(scene, config), "damping_rate": rate, "contacts": kinds}
+        limits = {f"tangential_spring_{kind}": NORMAL_MARGIN * v["dt_limit"] for kind, v in kinds.items()}
+        return section, limits
+
+
 #: Normal laws by name.
 NORMAL_LAWS: dict[str, type[Law]] = {cls.name: cls for cls in (SpringDashpot,)}
 #: The normal law the engine uses (the only one so far; a DemConfig field once there is a second).
 NORMAL_LAW = "spring_dashpot"
 #: Tangential laws by name (``DemConfig.tangential``).
-TANGENTIAL_LAWS: dict[str, type[Law]] = {cls.name: cls for cls in (ViscousCoulomb,)}
+TANGENTIAL_LAWS: dict[str, type[Law]] = {cls.name: cls for cls in (ViscousCoulomb, CundallStrack)}
 
 
 def tangential_law(name: str) -> type[Law]:

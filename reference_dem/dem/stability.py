@@ -48,19 +48,30 @@ def spectral_radius(integrator: str, dt: float, omega0: float, c: float) -> floa
 @functools.lru_cache(maxsize=256)
 def dt_limit(integrator: str, omega0: float, c: float) -> float:
     """Largest stable dt [s] of ``integrator`` for q'' = -omega0^2 q - c q' (inf if none)."""
-    scale = max(omega0, c)
+    return limit_of_map(lambda dt: amplification_matrix(integrator, dt, omega0, c), max(omega0, c))
+
+
+def limit_of_map(matrix, scale: float) -> float:
+    """Largest dt [s] for which the one-step matrix ``matrix(dt)`` has spectral radius <= 1 (inf if none).
+
+    ``scale`` [1/s] is the problem's fastest rate (dt is searched in units of 1/scale).
+    """
     if scale <= _TINY_RATE:
         return math.inf
+
+    def stable(h: float) -> bool:
+        return float(np.max(np.abs(np.linalg.eigvals(matrix(h / scale))))) <= 1 + RHO_TOL
+
     # Scan upwards in h = dt * scale for the first unstable step, then bisect.
     h_lo, h = 0.0, 1e-3
-    while spectral_radius(integrator, h / scale, omega0, c) <= 1 + RHO_TOL:
+    while stable(h):
         h_lo, h = h, h * 1.05
         if h > 100:
             return math.inf
     lo, hi = h_lo, h
     for _ in range(60):
         mid = 0.5 * (lo + hi)
-        if spectral_radius(integrator, mid / scale, omega0, c) <= 1 + RHO_TOL:
+        if stable(mid):
             lo = mid
         else:
             hi = mid

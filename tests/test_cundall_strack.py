@@ -1,0 +1,280 @@
+"""The Cundall-Strack tangential spring (DemConfig.tangential="spring", laws.CundallStrack) against closed forms.
+
+Tangential effective mass: a tangential force F on i (and -F on j) with torques -R_i F, -R_j F changes the
+contact point's relative surface velocity u at du/dt = F / m_t with 1/m_t = 1/m_i + 1/m_j + R_i^2/I_i +
+R_j^2/I_j; for equal disks (k = I / (m r^2)) m_t = m_eff k / (1 + k), m_eff = m/2 (pair) or m (wall). While a
+contact sticks (mu huge) and is undamped, zeta' = u and m_t u' = -k_t zeta: u(t) = u0 cos(omega_t t),
+omega_t = sqrt(k_t / m_t), for the contact time pi / omega_n (omega_n = sqrt(Y / m_eff)): u' = u0 cos(pi
+omega_t / omega_n).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from reference_dem import Scene
+from reference_dem import observables as obs
+from reference_dem.dem import DemConfig, simulate
+from reference_dem.dem.contact import ContactForces
+from reference_dem.dem.impacts import oblique_wall
+from reference_dem.dem.integrators import make_integrator
+from reference_dem.dem.laws import CundallStrack
+from reference_dem.dem.neighbours import NeighbourList
+from studies import engines
+
+SPRING = DemConfig(tangential="spring")
+
+
+def _sticking_impact(kind: str, phase: float, tc_over_dt: float = 200.0, vn: float | None = None,
+                     slip: float | None = None):
+    """Undamped (gamma = 0), mu = 1e6 oblique impact; returns (u0, u_after, u_exact, e, omega_t dt).
+
+    Wall: a flat wall (dish radius 1e4 cm), v_n = 20 cm/s, slip 10 cm/s. Disk pair: the line of centres turns
+    at w / (2 r) (w the centres' relative tangential speed), which couples u to v_n at relative order
+    v_n / (2 r omega_t) (6e-3 at 20 cm/s, measured); at v_n = 1 cm/s, slip 0.5 cm/s that is 3e-4.
+    """
+    n = 2 if kind == "disk" else 1
+    vn = (20.0 if kind == "wall" else 1.0) if vn is None else vn
+    slip = (10.0 if kind == "wall" else 0.5) if slip is None else slip
+    scene = Scene(n=n, amplitude=0.0, dish_radius=1e4 if kind == "wall" else 20.0, gamma_n=0.0,
+                  mu_disk=1e6, mu_wall=1e6)
+    m_eff = scene.m_eff(kind)
+    k = scene.inertia_factor
+    w_n = math.sqrt(scene.stiffness / m_eff)
+    w_t = math.sqrt(SPRING.tangential_stiffness_ratio * scene.stiffness / (m_eff * k / (1 + k)))
+    tc = math.pi / w_n
+    dt = tc / tc_over_dt
+    cfg = DemConfig(tangential="spring", tangential_damping_ratio=0.0, dt=dt)
+    r = scene.disk_radius
+    g0 = vn * dt * (3 + phase)  # the contact starts `phase` of the way into step 4
+    if kind == "disk":
+        pos = [[-(r + g0 / 2), 0.0], [r + g0 / 2, 0.0]]
+        vel = [[vn / 2, slip / 2], [-vn / 2, -slip / 2]]
+    else:
+        pos = [[scene.dish_radius - r - g0, 0.0]]
+        vel = [[vn, slip]]
+    duration = g0 / vn + tc + 10 * dt
+    tr = simulate(scene, cfg, periods=duration / scene.period, initial={"pos": pos, "vel": vel}, sample_every=1)
+    v, w = tr.vel[-1], tr.spin[-1]
+    # Both contacts have n = (-1, 0) (from j to i), t = (0, -1): u = -(v_i - v_j)_y - r (W_i + W_j).
+    if kind == "disk":
+        u0, u1, e = -slip, -(v[0, 1] - v[1, 1]) - r * (w[0] + w[1]), (v[1, 0] - v[0, 0]) / vn
+    else:
+        u0, u1, e = -slip, -v[0, 1] - r * w[0], -v[0, 0] / vn
+    return u0, u1, u0 * math.cos(math.pi * w_t / w_n), e, w_t * dt
+
+
+@pytest.mark.parametrize("kind", ["disk", "wall"])
+def test_sticking_impact_closed_form(kind):
+    """t_c/dt = 200, 8 contact-onset phases. The spring force jumps from k_t zeta_end to 0 when the contact
+    opens (zeta_end = u0 sin(pi omega_t/omega_n) / omega_t): a fixed step misplaces that jump by a fraction
+    of dt, so the worst phase is first order, bounded by |sin(pi omega_t/omega_n)| omega_t dt |u0| (3e-3 of
+    u0), and the phases' mean cancels it: mean error <= 1e-3 (measured 1e-5 wall, 3e-4 pair)."""
+    errs = []
+    for phase in (np.arange(8) + 0.5) / 8:
+        u0, u1, exact, e, wdt = _sticking_impact(kind, phase)
+        assert e == pytest.approx(1.0, abs=1e-3)  # undamped normal spring (the normal law is unchanged)
+        assert abs(exact - u0) > 1.5 * abs(u0)  # the spring reverses the slip: far from the viscous answer
+        errs.append((u1 - exact) / abs(u0))
+    errs = np.array(errs)
+    bound = math.sqrt(1 - (exact / u0) ** 2) * wdt
+    assert abs(errs.mean()) < 1e-3, errs
+    assert np.abs(errs).max() < bound, (errs, bound)
+    assert np.abs(errs).max() > 0.1 * bound  # and the worst phase really is first order
+
+
+@pytest.mark.parametrize("clip", [True, False])
+def test_sliding_impact_friction_impulse_is_mu_times_normal(clip):
+    """slip_0 = 5 v_n: slides throughout. Clipped: J_t = mu J_n = mu m |dv_n| exactly; unclipped, the
+    attractive tail also bounds the friction (mu |F_N|), so J_t exceeds mu m |dv_n| (as for the viscous law)."""
+    vn = 10.0
+    o = oblique_wall("verlet", vn, 5 * vn, clip=clip, tangential="spring")
+    assert np.sign(o["slip1"]) == np.sign(o["slip0"])  # still sliding
+    if clip:
+        assert o["dvt"] == pytest.approx(o["mu"] * o["dvn"], rel=1e-4)
+    else:
+        assert 1.01 < o["dvt"] / (o["mu"] * o["dvn"]) < 1.10
+    r = 0.6115
+    assert o["dspin"] == pytest.approx(-r * o["dvt"] / (o["k"] * r * r), rel=1e-4)  # I dW = -r m dv_t
+    viscous = oblique_wall("verlet", vn, 5 * vn, clip=clip)
+    assert o["dvt"] == pytest.approx(viscous["dvt"], rel=1e-3)  # sliding: the same Coulomb bound
+
+
+def _run_pair(cfg, monkeypatch=None, rebuild_every_step=False):
+    scenes = [Scene(n=20, mu_disk=0.5, mu_wall=0.5)]
+    if rebuild_every_step:
+        real = NeighbourList.update
+
+        def always(self, rel):
+            real(self, rel)
+            self.build(rel)
+            return True
+
+        monkeypatch.setattr(NeighbourList, "update", always)
+    return simulate(scenes[0], cfg, periods=0.3, seed=4)
+
+
+def test_history_survives_neighbour_rebuilds(monkeypatch):
+    base = _run_pair(SPRING)
+    assert base.info["neighbour_builds"] < base.info["steps"] / 5
+    forced = _run_pair(SPRING, monkeypatch, rebuild_every_step=True)
+    assert forced.info["neighbour_builds"] > base.info["steps"]
+    np.testing.assert_allclose(forced.pos, base.pos, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(forced.spin, base.spin, rtol=0, atol=1e-9)
+    # Control: losing the state at every rebuild changes the run, so the comparison above can fail.
+    monkeypatch.setattr(CundallStrack, "remap", lambda self, old_row: CundallStrack.start(self, len(old_row)))
+    lost = _run_pair(SPRING, monkeypatch, rebuild_every_step=True)
+    assert np.abs(lost.pos - base.pos).max() > 1e-6
+
+
+def _sliding_pair(gap: float, y: float):
+    """Two disks overlapping by ``gap`` (negative: apart), displaced by +-y/2 along y, sliding at 5 cm/s."""
+    r = Scene().disk_radius
+    q = np.array([[-(r - gap / 2), y / 2, 0.0], [r - gap / 2, -y / 2, 0.0]])
+    v = np.array([[1.0, 2.5, 0.0], [-1.0, -2.5, 0.0]])
+    return q, v
+
+
+def test_pair_that_separates_and_meets_again_starts_afresh():
+    """zeta builds up while touching, is deleted when the pair separates, and a pair meeting again is
+    exactly a pair that never touched before (same forces as a fresh engine state from the separation)."""
+    scene = Scene(n=2, amplitude=0.0, dish_radius=20.0)
+    f = ContactForces([scene], SPRING)
+    dt = SPRING.dt
+    for k in range(20):
+        q, v = _sliding_pair(2e-3, 5.0 * k * dt)
+        a_hist = f(k * dt, q, v)
+        f.commit()
+    assert np.abs(f.tangential.zeta).max() > 0
+    g = ContactForces([scene], SPRING)
+    q_prev, _ = _sliding_pair(2e-3, 5.0 * 18 * dt)
+    g(0.0, q_prev, v)
+    g.commit()
+    assert np.abs(a_hist - g(0.0, q, v)).max() > 1e-3 * np.abs(a_hist).max()  # history matters in contact
+    q_apart, _ = _sliding_pair(-0.05, 5.0 * 20 * dt)
+    f(20 * dt, q_apart, v)
+    f.commit()
+    assert (f.tangential.zeta == 0).all()  # deleted when the contact opened
+    fresh = ContactForces([scene], SPRING)
+    fresh(20 * dt, q_apart, v)
+    fresh.commit()
+    q_again, _ = _sliding_pair(1e-3, 5.0 * 21 * dt)
+    np.testing.assert_array_equal(f(21 * dt, q_again, v), fresh(21 * dt, q_again, v))
+
+
+def _energy(forces: ContactForces, scene: Scene, q, v, k_t: float) -> float:
+    m, inertia, r = scene.mass, scene.inertia, scene.disk_radius
+    e = 0.5 * m * (v[:, :2] ** 2).sum() + 0.5 * inertia * (v[:, 2] ** 2).sum()
+    for i in range(len(q)):
+        for j in range(i + 1, len(q)):
+            xi = 2 * r - np.linalg.norm(q[i, :2] - q[j, :2])
+            e += 0.5 * scene.stiffness * max(xi, 0.0) ** 2
+        xi = np.linalg.norm(q[i, :2]) - (scene.dish_radius - r)
+        e += 0.5 * scene.stiffness * max(xi, 0.0) ** 2
+    return e + 0.5 * k_t * float((forces.tangential.zeta ** 2).sum())
+
+
+def _energy_run(scene, cfg, q0, v0, t_end):
+    forces = ContactForces([scene], cfg)
+    integ = make_integrator("verlet", forces, cfg.dt)
+    integ.start(0.0, q0, v0)
+    k_t = cfg.tangential_stiffness_ratio * scene.stiffness
+    energies = [_energy(forces, scene, integ.q, integ.v, k_t)]
+    for _ in range(int(round(t_end / cfg.dt))):
+        integ.step()
+        forces.commit()
+        energies.append(_energy(forces, scene, integ.q, integ.v, k_t))
+    return np.array(energies), forces
+
+
+def test_energy_conserved_with_persistent_sticking_contacts():
+    """Two disks squeezed in line in a dish of radius 2r - delta: all three contacts stay closed; undamped,
+    mu huge: kinetic + normal-spring + tangential-spring energy is conserved to second order in dt."""
+    r = Scene().disk_radius
+    delta = 0.01
+    scene = Scene(n=2, amplitude=0.0, dish_radius=2 * r - delta, gamma_n=0.0, mu_disk=1e6, mu_wall=1e6)
+    a = r - delta / 3
+    q0 = np.array([[a + 1e-4, 0.0, 0.0], [-a, 0.0, 0.0]])
+    v0 = np.array([[0.0, 3.0, 20.0], [0.0, -1.0, -5.0]])
+    drift = []
+    for dt in (2e-6, 1e-6):
+        cfg = DemConfig(tangential="spring", tangential_damping_ratio=0.0, dt=dt)
+        e, forces = _energy_run(scene, cfg, q0, v0, 4e-3)
+        assert np.count_nonzero(forces.tangential.zeta) == 3  # three sticking springs throughout
+        drift.append(np.abs(e - e[0]).max() / e[0])
+    assert drift[1] < 1e-5
+    assert 3.0 < drift[0] / drift[1] < 5.0
+
+
+def test_energy_never_increases_with_friction_and_damping():
+    """Undriven gas of 12 disks, default damping and mu: the energy (springs included) never grows beyond
+    the integrator's error (measured ~1e-6 of E0 at t_c/dt = 100)."""
+    scene = Scene(n=12, amplitude=0.0, dish_radius=3.0)
+    rng = np.random.default_rng(2)
+    from reference_dem.placement import place_disks
+
+    q0 = np.zeros((12, 3))
+    q0[:, :2] = place_disks(12, 3.0, scene.disk_radius, seed=2)
+    v0 = rng.normal(size=(12, 3)) * [30.0, 30.0, 40.0]
+    cfg = DemConfig(tangential="spring", dt=scene.contact_time_disk / 100)
+    e, _ = _energy_run(scene, cfg, q0, v0, 0.02)
+    rise = np.max(e - np.minimum.accumulate(e))
+    assert e[-1] < 0.8 * e[0]  # it really dissipates
+    assert rise < 1e-4 * e[0], rise / e[0]
+
+
+def test_system_in_a_batch_equals_the_system_alone():
+    scenes = [Scene(n=7), Scene(n=1), Scene(n=20, mu_disk=0.3), Scene(n=12, sense=-1)]
+    batch = simulate(scenes, SPRING, periods=0.2, seed=[1, 2, 3, 4])
+    for sc, seed, tr in zip(scenes, [1, 2, 3, 4], batch, strict=True):
+        alone = simulate(sc, SPRING, periods=0.2, seed=seed)
+        np.testing.assert_array_equal(tr.pos, alone.pos)
+        np.testing.assert_array_equal(tr.spin, alone.spin)
+
+
+def test_config_fields_validated_and_gear5_refused():
+    with pytest.raises(ValueError, match=r"needs integrator='verlet'"):
+        DemConfig(tangential="spring", integrator="gear5", dt=1e-5)
+    for name, bad in (("tangential_stiffness_ratio", 0.0), ("tangential_stiffness_ratio", math.nan),
+                      ("tangential_damping_ratio", -0.1)):
+        with pytest.raises(ValueError, match=f"DemConfig.{name} must be"):
+            DemConfig(tangential="spring", **{name: bad})
+    assert DemConfig.from_dict(SPRING.to_dict()) == SPRING
+
+
+def test_stability_limits_come_from_the_spring_law():
+    rep = SPRING.stability(Scene())
+    assert "tangential_viscous" not in rep["limits"]
+    disk = rep["tangential"]["contacts"]["disk"]
+    assert disk["omega_t_over_omega_n"] == pytest.approx(math.sqrt(6 / 7))  # k_t = 2/7 Y, k = 1/2
+    from reference_dem.dem.stability import dt_limit
+
+    assert disk["dt_limit"] == dt_limit("verlet", disk["omega_t"], rep["tangential"]["damping_rate"])
+    undamped = DemConfig(tangential="spring", tangential_damping_ratio=0.0).stability(Scene())["tangential"]
+    w_t = undamped["contacts"]["wall"]["omega_t"]
+    assert undamped["contacts"]["wall"]["dt_limit"] == pytest.approx(2 / w_t, rel=1e-6)  # Verlet: w dt < 2
+    # The guard refuses a dt past the spring's limit (a stiffer tangential spring binds first).
+    stiff = DemConfig(tangential="spring", tangential_stiffness_ratio=20.0, dt=2e-4)
+    assert stiff.stability(Scene())["binding_limit"].startswith("tangential_spring")
+    with pytest.raises(Exception, match="stability limit"):
+        stiff.validate(Scene())
+
+
+@pytest.mark.parametrize("sense", [1, -1])
+def test_single_disk_rolling_with_spring(sense):
+    """As tests/test_agreement.py's rolling test: a disk rolling on the wall at the drive's angular velocity
+    keeps rolling with it (no lag) under the spring law too."""
+    scene = Scene(n=1, sense=sense)
+    rho = scene.dish_radius - scene.disk_radius - 1e-4
+    init = {"pos": (scene.dish_position(0.0) + np.array([rho, 0.0]))[None],
+            "vel": (scene.dish_velocity(0.0) + np.array([0.0, sense * scene.omega * rho]))[None],
+            "spin": np.array([-sense * scene.omega * rho / scene.disk_radius])}
+    e = engines.get("dem-spring")
+    traj = e.simulate_one(scene, e.default_config(), periods=10, settle=2, initial=init)
+    assert traj.engine == "dem-spring" and traj.config["tangential"] == "spring"
+    w = obs.block_average(obs.omega_dish_series(traj, wall_only=False), traj.t, min_block_s=scene.period)
+    assert w.value == pytest.approx(sense * scene.omega, rel=1e-4)
+    assert abs(obs.phase_lag(traj).value) < 1e-3
