@@ -4,7 +4,7 @@ Usage: ``swirl_pymunk.simulate(scene, PymunkConfig(), periods=..., settle=..., s
 :class:`reference_dem.Trajectory` with ``engine == "pymunk"``. CGS units (cm, g, s).
 """
 
-from .config import PymunkConfig
+from .config import STRAIGHTFORWARD, PymunkConfig
 from .engine import PymunkSystem, build_space, materials, ring_geometry, simulate
 
-__all__ = ["PymunkConfig", "PymunkSystem", "build_space", "materials", "ring_geometry", "simulate"]
+__all__ = ["STRAIGHTFORWARD", "PymunkConfig", "PymunkSystem", "build_space", "materials", "ring_geometry", "simulate"]

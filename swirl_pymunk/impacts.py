@@ -20,7 +20,8 @@ import numpy as np
 from reference_dem.scene import Scene
 
 from .config import PymunkConfig
-from .engine import COLUMNS, add_disk, add_wall, build_space, materials, new_space, run_steps, simulate
+from .engine import run_steps, simulate
+from .space import COLUMNS, add_disk, add_wall, build_space, materials, new_space
 
 #: Impact speed [cm/s] and dish radius [cm] of the probe's set-ups.
 PROBE_SPEED = 10.0
