@@ -15,12 +15,12 @@ $(STAMP): pyproject.toml
 
 install: $(STAMP)
 
-## make study: install, then run the main study (quick preset, <= 5 min on 2 cores) and draw its figures
+## make study: install, then run the main study (quick preset, 66 s measured on 2 cores) and draw its figures
 study: $(STAMP)
 	$(BIN)/swirl study reversal --quick --jobs $(JOBS) --out studies/results/quick
 	$(BIN)/swirl plot reversal studies/results/quick
 
-## make study-full: the committed --full study (about 20 min on 2 cores)
+## make study-full: the committed --full study (12.7 min measured on 2 cores)
 study-full: $(STAMP)
 	$(BIN)/swirl study reversal --full --jobs $(JOBS) --out studies/results/full
 	$(BIN)/swirl plot reversal studies/results/full

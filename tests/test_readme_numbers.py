@@ -1,0 +1,376 @@
+"""Every number the README quotes from a committed table, recomputed from that table (issue 14).
+
+Each entry of ``CLAIMS`` is a README phrase with ``{fields}`` and a function that computes the fields from
+the committed CSVs under studies/results. The test formats the phrase and looks for it in the README
+(whitespace-insensitive, so line breaks do not matter). When a table is regenerated and a number moves,
+the test fails and names the phrase the README should now contain: edit the README, or, if a phrase was
+reworded on purpose, the phrase here. Negative numbers are written with the typographic minus (−).
+
+The N_c table is checked for every engine that has an ``nc_<engine>.csv``: a README table row naming the
+engine in backticks must hold its N_c and intervals, so a third engine's rows need a third README row.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import re
+from collections.abc import Callable, Iterable
+from functools import cache
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from reference_dem import Scene
+from studies.critical import PAPER_NC, crossing, seed_means
+
+ROOT = Path(__file__).resolve().parents[1]
+RESULTS = ROOT / "studies" / "results"
+FULL = RESULTS / "full"
+
+
+def readme() -> str:
+    return " ".join((ROOT / "README.md").read_text().split())
+
+
+def num(x: float, spec: str) -> str:
+    """``x`` formatted with ``spec``, with the README's minus sign."""
+    return format(x, spec).replace("-", "−")
+
+
+def span(values: Iterable[float], spec: str) -> str:
+    """"a–b" from the smallest to the largest value, or "a" when both format the same."""
+    v = [float(x) for x in values]
+    lo, hi = num(min(v), spec), num(max(v), spec)
+    return lo if lo == hi else f"{lo}–{hi}"
+
+
+# ---- the committed tables ---------------------------------------------------------------------------
+
+
+@cache
+def full_runs() -> pd.DataFrame:
+    df = pd.read_csv(FULL / "runs.csv")
+    return df[df["status"] == "ok"]
+
+
+@cache
+def means(engine: str, column: str) -> pd.DataFrame:
+    """Seed means of ``column`` per N (index n; columns mean, err, seeds) in the main study."""
+    g = full_runs()[full_runs()["engine"] == engine]
+    return seed_means(g, column).set_index("n")
+
+
+def at(engine: str, column: str, n: int) -> float:
+    return float(means(engine, column).loc[n, "mean"])
+
+
+def spread(engine: str, column: str, n: int) -> float:
+    """Seed-to-seed standard deviation of ``column`` at N = ``n``."""
+    g = full_runs()
+    return float(g[(g["engine"] == engine) & (g["n"] == n)][column].std(ddof=1))
+
+
+def pair_diff(column: str, a: str = "dem", b: str = "pymunk") -> pd.DataFrame:
+    """Per N: b's seed mean minus a's, and the difference in combined standard errors (sigma)."""
+    ma, mb = means(a, column), means(b, column)
+    common = ma.index.intersection(mb.index)
+    d = mb.loc[common, "mean"] - ma.loc[common, "mean"]
+    sig = d / np.hypot(ma.loc[common, "err"], mb.loc[common, "err"])
+    return pd.DataFrame({"diff": d, "sigma": sig})
+
+
+@cache
+def nc(engine: str) -> pd.DataFrame:
+    return pd.read_csv(FULL / f"nc_{engine}.csv").set_index("observable")
+
+
+def nc_engines() -> list[str]:
+    return sorted(p.stem[3:] for p in FULL.glob("nc_*.csv"))
+
+
+def crossing_of(engine: str, column: str) -> float:
+    m = means(engine, column)
+    return crossing(m.index.to_numpy(float), m["mean"].to_numpy(float))[0]
+
+
+@cache
+def csv(name: str) -> pd.DataFrame:
+    return pd.read_csv(RESULTS / name)
+
+
+def first_invocation() -> dict:
+    return json.loads((FULL / "provenance.json").read_text())[0]
+
+
+def ablation(variant: str, engine: str) -> pd.Series:
+    t = csv("ablation/summary.csv")
+    return t[(t["variant"] == variant) & (t["engine"] == engine)].iloc[0]
+
+
+def phase_nc(axis: str) -> pd.Series:
+    t = csv("phase/nc_line.csv")
+    return t[t["axis"] == axis]["N_c"]
+
+
+def bench_obs(label: str, n: int, engine: str = "pymunk") -> pd.Series:
+    t = csv("bench_accuracy_obs.csv")
+    return t[(t["engine"] == engine) & (t["label"] == label) & (t["n"] == n)].iloc[0]
+
+
+def drive(engine: str) -> dict[str, float]:
+    """From the stress drive map (default dt, N = 37): the largest peak acceleration [g] below the first
+    non-accurate run, the first inaccurate and the first unstable one (allowed or refused by the guard)."""
+    d = csv("stress/drive.csv")
+    d = d[d["engine"] == engine].sort_values("peak_accel_g")
+    bad = d[d["cls"] != "accurate"]["peak_accel_g"]
+    first_bad = float(bad.min())
+    return {"accurate": float(d[d["peak_accel_g"] < first_bad]["peak_accel_g"].max()), "inaccurate": first_bad,
+            "unstable": float(d[d["cls"] == "unstable"]["peak_accel_g"].min())}
+
+
+def halving_drift() -> float:
+    """pymunk's mean relative change of f at N = 37 per halving of dt, from 1e-3 s to 6.25e-5 s."""
+    t = csv("bench_pymunk_dt.csv")
+    t = t[t["n"] == 37].set_index("dt")
+    coarse, fine = t.loc[1e-3, "f_dt"], t.loc[2.5e-4, "f_dt4"]
+    return 100 * ((fine / coarse) ** (1 / math.log2(1e-3 / 6.25e-5)) - 1)
+
+
+def wall_f(n: int, segments: int) -> pd.Series:
+    from studies.bench.pymunk_wall import f_summary
+
+    s = f_summary(csv("bench_pymunk_wall_f.csv"))
+    return s[(s["n"] == n) & (s["wall_segments"] == segments)].iloc[0]
+
+
+def facet(segments: int, theta: float) -> pd.Series:
+    from studies.bench.pymunk_wall import facet_summary
+
+    s = facet_summary(csv("bench_pymunk_wall_facets.csv"))
+    return s[(s["segments"] == segments) & np.isclose(s["theta_deg"], theta)].iloc[0]
+
+
+def toi(speed: float) -> pd.DataFrame:
+    t = csv("bench_pymunk_wall_toi.csv")
+    return t[t["speed"] == speed]
+
+
+# ---- the claims: (README phrase, how to recompute its fields) -----------------------------------------
+
+
+def _reptation() -> dict:
+    d = pair_diff("f").loc[33:37]
+    return {"mean": num(-d["diff"].mean(), ".2f"), "sig": span(-d["sigma"], ".1f"),
+            "d37": num(-d.loc[37, "diff"], ".2f")}
+
+
+def _largest_f_difference() -> dict:
+    d = pair_diff("f")
+    n = int(d["diff"].abs().idxmax())
+    within = 100 * (d["sigma"].abs() < 2).mean()
+    return {"d": num(abs(d.loc[n, "diff"]), ".2f"), "n": n, "omega": num(Scene().omega, ".1f"),
+            "within": num(within, ".0f")}
+
+
+def _fastest() -> dict:
+    out = {}
+    for e in ("dem", "pymunk"):
+        m = means(e, "f")["mean"]
+        out[f"n_{e}"], out[f"f_{e}"] = int(m.idxmin()), num(m.min(), ".2f")
+    return out
+
+
+def _d_peak() -> dict:
+    out = {}
+    for e in ("dem", "pymunk"):
+        m = means(e, "D")["mean"]
+        out[f"d_{e}"], out[f"n_{e}"] = num(m.max(), ".0f"), int(m.idxmax())
+    d = pair_diff("D")
+    n = int(d["diff"].abs().idxmax())
+    out.update(dd=num(abs(d.loc[n, "diff"]), ".0f"), dn=n, dsig=num(abs(d.loc[n, "sigma"]), ".1f"))
+    return out
+
+
+def _wall_layer() -> dict:
+    w = {e: crossing_of(e, "omega_wall") for e in ("dem", "pymunk")}
+    lag = [w[e] - nc(e).loc["f", "N_c"] for e in w]
+    return {"wd": num(w["dem"], ".1f"), "wp": num(w["pymunk"], ".1f"), "lag": span(lag, ".1f")}
+
+
+def _drive() -> dict:
+    d, p = drive("dem"), drive("pymunk")
+    return {"da": num(d["accurate"], ".1f"), "di": num(d["inaccurate"], ".1f"), "du": num(d["unstable"], ".0f"),
+            "pa": num(p["accurate"], ".1f"), "pi": num(p["inaccurate"], ".1f")}
+
+
+def _ratio_list() -> dict:
+    t = csv("bench_accuracy_cost.csv")
+    return {"ratios": ", ".join(num(r, ".2f") for r in t["ratio"]), "ns": ", ".join(str(n) for n in t["n"])}
+
+
+def _facets() -> dict:
+    f60, f75 = facet(96, 60.0), facet(96, 75.0)
+    return {"e60": f"{num(f60['e_min'], '.2f')}–{num(f60['e_max'], '.2f')}",
+            "e75": f"{num(f75['e_min'], '.2f')}–{num(f75['e_max'], '.2f')}", "eref": num(f75["e_ref"], ".3f"),
+            "bias": num(100 * (f75["e_mean"] / f75["e_ref"] - 1), ".1f"),
+            "fr": f"{num(f75['friction_min'], '.2f')}–{num(f75['friction_max'], '.2f')}"}
+
+
+def _toi() -> dict:
+    t20 = toi(20.0)
+    return {"d20": num(1e3 * t20["delta"].max(), ".0f"), "d5": num(1e3 * toi(5.0)["delta"].max(), ".0f"),
+            "af": num(100 * t20.groupby("alpha_deg")["delta"].mean().max() / Scene().mu_disk, ".1f")}
+
+
+def _wall_f() -> dict:
+    out = {}
+    for n in (26, 37):
+        r = wall_f(n, 384)
+        out[f"d{n}"], out[f"e{n}"] = num(r["diff_vs_96"], "+.3f"), num(math.hypot(r["err"], wall_f(n, 96)["err"]),
+                                                                        ".3f")
+    return out
+
+
+def _dem_dt() -> dict:
+    """The reference engine's f at the default dt minus f at dt/4, at N = 26, 38, 42, with its error."""
+    t = csv("bench_dem_dt.csv").query("integrator == 'verlet' and dt == 5e-05").sort_values("n")
+    out = {}
+    for k, (d, e) in zip("abc", zip(t["delta_vs_dt4"], t["sigma_dt4"], strict=True), strict=True):
+        spec = ".2f" if e > 0.01 else ".3f"
+        out[k], out[k + "e"] = num(d, spec), num(e, spec)
+    return out
+
+
+def _long_runs() -> dict:
+    t = csv("stress_long_full/long.csv").set_index("engine")
+    return {"p": num(t.loc["pymunk", "f"], ".3f"), "pe": num(t.loc["pymunk", "f_err"], ".3f"),
+            "d": num(t.loc["dem", "f"], ".3f"), "de": num(t.loc["dem", "f_err"], ".3f")}
+
+
+def _bench_vs_reference() -> dict:
+    """pymunk's default f against the reference engine's converged f in bench accuracy, and in the main study."""
+    out = {}
+    for n in (32, 37):
+        p, d = bench_obs("dt=0.0005", n), bench_obs("verlet dt=5e-05", n, "dem")
+        diff = d["f_ref"] - p["f"]
+        out[f"d{n}"], out[f"s{n}"] = num(diff, ".2f"), num(diff / math.hypot(p["f_err"], d["f_ref_err"]), ".1f")
+        m = pair_diff("f").loc[n]
+        out[f"m{n}"], out[f"g{n}"] = num(-m["diff"], ".2f"), num(-m["sigma"], ".1f")
+    return out
+
+
+CLAIMS: list[tuple[str, Callable[[], dict]]] = [
+    # The main study (studies/results/full)
+    ("{seeds} seeds each, {settle:g} settling + {periods:g} measured periods",
+     lambda: {k: (len(v) if k == "seeds" else v) for k, v in json.loads((FULL / "settings.json").read_text()).items()
+              if k in ("seeds", "settle", "periods")}),
+    ("{runs} runs, {minutes} min on the 2-core machine",
+     lambda: {"runs": int((pd.read_csv(FULL / "runs.csv")["git_rev"] == first_invocation()["git_rev"]).sum()),
+              "minutes": num(first_invocation()["wall_s"] / 60, ".1f")}),
+    ("made at git revision {rev}", lambda: {"rev": first_invocation()["git_rev"][:7]}),
+    ("f(32) = {d32} (dem) and {p32} (pymunk) rad/s, f(33) = {d33} and {p33} rad/s (seed-to-seed spread {sp})",
+     lambda: {"d32": num(at("dem", "f", 32), "+.2f"), "p32": num(at("pymunk", "f", 32), "+.2f"),
+              "d33": num(at("dem", "f", 33), ".2f"), "p33": num(at("pymunk", "f", 33), ".2f"),
+              "sp": span([spread(e, "f", n) for e in ("dem", "pymunk") for n in (32, 33)], ".2f")}),
+    ("in both engines, {apart} disks apart. The paper's N_c = 32 is {lower} disks lower",
+     lambda: {"apart": num(abs(nc("dem").loc["f", "N_c"] - nc("pymunk").loc["f", "N_c"]), ".1f"),
+              "lower": span([nc(e).loc["f", "N_c"] - PAPER_NC for e in ("dem", "pymunk")], ".1f")}),
+    ("f differs by at most {d} rad/s (at N = {n}, on a scale of {omega}), within 2 standard errors at {within} % "
+     "of the N values", _largest_f_difference),
+    ("(N = 33–37) pymunk's f is on average {mean} rad/s more negative ({sig} σ; {d37} rad/s at N = 37)", _reptation),
+    ("drifts by {drift} % per halving of dt", lambda: {"drift": num(halving_drift(), ".1f")}),
+    ("at N = 6 (bistable: seed spread {sp} rad/s)",
+     lambda: {"sp": span([spread(e, "f", 6) for e in ("dem", "pymunk")], ".1f")}),
+    ("a plateau of {lo}–{hi} rad/s for N = 8–20",
+     lambda: {"lo": num(min(means(e, "f").loc[8:20, "mean"].min() for e in ("dem", "pymunk")), ".1f"),
+              "hi": num(max(means(e, "f").loc[8:20, "mean"].max() for e in ("dem", "pymunk")), ".1f")}),
+    ("fastest at N = {n_dem} in the soft model (f = {f_dem} rad/s) and at N = {n_pymunk} with pymunk ({f_pymunk})",
+     _fastest),
+    ("f(40) = {d40} / {p40}, f(41) = {d41} / {p41}, f(42) = {d42} / {p42} rad/s (dem / pymunk), while Ω_L(40) is "
+     "{od} / {op}",
+     lambda: {**{f"{e[0]}{n}": num(at(e, "f", n), ".3f" if n == 42 else ".2f") for e in ("dem", "pymunk")
+                 for n in (40, 41, 42)},
+              "od": num(at("dem", "omega_l", 40), ".2f"), "op": num(at("pymunk", "omega_l", 40), ".2f")}),
+    ("Ω_L (dashed) crosses zero {dd} (dem) and {dp} (pymunk) disks before f",
+     lambda: {f"d{e[0]}": num(nc(e).loc["f", "N_c"] - nc(e).loc["omega_l", "N_c"], ".1f")
+              for e in ("dem", "pymunk")}),
+    ("peaks at {d_dem} cm²/s (dem, N = {n_dem}) and {d_pymunk} cm²/s (pymunk, N = {n_pymunk})", _d_peak),
+    ("(largest difference {dd} cm²/s at N = {dn}, {dsig} σ)", _d_peak),
+    ("falls through {d32} cm²/s at N = 32 to {d37} cm²/s at N = 37",
+     lambda: {"d32": span([at(e, "D", 32) for e in ("dem", "pymunk")], ".0f"),
+              "d37": span([at(e, "D", 37) for e in ("dem", "pymunk")], ".0f")}),
+    ("changes sign between N = 36 and 37 in both engines (at {wd} and {wp}), {lag} disks after f", _wall_layer),
+    ("trails the inertial force by {l10} rad at N = 10 falling to {l37} rad at N = 37 and {l42} rad at N = 42",
+     lambda: {f"l{n}": span([at(e, "phase_lag", n) for e in ("dem", "pymunk")], ".1f") for n in (10, 37, 42)}),
+    # Engines and benchmarks
+    ("the batched N = 1…42 ensemble costs {us} µs per system-step (target ≤ 10), {x} cheaper per system than one "
+     "at a time; N = 42 alone {alone} µs per step",
+     lambda: {"us": num(csv("bench_scaling_batch.csv").set_index("batch").loc[42, "us_per_system_step"], ".1f"),
+              "x": num(csv("bench_scaling_ensemble.csv").set_index("case")["us_per_system_step"].pipe(
+                  lambda s: s["N=1..42 one at a time"] / s["N=1..42 batched"]), ".1f") + "×",
+              "alone": num(csv("bench_scaling_n.csv").query("dish == 'paper' and engine == 'dem' and n == 42")
+                           ["us_per_step"].iloc[0], ".0f")}),
+    ("(−{c:.2f} at 1e-3, −{m:.2f} at 5e-4, −{f:.2f} rad/s at 6.25e-5)",
+     lambda: {"c": -csv("bench_pymunk_dt.csv").query("n == 37 and dt == 0.001")["f_dt"].iloc[0],
+              "m": -csv("bench_pymunk_dt.csv").query("n == 37 and dt == 0.0005")["f_dt"].iloc[0],
+              "f": -csv("bench_pymunk_dt.csv").query("n == 37 and dt == 0.00025")["f_dt4"].iloc[0]}),
+    ("Speed at N = 42: {s} simulated s per CPU s, {x}× a straightforward set-up",
+     lambda: {"s": num(csv("bench_pymunk.csv").set_index("label").loc["default", "sim_s_per_cpu_s"], ".1f"),
+              "x": num(csv("bench_pymunk.csv").set_index("label").loc["default", "speedup_vs_straightforward"],
+                       ".2f")}),
+    ("`space.step` takes {s} % of the time, the dish update {d} %, reads and checks {r} %",
+     lambda: {k: num(100 * csv("bench_pymunk_split.csv")[c].iloc[0], ".0f")
+              for k, c in (("s", "frac_space_step"), ("d", "frac_dish"), ("r", "frac_reads"))}),
+    ("measured {ratios} at N = {ns}", _ratio_list),
+    ("throughput rising to {t}·10⁵ system-steps/s at a batch of {b} systems",
+     lambda: {"t": num(csv("bench_scaling_batch.csv")["system_steps_per_s"].max() / 1e5, ".1f"),
+              "b": int(csv("bench_scaling_batch.csv")["batch"].max())}),
+    ("the bench's own runs find pymunk lower by {d32} rad/s at N = 32 ({s32} σ) and {d37} rad/s at N = 37 "
+     "({s37} σ); the main study finds {m32} ({g32} σ) and {m37} rad/s ({g37} σ)", _bench_vs_reference),
+    ("Main study: `--full` {m} min", lambda: {"m": num(first_invocation()["wall_s"] / 60, ".1f")}),
+    ("soft disks accurate up to {da} g (overlaps > 0.05 r from {di} g, unstable from {du} g); pymunk accurate up to "
+     "{pa} g (first inaccurate run at {pi} g)", _drive),
+    ("f(5e-5) − f(1.25e-5) = {a} ± {ae}, {b} ± {be}, {c} ± {ce} rad/s", _dem_dt),
+    ("f = {p} ± {pe} (pymunk) against {d} ± {de} rad/s (soft disks)", _long_runs),
+    ("Sphere instead of disk inertia raises f by {df} rad/s and N_c by {dn}",
+     lambda: {"df": span([ablation("sphere_inertia", e)["df_vs_baseline"] for e in ("dem", "pymunk")], ".2f"),
+              "dn": span([ablation("sphere_inertia", e)["N_c"] - ablation("baseline", e)["N_c"]
+                          for e in ("dem", "pymunk")], ".1f")}),
+    # The pymunk artefacts (studies/results/bench_pymunk_wall*)
+    ("restitution against the circle's normal ranges over {e60} at 60° and {e75} at 75° from the normal (circle: "
+     "{eref}; mean over the hit point {bias} % high), and the friction ratio |J_t|/J_n of a sliding hit over {fr}",
+     _facets),
+    ("turned by up to {d5} mrad at 5 cm/s and {d20} mrad at 20 cm/s, an anti-friction of at most {af} % of the "
+     "Coulomb force at 20 cm/s", _toi),
+    ("a 384-segment ring changes f by {d26} ± {e26} rad/s at N = 26 and {d37} ± {e37} at N = 37", _wall_f),
+    # Beyond the paper (studies/results/ablation, phase)
+    ("μ = 0.25: N_c = {a} (dem) / {b} (pymunk); μ = 0.5 (paper): {c} / {d}; μ = 1: {e} / {f}",
+     lambda: {k: num(ablation(v, e)["N_c"], ".1f") for k, (v, e) in zip(
+         "abcdef", [(v, e) for v in ("mu=0.25", "baseline", "mu=1") for e in ("dem", "pymunk")], strict=True)}),
+    ("Restitution matters weakly from e = 0.1 to 0.66 (N_c {r})",
+     lambda: {"r": span([ablation(v, e)["N_c"] for v in ("e=0.1", "e=0.4", "baseline") for e in ("dem", "pymunk")],
+                        ".1f")}),
+    ("Amplitude 0.8 → 2.3 cm lowers N_c from {lo} to {hi}",
+     lambda: {"lo": span(csv("phase/nc_line.csv").query("axis == 'amplitude' and value == 0.8")["N_c"], ".1f"),
+              "hi": span(csv("phase/nc_line.csv").query("axis == 'amplitude' and value == 2.3")["N_c"], ".1f")}),
+    ("frequency 1.75 → 4 Hz leaves it at {r}", lambda: {"r": span(phase_nc("frequency"), ".1f")}),
+]
+
+
+@pytest.mark.parametrize("phrase, compute", CLAIMS, ids=[re.sub(r"\W+", "_", p[:40]) for p, _ in CLAIMS])
+def test_readme_quotes_the_committed_tables(phrase, compute):
+    expected = " ".join(phrase.format(**compute()).split())
+    assert expected in readme(), f"README should say: {expected!r}"
+
+
+@pytest.mark.parametrize("engine", nc_engines())
+def test_readme_nc_table_row_per_engine(engine):
+    t = nc(engine)
+    cells = (f"**{t.loc['f', 'N_c']:.1f}** | [{t.loc['f', 'ci_low']:.1f}, {t.loc['f', 'ci_high']:.1f}] | "
+             f"{t.loc['omega_l', 'N_c']:.1f} | [{t.loc['omega_l', 'ci_low']:.1f}, {t.loc['omega_l', 'ci_high']:.1f}]")
+    rows = [line for line in (ROOT / "README.md").read_text().splitlines()
+            if line.startswith("|") and f"`{engine}`" in line and "N_c" not in line]
+    assert any(cells in " ".join(r.split()) for r in rows), f"README N_c table needs a `{engine}` row with {cells}"
