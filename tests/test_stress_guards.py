@@ -11,15 +11,20 @@ import pytest
 
 from reference_dem import Scene, SimulationError, StabilityError
 from reference_dem.dem.config import DemConfig
-from reference_dem.dem.engine import simulate as dem_simulate
+from studies import engines
 from swirl_pymunk.config import PymunkConfig
-from swirl_pymunk.engine import simulate as pymunk_simulate
 
 SCENE = Scene(n=2)
-ENGINES = {
-    "dem": (dem_simulate, DemConfig),
-    "pymunk": (pymunk_simulate, PymunkConfig),
-}
+#: The numpy path of the DEM, whose force the NaN test poisons (a compiled backend would not call it).
+NUMPY_DEM = {"backend": "numpy"} if "backend" in DemConfig.__dataclass_fields__ else {}
+
+
+def dem_simulate(scene, config, **kw):
+    return engines.get("dem").simulate_one(scene, config, **kw)
+
+
+def pymunk_simulate(scene, config, **kw):
+    return engines.get("pymunk").simulate_one(scene, config, **kw)
 
 
 def _state(pos, vel=None):
@@ -29,10 +34,10 @@ def _state(pos, vel=None):
 
 
 def _run(engine: str, initial=None, steps: int = 40, **cfg):
-    sim, cls = ENGINES[engine]
-    config = cls(**cfg)
+    e = engines.get(engine)
+    config = e.config_class(**cfg)
     periods = steps * config.dt / SCENE.period
-    return sim(SCENE, config, periods=periods, sample_every=1, initial=initial)
+    return e.simulate_one(SCENE, config, periods=periods, sample_every=1, initial=initial)
 
 
 # ---- dt past the limit ---------------------------------------------------------------------------------
@@ -172,7 +177,7 @@ def test_dem_nan_during_run_detected(monkeypatch):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", RuntimeWarning)
         with pytest.raises(SimulationError, match="non-finite") as err:
-            _run("dem", None, steps=200, check_every=10)
+            _run("dem", None, steps=200, check_every=10, **NUMPY_DEM)
     assert err.value.disk == 1 and 0 < err.value.time <= 200 * DemConfig().dt
 
 
