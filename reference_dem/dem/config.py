@@ -11,6 +11,9 @@ from typing import Any
 from ..errors import StabilityError
 from .stability import NORMAL_MARGIN
 
+#: DemConfig.backend values (see reference_dem.dem.compiled).
+BACKENDS = ("auto", "numpy", "numba")
+
 
 @dataclass(frozen=True)
 class DemConfig:
@@ -57,6 +60,12 @@ class DemConfig:
             granular literature and DEM codes; for disks, k = 1/2, omega_t / omega_n = sqrt(6/7)).
         tangential_damping_ratio: ``spring`` only: gamma_t / gamma_N [-], the tangential dashpot rate in
             units of the Scene's gamma_n (the force is -m_eff gamma_t v_rel); >= 0. Default 1/2.
+        backend: how the engine computes, not what: ``"numba"`` (the compiled kernel of
+            reference_dem/dem/compiled: the same laws, ~10x faster; needs ``pip install -e '.[fast]'``),
+            ``"numpy"`` (the reference path) or ``"auto"`` (default: numba when importable, else numpy,
+            said once per process). Gear-5 stays on numpy (``"auto"`` picks numpy for it, ``"numba"``
+            refuses it). The backend used is in Trajectory.info["backend"]; both agree to round-off
+            (tests/test_numba_backend.py). Older config dicts without it load as ``"auto"``.
     """
 
     integrator: str = "verlet"
@@ -69,8 +78,11 @@ class DemConfig:
     tangential: str = "viscous"
     tangential_stiffness_ratio: float = 2.0 / 7.0
     tangential_damping_ratio: float = 0.5
+    backend: str = "auto"
 
     def __post_init__(self) -> None:
+        if self.backend not in BACKENDS:
+            raise ValueError(f"DemConfig.backend must be one of {list(BACKENDS)}, got {self.backend!r}")
         from .integrators import INTEGRATORS
         from .laws import TANGENTIAL_LAWS
 

@@ -21,6 +21,7 @@ from ..placement import initial_state
 from ..scene import Scene
 from ..schedule import make_schedule
 from ..trajectory import OPTIONAL_FIELDS, Trajectory
+from .compiled import resolve as resolve_backend
 from .config import DemConfig
 from .contact import ContactForces
 from .integrators import make_integrator
@@ -102,9 +103,57 @@ def simulate(
     dt = config.dt
     sched = make_schedule(scene_list[0].period, dt, periods, settle, sample_every)
 
+    backend = resolve_backend(config)  # before any work: "numba" without numba fails here
+    states = [_initial(sc, sd, ini) for sc, sd, ini in zip(scene_list, seeds, inits, strict=True)]
+    if backend == "numba":
+        from .compiled.engine import run as run_compiled
+
+        rec, run_info = run_compiled(scene_list, config, sched, states, fields, progress, PROGRESS_CALLS)
+    else:
+        rec, run_info = _run_numpy(scene_list, config, sched, states, fields, progress)
+    offsets = np.concatenate([[0], np.cumsum([sc.n for sc in scene_list])])
+    nf = sched.n_frames
+    rec_pos, rec_vel, rec_ang, rec_spin = rec["pos"], rec["vel"], rec["angle"], rec["spin"]
+    info = {
+        "wall_s": run_info["wall_s"],
+        "steps": sched.total_steps,
+        "dt": dt,
+        "integrator": config.integrator,
+        "systems_in_batch": s_count,
+        "neighbour_builds": run_info["neighbour_builds"],
+        "spins_integrated": run_info["spins_integrated"],
+        "backend": backend,
+    }
+    t_frames = sched.frame_times()
+    out = []
+    for s, sc in enumerate(scene_list):
+        lo, hi = int(offsets[s]), int(offsets[s + 1])
+        dpos = np.asarray(sc.dish_position(t_frames), dtype=float).reshape(nf, 2)
+        dvel = np.asarray(sc.dish_velocity(t_frames), dtype=float).reshape(nf, 2)
+        out.append(
+            Trajectory(
+                t=t_frames,
+                pos=rec_pos[:, lo:hi].copy(),
+                vel=None if rec_vel is None else rec_vel[:, lo:hi].copy(),
+                angle=None if rec_ang is None else rec_ang[:, lo:hi].copy(),
+                spin=None if rec_spin is None else rec_spin[:, lo:hi].copy(),
+                dish_pos=dpos,
+                dish_vel=dvel,
+                scene=sc,
+                engine="dem",
+                config=config.to_dict(),
+                seed=seeds[s],
+                info=dict(info),
+            )
+        )
+    return out[0] if single else out
+
+
+def _run_numpy(scene_list, config, sched, states, fields, progress) -> tuple[dict, dict]:
+    """The numpy path: ContactForces and a registered integrator, stepped in Python (the reference)."""
+    dt = config.dt
     forces = ContactForces(scene_list, config)
     dim = 3 if forces.friction else 2
-    states = [_initial(sc, sd, ini) for sc, sd, ini in zip(scene_list, seeds, inits, strict=True)]
     pos0 = np.concatenate([s[0] for s in states])
     vel0 = np.concatenate([s[1] for s in states])
     ang0 = np.concatenate([s[2] for s in states])
@@ -172,37 +221,6 @@ def simulate(
     wall = time.perf_counter() - wall0
     if progress is not None and total % prog_every:
         progress(1.0)
-
-    t_frames = sched.frame_times()
-    info = {
-        "wall_s": wall,
-        "steps": total,
-        "dt": dt,
-        "integrator": config.integrator,
-        "systems_in_batch": s_count,
-        "neighbour_builds": forces.neighbours.builds,
-        "spins_integrated": dim == 3,
-    }
-    out = []
-    for s, sc in enumerate(scene_list):
-        lo, hi = int(forces.offsets[s]), int(forces.offsets[s + 1])
-        dpos = np.asarray(sc.dish_position(t_frames), dtype=float).reshape(nf, 2)
-        dvel = np.asarray(sc.dish_velocity(t_frames), dtype=float).reshape(nf, 2)
-        out.append(
-            Trajectory(
-                t=t_frames,
-                pos=rec_pos[:, lo:hi].copy(),
-                vel=None if rec_vel is None else rec_vel[:, lo:hi].copy(),
-                angle=None if rec_ang is None else rec_ang[:, lo:hi].copy(),
-                spin=None if rec_spin is None else rec_spin[:, lo:hi].copy(),
-                dish_pos=dpos,
-                dish_vel=dvel,
-                scene=sc,
-                engine="dem",
-                config=config.to_dict(),
-                seed=seeds[s],
-                info=dict(info),
-            )
-        )
-    return out[0] if single else out
+    rec = {"pos": rec_pos, "vel": rec_vel, "angle": rec_ang, "spin": rec_spin}
+    return rec, {"wall_s": wall, "neighbour_builds": forces.neighbours.builds, "spins_integrated": dim == 3}
 

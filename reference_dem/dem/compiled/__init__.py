@@ -1,0 +1,68 @@
+"""The compiled (numba) backend of the soft-disk engine: the same laws, run by a numba kernel. CGS units.
+
+``DemConfig.backend`` selects it: ``"numba"`` (this package; an error naming the extra if numba is missing),
+``"numpy"`` (the reference path, :mod:`..contact`) or ``"auto"`` (numba when it is importable and compiles
+the configuration, else numpy; a missing numba is said once per process). What is compiled:
+:data:`COMPILED_INTEGRATORS` x :data:`COMPILED_TANGENTIAL`; Gear-5 stays on numpy (``"auto"`` picks numpy
+for it, ``"numba"`` refuses it). Importing this package does not import numba; :mod:`.kernels` does.
+"""
+
+from __future__ import annotations
+
+import warnings
+
+#: Integrators the kernel runs (Gear-5 stays on numpy: its start and predictor-corrector are not lifted).
+COMPILED_INTEGRATORS = ("verlet",)
+#: Tangential laws the kernel runs (their pointwise functions in laws.py, compiled).
+COMPILED_TANGENTIAL = ("viscous",)
+#: The extra that installs numba.
+EXTRA = "pip install -e '.[fast]'"
+
+_numba_ok: bool | None = None
+_said = False
+
+
+def numba_available() -> bool:
+    """Whether numba imports (tried once per process)."""
+    global _numba_ok
+    if _numba_ok is None:
+        try:
+            import numba  # noqa: F401
+        except ImportError:
+            _numba_ok = False
+        else:
+            _numba_ok = True
+    return _numba_ok
+
+
+def unsupported(config) -> str | None:
+    """Why ``config`` cannot run compiled (a phrase), or None."""
+    if config.integrator not in COMPILED_INTEGRATORS:
+        return f"integrator={config.integrator!r} (compiled: {', '.join(COMPILED_INTEGRATORS)})"
+    if config.tangential not in COMPILED_TANGENTIAL:
+        return f"tangential={config.tangential!r} (compiled: {', '.join(COMPILED_TANGENTIAL)})"
+    return None
+
+
+def resolve(config) -> str:
+    """The backend a run of ``config`` uses: "numba" or "numpy" (raises ValueError for an impossible one)."""
+    global _said
+    choice = config.backend
+    if choice == "numpy":
+        return "numpy"
+    why = unsupported(config)
+    if choice == "numba":
+        if why is not None:
+            raise ValueError(f"DemConfig.backend='numba' does not run {why}; use backend='numpy' or 'auto'")
+        if not numba_available():
+            raise ValueError(f"DemConfig.backend='numba' needs numba, which is not installed: {EXTRA}")
+        return "numba"
+    if why is not None:
+        return "numpy"
+    if not numba_available():
+        if not _said:
+            _said = True
+            warnings.warn(f"numba is not installed: the soft-disk engine runs on numpy ({EXTRA} for the "
+                          "compiled backend)", RuntimeWarning, stacklevel=3)
+        return "numpy"
+    return "numba"

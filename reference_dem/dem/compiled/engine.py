@@ -1,0 +1,224 @@
+"""Drivers of the numba kernels: the batched Verlet run behind ``simulate`` and a force object for tests. CGS.
+
+:func:`run` is what :func:`reference_dem.dem.engine.simulate` calls for ``backend="numba"``: it lays the
+batch out in flat arrays (:class:`Layout`), runs the kernel's Verlet loop in chunks (one chunk, or one
+per progress call) and raises :class:`SimulationError` with the numpy path's messages. :class:`CompiledForces`
+has :class:`..contact.ContactForces`' interface (``forces(t, q, v)``, ``commit()``, ``first_bad``) on the
+compiled force kernel, so the two-body checks of :mod:`..impacts` run on it unchanged.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable, Sequence
+
+import numpy as np
+
+from ...errors import SimulationError
+from ..config import DemConfig
+from ..contact import impact_depth
+from ..laws import NORMAL_LAW, NORMAL_LAWS, TANGENTIAL_LAWS
+from . import kernels as K
+
+
+class Layout:
+    """A batch of Scenes as the kernels' flat arrays (see :mod:`.kernels` for names and shapes)."""
+
+    def __init__(self, scenes, config: DemConfig):
+        self.scenes, self.config = list(scenes), config
+        ns = [sc.n for sc in self.scenes]
+        s_count = len(self.scenes)
+        self.offsets = np.concatenate([[0], np.cumsum(ns)]).astype(np.int64)
+        self.m = m = int(self.offsets[-1])
+        self.system = np.repeat(np.arange(s_count), ns).astype(np.int64)
+
+        def per_disk(fn) -> np.ndarray:
+            return np.repeat(np.array([float(fn(sc)) for sc in self.scenes]), ns)
+
+        # The same expressions as ContactForces, so every coefficient is the same number.
+        self.radius = per_disk(lambda s: s.disk_radius)
+        self.uniform_r = bool(np.all(self.radius == self.radius[0]))
+        self.inv_m = 1.0 / per_disk(lambda s: s.mass)
+        self.inv_i = 1.0 / per_disk(lambda s: s.inertia)
+        self.inner = per_disk(lambda s: s.dish_radius - s.disk_radius)
+        self.escape2 = per_disk(lambda s: s.dish_radius) ** 2
+        self.max_overlap_fraction = float(config.max_overlap_fraction)
+        self.max_depth = np.maximum(self.max_overlap_fraction * self.radius, per_disk(impact_depth))
+        self.drive = np.array([[sc.amplitude, sc.sense * sc.amplitude, -(sc.amplitude * sc.omega),
+                                sc.sense * sc.amplitude * sc.omega] for sc in self.scenes])
+        self.omega = np.array([float(sc.omega) for sc in self.scenes])
+        normal = NORMAL_LAWS[NORMAL_LAW]
+        tangential = TANGENTIAL_LAWS[config.tangential]
+        t_params = K.TANGENTIAL_PARAMS[config.tangential]
+        if tuple(normal.params) != K.NORMAL_PARAMS or tuple(tangential.params) != t_params:
+            raise RuntimeError(f"the kernel reads {K.NORMAL_PARAMS} and {t_params}, the laws now have "
+                               f"{normal.params} and {tangential.params}: update compiled/kernels.py")
+        self.ncode = 1 if config.clip_attraction else 0
+        self.tcode = K.TANGENTIAL_CODES[config.tangential]
+        self.stateful = bool(tangential.stateful)
+        self.cn = np.zeros((2, 2, m))
+        self.ct = np.zeros((2, 4, m))
+        for k, kind in enumerate(("disk", "wall")):
+            for p, name in enumerate(K.NORMAL_PARAMS):
+                self.cn[k, p] = per_disk(lambda s, name=name, kind=kind: normal.coefficients(s, config, kind)[name])
+            for p, name in enumerate(t_params):
+                self.ct[k, p] = per_disk(
+                    lambda s, name=name, kind=kind: tangential.coefficients(s, config, kind)[name])
+        #: Spins are integrated only if some contact can exert a tangential force.
+        self.friction = any(tangential.active(sc, config) for sc in self.scenes)
+        self.dim = 3 if self.friction else 2
+        self.skin = float(config.skin)
+        # Neighbour list and law state (arrays replaced by the kernel after rebuilds).
+        self.ref = np.zeros((m, 2))
+        self.nl = np.zeros(3, dtype=np.int64)  # listed pairs, builds, reference set
+        cap = max(16, min(sum(n * (n - 1) // 2 for n in ns), 8 * m))
+        self.pi = np.zeros(cap, dtype=np.int64)
+        self.pj = np.zeros(cap, dtype=np.int64)
+        self.pstate = np.zeros((cap, 3))
+        self.wstate = np.zeros((m, 3))
+        self.fbuf = np.zeros((cap, 4))
+
+    @property
+    def builds(self) -> int:
+        return int(self.nl[1])
+
+    def accel(self, t: float, q: np.ndarray, v: np.ndarray, pstate: np.ndarray, wstate: np.ndarray,
+              write_state: bool) -> tuple[np.ndarray, np.ndarray]:
+        """a(t, q, v) (M, dim) and the pair state (remapped if the list was rebuilt); updates the list."""
+        out = np.empty_like(q)
+        self.pi, self.pj, pstate, self.fbuf = K.accel(
+            float(t), q, v, out, self.system, self.offsets, self.radius, self.uniform_r, self.inv_m, self.inv_i,
+            self.inner, self.drive, self.omega, self.ncode, self.tcode, self.cn, self.ct, self.skin, self.ref,
+            self.nl, self.pi, self.pj, pstate, wstate, self.fbuf, write_state)
+        return out, pstate
+
+    def bad(self, t: float, q: np.ndarray, v: np.ndarray) -> tuple[int, str] | None:
+        """(disk, reason) of the first bad disk, with ContactForces.first_bad's messages, or None."""
+        code, disk, partner, value = K.guard(float(t), q, v, self.system, self.drive, self.omega, self.escape2,
+                                             self.inner, self.max_depth, self.radius, self.pi, self.pj,
+                                             int(self.nl[0]))
+        return None if code == 0 else (int(disk), self.message(code, int(disk), int(partner), float(value)))
+
+    def message(self, code: int, disk: int, partner: int, depth: float) -> str:
+        frac = self.max_overlap_fraction
+        r, lim = float(self.radius[disk]), float(self.max_depth[disk])
+        if code == K.NAN:
+            return "non-finite state (NaN/inf)"
+        if code == K.ESCAPE:
+            return "disk left the dish by more than its radius"
+        if code == K.WALL_DEEP:
+            return (f"disk-wall overlap {depth:.4g} cm ({depth / r:.3g} r) deeper than "
+                    f"max_overlap_fraction*radius = {lim:.4g} cm (max_overlap_fraction={frac:g})")
+        other = partner - int(self.offsets[self.system[partner]])
+        return (f"disk-disk overlap {depth:.4g} cm ({depth / r:.3g} r) with disk {other} deeper than "
+                f"max_overlap_fraction*radius = {lim:.4g} cm (max_overlap_fraction={frac:g})")
+
+
+def run(scenes: Sequence, config: DemConfig, sched, states: Sequence[tuple], fields: Sequence[str],
+        progress: Callable[[float], None] | None, progress_calls: int) -> tuple[dict, dict]:
+    """Integrate a batch with the compiled Verlet loop; returns the recorded arrays and the run info.
+
+    ``states`` are per-scene (pos (N,2), vel (N,2), angle (N,), spin (N,)) at t = 0; the recorded dict has
+    ``pos`` (F, M, 2) and ``vel``, ``angle``, ``spin`` (or None when not in ``fields``).
+    """
+    lay = Layout(scenes, config)
+    m, dim, dt = lay.m, lay.dim, config.dt
+    ang0 = np.concatenate([s[2] for s in states]).astype(float)
+    spin0 = np.concatenate([s[3] for s in states]).astype(float)
+    q = np.zeros((m, dim))
+    v = np.zeros((m, dim))
+    q[:, :2] = np.concatenate([s[0] for s in states])
+    v[:, :2] = np.concatenate([s[1] for s in states])
+    if dim == 3:
+        q[:, 2], v[:, 2] = ang0, spin0
+    nf = sched.n_frames
+    rec_pos = np.empty((nf, m, 2))
+    rec_vel = np.empty((nf if "vel" in fields else 0, m, 2))
+    rec_ang = np.empty((nf if "angle" in fields else 0, m))
+    rec_spin = np.empty((nf if "spin" in fields else 0, m))
+
+    def fail(k: int, disk: int, why: str) -> None:
+        s = int(lay.system[disk])
+        raise SimulationError(why, system=s, disk=disk - int(lay.offsets[s]), time=k * dt)
+
+    wall0 = time.perf_counter()
+    a, lay.pstate = lay.accel(0.0, q, v, lay.pstate, lay.wstate, False)  # a trial: not committed
+    bad = lay.bad(0.0, q, v)
+    if bad is not None:
+        fail(0, *bad)
+    total, every = sched.total_steps, sched.sample_every
+    frame, next_rec = 0, sched.settle_steps
+    if next_rec == 0:
+        rec_pos[0] = q[:, :2]
+        if rec_vel.shape[0]:
+            rec_vel[0] = v[:, :2]
+        if rec_ang.shape[0]:
+            rec_ang[0] = q[:, 2] if dim == 3 else ang0 + spin0 * 0.0
+        if rec_spin.shape[0]:
+            rec_spin[0] = v[:, 2] if dim == 3 else spin0
+        frame, next_rec = 1, every
+    pos_state = np.array([frame, next_rec], dtype=np.int64)
+    prog_every = max(1, -(-total // progress_calls))
+    chunk = total if progress is None else prog_every
+    k = 0
+    while k < total:
+        k1 = min(total, k + chunk)
+        k_done, code, disk, partner, value, lay.pi, lay.pj, lay.pstate, lay.fbuf = K.run_verlet(
+            k, k1, dt, q, v, a, lay.system, lay.offsets, lay.radius, lay.uniform_r, lay.inv_m, lay.inv_i, lay.inner,
+            lay.escape2, lay.max_depth, lay.drive, lay.omega, lay.ncode, lay.tcode, lay.cn, lay.ct, lay.skin,
+            lay.ref, lay.nl, lay.pi, lay.pj, lay.pstate, lay.wstate, lay.fbuf, config.check_every, every,
+            pos_state, rec_pos, rec_vel, rec_ang, rec_spin, ang0, spin0)
+        if code:
+            fail(int(k_done), int(disk), lay.message(int(code), int(disk), int(partner), float(value)))
+        k = k1
+        if progress is not None and k % prog_every == 0:
+            progress(k / total)
+    wall = time.perf_counter() - wall0
+    if progress is not None and total % prog_every:
+        progress(1.0)
+    recs = {"pos": rec_pos, "vel": rec_vel if "vel" in fields else None,
+            "angle": rec_ang if "angle" in fields else None, "spin": rec_spin if "spin" in fields else None}
+    info = {"wall_s": wall, "neighbour_builds": lay.builds, "spins_integrated": dim == 3}
+    return recs, info
+
+
+class CompiledForces:
+    """:class:`..contact.ContactForces`' interface on the compiled force kernel (tests, impact checks).
+
+    Each call is a trial; :meth:`commit` stores the last one's law state (as the numpy path).
+    """
+
+    def __init__(self, scenes, config: DemConfig | None = None, *, clip_attraction: bool | None = None,
+                 skin: float | None = None, max_overlap_fraction: float | None = None,
+                 tangential: str | None = None):
+        config = DemConfig() if config is None else config
+        overrides = dict(clip_attraction=clip_attraction, skin=skin, max_overlap_fraction=max_overlap_fraction,
+                         tangential=tangential)
+        overrides = {k: v for k, v in overrides.items() if v is not None}
+        self.config = config.replace(**overrides) if overrides else config
+        self.layout = Layout(scenes, self.config)
+        self.friction = self.layout.friction
+        self.m = self.layout.m
+        self.evaluations = 0
+        self._trial: tuple[np.ndarray, np.ndarray] | None = None
+
+    def __call__(self, t: float, q: np.ndarray, v: np.ndarray) -> np.ndarray:
+        self.evaluations += 1
+        lay = self.layout
+        q = np.ascontiguousarray(q, dtype=float)
+        v = np.ascontiguousarray(v, dtype=float)
+        old = (lay.pi, lay.pj, int(lay.nl[0]))
+        builds = lay.builds
+        trial_w = lay.wstate.copy()
+        out, trial_p = lay.accel(t, q, v, lay.pstate.copy(), trial_w, True)
+        if lay.stateful and lay.builds != builds:
+            lay.pstate = K.remap_state(*old, lay.pi, lay.pj, int(lay.nl[0]), lay.pstate, lay.m)
+        self._trial = (trial_p, trial_w)
+        return out
+
+    def commit(self) -> None:
+        if self._trial is not None:
+            self.layout.pstate, self.layout.wstate = self._trial
+
+    def first_bad(self, t: float, q: np.ndarray, v: np.ndarray) -> tuple[int, str] | None:
+        return self.layout.bad(t, np.ascontiguousarray(q, dtype=float), np.ascontiguousarray(v, dtype=float))

@@ -1,0 +1,370 @@
+"""numba kernels of the soft-disk engine: contact forces, neighbour list, guards, Verlet loop. CGS units.
+
+The laws are not written here: the kernels call the pointwise functions of :mod:`..laws` compiled by
+``numba.njit`` (one source per law). Everything else mirrors the numpy path operation for operation, so the
+two agree to the last bit in practice (tests/test_numba_backend.py):
+
+* contact rows: the listed pairs (i < j, sorted by (i, j)), then one wall row per disk; the same geometry
+  expressions (n = d / |d|, xi = 2 r_i - |d| or |x_i - x_d| - (R_d - r_i), v_n, v_rel);
+* summation: each disk's force is accumulated in :func:`numpy.bincount`'s order -- its pair rows as i,
+  then as j, then its wall row -- so a system in a batch gets the sums it gets alone;
+* Verlet: q += dt v + dt^2/2 a; a(t + dt, q, v + dt a); v += dt/2 (a + a_new);
+* neighbour list: the numpy rebuild rule (some disk moved more than skin/2 in its dish frame since the last
+  build) and predicate (|d| < r_i + r_j + skin), built by brute force per system up to ``BRUTE_MAX_N``
+  disks and by a cell list above; per-pair law state follows (i, j) through rebuilds;
+* guards: NaN, escape, wall and pair deep overlap, first offending disk in the numpy order (codes below;
+  the messages are formatted by :mod:`.engine` with the numpy path's text).
+
+Array layout (M disks, S systems, P listed pairs): q, v, a (M, dim), dim = 3 with friction (x, y, angle),
+else 2; ``system`` (M,) int; ``offsets`` (S + 1,) int; per-disk float arrays radius, inv_m, inv_i, inner =
+R_d - r, escape2 = R_d^2, max_depth; ``drive`` (S, 4) = (A, sense A, -A w, sense A w) and ``omega`` (S,);
+law coefficients ``cn`` (2, 2, M) and ``ct`` (2, 4, M): [kind (0 disk, 1 wall), parameter in the law's
+``params`` order, disk]; pair arrays pi, pj (P_cap,), law state ``pstate`` (P_cap, 3) and ``wstate`` (M, 3),
+scratch ``fbuf`` (P_cap, 4).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+
+from .. import laws
+
+# error_model="numpy": a division by zero gives inf/nan as in numpy (no exception, no checks in the loop).
+jit = numba.njit(cache=True, error_model="numpy")
+
+#: Systems up to this many disks are paired by brute force at a rebuild, larger ones by a cell list
+#: (measured: studies/results/bench_backend.md).
+BRUTE_MAX_N = 64
+
+#: Tangential law codes of the kernel (``laws.TANGENTIAL_LAWS`` names) and the ``params`` order it reads.
+TANGENTIAL_CODES = {"viscous": 0, "spring": 1}
+TANGENTIAL_PARAMS = {"viscous": ("c_t", "mu"), "spring": ("k_t", "c_t", "mu", "dt")}
+NORMAL_PARAMS = ("y", "c_n")
+
+#: Guard codes (0: all well).
+NAN, ESCAPE, WALL_DEEP, PAIR_DEEP = 1, 2, 3, 4
+
+
+def _no_law(vt, fn, xi, vn, zeta, u_prev, touch, dt, k_t, c_t, mu):  # pragma: no cover - placeholder
+    return 0.0, 0.0
+
+
+normal_plain = jit(laws.spring_dashpot)
+normal_clipped = jit(laws.spring_dashpot_clipped)
+tangential_viscous = jit(laws.viscous_coulomb)
+# The spring law arrived with issue 12; a checkout without it compiles a placeholder never called
+# (the backend selection offers only the laws in TANGENTIAL_LAWS).
+tangential_spring = jit(getattr(laws, "cundall_strack", _no_law))
+
+
+# ---- neighbour list --------------------------------------------------------------------------------
+@jit
+def _grow(arr, n):
+    out = np.empty(max(2 * len(arr), 16), arr.dtype)
+    out[:n] = arr[:n]
+    return out
+
+
+@jit
+def build_pairs(relx, rely, offsets, radius, skin, cap):
+    """Pairs (i < j, sorted by (i, j)) with |d| < r_i + r_j + skin inside each system; returns (pi, pj, n)."""
+    pi = np.empty(max(cap, 16), np.int64)
+    pj = np.empty(max(cap, 16), np.int64)
+    n = 0
+    rmax = 0.0
+    for d in range(len(radius)):
+        rmax = max(rmax, radius[d])
+    for s in range(len(offsets) - 1):
+        lo, hi = offsets[s], offsets[s + 1]
+        if hi - lo <= BRUTE_MAX_N:
+            for i in range(lo, hi):
+                for j in range(i + 1, hi):
+                    dx = relx[i] - relx[j]
+                    dy = rely[i] - rely[j]
+                    reach = radius[i] + radius[j] + skin
+                    if dx * dx + dy * dy < reach * reach:
+                        if n == len(pi):
+                            pi, pj = _grow(pi, n), _grow(pj, n)
+                        pi[n], pj[n] = i, j
+                        n += 1
+            continue
+        # Cell list: cells of side >= r_i + r_j + skin over the system's bounding box (positions clamped
+        # into it: two close disks stay in neighbouring cells), linked lists per cell.
+        xmin, xmax, ymin, ymax = relx[lo], relx[lo], rely[lo], rely[lo]
+        for i in range(lo, hi):
+            xmin, xmax = min(xmin, relx[i]), max(xmax, relx[i])
+            ymin, ymax = min(ymin, rely[i]), max(ymax, rely[i])
+        side = 2.0 * rmax + skin
+        nx = max(1, min(int((xmax - xmin) / side) + 1, 4096))
+        ny = max(1, min(int((ymax - ymin) / side) + 1, 4096))
+        head = np.full(nx * ny, -1, np.int64)
+        nxt = np.full(hi - lo, -1, np.int64)
+        cx = np.empty(hi - lo, np.int64)
+        cy = np.empty(hi - lo, np.int64)
+        for i in range(hi - 1, lo - 1, -1):  # backwards, so each cell's list runs in increasing index
+            a = min(int((relx[i] - xmin) / side), nx - 1)
+            b = min(int((rely[i] - ymin) / side), ny - 1)
+            cx[i - lo], cy[i - lo] = a, b
+            nxt[i - lo] = head[a * ny + b]
+            head[a * ny + b] = i
+        buf = np.empty(hi - lo, np.int64)
+        for i in range(lo, hi):
+            m = 0
+            for a in range(max(cx[i - lo] - 1, 0), min(cx[i - lo] + 2, nx)):
+                for b in range(max(cy[i - lo] - 1, 0), min(cy[i - lo] + 2, ny)):
+                    j = head[a * ny + b]
+                    while j >= 0:
+                        if j > i:
+                            dx = relx[i] - relx[j]
+                            dy = rely[i] - rely[j]
+                            reach = radius[i] + radius[j] + skin
+                            if dx * dx + dy * dy < reach * reach:
+                                buf[m] = j
+                                m += 1
+                        j = nxt[j - lo]
+            buf[:m].sort()
+            for c in range(m):
+                if n == len(pi):
+                    pi, pj = _grow(pi, n), _grow(pj, n)
+                pi[n], pj[n] = i, buf[c]
+                n += 1
+    return pi, pj, n
+
+
+@jit
+def remap_state(old_i, old_j, old_n, new_i, new_j, new_n, old_state, m):
+    """Per-pair state rows carried from the old list to the new one by the key (i, j); new pairs get 0."""
+    state = np.zeros((max(len(new_i), 1), old_state.shape[1]))
+    a = 0
+    for b in range(new_n):
+        key = new_i[b] * m + new_j[b]
+        while a < old_n and old_i[a] * m + old_j[a] < key:
+            a += 1
+        if a < old_n and old_i[a] * m + old_j[a] == key:
+            state[b] = old_state[a]
+    return state
+
+
+# ---- forces ----------------------------------------------------------------------------------------
+@jit
+def dish_at(t, drive, omega, s):
+    """(xd, yd, vxd, vyd) of system s at time t, with the numpy path's expressions."""
+    c = math.cos(omega[s] * t)
+    sn = math.sin(omega[s] * t)
+    return drive[s, 0] * c, drive[s, 1] * sn, drive[s, 2] * sn, drive[s, 3] * c
+
+
+@jit
+def accel(t, q, v, out, system, offsets, radius, uniform_r, inv_m, inv_i, inner, drive, omega, ncode, tcode,
+          cn, ct, skin, ref, nl, pi, pj, pstate, wstate, fbuf, write_state):
+    """Accelerations a(t, q, v) into ``out`` (M, dim); rebuilds the neighbour list if needed.
+
+    ``nl`` = [listed pairs, builds, reference set (0/1)] (int64, updated in place); ``ref`` (M, 2) the dish-
+    frame positions at the last build. ``write_state``: store the stateful law's new state (the accepted
+    step's evaluation) in pstate/wstate. Returns (pi, pj, pstate, fbuf), new arrays after a rebuild.
+    """
+    m, dim = q.shape[0], q.shape[1]
+    fric = dim == 3
+    n_sys = len(offsets) - 1
+    dish = np.empty((n_sys, 4))
+    for s in range(n_sys):
+        dish[s, 0], dish[s, 1], dish[s, 2], dish[s, 3] = dish_at(t, drive, omega, s)
+    # ---- neighbour list: rebuild when some disk moved more than skin/2 in its dish frame ----
+    if m > 1:
+        rebuild = nl[2] == 0
+        if not rebuild:
+            lim2 = (0.5 * skin) ** 2
+            for i in range(m):
+                dx = q[i, 0] - dish[system[i], 0] - ref[i, 0]
+                dy = q[i, 1] - dish[system[i], 1] - ref[i, 1]
+                if dx * dx + dy * dy > lim2:
+                    rebuild = True
+                    break
+        if rebuild:
+            for i in range(m):
+                ref[i, 0] = q[i, 0] - dish[system[i], 0]
+                ref[i, 1] = q[i, 1] - dish[system[i], 1]
+            ni, nj, nn = build_pairs(ref[:, 0], ref[:, 1], offsets, radius, skin, len(pi))
+            if tcode == 1:
+                pstate = remap_state(pi, pj, nl[0], ni, nj, nn, pstate, m)
+            if len(fbuf) < len(ni):
+                fbuf = np.empty((len(ni), 4))
+            pi, pj = ni, nj
+            nl[0], nl[2] = nn, 1
+            nl[1] += 1
+    for i in range(m):
+        for c in range(dim):
+            out[i, c] = 0.0
+    # ---- pair rows: the force on i (accumulated now) and kept for j ----
+    r0 = radius[0]
+    for p in range(nl[0]):
+        i, j = pi[p], pj[p]
+        dx = q[i, 0] - q[j, 0]
+        dy = q[i, 1] - q[j, 1]
+        dist = math.sqrt(dx * dx + dy * dy)
+        xi = 2.0 * radius[i] - dist
+        if not xi > 0:
+            if tcode == 1 and write_state:
+                pstate[p, 0], pstate[p, 1], pstate[p, 2] = 0.0, 0.0, 0.0
+            fbuf[p, 3] = 0.0  # not touching: pass 2 skips it
+            continue
+        nx, ny = dx / dist, dy / dist
+        dvx, dvy = v[i, 0] - v[j, 0], v[i, 1] - v[j, 1]
+        vn = dvx * nx + dvy * ny
+        if ncode == 0:
+            fn = normal_plain(xi, vn, cn[0, 0, i], cn[0, 1, i])
+        else:
+            fn = normal_clipped(xi, vn, cn[0, 0, i], cn[0, 1, i])
+        if fric:
+            if uniform_r:
+                vt = dvy * nx - dvx * ny - r0 * (v[i, 2] + v[j, 2])
+            else:
+                vt = dvy * nx - dvx * ny - (radius[i] * v[i, 2] + radius[j] * v[j, 2])
+            if tcode == 0:
+                ft = tangential_viscous(vt, fn, ct[0, 0, i], ct[0, 1, i])
+            else:
+                ft, z = tangential_spring(vt, fn, xi, vn, pstate[p, 0], pstate[p, 1], pstate[p, 2], ct[0, 3, i],
+                                          ct[0, 0, i], ct[0, 1, i], ct[0, 2, i])
+                if write_state:
+                    pstate[p, 0], pstate[p, 1], pstate[p, 2] = z, vt, 1.0
+            px = fn * nx - ft * ny
+            py = fn * ny + ft * nx
+            out[i, 2] += (-radius[i]) * ft
+            fbuf[p, 2] = (-radius[j]) * ft
+        else:
+            px = fn * nx
+            py = fn * ny
+            fbuf[p, 2] = 0.0
+        out[i, 0] += px
+        out[i, 1] += py
+        fbuf[p, 0], fbuf[p, 1], fbuf[p, 3] = px, py, 1.0
+    for p in range(nl[0]):
+        if fbuf[p, 3] != 0.0:  # touching
+            j = pj[p]
+            out[j, 0] += -fbuf[p, 0]
+            out[j, 1] += -fbuf[p, 1]
+            if fric:
+                out[j, 2] += fbuf[p, 2]
+    # ---- wall rows: partner the dish (infinitely heavy, moving with v_d, no spin) ----
+    for i in range(m):
+        s = system[i]
+        dx = dish[s, 0] - q[i, 0]
+        dy = dish[s, 1] - q[i, 1]
+        dist = math.sqrt(dx * dx + dy * dy)
+        xi = dist - inner[i]
+        if xi > 0:
+            nx, ny = dx / dist, dy / dist
+            dvx, dvy = v[i, 0] - dish[s, 2], v[i, 1] - dish[s, 3]
+            vn = dvx * nx + dvy * ny
+            if ncode == 0:
+                fn = normal_plain(xi, vn, cn[1, 0, i], cn[1, 1, i])
+            else:
+                fn = normal_clipped(xi, vn, cn[1, 0, i], cn[1, 1, i])
+            if fric:
+                if uniform_r:
+                    vt = dvy * nx - dvx * ny - r0 * (v[i, 2] + 0.0)
+                else:
+                    vt = dvy * nx - dvx * ny - (radius[i] * v[i, 2] + 0.0)
+                if tcode == 0:
+                    ft = tangential_viscous(vt, fn, ct[1, 0, i], ct[1, 1, i])
+                else:
+                    ft, z = tangential_spring(vt, fn, xi, vn, wstate[i, 0], wstate[i, 1], wstate[i, 2],
+                                              ct[1, 3, i], ct[1, 0, i], ct[1, 1, i], ct[1, 2, i])
+                    if write_state:
+                        wstate[i, 0], wstate[i, 1], wstate[i, 2] = z, vt, 1.0
+                out[i, 0] += fn * nx - ft * ny
+                out[i, 1] += fn * ny + ft * nx
+                out[i, 2] += (-radius[i]) * ft
+            else:
+                out[i, 0] += fn * nx
+                out[i, 1] += fn * ny
+        elif tcode == 1 and write_state:
+            wstate[i, 0], wstate[i, 1], wstate[i, 2] = 0.0, 0.0, 0.0
+    for i in range(m):
+        out[i, 0] *= inv_m[i]
+        out[i, 1] *= inv_m[i]
+        if fric:
+            out[i, 2] *= inv_i[i]
+    return pi, pj, pstate, fbuf
+
+
+# ---- guards ----------------------------------------------------------------------------------------
+@jit
+def guard(t, q, v, system, drive, omega, escape2, inner, max_depth, radius, pi, pj, n_pairs):
+    """(code, disk, partner, value) of the first bad disk in the numpy order (NaN, escape, wall, pair)."""
+    m, dim = q.shape[0], q.shape[1]
+    for i in range(m):
+        for c in range(dim):
+            if not (math.isfinite(q[i, c]) and math.isfinite(v[i, c])):
+                return NAN, i, -1, 0.0
+    rx = np.empty(m)
+    ry = np.empty(m)
+    for i in range(m):
+        xd, yd, _, _ = dish_at(t, drive, omega, system[i])
+        rx[i], ry[i] = q[i, 0] - xd, q[i, 1] - yd
+    for i in range(m):
+        if rx[i] * rx[i] + ry[i] * ry[i] > escape2[i]:
+            return ESCAPE, i, -1, 0.0
+    for i in range(m):
+        deep = math.sqrt(rx[i] * rx[i] + ry[i] * ry[i]) - inner[i] - max_depth[i]
+        if deep > 0:
+            return WALL_DEEP, i, -1, deep + max_depth[i]
+    for p in range(n_pairs):
+        i, j = pi[p], pj[p]
+        dx, dy = q[i, 0] - q[j, 0], q[i, 1] - q[j, 1]
+        depth = 2.0 * radius[i] - math.sqrt(dx * dx + dy * dy)
+        if depth > max_depth[i]:
+            return PAIR_DEEP, i, j, depth
+    return 0, -1, -1, 0.0
+
+
+# ---- the Verlet loop -------------------------------------------------------------------------------
+@jit
+def run_verlet(k0, k1, dt, q, v, a, system, offsets, radius, uniform_r, inv_m, inv_i, inner, escape2, max_depth,
+               drive, omega, ncode, tcode, cn, ct, skin, ref, nl, pi, pj, pstate, wstate, fbuf, check_every, every,
+               pos_state, rec_pos, rec_vel, rec_ang, rec_spin, ang0, spin0):
+    """Verlet steps k0+1..k1 with checks and recording (``pos_state`` = [frame, next_rec], updated in place).
+
+    Returns (k, code, disk, partner, value, pi, pj, pstate, fbuf): k the last step done, code 0 or the guard's.
+    """
+    m, dim = q.shape[0], q.shape[1]
+    h = 0.5 * dt * dt
+    hd = 0.5 * dt
+    vp = np.empty_like(v)
+    a_new = np.empty_like(a)
+    want_vel, want_ang, want_spin = rec_vel.shape[0] > 0, rec_ang.shape[0] > 0, rec_spin.shape[0] > 0
+    for k in range(k0 + 1, k1 + 1):
+        for i in range(m):
+            for c in range(dim):
+                q[i, c] = q[i, c] + (dt * v[i, c] + h * a[i, c])
+                vp[i, c] = v[i, c] + dt * a[i, c]
+        t = k * dt
+        pi, pj, pstate, fbuf = accel(t, q, vp, a_new, system, offsets, radius, uniform_r, inv_m, inv_i, inner,
+                                     drive, omega, ncode, tcode, cn, ct, skin, ref, nl, pi, pj, pstate, wstate,
+                                     fbuf, True)
+        for i in range(m):
+            for c in range(dim):
+                v[i, c] = v[i, c] + hd * (a[i, c] + a_new[i, c])
+                a[i, c] = a_new[i, c]
+        record = k == pos_state[1]
+        if k % check_every == 0 or record:
+            code, disk, partner, value = guard(t, q, v, system, drive, omega, escape2, inner, max_depth, radius,
+                                               pi, pj, nl[0])
+            if code:
+                return k, code, disk, partner, value, pi, pj, pstate, fbuf
+        if record:
+            f = pos_state[0]
+            for i in range(m):
+                rec_pos[f, i, 0], rec_pos[f, i, 1] = q[i, 0], q[i, 1]
+                if want_vel:
+                    rec_vel[f, i, 0], rec_vel[f, i, 1] = v[i, 0], v[i, 1]
+                if want_ang:
+                    rec_ang[f, i] = q[i, 2] if dim == 3 else ang0[i] + spin0[i] * t
+                if want_spin:
+                    rec_spin[f, i] = v[i, 2] if dim == 3 else spin0[i]
+            pos_state[0] = f + 1
+            pos_state[1] += every
+    return k1, 0, -1, -1, 0.0, pi, pj, pstate, fbuf
