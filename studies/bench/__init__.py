@@ -6,7 +6,7 @@
     swirl bench profile-check [--out studies/results]   # pymunk's overlap check: Gram matrix vs cell list
     swirl bench dem {speed,impacts,dt,all} [...]        # the reference engine's speed, impacts, dt choice
     swirl bench pymunk [--quick] [--only ...] [...]     # pymunk: speed, cost split, index x segments, dt, iterations
-    swirl bench oblique [--out studies/results]         # oblique-impact table (when studies/bench/oblique.py exists)
+    swirl bench oblique [--out studies/results]         # oblique-impact table of every engine
     swirl bench pymunk-wall [--only facets,toi,f] [...] # pymunk: the faceted wall and the missing time of impact
 
 Modules: ``families`` (per-engine settings families, as data keyed by engine name), ``workprecision``
@@ -19,10 +19,10 @@ of repeats made one after the other in the same process.
 from __future__ import annotations
 
 import argparse
-import importlib
-import importlib.util
+from pathlib import Path
 
 from studies import engines
+from studies.options import JOBS, REPEATS
 
 from .common import RESULTS, write_keeping_notes
 
@@ -42,21 +42,23 @@ def _cmd_pymunk(args: argparse.Namespace) -> int:
 
 
 def _cmd_oblique(args: argparse.Namespace) -> int:
-    module = importlib.import_module("studies.bench.oblique")
-    result = module.run(args.out)
-    return result if isinstance(result, int) else 0
+    from .oblique import run
+
+    run(Path(args.out))
+    return 0
 
 
 def register(sub: argparse._SubParsersAction, groups: dict[str, argparse._SubParsersAction]) -> None:
-    from . import accuracy, dem, profile, pymunk, scaling
+    from . import accuracy, dem, oblique, profile, pymunk, scaling
 
     bench = groups["bench"]
     raw = argparse.RawDescriptionHelpFormatter
     p = bench.add_parser("accuracy", help="work-precision: wall time against impact, short-horizon and observable "
                          "error", description=accuracy.__doc__, formatter_class=raw)  # fmt: skip
     p.add_argument("--quick", action="store_true", help="tiny smoke run (seconds), writes *_quick files")
-    p.add_argument("--jobs", type=int, default=2, help="processes for the observable runs (default 2)")
-    p.add_argument("--repeats", type=int, default=3, help="timing repeats, median quoted (default 3)")
+    p.add_argument("--jobs", type=JOBS, default=2, help=f"processes for the observable runs, {JOBS.describe()} "
+                   "(default 2)")
+    p.add_argument("--repeats", type=REPEATS, default=3, help="timing repeats, median quoted (default 3)")
     default = ",".join(engines.DEFAULT_STUDY_ENGINES)
     p.add_argument("--engines", default=default, help=f"comma list of {', '.join(engines.names())} (default {default})")
     p.add_argument("--out", default=str(RESULTS), help="output folder (default studies/results)")
@@ -67,7 +69,7 @@ def register(sub: argparse._SubParsersAction, groups: dict[str, argparse._SubPar
     s = bench.add_parser("scaling", help="cost per step against N (paper dish and big dishes), batched throughput",
                          description=scaling.__doc__, formatter_class=raw)
     s.add_argument("--quick", action="store_true", help="tiny smoke run, writes *_quick files")
-    s.add_argument("--repeats", type=int, default=3, help="timing repeats, median quoted (default 3)")
+    s.add_argument("--repeats", type=REPEATS, default=3, help="timing repeats, median quoted (default 3)")
     s.add_argument("--out", default=str(RESULTS), help="output folder (default studies/results)")
     s.set_defaults(func=scaling.cmd_scaling)
     pr = bench.add_parser("profile", help="cProfile of the hot loops -> studies/results/profile_*.txt",
@@ -93,7 +95,7 @@ def register(sub: argparse._SubParsersAction, groups: dict[str, argparse._SubPar
                           formatter_class=raw)
     pymunk_wall.add_arguments(pw)
     pw.set_defaults(func=pymunk_wall.run)
-    if importlib.util.find_spec("studies.bench.oblique") is not None:
-        ob = bench.add_parser("oblique", help="oblique-impact table of the soft-disk engine (studies/bench/oblique.py)")
-        ob.add_argument("--out", default=str(RESULTS), help="output folder (default studies/results)")
-        ob.set_defaults(func=_cmd_oblique)
+    ob = bench.add_parser("oblique", help="oblique-impact table: disk-wall and disk-disk, every engine beside the "
+                          "rigid-body Coulomb limits", description=oblique.__doc__, formatter_class=raw)
+    ob.add_argument("--out", default=str(RESULTS), help="output folder (default studies/results)")
+    ob.set_defaults(func=_cmd_oblique)
