@@ -124,7 +124,7 @@ ABLATION_TAGS = ["variant", "param", "value"]
 
 def ablation_summary(out: Path, n_boot: int = 1000) -> pd.DataFrame:
     """Write and return ``summary.csv`` (see the module docstring)."""
-    df = read_runs(out)
+    df = read_runs(out, columns=tuple(ABLATION_TAGS))
     cells = {c.tags["variant"]: c for c in ablation_cells()}
     rows = []
     for (variant, engine), g in df.groupby(["variant", "engine"], sort=False):
@@ -188,7 +188,7 @@ SHIFT = 0.25
 
 
 def _plot_f(plt: Any, df: pd.DataFrame, order: list[str], path: Path) -> None:
-    fig, axes = plt.subplots(2, 2, figsize=(11, 8), sharex=True, sharey=True)
+    fig, axes = plt.subplots(2, 2, figsize=(14, 8.4), sharex=True, sharey=True)
     cmap = plt.get_cmap("tab10")
     omega = Scene().omega
     for ax, (title, variants) in zip(axes.flat, ABLATION_GROUPS.items(), strict=True):
@@ -209,14 +209,16 @@ def _plot_f(plt: Any, df: pd.DataFrame, order: list[str], path: Path) -> None:
         ax.text(df["n"].min(), omega, "drive 2π·frequency", fontsize=7, color="0.4", va="bottom")
         ax.axvline(PAPER_NC, color="0.5", ls=":", lw=1)
         ax.set_title(title, fontsize=10)
-        ax.legend(fontsize=7, loc="lower left")
+        # Beside the panel, never over its points.
+        ax.legend(fontsize=7.5, loc="upper left", bbox_to_anchor=(1.01, 1.0), title="variant", title_fontsize=7.5)
     for ax in axes[1]:
         ax.set_xlabel("number of disks N")
     for ax in axes[:, 0]:
         ax.set_ylabel("cluster angular velocity f [rad/s]")
     keys = [f"{LINESTYLES[k % len(LINESTYLES)]} " + ("filled" if k == 0 else f"open, +{SHIFT * k:g} in N") + " = "
             + engine_style(e)["label"] for k, e in enumerate(order)]
-    fig.suptitle("Ablations at the paper's set-up: " + "; ".join(keys), fontsize=10)
+    fig.suptitle("Ablations at the paper's set-up (error bars: standard error of the seed mean; dotted: the "
+                 "paper's N_c = 32)\n" + "; ".join(keys), fontsize=10)
     fig.tight_layout()
     fig.savefig(path, dpi=130)
     plt.close(fig)
@@ -262,7 +264,7 @@ def plot_ablation(folder: Path, out: Path | None = None) -> list[Path]:
     """The two ablation figures (see the module docstring) from ``folder``; returns the files written."""
     plt = use_agg()
     out = figures_dir(folder, out)
-    df = read_runs(folder)
+    df = read_runs(folder, columns=tuple(ABLATION_TAGS))
     order = engine_order(df["engine"])
     paths = [out / "fig_ablation_f.png", out / "fig_ablation_nc.png"]
     _plot_f(plt, df, order, paths[0])

@@ -113,6 +113,18 @@ def curve_row(g: pd.DataFrame, column: str = "f", n_boot: int = 1000) -> dict[st
     }  # fmt: skip
 
 
+def reversed_branch(f_min: float, f_min_err: float, n_at_f_min: float, f_at_n_max: float, n_max: float) -> bool:
+    """Whether a curve's crossing is backed by a reversed branch [f in rad/s, N in disks]: its most negative
+    seed mean lies below the largest N and below f at the largest N by more than 2 of its standard errors.
+
+    Without one, the sign change sits in the jammed pack near close packing, where f of every variant is
+    ~0 (slightly negative), and is not evidence of a reversal (e.g. mu = 0.1 in studies/results/findings.md).
+    A NaN error counts as 0.
+    """
+    err = 0.0 if not np.isfinite(f_min_err) else f_min_err
+    return bool(n_at_f_min < n_max and f_min < f_at_n_max - 2.0 * err)
+
+
 #: A column of :func:`nc_text`: header, width and how to show a row.
 Column = tuple[str, int, Callable[[pd.Series], str]]
 

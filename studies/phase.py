@@ -14,8 +14,9 @@ Output folder (default studies/results/phase):
                       the most negative seed-mean f (f_min +- f_min_err at n_at_f_min), the peak acceleration
 
 ``swirl plot phase DIR`` writes ``DIR/figures/fig_phase.png``: f (colour, rad/s) over (N, parameter), one
-column per axis and one row per engine, with the N_c line (points with 95 % intervals) and the paper's
-point (N_c = 32 at the paper's parameters) marked.
+column per axis and one row per engine, with the N_c line (points with 95 % intervals; open circles: a
+crossing with no reversed branch, inside the jammed pack near close packing, see
+``studies.critical.reversed_branch``) and the paper's point (N_c = 32 at the paper's parameters) marked.
 
 Units: angular velocities rad/s (positive counterclockwise), amplitude cm, frequency 1/s.
 """
@@ -32,7 +33,7 @@ import pandas as pd
 
 from reference_dem import Scene
 
-from .critical import PAPER_NC, curve_row, nc_text, tag
+from .critical import PAPER_NC, curve_row, nc_text, reversed_branch, tag
 from .figures import engine_order, figures_dir, read_runs, use_agg
 from .grid import add_grid_options, grid_settings, run_grid, select_cells
 from .sweep import Cell
@@ -67,7 +68,7 @@ def phase_cells(axes: dict[str, dict[str, Any]] | None = None) -> list[Cell]:
 
 def load_runs(out: Path) -> pd.DataFrame:
     """``runs.csv`` with the shared paper-point rows copied into every axis at its paper value."""
-    df = read_runs(out)
+    df = read_runs(out, columns=tuple(PHASE_TAGS))
     paper = df[df["axis"] == "paper"]
     parts = [df[df["axis"] != "paper"]]
     for axis, spec in AXES.items():
@@ -130,6 +131,7 @@ def plot_phase(folder: Path, out: Path | None = None) -> list[Path]:
     """``fig_phase.png`` (see the module docstring) from ``folder``; returns the files written."""
     plt = use_agg()
     from matplotlib.colors import TwoSlopeNorm
+    from matplotlib.ticker import MaxNLocator
 
     out = figures_dir(folder, out)
     df = load_runs(folder)
@@ -157,11 +159,17 @@ def plot_phase(folder: Path, out: Path | None = None) -> list[Path]:
             mesh = ax.pcolormesh(_edges(ns), _edges(vs), np.ma.masked_invalid(grid), cmap="RdBu_r",
                                  norm=norm, shading="flat")
             ln = line[(line["axis"] == axis) & (line["engine"] == engine)].sort_values("value")
-            ok = np.isfinite(ln["N_c"])
-            lo = np.where(np.isfinite(ln["ci_low"]), ln["N_c"] - ln["ci_low"], 0)[ok]
-            hi = np.where(np.isfinite(ln["ci_high"]), ln["ci_high"] - ln["N_c"], 0)[ok]
-            ax.errorbar(ln["N_c"][ok], ln["value"][ok], xerr=[lo, hi], color="k", marker="o", ms=4, capsize=2,
-                        lw=1.2, label="N_c (95 % CI)")
+            n_max = float(df[(df["axis"] == axis) & (df["engine"] == engine)]["n"].max())
+            real = np.array([reversed_branch(r["f_min"], r["f_min_err"], r["n_at_f_min"], r["f_at_n_max"], n_max)
+                             for _, r in ln.iterrows()], bool)
+            ok = np.isfinite(ln["N_c"]).to_numpy()
+            lo = np.where(np.isfinite(ln["ci_low"]), ln["N_c"] - ln["ci_low"], 0)
+            hi = np.where(np.isfinite(ln["ci_high"]), ln["ci_high"] - ln["N_c"], 0)
+            for sel, face, label in ((ok & real, "k", "N_c (95 % CI)"),
+                                     (ok & ~real, "white", "crossing in the jammed pack (f ≈ 0):\nno reversed branch")):
+                if sel.any():
+                    ax.errorbar(ln["N_c"][sel], ln["value"][sel], xerr=[lo[sel], hi[sel]], color="k", mfc=face,
+                                marker="o", ms=5, capsize=2, lw=1.2, ls="-" if face == "k" else "none", label=label)
             for _, r in ln[~ok].iterrows():
                 ax.text(ns[-1] + 0.3, r["value"], "no N_c", fontsize=7, va="center", ha="right")
             paper = AXES[axis]["paper"]
@@ -171,11 +179,21 @@ def plot_phase(folder: Path, out: Path | None = None) -> list[Path]:
             ax.set_title(f"{engine}: f over (N, {axis})", fontsize=10)
             if i == len(engines) - 1:
                 ax.set_xlabel("number of disks N")
-            if i == 0 and j == 0:
-                ax.legend(fontsize=7, loc="upper left")
-    fig.tight_layout(rect=(0, 0, 0.92, 1))
-    cax = fig.add_axes((0.935, 0.15, 0.015, 0.7))
-    fig.colorbar(mesh, cax=cax, label="f [rad/s] (red: with the swirl, blue: reversed; two linear scales)")
+    handles, labels = {}, {}
+    for ax in axs.flat:  # one legend for the figure, outside the panels, with every kind of mark drawn
+        for h, lab in zip(*ax.get_legend_handles_labels(), strict=True):
+            handles.setdefault(lab, h)
+    labels = list(handles)
+    fig.tight_layout(rect=(0, 0.07, 0.9, 1))
+    fig.legend([handles[k] for k in labels], labels, loc="lower center", ncol=len(labels), fontsize=8,
+               frameon=False)
+    cax = fig.add_axes((0.915, 0.17, 0.015, 0.68))
+    # Ticks on both halves of the two-slope scale (the default locator puts them on the long half only).
+    ticks = np.unique(np.concatenate([MaxNLocator(4).tick_values(vmin, 0.0), MaxNLocator(7).tick_values(0.0, vmax)]))
+    ticks = ticks[(ticks >= vmin) & (ticks <= vmax)]
+    cb = fig.colorbar(mesh, cax=cax, ticks=ticks)
+    cb.set_label("seed-mean f [rad/s]\n(red: with the swirl, blue: reversed;\nlinear on each side of 0, to "
+                 "different scales)", fontsize=8)
     path = out / "fig_phase.png"
     fig.savefig(path, dpi=130)
     plt.close(fig)

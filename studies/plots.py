@@ -1,9 +1,11 @@
 """``swirl plot reversal DIR``: the paper's figures, drawn only from a study's saved tables and trajectories.
 
 1. ``fig_reversal.{png,pdf}``: f (and Omega_L) against N for each engine with error bars, zero line, the
-   paper's N_c = 32 and its L = 26 / H = 37 marked (top); D against N (bottom). The paper's Fig. 3.
+   paper's N_c = 32 and its L = 26 / H = 37 marked (top); the reptation branch N >= 25 on its own scale with
+   each engine's N_c (middle); D against N (bottom). The paper's Fig. 3.
 2. ``fig_snapshots_N26.{png,pdf}``, ``..._N37``: six frames T/5 apart in the comoving (dish) frame, one row
-   per engine, a few disks highlighted, an arrow along the momentary inertial force. The paper's Figs. 1-2.
+   per engine (named at its left), a few disks highlighted, an arrow along the momentary inertial force.
+   The paper's Figs. 1-2.
 3. ``anim_<engine>_N<n>.gif``: the same runs animated (the paper's WWW animations).
 
 Error bars: with several seeds, the standard error of the seed mean (the spread between seeds includes
@@ -27,43 +29,99 @@ LOW_N, HIGH_N = 26, 37
 __all__ = ["ENGINE_STYLE", "HIGH_N", "LOW_N", "PAPER_NC", "animate", "plot_reversal", "plot_snapshots", "seed_means"]
 
 
+#: The reptation branch gets its own panel from this N on (its |f| is ~5 % of the rotation's f; from N = 28 on
+#: the positive side is at most ~2 rad/s, so the negative branch fills a third of the panel).
+REPTATION_FROM = 28
+
+
+def _nc_table(folder: Path, engine: str):  # noqa: ANN202
+    """``folder/nc_<engine>.csv`` indexed by observable, or None when the study wrote none."""
+    import pandas as pd
+
+    path = Path(folder) / f"nc_{engine}.csv"
+    return pd.read_csv(path).set_index("observable") if path.exists() else None
+
+
+def _mark_paper(ax, with_labels: bool) -> None:  # noqa: ANN001
+    """The paper's N_c and its Figs. 1-2 (L, H) as vertical lines; the letters above the frame, off the data."""
+    ax.axvline(PAPER_NC, color="0.45", ls=":", lw=1.2, label="paper's $N_c$ = 32" if with_labels else None)
+    for n in (LOW_N, HIGH_N):
+        ax.axvline(n, color="0.8", lw=0.9, zorder=0)
+    lo, hi = ax.get_xlim()
+    for n, tag in ((LOW_N, "L"), (HIGH_N, "H")):
+        if lo <= n <= hi:
+            ax.text(n, 1.01, tag, transform=ax.get_xaxis_transform(), ha="center", va="bottom", fontsize=9,
+                    weight="bold", color="0.35")
+
+
 def plot_reversal(folder: Path, out: Path | None = None) -> list[Path]:
-    """Fig. 3 of the paper from ``folder/runs.csv``; returns the files written."""
+    """Fig. 3 of the paper from ``folder/runs.csv``; returns the files written.
+
+    Three panels: (a) f and Omega_L [rad/s] over every N run, (b) the same for N >= 25 on its own f scale,
+    with each engine's N_c and 95 % interval (from ``nc_<engine>.csv`` when present) at f = 0, (c) D
+    [cm^2/s]. One colour and marker per engine (``studies.figures``), any number of engines.
+    """
     plt = use_agg()
+    from matplotlib.lines import Line2D
+
     out = figures_dir(folder, out)
     df = read_runs(folder)
-    fig, (ax_f, ax_d) = plt.subplots(2, 1, figsize=(6.4, 7.2), sharex=True, gridspec_kw={"height_ratios": [3, 2]})
-    for engine in engine_order(df["engine"]):
+    order = engine_order(df["engine"])
+    fig, (ax_f, ax_z, ax_d) = plt.subplots(3, 1, figsize=(8.6, 10.0), gridspec_kw={"height_ratios": [3, 2.4, 2.2]})
+    n_lo, n_hi = (float(df["n"].min()), float(df["n"].max())) if len(df) else (1.0, 42.0)
+    zoom_lo = max(REPTATION_FROM, n_lo)
+    for ax in (ax_f, ax_d):
+        ax.set_xlim(n_lo - 0.8, n_hi + 0.8)
+    ax_z.set_xlim(zoom_lo - 0.5, n_hi + 0.8)
+    for engine in order:
         g = df[df["engine"] == engine]
         st = engine_style(engine)
-        f = seed_means(g, "f")
-        ax_f.errorbar(f["n"], f["mean"], yerr=f["err"], color=st["color"], marker=st["marker"], ms=4, lw=1.2,
-                      capsize=2, label=f"{st['label']}: f")
-        om = seed_means(g, "omega_l")
-        ax_f.plot(om["n"], om["mean"], color=st["color"], ls="--", lw=0.9, alpha=0.7,
-                  label=rf"{engine}: $\Omega_L$ (moment-weighted)")
-        d = seed_means(g, "D")
+        f, om, d = seed_means(g, "f"), seed_means(g, "omega_l"), seed_means(g, "D")
+        for ax, sel in ((ax_f, f["n"] >= n_lo), (ax_z, f["n"] >= zoom_lo)):
+            ax.errorbar(f["n"][sel], f["mean"][sel], yerr=f["err"][sel], color=st["color"], marker=st["marker"],
+                        ms=4, lw=1.2, capsize=2, label=f"{st['label']}: f")
+        for ax, sel in ((ax_f, om["n"] >= n_lo), (ax_z, om["n"] >= zoom_lo)):
+            ax.plot(om["n"][sel], om["mean"][sel], color=st["color"], ls="--", lw=0.9, alpha=0.75,
+                    label=rf"{st['label']}: $\Omega_L$")
         ax_d.errorbar(d["n"], d["mean"], yerr=d["err"], color=st["color"], marker=st["marker"], ms=4, lw=1.2,
                       capsize=2, label=st["label"])
-    ax_f.axhline(0.0, color="0.3", lw=0.8)
-    for ax in (ax_f, ax_d):
-        ax.axvline(PAPER_NC, color="0.5", ls=":", lw=1.0)
-        for n in (LOW_N, HIGH_N):
-            ax.axvline(n, color="0.8", lw=0.8, zorder=0)
-    ymin = ax_f.get_ylim()[0]
-    ax_f.text(PAPER_NC + 0.2, 0.0, r"paper $N_c$ = 32", va="bottom", ha="left", fontsize=8, color="0.4",
-              rotation=90)
-    for n, tag in ((LOW_N, "L"), (HIGH_N, "H")):
-        ax_f.text(n, ymin, f"{tag} ", va="bottom", ha="right", fontsize=9, weight="bold")
-    ax_f.set_ylabel(r"cluster angular velocity $f$ [rad/s]")
-    ax_f.legend(fontsize=7, loc="upper right", framealpha=0.9)
-    ax_f.set_xlim(0, max(43, float(df["n"].max()) + 1) if len(df) else 43)
+        nc = _nc_table(folder, engine)
+        if nc is not None and "f" in nc.index and np.isfinite(nc.loc["f", "N_c"]):
+            # Near the top of the panel (x in data, y in axes units), where no data lie, one row per engine.
+            r, y = nc.loc["f"], 0.93 - 0.08 * order.index(engine)
+            ax_z.errorbar([r["N_c"]], [y], xerr=[[r["N_c"] - r["ci_low"]], [r["ci_high"] - r["N_c"]]],
+                          color=st["color"], marker=st["marker"], ms=5, capsize=3, lw=1.6,
+                          transform=ax_z.get_xaxis_transform(),
+                          label=f"{st['label']}: $N_c$ = {r['N_c']:.1f} [{r['ci_low']:.1f}, {r['ci_high']:.1f}]")
+    for ax in (ax_f, ax_z):
+        ax.axhline(0.0, color="0.3", lw=0.8)
+        ax.set_ylabel(r"cluster angular velocity $f$ [rad/s]")
+    for ax in (ax_f, ax_z, ax_d):
+        _mark_paper(ax, with_labels=ax is ax_f)
+        ax.set_xlabel("number of disks N")
+    ax_z.set_ylabel(r"$f$ [rad/s]")
     ax_d.set_ylabel(r"$D$ [cm$^2$/s]  (eq. diffusion, $R_U$ = 3 cm)")
-    ax_d.set_xlabel("number of disks N")
-    ax_d.legend(fontsize=7, loc="upper left")
     periods = df["periods"].iloc[0] if len(df) else float("nan")
     seeds = df.groupby(["engine", "n"]).size().max() if len(df) else 0
-    ax_f.set_title(f"Rotation to reptation: {periods:g} measured periods, {seeds} seed(s) per point", fontsize=10)
+    ax_f.set_title(rf"(a) rotation to reptation: f and $\Omega_L$ (moment-weighted), {periods:g} measured periods, "
+                   f"{seeds} seed(s) per point", fontsize=9, loc="left", pad=14)
+    ax_z.set_title(rf"(b) the reptation branch, N $\geq$ {zoom_lo:g}, own f scale; bars at the top: "
+                   "each engine's $N_c$ (f = 0) with its 95 % interval", fontsize=9, loc="left", pad=14)
+    ax_d.set_title("(c) D, the paper's diffusion measure", fontsize=9, loc="left", pad=14)
+    handles, labels = ax_f.get_legend_handles_labels()
+    # f (points) first, then Omega_L (dashed), then the marks
+    rank = [0 if ": f" in lab else 1 if "Omega" in lab else 2 for lab in labels]
+    pairs = sorted(zip(rank, range(len(labels)), handles, labels, strict=True))
+    handles, labels = [h for *_, h, _ in pairs], [lab for *_, lab in pairs]
+    handles.append(Line2D([], [], color="0.8", lw=0.9))
+    labels.append("L, H: N = 26, 37, the paper's\nFigs. 1 and 2 (our snapshots)")
+    ax_f.legend(handles, labels, fontsize=7.5, loc="upper left", bbox_to_anchor=(1.01, 1.0), framealpha=0.9,
+                title="error bars: standard error\nof the seed mean", title_fontsize=7)
+    zh, zl = ax_z.get_legend_handles_labels()
+    keep = [i for i, lab in enumerate(zl) if "N_c" in lab]
+    ax_z.legend([zh[i] for i in keep], [zl[i] for i in keep], fontsize=7.5, loc="upper left",
+                bbox_to_anchor=(1.01, 1.0))
+    ax_d.legend(fontsize=7.5, loc="upper left", bbox_to_anchor=(1.01, 1.0))
     fig.tight_layout()
     paths = [out / "fig_reversal.png", out / "fig_reversal.pdf"]
     for p in paths:
@@ -117,6 +175,8 @@ def plot_snapshots(folder: Path, n: int, out: Path | None = None) -> list[Path]:
     trajs = [Trajectory.load(p) for p in files]
     if not trajs:
         return []
+    rank = {e: k for k, e in enumerate(engine_order([t.engine for t in trajs]))}
+    trajs.sort(key=lambda t: (rank[t.engine], t.seed))
     fig, axes = plt.subplots(len(trajs), 6, figsize=(12, 2.2 * len(trajs) + 0.4), squeeze=False)
     for row, traj in enumerate(trajs):
         marked = _highlight(traj)
@@ -125,9 +185,14 @@ def plot_snapshots(folder: Path, n: int, out: Path | None = None) -> list[Path]:
             _draw_frame(ax, traj, k, marked)
             if row == 0:
                 ax.set_title(f"{'abcdef'[col]})  t = {col}T/5", fontsize=9)
-        axes[row, 0].set_ylabel(engine_style(traj.engine)["label"], fontsize=8)
-    fig.suptitle(f"N = {n}, dish frame, counterclockwise swirl; arrow: momentary inertial force", fontsize=10)
-    fig.tight_layout()
+        # axis("off") hides y labels: name the row's engine in text at its left.
+        axes[row, 0].text(-0.06, 0.5, engine_style(traj.engine)["label"], transform=axes[row, 0].transAxes,
+                          rotation=90, ha="right", va="center", fontsize=9)
+    tag = {LOW_N: " (L: rotation, the paper's Fig. 1)", HIGH_N: " (H: reptation, the paper's Fig. 2)"}.get(n, "")
+    fig.suptitle(f"N = {n}{tag}: dish frame, counterclockwise swirl, frames T/5 apart over the last period\n"
+                 "white: marked disks (the same ones in every frame); orange arrow: momentary inertial force",
+                 fontsize=10)
+    fig.tight_layout(rect=(0.02, 0, 1, 1))
     paths = [out / f"fig_snapshots_N{n}.png", out / f"fig_snapshots_N{n}.pdf"]
     for p in paths:
         fig.savefig(p, dpi=120)
