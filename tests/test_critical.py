@@ -30,3 +30,16 @@ def test_crossing_curve_shows_interval_and_zero_no_crossing_fraction():
     line = reversal.format_nc_table(pd.DataFrame([{"engine": "dem", **nc}])).splitlines()[1]
     assert f"{nc['N_c']:.1f}" in line and f"[{nc['ci_low']:.1f}, {nc['ci_high']:.1f}]" in line
     assert line.split("]")[1].split()[0:2] == ["0", "%"]
+
+
+def test_reversed_branch_flags_only_the_jammed_pack_crossings_of_the_phase_study():
+    # The committed phase table: mu = 0.1 crosses between N = 38 and 42, where f of the jammed pack is ~0
+    # (studies/results/findings.md); every other crossing has a clearly negative branch before N = 42.
+    from pathlib import Path
+
+    t = pd.read_csv(Path(__file__).resolve().parents[1] / "studies" / "results" / "phase" / "nc_line.csv")
+    real = t.apply(lambda r: critical.reversed_branch(r["f_min"], r["f_min_err"], r["n_at_f_min"], r["f_at_n_max"],
+                                                       42), axis=1)
+    assert set(t[~real]["axis"] + "=" + t[~real]["value"].astype(str)) == {"mu=0.1"}
+    assert critical.reversed_branch(-0.5, float("nan"), 37, -0.01, 42)
+    assert not critical.reversed_branch(-0.05, 0.06, 38, -0.03, 42)
