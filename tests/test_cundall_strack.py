@@ -26,6 +26,9 @@ from reference_dem.dem.neighbours import NeighbourList
 from studies import engines
 
 SPRING = DemConfig(tangential="spring")
+#: The numpy reference path, for tests that patch its internals (a compiled backend, when DemConfig has one,
+#: does not call them).
+NUMPY = SPRING.replace(backend="numpy") if "backend" in DemConfig.__dataclass_fields__ else SPRING
 
 
 def _sticking_impact(kind: str, phase: float, tc_over_dt: float = 200.0, vn: float | None = None,
@@ -114,19 +117,21 @@ def _run_pair(cfg, monkeypatch=None, rebuild_every_step=False):
             return True
 
         monkeypatch.setattr(NeighbourList, "update", always)
-    return simulate(scenes[0], cfg, periods=0.3, seed=4)
+    # The numpy path: the patches above reach its neighbour list and law (the compiled kernel's are its own,
+    # tested against this path in tests/test_numba_backend.py).
+    return simulate(scenes[0], cfg.replace(backend="numpy"), periods=0.3, seed=4)
 
 
 def test_history_survives_neighbour_rebuilds(monkeypatch):
-    base = _run_pair(SPRING)
+    base = _run_pair(NUMPY)
     assert base.info["neighbour_builds"] < base.info["steps"] / 5
-    forced = _run_pair(SPRING, monkeypatch, rebuild_every_step=True)
+    forced = _run_pair(NUMPY, monkeypatch, rebuild_every_step=True)
     assert forced.info["neighbour_builds"] > base.info["steps"]
     np.testing.assert_allclose(forced.pos, base.pos, rtol=0, atol=1e-12)
     np.testing.assert_allclose(forced.spin, base.spin, rtol=0, atol=1e-9)
     # Control: losing the state at every rebuild changes the run, so the comparison above can fail.
     monkeypatch.setattr(CundallStrack, "remap", lambda self, old_row: CundallStrack.start(self, len(old_row)))
-    lost = _run_pair(SPRING, monkeypatch, rebuild_every_step=True)
+    lost = _run_pair(NUMPY, monkeypatch, rebuild_every_step=True)
     assert np.abs(lost.pos - base.pos).max() > 1e-6
 
 
@@ -256,6 +261,8 @@ def test_stability_limits_come_from_the_spring_law():
     undamped = DemConfig(tangential="spring", tangential_damping_ratio=0.0).stability(Scene())["tangential"]
     w_t = undamped["contacts"]["wall"]["omega_t"]
     assert undamped["contacts"]["wall"]["dt_limit"] == pytest.approx(2 / w_t, rel=1e-6)  # Verlet: w dt < 2
+    frictionless = SPRING.stability(Scene(mu_disk=0.0, mu_wall=0.0))
+    assert frictionless["binding_limit"].startswith("normal")  # an inactive law sets no limit
     # The guard refuses a dt past the spring's limit (a stiffer tangential spring binds first).
     stiff = DemConfig(tangential="spring", tangential_stiffness_ratio=20.0, dt=2e-4)
     assert stiff.stability(Scene())["binding_limit"].startswith("tangential_spring")

@@ -283,3 +283,15 @@ def test_without_numba_a_clear_error_or_one_warning(monkeypatch):
         a = simulate(Scene(n=2), periods=0.01)
         b = simulate(Scene(n=2), periods=0.01)
     assert len(record) == 1 and a.info["backend"] == b.info["backend"] == "numpy"
+
+
+@pytest.mark.skipif("spring" not in compiled.COMPILED_TANGENTIAL, reason="spring law not compiled")
+def test_compiled_spring_history_survives_a_rebuild_at_every_step():
+    """skin = 0: the kernel rebuilds its list at every step (the listed pairs are the touching ones), so
+    zeta is carried through a remap each step; the run equals the default-skin run."""
+    sc = Scene(n=20, mu_disk=0.5, mu_wall=0.5)
+    cfg = DemConfig(tangential="spring", backend="numba")
+    base = simulate(sc, cfg, periods=0.1, seed=4)
+    every = simulate(sc, cfg.replace(skin=0.0), periods=0.1, seed=4)
+    assert every.info["neighbour_builds"] >= every.info["steps"] > 20 * base.info["neighbour_builds"]
+    assert np.array_equal(every.pos, base.pos) and np.array_equal(every.spin, base.spin)

@@ -14,7 +14,7 @@ import warnings
 #: Integrators the kernel runs (Gear-5 stays on numpy: its start and predictor-corrector are not lifted).
 COMPILED_INTEGRATORS = ("verlet",)
 #: Tangential laws the kernel runs (their pointwise functions in laws.py, compiled).
-COMPILED_TANGENTIAL = ("viscous",)
+COMPILED_TANGENTIAL = ("viscous", "spring")
 #: The extra that installs numba.
 EXTRA = "pip install -e '.[fast]'"
 

@@ -70,26 +70,32 @@ class Layout:
         self.skin = float(config.skin)
         # Neighbour list and law state (arrays replaced by the kernel after rebuilds).
         self.ref = np.zeros((m, 2))
-        self.nl = np.zeros(3, dtype=np.int64)  # listed pairs, builds, reference set
+        self.nl = np.zeros(4, dtype=np.int64)  # listed pairs, builds, reference set, committed q set
         cap = max(16, min(sum(n * (n - 1) // 2 for n in ns), 8 * m))
         self.pi = np.zeros(cap, dtype=np.int64)
         self.pj = np.zeros(cap, dtype=np.int64)
-        self.pstate = np.zeros((cap, 3))
-        self.wstate = np.zeros((m, 3))
+        self.pstate = np.zeros((cap, 2))
+        self.wstate = np.zeros((m, 2))
         self.fbuf = np.zeros((cap, 4))
+        # Positions (M, 3) and dish centres (S, 2) of the last accepted evaluation (the spring's displacement).
+        self.qc = np.zeros((m, 3))
+        self.dc = np.zeros((s_count, 2))
 
     @property
     def builds(self) -> int:
         return int(self.nl[1])
 
     def accel(self, t: float, q: np.ndarray, v: np.ndarray, pstate: np.ndarray, wstate: np.ndarray,
-              write_state: bool) -> tuple[np.ndarray, np.ndarray]:
+              write_state: bool, qc: np.ndarray | None = None, dc: np.ndarray | None = None
+              ) -> tuple[np.ndarray, np.ndarray]:
         """a(t, q, v) (M, dim) and the pair state (remapped if the list was rebuilt); updates the list."""
         out = np.empty_like(q)
+        qc = self.qc if qc is None else qc
+        dc = self.dc if dc is None else dc
         self.pi, self.pj, pstate, self.fbuf = K.accel(
             float(t), q, v, out, self.system, self.offsets, self.radius, self.uniform_r, self.inv_m, self.inv_i,
             self.inner, self.drive, self.omega, self.ncode, self.tcode, self.cn, self.ct, self.skin, self.ref,
-            self.nl, self.pi, self.pj, pstate, wstate, self.fbuf, write_state)
+            self.nl, self.pi, self.pj, pstate, wstate, self.fbuf, qc, dc, write_state)
         return out, pstate
 
     def bad(self, t: float, q: np.ndarray, v: np.ndarray) -> tuple[int, str] | None:
@@ -166,8 +172,8 @@ def run(scenes: Sequence, config: DemConfig, sched, states: Sequence[tuple], fie
         k_done, code, disk, partner, value, lay.pi, lay.pj, lay.pstate, lay.fbuf = K.run_verlet(
             k, k1, dt, q, v, a, lay.system, lay.offsets, lay.radius, lay.uniform_r, lay.inv_m, lay.inv_i, lay.inner,
             lay.escape2, lay.max_depth, lay.drive, lay.omega, lay.ncode, lay.tcode, lay.cn, lay.ct, lay.skin,
-            lay.ref, lay.nl, lay.pi, lay.pj, lay.pstate, lay.wstate, lay.fbuf, config.check_every, every,
-            pos_state, rec_pos, rec_vel, rec_ang, rec_spin, ang0, spin0)
+            lay.ref, lay.nl, lay.pi, lay.pj, lay.pstate, lay.wstate, lay.fbuf, lay.qc, lay.dc, config.check_every,
+            every, pos_state, rec_pos, rec_vel, rec_ang, rec_spin, ang0, spin0)
         if code:
             fail(int(k_done), int(disk), lay.message(int(code), int(disk), int(partner), float(value)))
         k = k1
@@ -200,7 +206,7 @@ class CompiledForces:
         self.friction = self.layout.friction
         self.m = self.layout.m
         self.evaluations = 0
-        self._trial: tuple[np.ndarray, np.ndarray] | None = None
+        self._trial: tuple[np.ndarray, ...] | None = None
 
     def __call__(self, t: float, q: np.ndarray, v: np.ndarray) -> np.ndarray:
         self.evaluations += 1
@@ -209,16 +215,24 @@ class CompiledForces:
         v = np.ascontiguousarray(v, dtype=float)
         old = (lay.pi, lay.pj, int(lay.nl[0]))
         builds = lay.builds
-        trial_w = lay.wstate.copy()
-        out, trial_p = lay.accel(t, q, v, lay.pstate.copy(), trial_w, True)
+        trial_w, trial_qc, trial_dc = lay.wstate.copy(), lay.qc.copy(), lay.dc.copy()
+        first = lay.nl[3] == 0
+        out, trial_p = lay.accel(t, q, v, lay.pstate.copy(), trial_w, True, trial_qc, trial_dc)
         if lay.stateful and lay.builds != builds:
             lay.pstate = K.remap_state(*old, lay.pi, lay.pj, int(lay.nl[0]), lay.pstate, lay.m)
-        self._trial = (trial_p, trial_w)
+        if first and lay.nl[3]:  # the first evaluation's positions count as accepted (as ContactForces)
+            lay.qc[:, :q.shape[1]], lay.dc[:] = q, self._dish(t)
+        self._trial = (trial_p, trial_w, trial_qc, trial_dc)
         return out
+
+    def _dish(self, t: float) -> np.ndarray:
+        return np.array([K.dish_at(float(t), self.layout.drive, self.layout.omega, s)[:2]
+                         for s in range(len(self.layout.omega))])
 
     def commit(self) -> None:
         if self._trial is not None:
-            self.layout.pstate, self.layout.wstate = self._trial
+            lay = self.layout
+            lay.pstate, lay.wstate, lay.qc, lay.dc = self._trial
 
     def first_bad(self, t: float, q: np.ndarray, v: np.ndarray) -> tuple[int, str] | None:
         return self.layout.bad(t, np.ascontiguousarray(q, dtype=float), np.ascontiguousarray(v, dtype=float))

@@ -19,7 +19,7 @@ Array layout (M disks, S systems, P listed pairs): q, v, a (M, dim), dim = 3 wit
 else 2; ``system`` (M,) int; ``offsets`` (S + 1,) int; per-disk float arrays radius, inv_m, inv_i, inner =
 R_d - r, escape2 = R_d^2, max_depth; ``drive`` (S, 4) = (A, sense A, -A w, sense A w) and ``omega`` (S,);
 law coefficients ``cn`` (2, 2, M) and ``ct`` (2, 4, M): [kind (0 disk, 1 wall), parameter in the law's
-``params`` order, disk]; pair arrays pi, pj (P_cap,), law state ``pstate`` (P_cap, 3) and ``wstate`` (M, 3),
+``params`` order, disk]; pair arrays pi, pj (P_cap,), law state ``pstate`` (P_cap, 2) and ``wstate`` (M, 2),
 scratch ``fbuf`` (P_cap, 4).
 """
 
@@ -48,7 +48,7 @@ NORMAL_PARAMS = ("y", "c_n")
 NAN, ESCAPE, WALL_DEEP, PAIR_DEEP = 1, 2, 3, 4
 
 
-def _no_law(vt, fn, xi, vn, zeta, u_prev, touch, dt, k_t, c_t, mu):  # pragma: no cover - placeholder
+def _no_law(vt, disp, fn, xi, vn, zeta, touch, dt, k_t, c_t, mu):  # pragma: no cover - placeholder
     return 0.0, 0.0
 
 
@@ -159,12 +159,15 @@ def dish_at(t, drive, omega, s):
 
 @jit
 def accel(t, q, v, out, system, offsets, radius, uniform_r, inv_m, inv_i, inner, drive, omega, ncode, tcode,
-          cn, ct, skin, ref, nl, pi, pj, pstate, wstate, fbuf, write_state):
+          cn, ct, skin, ref, nl, pi, pj, pstate, wstate, fbuf, qc, dc, write_state):
     """Accelerations a(t, q, v) into ``out`` (M, dim); rebuilds the neighbour list if needed.
 
-    ``nl`` = [listed pairs, builds, reference set (0/1)] (int64, updated in place); ``ref`` (M, 2) the dish-
-    frame positions at the last build. ``write_state``: store the stateful law's new state (the accepted
-    step's evaluation) in pstate/wstate. Returns (pi, pj, pstate, fbuf), new arrays after a rebuild.
+    ``nl`` = [listed pairs, builds, reference set (0/1), committed positions set (0/1)] (int64, updated in
+    place); ``ref`` (M, 2) the dish-frame positions at the last build. The spring law (tcode 1) reads its
+    state (zeta, touching) per row from pstate (P_cap, 2) / wstate (M, 2) and the contact point's tangential
+    displacement since the last accepted evaluation from q - qc (M, 3) and the dish's d - dc (S, 2) (the
+    first evaluation counts as accepted, as in ContactForces). ``write_state``: this evaluation is the
+    accepted step's: store the law state and qc, dc. Returns (pi, pj, pstate, fbuf), new after a rebuild.
     """
     m, dim = q.shape[0], q.shape[1]
     fric = dim == 3
@@ -172,6 +175,13 @@ def accel(t, q, v, out, system, offsets, radius, uniform_r, inv_m, inv_i, inner,
     dish = np.empty((n_sys, 4))
     for s in range(n_sys):
         dish[s, 0], dish[s, 1], dish[s, 2], dish[s, 3] = dish_at(t, drive, omega, s)
+    spring = tcode == 1 and fric
+    if spring and nl[3] == 0:
+        for i in range(m):
+            qc[i, 0], qc[i, 1], qc[i, 2] = q[i, 0], q[i, 1], q[i, 2]
+        for s in range(n_sys):
+            dc[s, 0], dc[s, 1] = dish[s, 0], dish[s, 1]
+        nl[3] = 1
     # ---- neighbour list: rebuild when some disk moved more than skin/2 in its dish frame ----
     if m > 1:
         rebuild = nl[2] == 0
@@ -207,8 +217,8 @@ def accel(t, q, v, out, system, offsets, radius, uniform_r, inv_m, inv_i, inner,
         dist = math.sqrt(dx * dx + dy * dy)
         xi = 2.0 * radius[i] - dist
         if not xi > 0:
-            if tcode == 1 and write_state:
-                pstate[p, 0], pstate[p, 1], pstate[p, 2] = 0.0, 0.0, 0.0
+            if spring and write_state:
+                pstate[p, 0], pstate[p, 1] = 0.0, 0.0
             fbuf[p, 3] = 0.0  # not touching: pass 2 skips it
             continue
         nx, ny = dx / dist, dy / dist
@@ -226,10 +236,17 @@ def accel(t, q, v, out, system, offsets, radius, uniform_r, inv_m, inv_i, inner,
             if tcode == 0:
                 ft = tangential_viscous(vt, fn, ct[0, 0, i], ct[0, 1, i])
             else:
-                ft, z = tangential_spring(vt, fn, xi, vn, pstate[p, 0], pstate[p, 1], pstate[p, 2], ct[0, 3, i],
+                ddx = (q[i, 0] - qc[i, 0]) - (q[j, 0] - qc[j, 0])
+                ddy = (q[i, 1] - qc[i, 1]) - (q[j, 1] - qc[j, 1])
+                if uniform_r:
+                    turn = r0 * ((q[i, 2] - qc[i, 2]) + (q[j, 2] - qc[j, 2]))
+                else:
+                    turn = radius[i] * (q[i, 2] - qc[i, 2]) + radius[j] * (q[j, 2] - qc[j, 2])
+                disp = ddy * nx - ddx * ny - turn
+                ft, z = tangential_spring(vt, disp, fn, xi, vn, pstate[p, 0], pstate[p, 1], ct[0, 3, i],
                                           ct[0, 0, i], ct[0, 1, i], ct[0, 2, i])
                 if write_state:
-                    pstate[p, 0], pstate[p, 1], pstate[p, 2] = z, vt, 1.0
+                    pstate[p, 0], pstate[p, 1] = z, 1.0
             px = fn * nx - ft * ny
             py = fn * ny + ft * nx
             out[i, 2] += (-radius[i]) * ft
@@ -271,18 +288,31 @@ def accel(t, q, v, out, system, offsets, radius, uniform_r, inv_m, inv_i, inner,
                 if tcode == 0:
                     ft = tangential_viscous(vt, fn, ct[1, 0, i], ct[1, 1, i])
                 else:
-                    ft, z = tangential_spring(vt, fn, xi, vn, wstate[i, 0], wstate[i, 1], wstate[i, 2],
-                                              ct[1, 3, i], ct[1, 0, i], ct[1, 1, i], ct[1, 2, i])
+                    # the partner is the dish: its displacement since the last accepted step, no turn
+                    ddx = (q[i, 0] - qc[i, 0]) - (dish[s, 0] - dc[s, 0])
+                    ddy = (q[i, 1] - qc[i, 1]) - (dish[s, 1] - dc[s, 1])
+                    if uniform_r:
+                        turn = r0 * ((q[i, 2] - qc[i, 2]) + 0.0)
+                    else:
+                        turn = radius[i] * (q[i, 2] - qc[i, 2]) + 0.0
+                    disp = ddy * nx - ddx * ny - turn
+                    ft, z = tangential_spring(vt, disp, fn, xi, vn, wstate[i, 0], wstate[i, 1], ct[1, 3, i],
+                                              ct[1, 0, i], ct[1, 1, i], ct[1, 2, i])
                     if write_state:
-                        wstate[i, 0], wstate[i, 1], wstate[i, 2] = z, vt, 1.0
+                        wstate[i, 0], wstate[i, 1] = z, 1.0
                 out[i, 0] += fn * nx - ft * ny
                 out[i, 1] += fn * ny + ft * nx
                 out[i, 2] += (-radius[i]) * ft
             else:
                 out[i, 0] += fn * nx
                 out[i, 1] += fn * ny
-        elif tcode == 1 and write_state:
-            wstate[i, 0], wstate[i, 1], wstate[i, 2] = 0.0, 0.0, 0.0
+        elif spring and write_state:
+            wstate[i, 0], wstate[i, 1] = 0.0, 0.0
+    if spring and write_state:
+        for i in range(m):
+            qc[i, 0], qc[i, 1], qc[i, 2] = q[i, 0], q[i, 1], q[i, 2]
+        for s in range(n_sys):
+            dc[s, 0], dc[s, 1] = dish[s, 0], dish[s, 1]
     for i in range(m):
         out[i, 0] *= inv_m[i]
         out[i, 1] *= inv_m[i]
@@ -324,7 +354,8 @@ def guard(t, q, v, system, drive, omega, escape2, inner, max_depth, radius, pi, 
 # ---- the Verlet loop -------------------------------------------------------------------------------
 @jit
 def run_verlet(k0, k1, dt, q, v, a, system, offsets, radius, uniform_r, inv_m, inv_i, inner, escape2, max_depth,
-               drive, omega, ncode, tcode, cn, ct, skin, ref, nl, pi, pj, pstate, wstate, fbuf, check_every, every,
+               drive, omega, ncode, tcode, cn, ct, skin, ref, nl, pi, pj, pstate, wstate, fbuf, qc, dc, check_every,
+               every,
                pos_state, rec_pos, rec_vel, rec_ang, rec_spin, ang0, spin0):
     """Verlet steps k0+1..k1 with checks and recording (``pos_state`` = [frame, next_rec], updated in place).
 
@@ -344,7 +375,7 @@ def run_verlet(k0, k1, dt, q, v, a, system, offsets, radius, uniform_r, inv_m, i
         t = k * dt
         pi, pj, pstate, fbuf = accel(t, q, vp, a_new, system, offsets, radius, uniform_r, inv_m, inv_i, inner,
                                      drive, omega, ncode, tcode, cn, ct, skin, ref, nl, pi, pj, pstate, wstate,
-                                     fbuf, True)
+                                     fbuf, qc, dc, True)
         for i in range(m):
             for c in range(dim):
                 v[i, c] = v[i, c] + hd * (a[i, c] + a_new[i, c])
