@@ -12,14 +12,19 @@ import dataclasses
 import importlib
 import json
 import math
+import os
+import re
 import sys
 import time
 from collections.abc import Callable, Sequence
+from pathlib import Path
 from typing import Any
 
 from reference_dem import Scene, SimulationError, StabilityError
 from reference_dem.observables import SUMMARY_KEYS
 from reference_dem.scene import SCENE_FIELDS
+
+from .options import DT, PERIODS, SETTLE, Parser, cli_spelling, first_line, help_text, integer, real
 
 #: Modules that add subcommands, each with ``register(subparsers, groups)``. A missing or mistyped name
 #: fails ``swirl`` at once (ModuleNotFoundError naming it): edit this one constant to add or move a study.
@@ -31,6 +36,16 @@ SUBCOMMAND_MODULES = ("studies.reversal", "studies.plots", "studies.ablation", "
 RUN_JSON_KEYS = (
     "engine", "contact_model", "n", "seed", *SUMMARY_KEYS, "wall_s", "steps", "dt", "periods", "settle",
 )  # fmt: skip
+#: Command-line ranges of the Scene options (CGS). Scene checks signs and the physics (overdamping, the disk
+#: fitting the dish); these bounds keep a typo from reaching the engines (a 1e300 cm dish overflows the cell
+#: list, a 1e-300 cm disk divides by zero): a few decades around the paper's values on both sides.
+SCENE_RANGES = {
+    "n": integer(1, 10_000), "dish_radius": real(0, 1e3, low_open=True), "amplitude": real(0, 1e3),
+    "frequency": real(0, 1e3, low_open=True), "sense": integer(-1, 1), "disk_radius": real(1e-4, 1e3),
+    "density": real(0, 1e3, low_open=True), "inertia_factor": real(0, 1, low_open=True),
+    "stiffness": real(0, 1e15, low_open=True), "gamma_n": real(0, 1e9), "gamma_t": real(0, 1e9),
+    "mu_disk": real(0, 100), "mu_wall": real(0, 100),
+}  # fmt: skip
 #: How ``swirl run`` prints an estimate (a summary key with an ``_err`` partner): label and unit. An
 #: estimate not listed here prints under its key.
 RUN_LABELS = {
@@ -46,7 +61,7 @@ def add_command(group: argparse._SubParsersAction, name: str, doc: str | None, h
                 func: Callable[[argparse.Namespace], int], epilog: str = "") -> argparse.ArgumentParser:
     """Add subcommand ``name`` to ``group`` (e.g. the sub-parsers of ``swirl study``): one line of ``help_``
     in the group's list, the module docstring ``doc`` (+ ``epilog``) as its ``--help``, run by ``func``."""
-    p = group.add_parser(name, help=help_, description=(doc or help_) + epilog,
+    p = group.add_parser(name, help=help_, description=help_text(doc or help_) + epilog,
                          formatter_class=argparse.RawDescriptionHelpFormatter)
     p.set_defaults(func=func)
     return p
@@ -75,20 +90,26 @@ def add_scene_options(parser: argparse.ArgumentParser, with_n: bool = True) -> N
     for name in SCENE_FIELDS:
         if name == "n" and not with_n:
             continue
-        kind = int if name in ("n", "sense") else float
         flag = "--" + name.replace("_", "-")
-        group.add_argument(flag, dest=name, type=kind, default=None, help=f"default {getattr(defaults, name)}")
+        kind = SCENE_RANGES[name]
+        group.add_argument(flag, dest=name, type=kind, default=None, metavar=kind.kind.__name__.upper(),
+                           help=f"default {getattr(defaults, name)}; {kind.describe()}")
 
 
 def scene_from_args(args: argparse.Namespace, **fixed: Any) -> Scene:
+    """The Scene of the ``--field`` options; its errors name the options (``--mu-wall``, not ``Scene.mu_wall``)."""
     values = {name: getattr(args, name, None) for name in SCENE_FIELDS}
     values.update(fixed)
-    return Scene(**{k: v for k, v in values.items() if v is not None})
+    try:
+        return Scene(**{k: v for k, v in values.items() if v is not None})
+    except (TypeError, ValueError) as exc:
+        raise ValueError(re.sub(r"Scene\.(\w+)", lambda m: "--" + m.group(1).replace("_", "-"), str(exc))) from None
 
 
 def add_engine_options(parser: argparse.ArgumentParser) -> None:
     group = parser.add_argument_group("engine")
-    group.add_argument("--dt", type=float, default=None, help="time step [s] (default: the engine config's)")
+    group.add_argument("--dt", type=DT, default=None,
+                       help=f"time step [s], {DT.describe()} (default: the engine config's)")
     group.add_argument(
         "--set",
         dest="settings",
@@ -116,6 +137,60 @@ def _finite_or_none(value: Any) -> Any:
     return value
 
 
+#: Most integration steps one ``swirl run`` may take (settle + periods) / dt: 10^10 steps are days of CPU;
+#: more is a typo in --dt or --periods, not a run.
+MAX_STEPS = 1e10
+#: Trajectory formats of ``swirl run --out``, by suffix.
+OUT_SUFFIXES = (".npz", ".gsd")
+
+
+def check_out_file(text: str) -> Path:
+    """``swirl run --out``: a file name ending in .npz or .gsd in an existing, writable folder (checked before
+    the run, so a long run never fails at its end)."""
+    path = Path(text)
+    if text.endswith(("/", "\\")) or path.is_dir():
+        raise ValueError(f"--out {text}: is a folder; give a file name such as {path / 'run.npz'}")
+    if path.suffix not in OUT_SUFFIXES:
+        raise ValueError(f"--out {text}: the file name must end in .npz (swirl's format) or .gsd (OVITO, freud, "
+                         f"HOOMD-blue), got {path.suffix or 'no suffix'!r}")
+    folder = path.parent
+    if not folder.is_dir():
+        raise ValueError(f"--out {text}: folder {str(folder)!r} does not exist")
+    if not os.access(folder, os.W_OK):
+        raise ValueError(f"--out {text}: folder {str(folder)!r} is not writable")
+    return path
+
+
+def check_run(args: argparse.Namespace, scene: Scene, config: Any) -> None:
+    """Everything ``swirl run`` can check before its first step; ValueErrors name the options."""
+    from reference_dem.placement import check_fits
+    from reference_dem.schedule import make_schedule
+
+    try:
+        check_fits(scene)
+    except ValueError as exc:
+        raise ValueError(str(exc).replace("Scene.n=", "--n ", 1)) from None
+    try:
+        config.validate(scene)
+    except StabilityError as exc:
+        raise StabilityError(cli_spelling(str(exc))) from None
+    steps = (args.periods + args.settle) * scene.period / config.dt
+    if steps > MAX_STEPS:
+        raise ValueError(f"--periods {args.periods:g} and --settle {args.settle:g} at dt = {config.dt:g} s are "
+                         f"{steps:.3g} steps (more than {MAX_STEPS:.0e}); use a larger --dt or a shorter run")
+    try:
+        make_schedule(scene.period, config.dt, args.periods, args.settle, args.sample_every)
+    except ValueError as exc:
+        msg = re.sub(r"\bperiods=", "--periods ", str(exc))
+        msg = msg.replace("sample_every=", "--sample-every ").replace("increase periods", "increase --periods")
+        raise ValueError(msg.replace("decrease sample_every", "decrease --sample-every")) from None
+    if args.out is not None:
+        check_out_file(args.out)
+    if args.periods < 2:
+        print(f"note: --periods {args.periods:g} < 2: the +- errors will be nan, because each block average spans at "
+              "least one drive period and an error needs >= 2 blocks", file=sys.stderr)
+
+
 def cmd_run(args: argparse.Namespace) -> int:
     from reference_dem import observables
     from studies import engines
@@ -124,12 +199,15 @@ def cmd_run(args: argparse.Namespace) -> int:
     scene = scene_from_args(args)
     engine = engines.get(args.engine)
     config = engine.make_config(parse_settings(args.settings), dt=args.dt)
+    check_run(args, scene, config)
     bar = Progress(1.0, f"{args.engine} N={scene.n}") if args.progress else None
     t0 = time.perf_counter()
-    traj = engine.simulate_one(scene, config, periods=args.periods, settle=args.settle, seed=args.seed,
-                               sample_every=args.sample_every, progress=None if bar is None else bar.update)
-    if bar is not None:
-        bar.close()
+    try:
+        traj = engine.simulate_one(scene, config, periods=args.periods, settle=args.settle, seed=args.seed,
+                                   sample_every=args.sample_every, progress=None if bar is None else bar.update)
+    finally:
+        if bar is not None:
+            bar.close()
     wall = time.perf_counter() - t0
     summary = observables.summary(traj)
     values = {
@@ -139,7 +217,12 @@ def cmd_run(args: argparse.Namespace) -> int:
     }  # fmt: skip
     result = {k: values[k] for k in RUN_JSON_KEYS}
     if args.out:
-        result["out"] = str(traj.save(args.out))
+        if Path(args.out).suffix == ".gsd":
+            from reference_dem.gsd_export import write_gsd
+
+            result["out"] = str(write_gsd(traj, args.out))
+        else:
+            result["out"] = str(traj.save(args.out))
     if args.json:
         print(json.dumps({k: _finite_or_none(v) for k, v in result.items()}, sort_keys=False))
         return 0
@@ -159,25 +242,45 @@ def cmd_run(args: argparse.Namespace) -> int:
 def cmd_config(args: argparse.Namespace) -> int:
     from studies import engines
 
-    cfg = engines.get(args.engine).default_config()
-    print(f"{type(cfg).__name__} settings (swirl ... --set KEY=VALUE):")
+    engine = engines.get(args.engine)
+    cfg = engine.make_config(parse_settings(args.settings), dt=args.dt)
+    changed = bool(args.settings) or args.dt is not None
+    scene = scene_from_args(args)  # scene options are checked even when only listing
+    if changed:
+        try:
+            cfg.validate(scene)
+        except StabilityError as exc:
+            raise StabilityError(cli_spelling(str(exc))) from None
+    what = "with your changes (valid for the scene)" if changed else "and defaults"
+    print(f"{type(cfg).__name__} settings {what}; change them with swirl run ... --set KEY=VALUE:")
     for f in dataclasses.fields(cfg):
         print(f"  {f.name} = {getattr(cfg, f.name)!r}")
     doc = type(cfg).__doc__
     if doc:
         print()
-        print(doc.strip())
+        print(help_text(doc.strip()))
     return 0
+
+
+def _version() -> str:
+    try:
+        from importlib.metadata import version
+
+        return version("swirl")
+    except Exception:  # not installed (run from a source tree)
+        return "unknown"
 
 
 def build_parser() -> argparse.ArgumentParser:
     from studies import engines
 
-    parser = argparse.ArgumentParser(
+    parser = Parser(
         prog="swirl",
         description="Swirling granular matter (Scherer et al., PRE 54, R4560, 1996) in several engines: "
         + "; ".join(f"'{e.name}', {e.label}" for e in engines.ENGINES.values()) + ". CGS units.",
     )
+    parser.add_argument("--version", action="version", version=f"swirl {_version()}",
+                        help="print the version and exit")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     sub.required = True
 
@@ -191,25 +294,41 @@ def build_parser() -> argparse.ArgumentParser:
     )
     run.add_argument("--engine", choices=engines.names(), default=engines.names()[0],
                      help=f"engine (default {engines.names()[0]})")
-    run.add_argument("--periods", type=float, default=20.0, help="measured drive periods (default 20)")
-    run.add_argument("--settle", type=float, default=10.0, help="unrecorded settling periods first (default 10)")
-    run.add_argument("--seed", type=int, default=0, help="seed of the initial placement (default 0)")
-    run.add_argument("--sample-every", type=int, default=None, help="steps between frames (default ~50/period)")
-    run.add_argument("--out", default=None, help="write the trajectory to this .npz file")
+    run.add_argument("--periods", type=PERIODS, default=20.0,
+                     help=f"measured drive periods, {PERIODS.describe()} (default 20; < 2 gives nan error bars)")
+    run.add_argument("--settle", type=SETTLE, default=10.0,
+                     help=f"unrecorded settling periods first, {SETTLE.describe()} (default 10)")
+    run.add_argument("--seed", type=integer(0, 2**63 - 1), default=0,
+                     help="seed of the initial placement, an integer >= 0 (default 0)")
+    run.add_argument("--sample-every", type=integer(1, 10**9), default=None,
+                     help="steps between frames, an integer >= 1 (default ~50 frames a period)")
+    run.add_argument("--out", default=None, metavar="FILE",
+                     help="write the trajectory to FILE: .npz (swirl's format, Trajectory.load) or .gsd (for "
+                     "OVITO, freud, HOOMD-blue); its folder must exist")
     run.add_argument("--json", action="store_true", help="print one JSON object instead of text")
     run.add_argument("--progress", action="store_true", help="show a progress bar on stderr")
     add_scene_options(run)
     add_engine_options(run)
     run.set_defaults(func=cmd_run)
 
-    cfg = sub.add_parser("config", help="list an engine's settings and defaults")
-    cfg.add_argument("--engine", choices=engines.names(), default=engines.names()[0])
+    cfg = sub.add_parser("config", help="list an engine's settings and defaults (with --set: check a change)",
+                         description="List an engine's config settings and their defaults. With --set KEY=VALUE "
+                         "(and --dt) show the config with those changes, checked against the paper's scene (or "
+                         "the scene options given); the same --set works in swirl run and, as --set-ENGINE, in "
+                         "the studies.")
+    cfg.add_argument("--engine", choices=engines.names(), default=engines.names()[0],
+                     help=f"engine (default {engines.names()[0]})")
+    add_scene_options(cfg)
+    add_engine_options(cfg)
     cfg.set_defaults(func=cmd_config)
 
     groups = {
-        "study": sub.add_parser("study", help="sweeps over N, seeds and parameters, written as resumable CSV tables"),
-        "plot": sub.add_parser("plot", help="figures drawn from saved study tables and trajectories"),
-        "bench": sub.add_parser("bench", help="benchmarks: run time against error, cost against size"),
+        "study": sub.add_parser("study", help="sweeps over N, seeds and parameters, written as resumable CSV tables",
+                                description="Sweeps over N, seeds and parameters, written as resumable CSV tables."),
+        "plot": sub.add_parser("plot", help="figures drawn from saved study tables and trajectories",
+                               description="Figures drawn from saved study tables and trajectories."),
+        "bench": sub.add_parser("bench", help="benchmarks: run time against error, cost against size",
+                                description="Benchmarks: run time against error, cost against size."),
     }
     group_subs = {}
     for key, group_parser in groups.items():
@@ -222,14 +341,17 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
-    args = parser.parse_args(argv)
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as exc:  # --help, --version, or a bad option (one line already printed)
+        return exc.code if isinstance(exc.code, int) else (0 if exc.code is None else 2)
     try:
         return int(args.func(args) or 0)
     except (ValueError, TypeError, StabilityError, SimulationError) as exc:
-        print(f"swirl: error: {exc}", file=sys.stderr)
+        print(f"swirl: error: {first_line(exc)}", file=sys.stderr)
         return 2
     except OSError as exc:
-        print(f"swirl: error: {exc}", file=sys.stderr)
+        print(f"swirl: error: {first_line(exc)}", file=sys.stderr)
         return 1
     except KeyboardInterrupt:
         print("swirl: interrupted; finished results are kept", file=sys.stderr)

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import concurrent.futures as cf
 import multiprocessing as mp
-import threading
+import signal
 from collections.abc import Callable, Sequence
 from typing import Any
 
@@ -18,19 +18,29 @@ from .progress import Progress
 
 Worker = Callable[[Any, Callable[[float], None]], list[dict[str, Any]]]
 
-
-class _Reporter:
-    """Picklable progress callback writing into a manager dict shared with the parent."""
-
-    def __init__(self, shared: Any, key: int) -> None:
-        self.shared, self.key = shared, key
-
-    def __call__(self, fraction: float) -> None:
-        self.shared[self.key] = float(fraction)
+#: The shared array of running fractions, one slot per task (set in each forked worker by :func:`_init`).
+_FRACTIONS: Any = None
+#: How often [s] the parent refreshes the bar while waiting for tasks.
+POLL_S = 0.5
 
 
-def _call(worker: Worker, task: Any, shared: Any, key: int) -> list[dict[str, Any]]:
-    return worker(task, _Reporter(shared, key))
+def _init(fractions: Any) -> None:
+    """Pool worker start-up: Ctrl-C goes to the parent only (which stops the workers), so a worker never
+    prints a KeyboardInterrupt traceback of its own."""
+    global _FRACTIONS
+    _FRACTIONS = fractions
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+def _report(key: int) -> Callable[[float], None]:
+    def report(fraction: float) -> None:
+        _FRACTIONS[key] = min(max(float(fraction), 0.0), 1.0)
+
+    return report
+
+
+def _call(worker: Worker, task: Any, key: int) -> list[dict[str, Any]]:
+    return worker(task, _report(key))
 
 
 def run_tasks(
@@ -43,58 +53,62 @@ def run_tasks(
     label: str = "",
     scheduler: str | None = None,
 ) -> None:
-    """Run ``tasks`` with ``jobs`` processes (1 = in this process), or on the Dask ``scheduler`` address."""
+    """Run ``tasks`` with ``jobs`` processes (1 = in this process), or on the Dask ``scheduler`` address.
+
+    The bar is fed from one place (this function's loop): finished weight plus the running tasks' reported
+    fractions. On Ctrl-C (KeyboardInterrupt) the workers are stopped and the interrupt re-raised; the rows
+    of finished tasks have already reached ``on_done``.
+    """
     if not tasks:
         return
+    if jobs < 1:
+        raise ValueError(f"--jobs must be an integer >= 1, got {jobs}")
     weights = list(weights) if weights is not None else [1.0] * len(tasks)
-    total = float(sum(weights))
-    bar = Progress(total, label)
-    done_weight = 0.0
-    if scheduler is not None:
-        from .dask_executor import run_on_dask
+    bar = Progress(float(sum(weights)), label)
+    try:
+        if scheduler is not None:
+            from .dask_executor import run_on_dask
 
-        run_on_dask(tasks, worker, on_done, scheduler=scheduler, weights=weights, bar=bar)
+            run_on_dask(tasks, worker, on_done, scheduler=scheduler, weights=weights, bar=bar)
+        elif jobs == 1:
+            done = 0.0
+            for task, w in zip(tasks, weights, strict=True):
+                rows = worker(task, lambda x, base=done, w=w: bar.update(base + w * min(max(x, 0.0), 1.0)))
+                on_done(task, rows)
+                done += w
+                bar.update(done)
+        else:
+            _run_pool(tasks, worker, on_done, jobs, weights, bar)
+    finally:
         bar.close()
-        return
-    if jobs <= 1:
-        for task, w in zip(tasks, weights, strict=True):
-            rows = worker(task, lambda x, base=done_weight, w=w: bar.update(base + w * x))
-            on_done(task, rows)
-            done_weight += w
-            bar.update(done_weight)
-        bar.close()
-        return
+
+
+def _run_pool(tasks: Sequence[Any], worker: Worker, on_done: Callable[[Any, list[dict[str, Any]]], None], jobs: int,
+              weights: list[float], bar: Progress) -> None:
     ctx = mp.get_context("fork")
-    with ctx.Manager() as manager:
-        shared = manager.dict()
-        stop = threading.Event()
-
-        def poll() -> None:
-            while not stop.wait(1.0):
-                running = sum(weights[k] * shared.get(k, 0.0) for k in list(pending_keys))
-                bar.update(done_weight + running)
-
-        with cf.ProcessPoolExecutor(max_workers=jobs, mp_context=ctx) as pool:
-            futures = {pool.submit(_call, worker, task, shared, k): k for k, task in enumerate(tasks)}
-            pending_keys = set(futures.values())
-            poller = threading.Thread(target=poll, daemon=True)
-            poller.start()
-            try:
-                for fut in cf.as_completed(futures):
-                    k = futures[fut]
-                    rows = fut.result()
-                    pending_keys.discard(k)
-                    on_done(tasks[k], rows)
-                    done_weight += weights[k]
-                    bar.update(done_weight)
-            except BaseException:
-                for fut in futures:
-                    fut.cancel()
-                raise
-            finally:
-                stop.set()
-                poller.join(timeout=2.0)
-    bar.close()
+    fractions = ctx.Array("d", len(tasks), lock=False)  # inherited by the forked workers, no manager process
+    before = set(mp.active_children())
+    pool = cf.ProcessPoolExecutor(max_workers=jobs, mp_context=ctx, initializer=_init, initargs=(fractions,))
+    try:
+        futures = {pool.submit(_call, worker, task, k): k for k, task in enumerate(tasks)}
+        pending = set(futures)
+        done = 0.0
+        while pending:
+            finished, pending = cf.wait(pending, timeout=POLL_S, return_when=cf.FIRST_COMPLETED)
+            for fut in finished:
+                k = futures[fut]
+                on_done(tasks[k], fut.result())
+                done += weights[k]
+            running = sum(weights[futures[f]] * fractions[futures[f]] for f in pending)
+            bar.update(done + running)
+    except BaseException:
+        # Interrupted (or a task raised): drop the queue and stop the running workers now rather than wait
+        # for them; only children started for this pool are stopped.
+        pool.shutdown(wait=False, cancel_futures=True)
+        for proc in set(mp.active_children()) - before:
+            proc.terminate()
+        raise
+    pool.shutdown(wait=True)
 
 
 def balanced_chunks(items: Sequence[Any], costs: Sequence[float], n_chunks: int) -> list[list[Any]]:

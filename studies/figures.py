@@ -63,11 +63,25 @@ def figures_dir(folder: Path, out: Path | None = None) -> Path:
     return out
 
 
-def read_runs(folder: Path, ok_only: bool = True) -> pd.DataFrame:
+def read_runs(folder: Path, ok_only: bool = True, columns: tuple[str, ...] = ()) -> pd.DataFrame:
     """``folder/runs.csv`` (only the rows with status "ok" unless ``ok_only`` is False); a ValueError naming
-    the folder if it has no table."""
+    the file if there is no table, its header lacks a study column (cut short, or another study's table:
+    ``columns`` are the ones this study adds) or it holds no finished run."""
     path = Path(folder) / "runs.csv"
     if not path.exists():
         raise ValueError(f"{folder} has no runs.csv: run the study with --out {folder} first")
-    df = pd.read_csv(path)
-    return df[df["status"] == "ok"] if ok_only else df
+    with open(path, "rb") as fh:
+        if b"\n" not in fh.read(1 << 16):
+            raise ValueError(f"{path}: cut inside its header line (no complete row): delete it and rerun the study")
+    try:
+        df = pd.read_csv(path)
+    except (pd.errors.EmptyDataError, pd.errors.ParserError) as exc:
+        raise ValueError(f"{path}: not a readable study table ({' '.join(str(exc).split())})") from None
+    missing = [c for c in ("engine", "n", "seed", "status", "f", *columns) if c not in df.columns]
+    if missing:
+        raise ValueError(f"{path}: no column(s) {', '.join(missing)}: the file is cut short or belongs to another "
+                         "study")
+    ok = df[df["status"] == "ok"]
+    if ok.empty:
+        raise ValueError(f"{path}: no finished runs yet ({len(df)} rows, none with status ok)")
+    return ok if ok_only else df

@@ -15,6 +15,7 @@ from pathlib import Path
 from typing import Any
 
 from . import engines
+from .options import SEEDS
 from .sweep import (
     Cell,
     Sweep,
@@ -22,7 +23,7 @@ from .sweep import (
     add_run_options,
     dest,
     engine_configs,
-    parse_int_list,
+    int_list_option,
     recorded_engines,
     run_length,
 )
@@ -34,7 +35,7 @@ GROWABLE = ("n", "seeds")
 
 def add_grid_options(p: argparse.ArgumentParser, default_out: str) -> None:
     p.add_argument("--n", default=None, help="N values, e.g. 20,26,30-34 (default: the preset's)")
-    p.add_argument("--seeds", type=int, default=None,
+    p.add_argument("--seeds", type=SEEDS, default=None,
                    help="seeds 0..K-1 of each engine without its own --seeds-ENGINE or preset count "
                    "(default: the preset's)")
     p.add_argument("--only", default=None,
@@ -59,7 +60,7 @@ def _seeds(args: argparse.Namespace, preset: Mapping[str, Any], name: str) -> li
 def grid_settings(args: argparse.Namespace, preset: Mapping[str, Any], study: str,
                   cells: Sequence[Cell]) -> dict[str, Any]:
     """The grid's settings from the options and the preset (a ValueError naming a bad option)."""
-    ns = parse_int_list(args.n) if args.n else list(preset["n"])
+    ns = int_list_option("--n", args.n, low=1) if args.n else list(preset["n"])
     periods, settle = run_length(args, preset)
     names = recorded_engines(args.engines)
     return {"study": study, "n": ns, "seeds": {e: _seeds(args, preset, e) for e in names}, "periods": periods,

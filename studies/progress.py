@@ -1,57 +1,71 @@
-"""A dependency-free progress bar with an ETA, on stderr, that stays readable in CI logs."""
+"""The progress bar of every ``swirl`` command: ``tqdm`` on stderr, fed from one place, never backwards.
+
+On a terminal it is tqdm's redrawn line (its own width, rate and ETA). When stderr is not a terminal (CI,
+a log file) it writes a plain line (tqdm's format) at most every ``interval`` seconds, and the final one,
+so logs stay short.
+"""
 
 from __future__ import annotations
 
 import sys
 import time
+from typing import IO
 
-
-def _fmt(seconds: float) -> str:
-    if seconds != seconds or seconds == float("inf"):
-        return "--:--"
-    seconds = int(round(seconds))
-    h, rem = divmod(seconds, 3600)
-    m, s = divmod(rem, 60)
-    return f"{h}:{m:02d}:{s:02d}" if h else f"{m:02d}:{s:02d}"
+from tqdm import tqdm
 
 
 class Progress:
-    """``Progress(total, label)``; call ``update(done)`` with work units done; ``close()`` at the end.
+    """``Progress(total, label)``; ``update(done)`` with the work units done so far; ``close()`` at the end.
 
-    On a terminal it redraws one line; elsewhere (CI, files) it prints a line at most every
-    ``interval`` seconds, so logs stay short.
+    ``done`` is cumulative (not an increment) and the bar shows the largest value seen, so an estimate that
+    dips (a batch restarted, a finished task replacing its running fraction) never moves it back.
     """
 
-    def __init__(self, total: float, label: str = "", interval: float = 10.0, stream=None) -> None:  # noqa: ANN001
+    def __init__(self, total: float, label: str = "", interval: float = 30.0, stream: IO[str] | None = None) -> None:
         self.total = max(float(total), 1e-12)
         self.label = label
         self.stream = stream or sys.stderr
-        self.tty = hasattr(self.stream, "isatty") and self.stream.isatty()
-        self.interval = 0.2 if self.tty else interval
-        self.start = time.perf_counter()
-        self.last = -1e9
+        self.tty = bool(getattr(self.stream, "isatty", lambda: False)())
+        self.interval = interval
         self.done = 0.0
+        self.closed = False
+        self.start = time.perf_counter()
+        self.last_line = -1e18
+        self.printed = -1.0  # the ``done`` of the last plain line (not a terminal), so 100 % prints once
+        fmt = "{desc}{percentage:5.1f}%|{bar}| [{elapsed}<{remaining}]"
+        self.prefix = f"{label}: " if label else ""
+        self.bar = tqdm(total=self.total, desc=self.prefix, file=self.stream, disable=not self.tty,
+                        bar_format=fmt, dynamic_ncols=True, leave=True, mininterval=0.2)  # fmt: skip
+        self.fmt = fmt
 
-    def update(self, done: float, note: str = "") -> None:
-        self.done = done
-        now = time.perf_counter()
-        if now - self.last < self.interval and done < self.total:
+    def update(self, done: float) -> None:
+        if self.closed or not done > self.done:
             return
-        self.last = now
-        frac = min(1.0, done / self.total)
-        elapsed = now - self.start
-        eta = elapsed * (1 - frac) / frac if frac > 0 else float("inf")
-        bar = "#" * int(30 * frac) + "." * (30 - int(30 * frac))
-        line = f"{self.label} [{bar}] {100 * frac:5.1f}%  elapsed {_fmt(elapsed)}  eta {_fmt(eta)} {note}"
+        self.done = min(float(done), self.total)
         if self.tty:
-            self.stream.write("\r" + line[:150].ljust(150))
-        else:
-            self.stream.write(line + "\n")
+            self.bar.n = self.done
+            self.bar.update(0)  # redraws at most every 0.2 s; close() draws the final state
+            return
+        now = time.perf_counter()
+        if now - self.last_line >= self.interval:
+            self._line(now)
+
+    def _line(self, now: float) -> None:
+        self.last_line, self.printed = now, self.done
+        line = tqdm.format_meter(self.done, self.total, now - self.start, prefix=self.prefix, bar_format=self.fmt,
+                                 ncols=80)
+        self.stream.write(line + "\n")
         self.stream.flush()
 
     def close(self) -> None:
-        self.last = -1e9
-        self.update(self.total)
+        """Show the final state once (100 % if the work was done) and release the terminal line."""
+        if self.closed:
+            return
+        self.closed = True
         if self.tty:
-            self.stream.write("\n")
-            self.stream.flush()
+            self.bar.n = self.done
+            self.bar.close()
+        else:
+            if self.printed != self.done:
+                self._line(time.perf_counter())
+            self.bar.close()

@@ -24,6 +24,8 @@ from reference_dem import Scene
 from reference_dem.placement import check_fits
 
 from .critical import PAPER_NC, critical_n, crossing, nc_text, tag
+from .figures import read_runs
+from .options import SEEDS
 from .sweep import (
     BASE_COLUMNS,
     KEY,
@@ -32,6 +34,7 @@ from .sweep import (
     add_engine_options,
     add_run_options,
     engine_configs,
+    int_list_option,
     parse_int_list,
     run_length,
 )
@@ -59,7 +62,7 @@ __all__ = ["COLUMNS", "KEY", "PAPER_NC", "PRESETS", "SNAPSHOT_N", "SNAPSHOT_PERI
 
 def summarise(out: Path, n_boot: int = 2000) -> pd.DataFrame:
     """Write ``nc_<engine>.csv`` for every engine in ``runs.csv`` and return the combined table."""
-    df = pd.read_csv(out / "runs.csv")
+    df = read_runs(out, ok_only=False)
     tables = []
     for engine, g in df.groupby("engine", sort=True):
         t = pd.DataFrame([critical_n(g, obs, n_boot) for obs in ("f", "omega_l")])
@@ -80,11 +83,15 @@ def format_nc_table(table: pd.DataFrame) -> str:
 
 def _settings_from_args(args: argparse.Namespace) -> dict[str, Any]:
     preset = PRESETS["full" if args.full else "quick"]
-    ns = parse_int_list(args.n) if args.n else preset["n"]
-    seeds = parse_int_list(args.seed_list) if args.seed_list else list(range(args.seeds or preset["seeds"]))
+    ns = int_list_option("--n", args.n, low=1) if args.n else preset["n"]
+    seeds = (int_list_option("--seed-list", args.seed_list, low=0) if args.seed_list
+             else list(range(args.seeds if args.seeds is not None else preset["seeds"])))
     periods, settle = run_length(args, preset)
-    for n in ns:
-        check_fits(Scene(n=n))  # fail before any work (and before settings.json) on an N that does not fit
+    for n in ns:  # fail before any work (and before settings.json) on an N that does not fit
+        try:
+            check_fits(Scene(n=n))
+        except ValueError as exc:
+            raise ValueError(str(exc).replace("Scene.n=", "--n ", 1)) from None
     return {"study": "reversal", "n": ns, "seeds": seeds, "periods": periods, "settle": settle,
             "engines": engine_configs(args, args.engines)}
 
@@ -118,7 +125,8 @@ def register(sub: argparse._SubParsersAction, groups: dict[str, argparse._SubPar
     mode.add_argument("--full", action="store_true", help="full preset: N = 1..42, 4 seeds, 50 periods")
     p.add_argument("--n", default=None, help="N values, e.g. 1-42 or 10,20,30-34 (default: the preset's)")
     p.add_argument("--out", default="studies/results/quick", help="output folder (default studies/results/quick)")
-    p.add_argument("--seeds", type=int, default=None, help="number of seeds 0..K-1 (preset: quick 2, full 4)")
+    p.add_argument("--seeds", type=SEEDS, default=None,
+                   help=f"number of seeds 0..K-1, {SEEDS.describe()} (preset: quick 2, full 4)")
     p.add_argument("--seed-list", default=None, help="explicit seeds, e.g. 0,3,7 (overrides --seeds)")
     add_engine_options(p, "engines to run")
     add_run_options(p, batch_disks=1000, n_boot=2000)

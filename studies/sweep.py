@@ -19,6 +19,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import re
 import sys
 import time
 from collections.abc import Callable, Mapping, Sequence
@@ -26,12 +27,13 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from reference_dem import Scene, Trajectory, observables
+from reference_dem import Scene, StabilityError, Trajectory, observables
 from reference_dem.placement import check_fits
 
 from . import engines
 from .cli import parse_settings
 from .executor import balanced_chunks, run_tasks
+from .options import DT, JOBS, MAX_PERIODS, SEEDS, SETTLE, cli_spelling, first_line, integer, real
 from .table import ResultTable, check_settings, provenance
 
 #: Columns of every study table after the cell's tags (a contract: extend, never rename).
@@ -43,8 +45,23 @@ BASE_COLUMNS = [
 KEY = ["engine", "n", "seed"]
 #: Drive periods kept in the snapshot trajectories a sweep saves.
 SNAPSHOT_PERIODS = 2.0
+#: Largest estimated cost [CPU s, Engine.cost] of one batched task. An interruption loses the tasks in
+#: progress, so this bounds the loss to about ``jobs`` x 20 CPU s whatever ``--batch-disks`` says; the price is
+#: throughput (bench_scaling_batch.csv: 0.30 us per disk-step in a 318-disk batch, 0.18 in a 903-disk one).
+MAX_TASK_S = 20.0
 
 Point = tuple[int, int]  # (N, seed)
+
+
+def int_list_option(option: str, text: str, low: int = 0) -> list[int]:
+    """:func:`parse_int_list` for option ``option`` (e.g. ``--n``): errors name it, values below ``low`` fail."""
+    try:
+        values = parse_int_list(text)
+    except ValueError as exc:
+        raise ValueError(f"{option}: {first_line(exc)} (expected e.g. 1-5,8,10-12)") from None
+    if values[0] < low:
+        raise ValueError(f"{option} values must be integers >= {low}, got {values[0]}")
+    return values
 
 
 def parse_int_list(text: str) -> list[int]:
@@ -176,11 +193,15 @@ def run_task(task: Task, report: Callable[[float], None] | None = None) -> list[
 
 
 def chunk(engine: engines.Engine, todo: Sequence[Point], costs: Sequence[float], batch_disks: int,
-          min_chunks: int = 1) -> list[list[Point]]:
+          min_chunks: int = 1, max_task_s: float = MAX_TASK_S) -> list[list[Point]]:
     """Split points into tasks: a batched engine gets at least ``min_chunks`` tasks of at most about
-    ``batch_disks`` disks, balanced by ``costs``; another engine one point per task, dearest first."""
+    ``batch_disks`` disks and ``max_task_s`` estimated CPU s each, balanced by ``costs``; another engine one
+    point per task, dearest first."""
+    if batch_disks < 1:
+        raise ValueError(f"--batch-disks must be an integer >= 1, got {batch_disks}")
     if engine.batched:
-        n_chunks = max(min_chunks, math.ceil(sum(n for n, _ in todo) / batch_disks))
+        n_chunks = max(min_chunks, math.ceil(sum(n for n, _ in todo) / batch_disks),
+                       math.ceil(sum(costs) / max_task_s))
         return balanced_chunks(list(todo), list(costs), n_chunks)
     order = sorted(range(len(todo)), key=lambda k: -costs[k])
     return [[todo[k]] for k in order]
@@ -220,10 +241,24 @@ class Sweep:
         return ResultTable(self.out / "runs.csv", self.columns, [*self.key_tags, *KEY])
 
     def validate(self) -> None:
-        """Fail before any work (and before settings.json is written) on an N or cell that does not fit."""
+        """Fail before any work (and before settings.json is written) on an N or cell that does not fit, or
+        an engine config that one of the scenes it will run refuses (e.g. a dt past a stability limit for
+        one cell): every (cell, engine, N) of the plan is checked now, not when its first task starts."""
         for c in self.cells:
             for n in self.n:
                 check_fits(Scene(n=n, **c.scene))
+            for name in self.engines:
+                if not c.runs_on(name):
+                    continue
+                engine = engines.get(name)
+                where = ", ".join(f"{k} {v}" for k, v in c.tags.items()) or "the paper's scene"
+                for n in self.n:
+                    try:
+                        engine.config_from_dict({**self.configs[name], **c.config.get(name, {})}).validate(
+                            Scene(n=n, **c.scene))
+                    except (StabilityError, ValueError, TypeError) as exc:
+                        raise ValueError(f"engine {name} (--dt-{name}/--set-{name}) at {where}, N = {n}: "
+                                         + cli_spelling(first_line(exc), f"--set-{name}")) from None
 
     def plan(self, table: ResultTable, git_rev: str) -> tuple[list[Task], list[float]]:
         """The tasks not yet in ``table`` (dearest first) and their estimated costs [CPU s]."""
@@ -263,6 +298,8 @@ class Sweep:
             print(f"{self.label} study in {self.out}: {n_runs} runs to do, {done} already done, in {len(tasks)} "
                   f"tasks; jobs = {jobs}" + (f", scheduler {scheduler}" if scheduler else ""), file=sys.stderr)
             entry["runs"] = n_runs
+            if n_runs:
+                warn_short(self.periods)
 
             def on_done(task: Task, rows: list[dict[str, Any]]) -> None:
                 for row in rows:
@@ -285,12 +322,13 @@ def add_engine_options(p: argparse.ArgumentParser, engines_help: str, seeds_per_
     p.add_argument("--engines", nargs="+", choices=engines.names(), default=list(engines.DEFAULT_STUDY_ENGINES),
                    help=f"{engines_help} (default: {' '.join(engines.DEFAULT_STUDY_ENGINES)})")
     for name, engine in engines.ENGINES.items():
-        p.add_argument(f"--dt-{name}", dest=dest("dt", name), type=float, default=None, metavar="DT",
-                       help=f"time step of engine {name} ({engine.label}) [s]")
+        p.add_argument(f"--dt-{name}", dest=dest("dt", name), type=DT, default=None, metavar="DT",
+                       help=f"time step of engine {name} ({engine.label}) [s], {DT.describe()}; checked against "
+                       "every scene of the plan before any run")
         p.add_argument(f"--set-{name}", dest=dest("set", name), action="append", default=[], metavar="KEY=VALUE",
                        help=f"engine {name} setting, repeatable (`swirl config --engine {name}` lists them)")
         if seeds_per_engine:
-            p.add_argument(f"--seeds-{name}", dest=dest("seeds", name), type=int, default=None, metavar="K",
+            p.add_argument(f"--seeds-{name}", dest=dest("seeds", name), type=SEEDS, default=None, metavar="K",
                            help=f"engine {name}: seeds 0..K-1 (default: the preset's, else --seeds)")
 
 
@@ -298,8 +336,11 @@ def engine_configs(args: argparse.Namespace, names: Sequence[str]) -> dict[str, 
     """Each engine's config from its ``--dt-E`` and ``--set-E`` options, as ``to_dict()``."""
     out = {}
     for name in names:
-        settings = parse_settings(getattr(args, dest("set", name)))
-        out[name] = engines.get(name).make_config(settings, dt=getattr(args, dest("dt", name))).to_dict()
+        try:
+            settings = parse_settings(getattr(args, dest("set", name)))
+            out[name] = engines.get(name).make_config(settings, dt=getattr(args, dest("dt", name))).to_dict()
+        except (ValueError, TypeError) as exc:  # name the option as typed here (--set-E, not swirl run's --set)
+            raise ValueError(re.sub(r"^--set\b", f"--set-{name}", first_line(exc))) from None
     return out
 
 
@@ -318,13 +359,37 @@ def run_length(args: argparse.Namespace, preset: Mapping[str, Any]) -> tuple[flo
     return float(periods), float(settle)
 
 
+def warn_short(periods: float) -> None:
+    """One note on stderr when the runs are too short for error bars (block errors need 2 periods)."""
+    if periods < 2:
+        print(f"note: --periods {periods:g} < 2: the error columns (f_err, D_err, ...) will be nan, because each "
+              "block average spans at least one drive period and an error needs >= 2 blocks", file=sys.stderr)
+
+
 def add_run_options(p: argparse.ArgumentParser, batch_disks: int, n_boot: int) -> None:
     """Run length, jobs, batching, bootstrap and scheduler options shared by the studies."""
-    p.add_argument("--periods", type=float, default=None, help="measured drive periods per run")
-    p.add_argument("--settle", type=float, default=None, help="unrecorded periods before measuring")
-    p.add_argument("--jobs", type=int, default=2, help="worker processes (default 2, both cores)")
-    p.add_argument("--batch-disks", type=int, default=batch_disks,
-                   help=f"batched engines: at most about this many disks per task (default {batch_disks}); "
-                   "smaller batches lose less on interruption, larger ones run faster")
-    p.add_argument("--n-boot", type=int, default=n_boot, help="bootstrap replicas for N_c intervals")
-    p.add_argument("--scheduler", default=None, help="Dask scheduler address tcp://host:port (optional extra)")
+    p.add_argument("--periods", type=real(1, MAX_PERIODS), default=None,
+                   help="measured drive periods per run, >= 1 (default: the preset's; < 2 gives nan error bars)")
+    p.add_argument("--settle", type=SETTLE, default=None,
+                   help="unrecorded periods before measuring, >= 0 (default: the preset's)")
+    p.add_argument("--jobs", type=JOBS, default=2, help=f"worker processes, {JOBS.describe()} (default 2)")
+    p.add_argument("--batch-disks", type=integer(1, 10**7), default=batch_disks,
+                   help=f"batched engines: at most about this many disks per task (default {batch_disks}), and at "
+                   f"most ~{MAX_TASK_S:g} CPU s of estimated work, so an interruption loses little; larger "
+                   "batches run faster")
+    p.add_argument("--n-boot", type=integer(1, 10**6), default=n_boot,
+                   help=f"bootstrap replicas for the N_c intervals, 1..10^6 (default {n_boot})")
+    p.add_argument("--scheduler", type=scheduler_address, default=None,
+                   help="run on a Dask cluster at this address, tcp://host:port (needs the optional extra: "
+                   "pip install -e '.[dask]')")
+
+
+def scheduler_address(text: str) -> str:
+    """``--scheduler``: an address, and the Dask extra installed (checked now, before any work)."""
+    import importlib.util
+
+    if importlib.util.find_spec("distributed") is None:
+        raise argparse.ArgumentTypeError("needs the optional Dask extra: pip install -e '.[dask]'")
+    if not text.strip():
+        raise argparse.ArgumentTypeError("must be a scheduler address such as tcp://host:8786")
+    return text

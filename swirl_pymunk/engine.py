@@ -185,8 +185,14 @@ def simulate(
         StabilityError: a dt refused by :meth:`PymunkConfig.validate`.
     """
     config = PymunkConfig() if config is None else config
+    if not isinstance(scene, Scene):
+        raise TypeError(
+            f"swirl_pymunk.simulate runs one Scene, got {type(scene).__name__}: pymunk does not batch; run a list "
+            "with [simulate(s, ...) for s in scenes] or studies.engines.get('pymunk').simulate(scenes, ...)")
     if not isinstance(config, PymunkConfig):
-        raise TypeError(f"config must be a PymunkConfig, got {type(config).__name__}")
+        raise TypeError(f"config must be a PymunkConfig, got {type(config).__name__}"
+                        + ("; a DemConfig runs with reference_dem.simulate" if type(config).__name__ == "DemConfig"
+                           else ""))
     fields = tuple(fields)
     unknown = set(fields) - set(OPTIONAL_FIELDS)
     if unknown:

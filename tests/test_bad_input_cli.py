@@ -12,9 +12,9 @@ RUN = ["run", "--n", "2", "--periods", "0.2", "--settle", "0"]
 @pytest.mark.parametrize(
     ("extra", "needle"),
     [
-        (["--n", "0"], "Scene.n"),
-        (["--n", "-3"], "Scene.n"),
-        (["--n", "500"], "Scene.n"),
+        (["--n", "0"], "--n"),
+        (["--n", "-3"], "--n"),
+        (["--n", "500"], "--n"),
         (["--dt=-1e-4"], "dt"),
         (["--dt", "0"], "dt"),
         (["--dt", "nan"], "dt"),
@@ -23,17 +23,17 @@ RUN = ["run", "--n", "2", "--periods", "0.2", "--settle", "0"]
         (["--periods", "nan"], "periods"),
         (["--periods", "inf"], "periods"),
         (["--settle", "-1"], "settle"),
-        (["--sample-every", "0"], "sample_every"),
-        (["--sample-every", "100000"], "sample_every"),
-        (["--stiffness", "inf"], "Scene.stiffness"),
-        (["--stiffness=-8e6"], "Scene.stiffness"),
-        (["--density", "0"], "Scene.density"),
-        (["--gamma-n", "nan"], "Scene.gamma_n"),
-        (["--gamma-n", "1e9"], "Scene.gamma_n"),
-        (["--mu-wall", "-0.5"], "Scene.mu_wall"),
-        (["--sense", "0"], "Scene.sense"),
-        (["--disk-radius", "5"], "Scene.disk_radius"),
-        (["--inertia-factor", "2"], "Scene.inertia_factor"),
+        (["--sample-every", "0"], "--sample-every"),
+        (["--sample-every", "100000"], "--sample-every"),
+        (["--stiffness", "inf"], "--stiffness"),
+        (["--stiffness=-8e6"], "--stiffness"),
+        (["--density", "0"], "--density"),
+        (["--gamma-n", "nan"], "--gamma-n"),
+        (["--gamma-n", "1e9"], "--gamma-n"),
+        (["--mu-wall", "-0.5"], "--mu-wall"),
+        (["--sense", "0"], "--sense"),
+        (["--disk-radius", "5"], "--disk-radius"),
+        (["--inertia-factor", "2"], "--inertia-factor"),
         (["--set", "nosuchkey=1"], "no setting"),
         (["--set", "dt=abc"], "dt"),
         (["--set", "integrator=rk4"], "integrator"),
@@ -84,11 +84,10 @@ def test_run_pymunk_bad_option_exits_2_naming_it(extra, needle, capsys):
         ["stress", "--jobs", "two"],
     ],
 )
-def test_unparseable_options_exit_2_with_usage(argv, capsys):
-    with pytest.raises(SystemExit) as exc:
-        main(argv)
-    assert exc.value.code == 2
-    assert "usage:" in capsys.readouterr().err
+def test_unparseable_options_exit_2_in_one_line(argv, capsys):
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("swirl: error:") and "--help" in err and len(err.strip().splitlines()) == 1
 
 
 @pytest.mark.parametrize(
@@ -109,8 +108,8 @@ def test_stress_bad_option_exits_2(extra, needle, tmp_path, capsys):
 def test_reversal_bad_options_exit_2(tmp_path, capsys):
     out = str(tmp_path / "r")
     for extra, needle in (
-        (["--n", "0"], "Scene.n"),
-        (["--n", "99"], "Scene.n"),
+        (["--n", "0"], "--n"),
+        (["--n", "99"], "--n"),
         (["--n", "5-2"], "empty range"),
         (["--periods", "nan"], "--periods"),
         (["--settle", "-1"], "--settle"),

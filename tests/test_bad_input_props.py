@@ -335,3 +335,24 @@ def test_every_valid_scene_runs_on_pymunk(scene, seed):
     dt = cfg.dt
     traj = pymunk_simulate(scene, cfg, periods=30 * dt / scene.period, sample_every=5, seed=seed)
     assert traj.n == scene.n and traj.n_frames >= 2 and np.isfinite(traj.pos).all()
+
+
+# ---- the engines' simulate: the wrong engine's config, a batch where one Scene is expected (issue 14) ----
+
+
+def test_dem_simulate_refuses_a_pymunk_config_by_name():
+    with pytest.raises(TypeError, match="DemConfig.*PymunkConfig runs with swirl_pymunk.simulate"):
+        dem_simulate(Scene(n=2), PymunkConfig(), periods=0.5)
+
+
+def test_pymunk_simulate_refuses_a_dem_config_and_a_list_by_name():
+    with pytest.raises(TypeError, match="PymunkConfig.*DemConfig runs with reference_dem.simulate"):
+        pymunk_simulate(Scene(n=2), DemConfig(), periods=0.5)
+    with pytest.raises(TypeError, match="one Scene, got list.*does not batch"):
+        pymunk_simulate([Scene(n=2), Scene(n=3)], periods=0.5)
+
+
+@pytest.mark.parametrize("scenes", ["scene", 3, [Scene(n=2), "x"], {"n": 2}])
+def test_dem_simulate_refuses_what_is_not_scenes(scenes):
+    with pytest.raises(TypeError, match="Scene"):
+        dem_simulate(scenes, periods=0.5)

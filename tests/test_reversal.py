@@ -67,7 +67,7 @@ def test_tiny_study_writes_resumes_and_refuses_other_settings(tmp_path, capsys):
 
 def test_bad_n_is_refused_before_work(tmp_path, capsys):
     assert main(["study", "reversal", "--n", "41-43", "--out", str(tmp_path / "x")]) == 2
-    assert "Scene.n=43" in capsys.readouterr().err
+    assert "--n 43 disks" in capsys.readouterr().err
     with pytest.raises(TableError):
         from studies.table import check_settings
 

@@ -79,7 +79,7 @@ def test_batched_engine_gets_multi_point_tasks_by_disk_budget():
     dem = engines.get("dem")
     assert dem.batched
     todo = [(n, s) for s in range(2) for n in (10, 20, 30, 40)]
-    chunks = sweep.chunk(dem, todo, [float(n) for n, _ in todo], batch_disks=100)
+    chunks = sweep.chunk(dem, todo, [0.01 * n for n, _ in todo], batch_disks=100)  # well under MAX_TASK_S
     assert sorted(p for c in chunks for p in c) == sorted(todo)
     assert len(chunks) == 2  # 200 disks at <= ~100 a task
     assert [sum(n for n, _ in c) for c in chunks] == [100, 100]  # balanced by cost
@@ -204,5 +204,5 @@ def test_a_third_engine_runs_in_a_study_and_draws_its_own_curve(monkeypatch, tmp
     drawn = []
     monkeypatch.setattr(plt, "close", lambda fig: drawn.append(fig))
     plots.plot_reversal(out)
-    labels = [t.get_text() for t in drawn[0].axes[1].get_legend().get_texts()]
+    labels = [t.get_text() for t in drawn[0].axes[-1].get_legend().get_texts()]  # the D panel (last)
     assert labels == [engines.get("dem").label, "a third engine"]

@@ -75,10 +75,19 @@ def simulate(
             ``config.max_overlap_fraction`` of the radius (names system, disk, time).
     """
     config = DemConfig() if config is None else config
+    if not isinstance(config, DemConfig):
+        raise TypeError(f"config must be a DemConfig, got {type(config).__name__}"
+                        + ("; a PymunkConfig runs with swirl_pymunk.simulate" if type(config).__name__ == "PymunkConfig"
+                           else ""))
     single = isinstance(scenes, Scene)
+    if not single and (isinstance(scenes, (str, bytes)) or not isinstance(scenes, Sequence)):
+        raise TypeError(f"scenes must be a Scene or a sequence of Scenes, got {type(scenes).__name__}")
     scene_list = [scenes] if single else list(scenes)
     if not scene_list:
         raise ValueError("simulate needs at least one Scene")
+    bad = [type(s).__name__ for s in scene_list if not isinstance(s, Scene)]
+    if bad:
+        raise TypeError(f"scenes must be Scenes, got {', '.join(sorted(set(bad)))}")
     s_count = len(scene_list)
     seeds = [int(seed)] * s_count if isinstance(seed, (int, np.integer)) else [int(x) for x in seed]
     if len(seeds) != s_count:

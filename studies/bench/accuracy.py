@@ -204,6 +204,21 @@ def pareto_verdicts(kinds: pd.DataFrame) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
+def read_reused(path: str) -> pd.DataFrame:
+    """``--reuse-observables CSV``: a table with the columns OBS_RUN_COLUMNS; a ValueError naming the option."""
+    try:
+        raw = pd.read_csv(path)
+    except FileNotFoundError:
+        raise ValueError(f"--reuse-observables {path}: no such file") from None
+    except (OSError, ValueError, pd.errors.ParserError) as exc:
+        raise ValueError(f"--reuse-observables {path}: not a readable CSV table ({exc})") from None
+    missing = [c for c in OBS_RUN_COLUMNS if c not in raw.columns]
+    if missing or raw.empty:
+        raise ValueError(f"--reuse-observables {path}: not a bench_accuracy_obs_runs.csv table ("
+                         + (f"missing columns {', '.join(missing)}" if missing else "no rows") + ")")
+    return raw
+
+
 def cmd_accuracy(args: argparse.Namespace) -> int:
     from .accuracy_notes import plot_accuracy, write_accuracy_md
 
@@ -211,7 +226,11 @@ def cmd_accuracy(args: argparse.Namespace) -> int:
     t_start = time.perf_counter()
     names = [e.strip() for e in args.engines.split(",") if e.strip()]
     for name in names:
-        engines.get(name)  # an unknown name fails here, naming the choices
+        try:
+            engines.get(name)  # an unknown name fails here, naming the choices
+        except ValueError as exc:
+            raise ValueError(f"--engines: {exc}") from None
+    reused = read_reused(args.reuse_observables) if args.reuse_observables else None  # checked before any work
     settings = wp.unique([s for name in names for s in family(name).settings(args.quick)])
     load0 = machine_note()
     print(f"{len(settings)} settings; {load0}", file=sys.stderr)
@@ -241,8 +260,8 @@ def cmd_accuracy(args: argparse.Namespace) -> int:
     plan = obs_plan(args.quick)
     obs_labels = {} if args.quick else {
         name: family(name).obs_subset([s for s in settings if s.engine == name]) for name in names}
-    if args.reuse_observables:
-        raw = pd.read_csv(args.reuse_observables)
+    if reused is not None:
+        raw = reused
         print(f"observable runs reused from {args.reuse_observables} ({len(raw)} runs)", file=sys.stderr)
     else:
         raw = run_observables(settings, plan, args.jobs, obs_labels)

@@ -27,7 +27,9 @@ import pandas as pd
 from reference_dem import DemConfig, Scene, SimulationError, StabilityError
 from reference_dem import observables as obs
 from reference_dem.dem.impacts import harmonic_pair, impact_errors, slope
+from reference_dem.dem.integrators import INTEGRATORS
 from studies import engines
+from studies.options import DT, PERIODS, REPEATS, SEEDS, SETTLE, integer
 
 from .common import RESULTS
 
@@ -149,15 +151,18 @@ def dt_study(dts=(1e-4, 5e-5, 2.5e-5, 1.25e-5), ns=(10, 26, 38), seeds=(0, 1, 2,
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("what", choices=("speed", "impacts", "dt", "all"), help="which benchmark (all: every one)")
-    p.add_argument("--repeats", type=int, default=3, help="timing repeats, median quoted (default 3)")
-    p.add_argument("--periods", type=float, default=0.5, help="periods per speed run (default 0.5)")
-    p.add_argument("--dts", type=float, nargs="+", default=[1e-4, 5e-5, 2.5e-5, 1.25e-5], help="dt ladder [s]")
-    p.add_argument("--ns", type=int, nargs="+", default=[10, 26, 38], help="N of the dt study")
-    p.add_argument("--seeds", type=int, default=4, help="seeds per N of the dt study (default 4)")
-    p.add_argument("--dt-periods", type=float, default=12.0, help="recorded periods of the dt study")
-    p.add_argument("--dt-settle", type=float, default=3.0, help="settling periods of the dt study")
+    p.add_argument("--repeats", type=REPEATS, default=3, help="timing repeats, median quoted (default 3)")
+    p.add_argument("--periods", type=PERIODS, default=0.5, help="periods per speed run (default 0.5)")
+    p.add_argument("--dts", type=DT, nargs="+", default=[1e-4, 5e-5, 2.5e-5, 1.25e-5],
+                   help=f"dt ladder [s], each {DT.describe()}")
+    p.add_argument("--ns", type=integer(1, 42), nargs="+", default=[10, 26, 38],
+                   help="N of the dt study, each 1..42 (the paper's dish)")
+    p.add_argument("--seeds", type=SEEDS, default=4, help="seeds per N of the dt study (default 4)")
+    p.add_argument("--dt-periods", type=PERIODS, default=12.0, help="recorded periods of the dt study (default 12)")
+    p.add_argument("--dt-settle", type=SETTLE, default=3.0, help="settling periods of the dt study (default 3)")
     p.add_argument("--dt-out", default="bench_dem_dt.csv", help="file name of the dt study's table")
-    p.add_argument("--integrator", default="verlet", help="integrator of the dt study (default verlet)")
+    p.add_argument("--integrator", default="verlet", choices=sorted(INTEGRATORS),
+                   help="integrator of the dt study (default verlet)")
     p.add_argument("--out", type=Path, default=RESULTS, help="output folder (default studies/results)")
 
 

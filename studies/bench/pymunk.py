@@ -31,6 +31,7 @@ import pandas as pd
 from reference_dem import Scene, initial_state
 from studies import engines
 from studies.executor import run_tasks
+from studies.options import DT, JOBS
 from swirl_pymunk import PymunkConfig, build_space
 from swirl_pymunk.config import STRAIGHTFORWARD
 from swirl_pymunk.engine import check_state, dish_schedule, run_steps
@@ -201,13 +202,27 @@ def _f_worker(task: dict, report) -> list[dict]:  # noqa: ANN001
     return [_f_job(task["job"], report)]
 
 
+def dt_ladder(text: str) -> str:
+    """``--ladder``: a comma list of time steps, each checked now (kept as the text, its recorded form)."""
+    items = [x.strip() for x in text.split(",") if x.strip()]
+    if not items:
+        raise argparse.ArgumentTypeError(f"must be a comma list of time steps [s], got {text!r}")
+    for item in items:
+        try:
+            DT(item)
+        except argparse.ArgumentTypeError as exc:
+            raise argparse.ArgumentTypeError(f"each value {exc}") from None
+    return text
+
+
 def add_arguments(ap: argparse.ArgumentParser) -> None:
     ap.add_argument("--quick", action="store_true", help="fewer repeats and shorter runs (smoke test)")
-    ap.add_argument("--jobs", type=int, default=2, help="processes for the f runs (default 2)")
+    ap.add_argument("--jobs", type=JOBS, default=2, help=f"processes for the f runs, {JOBS.describe()} (default 2)")
     ap.add_argument("--only", default="speed,split,index,dt,iter", help="comma list of sections (default all)")
     ap.add_argument("--out", type=Path, default=RESULTS, help="output folder (default studies/results)")
     ap.add_argument(
-        "--ladder", default="4e-3,2e-3,1e-3,5e-4,2.5e-4", help="candidate dt [s], each compared with dt/4"
+        "--ladder", type=dt_ladder, default="4e-3,2e-3,1e-3,5e-4,2.5e-4",
+        help=f"comma list of candidate dt [s], each {DT.describe()} and compared with dt/4",
     )
     ap.add_argument(
         "--reuse", action="store_true", help="keep the f runs already in bench_pymunk_f_runs.csv, run only new ones"

@@ -37,6 +37,7 @@ import pandas as pd
 from reference_dem import Scene
 from studies import engines
 from studies.executor import run_tasks
+from studies.options import JOBS, PERIODS, SEEDS, SETTLE, integer
 from studies.sweep import Task, run_task
 from swirl_pymunk import PymunkConfig
 from swirl_pymunk.engine import COLUMNS
@@ -173,11 +174,12 @@ def f_summary(df: pd.DataFrame) -> pd.DataFrame:
 def add_arguments(ap: argparse.ArgumentParser) -> None:
     ap.add_argument("--only", default=",".join(SECTIONS), help="comma list of sections (default all: facets,toi,f)")
     ap.add_argument("--angles", default="0,30,60,75", help="impact angles from the normal [deg] (default 0,30,60,75)")
-    ap.add_argument("--seeds", type=int, default=6, help="seeds per (N, ring) of the f runs (default 6)")
-    ap.add_argument("--periods", type=float, default=60.0, help="measured periods of the f runs (default 60)")
-    ap.add_argument("--settle", type=float, default=10.0, help="settling periods of the f runs (default 10)")
-    ap.add_argument("--segments", type=int, default=384, help="the finer ring of the f runs (default 384)")
-    ap.add_argument("--jobs", type=int, default=2, help="processes for the f runs (default 2)")
+    ap.add_argument("--seeds", type=SEEDS, default=6, help="seeds per (N, ring) of the f runs (default 6)")
+    ap.add_argument("--periods", type=PERIODS, default=60.0, help="measured periods of the f runs (default 60)")
+    ap.add_argument("--settle", type=SETTLE, default=10.0, help="settling periods of the f runs (default 10)")
+    ap.add_argument("--segments", type=integer(8, 100_000), default=384,
+                    help="the finer ring of the f runs (default 384)")
+    ap.add_argument("--jobs", type=JOBS, default=2, help="processes for the f runs (default 2)")
     ap.add_argument("--out", type=Path, default=RESULTS, help="output folder (default studies/results)")
 
 

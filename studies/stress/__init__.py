@@ -48,6 +48,7 @@ from pathlib import Path
 
 from studies import engines
 from studies.executor import run_tasks
+from studies.options import JOBS, PERIODS
 from studies.table import ResultTable, check_settings, provenance
 
 from .classify import (
@@ -138,13 +139,13 @@ def register(sub: argparse._SubParsersAction, groups: dict[str, argparse._SubPar
                    help="default: the committed study (~10-15 min CPU); tiny: a seconds-long smoke test")
     p.add_argument("--only", default=None, help=f"comma-separated sections (default all): {','.join(SECTIONS)}")
     p.add_argument("--out", default="studies/results/stress", help="output folder (default studies/results/stress)")
-    p.add_argument("--jobs", type=int, default=2, help="worker processes (default 2)")
+    p.add_argument("--jobs", type=JOBS, default=2, help=f"worker processes, {JOBS.describe()} (default 2)")
     p.add_argument("--engines", nargs="+", choices=engines.names(), default=list(engines.DEFAULT_STUDY_ENGINES),
                    help=f"engines to stress (default: {' '.join(engines.DEFAULT_STUDY_ENGINES)})")
     for name in engines.names():
         preset = long_default(PRESETS["default"], name)
-        p.add_argument(f"--long-{name}", dest=long_key(name), type=float, default=None,
-                       help=f"periods of the long {name} run (default preset: {preset:g})")
+        p.add_argument(f"--long-{name}", dest=long_key(name), type=PERIODS, default=None,
+                       help=f"periods of the long {name} run, {PERIODS.describe()} (default preset: {preset:g})")
     p.add_argument("--no-plots", action="store_true", help="skip the PNG maps")
     p.add_argument("--report", default=None, metavar="FILE",
                    help="only write the markdown summary of the tables in --out to FILE")

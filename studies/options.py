@@ -1,0 +1,123 @@
+"""Command-line option values with their allowed ranges, and a parser that reports a bad one in one line.
+
+Every numeric option of ``swirl`` is parsed by a :class:`Number` (``integer(1, 256)``, ``real(0, 1e6)``, ...),
+so a value outside its range stops the command before any work with one line on stderr that names the
+option in command-line spelling and its allowed range, exit status 2::
+
+    swirl: error: --batch-disks must be an integer >= 1, got 0 (see: swirl study reversal --help)
+
+:class:`Parser` is the ``argparse.ArgumentParser`` of ``swirl`` and of every subcommand (sub-parsers inherit
+its class); its :meth:`Parser.error` prints that one line instead of the usage block. :func:`cli_spelling`
+turns the API spelling of a few engine messages (``force=True``) into the option a user types.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import re
+from dataclasses import dataclass
+from typing import NoReturn
+
+#: Upper bound of run lengths in drive periods (one option): 10^6 periods are ~4.6 days of the paper's drive,
+#: far past any study here; a larger value is a typo, and would otherwise overflow the step counters.
+MAX_PERIODS = 1e6
+#: Most worker processes a command starts.
+MAX_JOBS = 512
+#: Most seeds per engine a study runs.
+MAX_SEEDS = 10_000
+
+
+def help_text(doc: str) -> str:
+    """A docstring as ``--help`` text: reST markup (````x````, ``:func:`x```) shown as plain text."""
+    doc = re.sub(r":(?:func|class|meth|data|mod|attr|obj):`~?([^`]+)`", r"\1", doc)
+    return re.sub(r"``([^`]+)``", r"\1", doc)
+
+
+class Parser(argparse.ArgumentParser):
+    """``ArgumentParser`` whose errors are one line: ``swirl: error: <option> <problem> (see: <prog> --help)``.
+
+    Plain ``type=int`` / ``type=float`` options get the checks of :func:`integer` / :func:`real` (a finite
+    number, said in one line), and descriptions (often module docstrings) lose their reST markup.
+    """
+
+    def __init__(self, *args, **kwargs) -> None:  # noqa: ANN002, ANN003 - argparse's own signature
+        if isinstance(kwargs.get("description"), str):
+            kwargs["description"] = help_text(kwargs["description"])
+        super().__init__(*args, **kwargs)
+        self.register("type", int, integer())
+        self.register("type", float, real())
+
+    def error(self, message: str) -> NoReturn:
+        m = re.match(r"argument (\S+?)(?:/\S+)?: (.*)", message, re.S)
+        if m:
+            option, problem = m.groups()
+            message = f"{option} {problem}" if problem.startswith("must") else f"{option}: {problem}"
+        message = " ".join(message.split())
+        self.exit(2, f"swirl: error: {message} (see: {self.prog} --help)\n")
+
+
+@dataclass(frozen=True)
+class Number:
+    """An argparse ``type``: a finite int or float in ``[low, high]`` (``low_open``: ``(low, high]``)."""
+
+    kind: type
+    low: float | None = None
+    high: float | None = None
+    low_open: bool = False
+
+    @property
+    def __name__(self) -> str:  # argparse names the type in some messages
+        return self.kind.__name__
+
+    def describe(self) -> str:
+        """The allowed values in words, e.g. ``an integer >= 1``, ``a number > 0 and <= 1e+06``."""
+        what = "an integer" if self.kind is int else "a finite number"
+        show = str if self.kind is int else (lambda x: f"{x:g}")
+        parts = []
+        if self.low is not None:
+            parts.append(f"{'>' if self.low_open else '>='} {show(self.low)}")
+        if self.high is not None:
+            parts.append(f"<= {show(self.high)}")
+        return what + (" " + " and ".join(parts) if parts else "")
+
+    def __call__(self, text: str) -> int | float:
+        try:
+            value = self.kind(text)
+        except (TypeError, ValueError):
+            raise argparse.ArgumentTypeError(f"must be {self.describe()}, got {text!r}") from None
+        if self.kind is float and not math.isfinite(value):
+            raise argparse.ArgumentTypeError(f"must be {self.describe()}, got {text!r}")
+        low_bad = self.low is not None and (value <= self.low if self.low_open else value < self.low)
+        if low_bad or (self.high is not None and value > self.high):
+            raise argparse.ArgumentTypeError(f"must be {self.describe()}, got {text}")
+        return value
+
+
+def integer(low: int | None = None, high: int | None = None) -> Number:
+    return Number(int, low, high)
+
+
+def real(low: float | None = None, high: float | None = None, *, low_open: bool = False) -> Number:
+    return Number(float, low, high, low_open)
+
+
+#: The common option values.
+JOBS = integer(1, MAX_JOBS)
+SEEDS = integer(1, MAX_SEEDS)
+PERIODS = real(0, MAX_PERIODS, low_open=True)
+SETTLE = real(0, MAX_PERIODS)
+DT = real(0, 1.0, low_open=True)
+REPEATS = integer(1, 1000)
+
+
+def cli_spelling(message: str, set_option: str = "--set") -> str:
+    """An engine message with its API spellings replaced by the options a user types (``force=True`` ->
+    ``--set force=true``)."""
+    return re.sub(r"\bforce=True\b", f"{set_option} force=true", message)
+
+
+def first_line(exc: BaseException) -> str:
+    """``exc`` as one line (the CLI prints errors as one line)."""
+    return " ".join(str(exc).split()) or type(exc).__name__
+

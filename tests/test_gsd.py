@@ -1,0 +1,79 @@
+"""GSD export (issue 14): a Trajectory written with ``to_gsd`` / ``swirl run --out x.gsd`` and read back with
+``gsd.hoomd`` holds the positions, orientations, diameters, velocities and the dish centre of every frame."""
+
+from __future__ import annotations
+
+import gsd.hoomd
+import numpy as np
+import pytest
+
+from reference_dem import Scene
+from reference_dem.gsd_export import box_length, write_gsd
+from studies.cli import main
+from tests.helpers import rigid_rotation
+
+
+def _read(path):  # noqa: ANN001, ANN202
+    with gsd.hoomd.open(str(path), mode="r") as f:
+        return list(f)
+
+
+def test_round_trip_of_a_known_trajectory(tmp_path):
+    traj = rigid_rotation(n=5, omega=3.0, periods=1.0, frames=40)
+    angle = np.linspace(0, 7.0, traj.n_frames)[:, None] * np.arange(1, 6)[None, :]  # (T, N), past 2 pi
+    traj = type(traj)(**{**{k: getattr(traj, k) for k in ("t", "pos", "vel", "spin", "dish_pos", "dish_vel", "scene",
+                                                       "engine", "config", "seed")}, "angle": angle})
+    frames = _read(traj.to_gsd(tmp_path / "r.gsd"))
+    n, sc = traj.n, traj.scene
+    assert len(frames) == traj.n_frames
+    for k in (0, 17, traj.n_frames - 1):
+        fr = frames[k]
+        assert fr.configuration.dimensions == 2
+        assert fr.particles.N == n + 1
+        assert list(fr.particles.types) == ["disk", "dish"]
+        assert list(fr.particles.typeid) == [0] * n + [1]
+        np.testing.assert_allclose(fr.particles.position[:n, :2], traj.pos[k], rtol=1e-6, atol=1e-5)
+        assert np.all(fr.particles.position[:, 2] == 0)
+        np.testing.assert_allclose(fr.particles.position[n, :2], traj.dish_pos[k], atol=1e-5)
+        np.testing.assert_allclose(fr.log["swirl/dish_position"], traj.dish_pos[k])
+        np.testing.assert_allclose(fr.log["swirl/dish_velocity"], traj.dish_vel[k])
+        np.testing.assert_allclose(fr.particles.velocity[:n, :2], traj.vel[k], rtol=1e-6, atol=1e-4)
+        np.testing.assert_allclose(fr.particles.diameter, [2 * sc.disk_radius] * n + [2 * sc.dish_radius], rtol=1e-6)
+        np.testing.assert_allclose(fr.log["swirl/time"], [traj.t[k]])
+        # The quaternion turns the x axis by the disk's angle: recover the angle from it.
+        q = fr.particles.orientation[:n].astype(float)
+        np.testing.assert_allclose(np.linalg.norm(q, axis=1), 1.0, rtol=1e-6)
+        assert np.all(q[:, 1:3] == 0)
+        back = 2 * np.arctan2(q[:, 3], q[:, 0])
+        np.testing.assert_allclose(np.angle(np.exp(1j * (back - angle[k]))), 0.0, atol=1e-5)
+        # Every disk inside the box (centred on the origin), the box 2D (Lz = 0).
+        box = fr.configuration.box
+        assert box[2] == 0 and box[0] == box[1] == pytest.approx(box_length(traj))
+        assert np.all(np.abs(fr.particles.position[:, :2]) < box[0] / 2)
+    assert frames[0].log["swirl/scene/dish_radius"][0] == sc.dish_radius
+
+
+def test_box_holds_the_dish_orbit():
+    sc = Scene(n=3)
+    traj = rigid_rotation(n=3, frames=10)
+    assert box_length(traj) >= 2 * (sc.amplitude + sc.dish_radius)
+
+
+def test_refuses_another_suffix(tmp_path):
+    with pytest.raises(ValueError, match=r"\.gsd"):
+        write_gsd(rigid_rotation(n=2, frames=5), tmp_path / "x.npz")
+
+
+@pytest.mark.parametrize("engine", ["dem", "pymunk"])
+def test_swirl_run_out_gsd_writes_every_frame(engine, tmp_path, capsys):
+    out = tmp_path / "run.gsd"
+    assert main(["run", "--engine", engine, "--n", "4", "--periods", "2", "--settle", "0", "--sample-every", "200",
+                 "--out", str(out)]) == 0  # fmt: skip
+    assert "trajectory written to" in capsys.readouterr().out
+    frames = _read(out)
+    assert len(frames) >= 2 and frames[-1].particles.N == 5
+    assert frames[-1].configuration.step > frames[0].configuration.step
+    # Disks move and the dish centre follows its circle of radius A.
+    assert not np.allclose(frames[0].particles.position[:4], frames[-1].particles.position[:4])
+    np.testing.assert_allclose(np.hypot(*frames[-1].log["swirl/dish_position"]), Scene().amplitude, rtol=1e-6)
+    assert not (tmp_path / "run.gsd.tmp").exists()
