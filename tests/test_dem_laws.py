@@ -149,9 +149,12 @@ def test_state_hooks_trial_evaluations_and_commit(monkeypatch, integrator, dt):
     commits once per accepted step; state survives rebuilds (remap) and restarts when a contact opens."""
     monkeypatch.setitem(laws.TANGENTIAL_LAWS, "counting", _Counting)
     _Counting.log = []
-    cfg = DemConfig(integrator=integrator, dt=dt, tangential="counting", skin=0.02)
+    # The numpy path (the seam lives there; a compiled backend, when DemConfig has one, has its own loop).
+    numpy_path = {"backend": "numpy"} if "backend" in DemConfig.__dataclass_fields__ else {}
+    cfg = DemConfig(integrator=integrator, dt=dt, tangential="counting", skin=0.02, **numpy_path)
     periods = 0.05
-    ref = simulate(Scene(n=20), DemConfig(integrator=integrator, dt=dt, skin=0.02), periods=periods, seed=3)
+    ref = simulate(Scene(n=20), DemConfig(integrator=integrator, dt=dt, skin=0.02, **numpy_path), periods=periods,
+                   seed=3)
     tr = simulate(Scene(n=20), cfg, periods=periods, seed=3)
     np.testing.assert_array_equal(tr.pos, ref.pos)  # the state hooks do not change the viscous law
     kinds = [k for k, _ in _Counting.log]

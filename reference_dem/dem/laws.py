@@ -272,8 +272,11 @@ class CundallStrack(Law):
             w_n = math.sqrt(scene.stiffness / scene.m_eff(kind))
             kinds[kind] = {"m_t": m_t, "omega_t": w_t, "omega_t_over_omega_n": w_t / w_n,
                            "dt_limit": dt_limit(integrator, w_t, rate)}
-        section = {"law": cls.name, "active": cls.active(scene, config), "damping_rate": rate, "contacts": kinds}
-        limits = {f"tangential_spring_{kind}": NORMAL_MARGIN * v["dt_limit"] for kind, v in kinds.items()}
+        active = cls.active(scene, config)
+        section = {"law": cls.name, "active": active, "damping_rate": rate, "contacts": kinds}
+        # Without friction the law never acts (spins are not integrated): no limit, as for the viscous law.
+        limits = {f"tangential_spring_{kind}": NORMAL_MARGIN * v["dt_limit"] if active else math.inf
+                  for kind, v in kinds.items()}
         return section, limits
 
 
