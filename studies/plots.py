@@ -29,6 +29,10 @@ LOW_N, HIGH_N = 26, 37
 __all__ = ["ENGINE_STYLE", "HIGH_N", "LOW_N", "PAPER_NC", "animate", "plot_reversal", "plot_snapshots", "seed_means"]
 
 
+#: PDF metadata without a creation date, so redrawing unchanged figures from the same tables gives the same
+#: bytes (no churn in the committed results).
+_STABLE = {".pdf": {"CreationDate": None}}
+
 #: The reptation branch gets its own panel from this N on (its |f| is ~5 % of the rotation's f; from N = 28 on
 #: the positive side is at most ~2 rad/s, so the negative branch fills a third of the panel).
 REPTATION_FROM = 28
@@ -69,7 +73,8 @@ def plot_reversal(folder: Path, out: Path | None = None) -> list[Path]:
     order = engine_order(df["engine"])
     fig, (ax_f, ax_z, ax_d) = plt.subplots(3, 1, figsize=(8.6, 10.0), gridspec_kw={"height_ratios": [3, 2.4, 2.2]})
     n_lo, n_hi = (float(df["n"].min()), float(df["n"].max())) if len(df) else (1.0, 42.0)
-    zoom_lo = max(REPTATION_FROM, n_lo)
+    # A study that stops short of the reptation branch gets the whole range in (b), on its own scale.
+    zoom_lo = max(REPTATION_FROM, n_lo) if n_hi >= REPTATION_FROM + 2 else n_lo
     for ax in (ax_f, ax_d):
         ax.set_xlim(n_lo - 0.8, n_hi + 0.8)
     ax_z.set_xlim(zoom_lo - 0.5, n_hi + 0.8)
@@ -119,13 +124,14 @@ def plot_reversal(folder: Path, out: Path | None = None) -> list[Path]:
                 title="error bars: standard error\nof the seed mean", title_fontsize=7)
     zh, zl = ax_z.get_legend_handles_labels()
     keep = [i for i, lab in enumerate(zl) if "N_c" in lab]
-    ax_z.legend([zh[i] for i in keep], [zl[i] for i in keep], fontsize=7.5, loc="upper left",
-                bbox_to_anchor=(1.01, 1.0))
+    if keep:
+        ax_z.legend([zh[i] for i in keep], [zl[i] for i in keep], fontsize=7.5, loc="upper left",
+                    bbox_to_anchor=(1.01, 1.0))
     ax_d.legend(fontsize=7.5, loc="upper left", bbox_to_anchor=(1.01, 1.0))
     fig.tight_layout()
     paths = [out / "fig_reversal.png", out / "fig_reversal.pdf"]
     for p in paths:
-        fig.savefig(p, dpi=150)
+        fig.savefig(p, dpi=150, metadata=_STABLE.get(p.suffix))
     plt.close(fig)
     return paths
 
@@ -195,7 +201,7 @@ def plot_snapshots(folder: Path, n: int, out: Path | None = None) -> list[Path]:
     fig.tight_layout(rect=(0.02, 0, 1, 1))
     paths = [out / f"fig_snapshots_N{n}.png", out / f"fig_snapshots_N{n}.pdf"]
     for p in paths:
-        fig.savefig(p, dpi=120)
+        fig.savefig(p, dpi=120, metadata=_STABLE.get(p.suffix))
     plt.close(fig)
     return paths
 
