@@ -28,10 +28,19 @@ MAX_JOBS = 512
 MAX_SEEDS = 10_000
 
 
+#: A parenthesis that points into the source (a module path, a .py file, a former script name): for the
+#: developer reading the docstring, not for the user reading ``--help``.
+_INTERNAL = re.compile(r" ?\((?:[^()]*?)(?:\b(?:studies|reference_dem|swirl_pymunk)\.[\w.]+|\b[\w/]+\.py\b|formerly)"
+                       r"[^()]*\)")
+
+
 def help_text(doc: str) -> str:
-    """A docstring as ``--help`` text: reST markup (````x````, ``:func:`x```) shown as plain text."""
+    """A docstring as ``--help`` text: reST markup (````x````, ``:func:`x```) shown as plain text, and
+    parentheses pointing into the source (``(studies.sweep)``, ``(formerly python -m ...)``) left out."""
     doc = re.sub(r":(?:func|class|meth|data|mod|attr|obj):`~?([^`]+)`", r"\1", doc)
-    return re.sub(r"``([^`]+)``", r"\1", doc)
+    doc = re.sub(r"``([^`]+)``", r"\1", doc)
+    doc = _INTERNAL.sub("", doc)
+    return re.sub(r"\bstudies\.engines(?:\.ENGINES)?\b", "the engine registry (swirl run --help lists them)", doc)
 
 
 class Parser(argparse.ArgumentParser):

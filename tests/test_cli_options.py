@@ -2,8 +2,8 @@
 naming the option, no traceback, and nothing simulated first.
 
 The walk is over the real parser (``studies.cli.build_parser``), so an option added later is checked too.
-The work itself is replaced by a sentinel (both engines' ``simulate``, the DEM integrators' steps, pymunk's
-``Space.step`` and the task executor raise :class:`ReachedWork`), so a value that passes validation stops
+The work itself is replaced by a sentinel (both engines' ``simulate``, pymunk's ``Space.step`` and the task
+executor raise :class:`ReachedWork`), so a value that passes validation stops
 there instead of running.
 """
 
@@ -40,12 +40,10 @@ def no_work(monkeypatch):
     import reference_dem.dem.engine
     import swirl_pymunk
     import swirl_pymunk.engine
-    from reference_dem.dem.integrators import Gear5, Gear5Position, VelocityVerlet
 
+    # Not the DEM integrators' step: the stability check (validation) steps them on a one-contact model.
     for module in (reference_dem.dem, reference_dem.dem.engine, swirl_pymunk, swirl_pymunk.engine):
         monkeypatch.setattr(module, "simulate", _boom)
-    for cls in (VelocityVerlet, Gear5, Gear5Position):
-        monkeypatch.setattr(cls, "step", _boom)
     monkeypatch.setattr(pymunk.Space, "step", _boom)
     for name, module in list(sys.modules.items()):
         if name.startswith("studies") and getattr(module, "run_tasks", None) is not None:
@@ -173,3 +171,99 @@ def test_bad_lists_give_one_line_naming_the_option(words, option, tmp_path, caps
 
 def test_parser_class_is_used_everywhere():
     assert all(isinstance(p, Parser) for _, p in LEAVES)
+
+
+# ---- the named examples of issue 14, one by one ------------------------------------------------------
+
+
+def _one_line(code, capsys, *needles: str) -> str:  # noqa: ANN001
+    err = capsys.readouterr().err
+    lines = [ln for ln in err.strip().splitlines() if not ln.startswith("note:")]
+    assert code == 2 and len(lines) == 1 and lines[0].startswith("swirl: error:"), err
+    assert "Traceback" not in err and all(n in lines[0] for n in needles), err
+    return lines[0]
+
+
+def test_help_texts_have_no_markup_or_source_references():
+    import re
+
+    for words, parser in LEAVES:
+        text = parser.format_help()
+        assert "``" not in text and not re.search(r":(func|class|meth|mod):`", text), words
+        assert not re.search(r"\b(studies|reference_dem|swirl_pymunk)\.[a-z_]+", text), (words, text)
+
+
+def test_version(capsys):
+    assert cli.main(["--version"]) == 0
+    assert capsys.readouterr().out.startswith("swirl ")
+
+
+def test_config_set_shows_and_checks_the_change(capsys):
+    assert cli.main(["config", "--engine", "pymunk", "--set", "iterations=20"]) == 0
+    assert "iterations = 20" in capsys.readouterr().out
+    _one_line(cli.main(["config", "--engine", "pymunk", "--dt", "0.05"]), capsys, "--set force=true")
+    _one_line(cli.main(["config", "--set", "integrator=rk4"]), capsys, "integrator")
+
+
+@pytest.mark.parametrize(("out", "needle"), [("{tmp}", "is a folder"), ("{tmp}/missing/x.npz", "does not exist"),
+                                             ("{tmp}/x.txt", ".npz"), ("{tmp}/x", "no suffix")])
+def test_run_out_is_checked_before_the_run(out, needle, tmp_path, capsys, no_work):
+    argv = ["run", "--n", "2", "--periods", "0.2", "--settle", "0", "--out", out.format(tmp=tmp_path)]
+    code, _ = run_main(argv, capsys)  # a sentinel would mean the run started first
+    assert code == 2
+    _one_line(cli.main(argv), capsys, "--out", needle)
+
+
+def test_errors_use_cli_spelling(capsys):
+    _one_line(cli.main(["run", "--n", "2", "--dt", "0.01"]), capsys, "--set force=true")
+    _one_line(cli.main(["run", "--n", "2", "--mu-wall=-1"]), capsys, "--mu-wall")
+    _one_line(cli.main(["run", "--n", "2", "--sense", "0"]), capsys, "--sense")
+    _one_line(cli.main(["run", "--n", "99"]), capsys, "--n 99")
+    _one_line(cli.main(["run", "--n", "2", "--periods", "0.01", "--sample-every", "5000"]), capsys,
+              "--periods", "--sample-every")
+
+
+def test_study_engine_settings_checked_against_every_scene_first(tmp_path, capsys, no_work):
+    argv = ["study", "ablation", "--engines", "pymunk", "--n", "2,30", "--dt-pymunk", "0.01", "--jobs", "1",
+            "--out", str(tmp_path / "a")]  # fmt: skip
+    code, _ = run_main(argv, capsys)
+    assert code == 2
+    _one_line(cli.main(argv), capsys, "--dt-pymunk", "--set-pymunk force=true")
+    assert not (tmp_path / "a" / "settings.json").exists()
+    _one_line(cli.main(["study", "reversal", "--set-dem", "force=maybe", "--out", str(tmp_path / "r")]), capsys,
+              "--set-dem force=maybe")
+
+
+def test_scheduler_without_the_dask_extra_says_how_to_install_it(monkeypatch, capsys):
+    import importlib.util
+
+    real = importlib.util.find_spec
+    monkeypatch.setattr(importlib.util, "find_spec", lambda name, *a: None if name == "distributed" else real(name, *a))
+    _one_line(cli.main(["study", "reversal", "--scheduler", "tcp://127.0.0.1:8786"]), capsys, "--scheduler",
+              "pip install -e '.[dask]'")
+
+
+def test_bench_accuracy_bad_engines_and_reused_table(tmp_path, capsys, no_work):
+    out = str(tmp_path / "b")
+    _one_line(cli.main(["bench", "accuracy", "--quick", "--engines", "foo", "--out", out]), capsys, "--engines",
+              "foo")
+    bad = tmp_path / "bad.csv"
+    bad.write_text("a,b\n1,2\n")
+    for path, needle in ((bad, "missing columns"), (tmp_path / "none.csv", "no such file")):
+        argv = ["bench", "accuracy", "--quick", "--reuse-observables", str(path), "--out", out]
+        code, _ = run_main(argv, capsys)
+        assert code == 2
+        _one_line(cli.main(argv), capsys, "--reuse-observables", needle)
+
+
+def test_a_runs_table_cut_inside_its_header_is_an_error(tmp_path, capsys):
+    from studies.sweep import BASE_COLUMNS
+
+    folder = tmp_path / "cut"
+    folder.mkdir()
+    (folder / "runs.csv").write_text(",".join(BASE_COLUMNS)[:40])
+    for kind in ("reversal", "ablation", "phase"):
+        _one_line(cli.main(["plot", kind, str(folder)]), capsys, "runs.csv", "cut inside its header")
+    (folder / "runs.csv").write_text(",".join(BASE_COLUMNS) + "\n")
+    _one_line(cli.main(["plot", "reversal", str(folder)]), capsys, "no finished runs")
+    _one_line(cli.main(["plot", "ablation", str(folder)]), capsys, "variant")
