@@ -225,6 +225,24 @@ def _toi() -> dict:
             "af": num(100 * t20.groupby("alpha_deg")["delta"].mean().max() / Scene().mu_disk, ".1f")}
 
 
+def _artefact_bounds() -> dict:
+    """The README's bounds on what the artefacts do to f at N = 37 [rad/s] (reasoning in bench_pymunk_wall.md):
+    the 96 -> 384 ring change scaled to a perfect circle (x 4/3, facet tilts ~ 1/M) at 2 sigma; pymunk's whole
+    dt-dependence f(5e-4) - f(1.25e-4) scaled the same way (the normal error ~ dt); and the largest
+    anti-friction at 20 cm/s times the steepest |df/dln mu| at N = 37 in the ablation runs (mu 0.25 -> 0.5)."""
+    r37, b37 = wall_f(37, 384), wall_f(37, 96)
+    facets = 4 / 3 * (abs(r37["diff_vs_96"]) + 2 * math.hypot(r37["err"], b37["err"]))
+    dt = csv("bench_pymunk_dt.csv").query("n == 37 and dt == 0.0005")["diff"].iloc[0] * 4 / 3
+    runs = csv("ablation/runs.csv").query("status == 'ok' and n == 37 and engine == 'pymunk'")
+    f_mu = runs.groupby("variant")["f"].mean()
+    slope = abs(f_mu["baseline"] - f_mu["mu=0.25"]) / math.log(2)
+    anti = toi(20.0).groupby("alpha_deg")["delta"].mean().max() / Scene().mu_disk
+    fric = max(abs(facet(96, a)["friction_mean"] / facet(96, a)["friction_ref"] - 1) for a in (30.0, 60.0, 75.0))
+    gap = -pair_diff("f").loc[37, "diff"]
+    return {"facets": num(facets, ".2f"), "third": "a third" if round(3 * facets / gap) == 1 else "?",
+            "dt": num(dt, ".2f"), "mu": num(anti * slope, ".3f"), "fric": num(100 * fric, ".1f")}
+
+
 def _wall_f() -> dict:
     out = {}
     for n in (26, 37):
@@ -346,6 +364,10 @@ CLAIMS: list[tuple[str, Callable[[], dict]]] = [
     ("turned by up to {d5} mrad at 5 cm/s and {d20} mrad at 20 cm/s, an anti-friction of at most {af} % of the "
      "Coulomb force at 20 cm/s", _toi),
     ("a 384-segment ring changes f by {d26} ± {e26} rad/s at N = 26 and {d37} ± {e37} at N = 37", _wall_f),
+    ("averaged over a segment, friction is right within {fric} %", _artefact_bounds),
+    ("the facets' whole effect at N = 37 is below {facets} rad/s, {third} of the gap to the soft model. The normal "
+     "error, ∝ dt, is bounded by pymunk's whole dt-dependence at N = 37 ({dt} rad/s) and estimated at ≤ {mu} rad/s "
+     "from f's sensitivity to μ", _artefact_bounds),
     # Beyond the paper (studies/results/ablation, phase)
     ("μ = 0.25: N_c = {a} (dem) / {b} (pymunk); μ = 0.5 (paper): {c} / {d}; μ = 1: {e} / {f}",
      lambda: {k: num(ablation(v, e)["N_c"], ".1f") for k, (v, e) in zip(
