@@ -243,6 +243,41 @@ def _artefact_bounds() -> dict:
             "dt": num(dt, ".2f"), "mu": num(anti * slope, ".3f"), "fric": num(100 * fric, ".1f")}
 
 
+def _settings(label: str) -> pd.Series:
+    return csv("bench_accuracy_settings.csv").set_index("label").loc[label]
+
+
+def _dem_front() -> dict:
+    """The reference engine's impact error [%] and cost at N = 37 [CPU s per simulated s] from t_c/100 over the
+    default to 1e-4 s; Gear-5's cost per step over Verlet's at the same dt (N = 10 and 37); its cheapest run."""
+    labels = ("verlet dt=1.02e-05", "verlet dt=5e-05", "verlet dt=0.0001")
+    out = {f"e{k}": num(100 * _settings(lab)["err_impact"], ".1f") for k, lab in enumerate(labels)}
+    out.update({f"c{k}": num(_settings(lab)["cost_n37"], ".2f" if k else ".1f") for k, lab in enumerate(labels)})
+    out["c0"] = num(_settings(labels[0])["cost_n37"], ".1f")
+    g, v = _settings("gear5 dt=1.02e-05"), _settings("verlet dt=1.02e-05")
+    out["g"] = span([g[c] / v[c] for c in ("cost_n10", "cost_n37")], ".1f")
+    out["cheap"] = num(_settings("gear5 dt=1.8e-05")["cost_n37"] / _settings("verlet dt=5e-05")["cost_n37"], ".2f")
+    return out
+
+
+def _pymunk_front() -> dict:
+    p = csv("bench_accuracy_pareto.csv").query("engine == 'pymunk'").set_index("kind")["cost_factor_to_front"]
+    obs = csv("bench_accuracy_obs.csv").query("engine == 'pymunk'")
+    coarse = obs[obs["label"] == "dt=0.001"]
+    s48 = obs[(obs["label"] == "segments=48") & (obs["n"] == 37)].iloc[0]
+    return {"short": num(p["short"], ".1f"), "obs": num(p["obs"], ".1f"),
+            "out": int((~coarse[["within_f", "within_omega_l"]]).to_numpy().sum()), "of": 2 * len(coarse),
+            "s48": num(s48["d_f"] / s48["sigma_f"], ".1f")}
+
+
+def _long() -> dict:
+    t = csv("stress_long_full/long.csv").set_index("engine")
+    return {"drift": f"{t.loc['pymunk', 'dish_drift']:.1e}", "drift_d": num(t.loc["dem", "dish_drift"], ".2g"),
+            "op": num(t.loc["pymunk", "max_overlap"], ".3f"), "od": num(t.loc["dem", "max_overlap"], ".3f"),
+            "kp": num(t.loc["pymunk", "ke_ratio"], ".3f"), "kpe": num(t.loc["pymunk", "ke_ratio_err"], ".4f"),
+            "kd": num(t.loc["dem", "ke_ratio"], ".3f"), "kde": num(t.loc["dem", "ke_ratio_err"], ".3f")}
+
+
 def _wall_f() -> dict:
     out = {}
     for n in (26, 37):
@@ -348,6 +383,14 @@ CLAIMS: list[tuple[str, Callable[[], dict]]] = [
               "b": int(csv("bench_scaling_batch.csv")["batch"].max())}),
     ("the bench's own runs find pymunk lower by {d32} rad/s at N = 32 ({s32} σ) and {d37} rad/s at N = 37 "
      "({s37} σ); the main study finds {m32} ({g32} σ) and {m37} rad/s ({g37} σ)", _bench_vs_reference),
+    ("From t_c/100 → default → 1e-4 s the impact error goes {e0} % → {e1} % → {e2} % at a cost of {c0} → {c1} → {c2} "
+     "s/s. Gear-5 costs {g}× more per step, is no better on impacts, and its cheapest stable run costs {cheap}× the "
+     "default", _dem_front),
+    ("not within 10 % of the front for the short-horizon (factor {short}) or observable ({obs}) error alone; the "
+     "cheaper points there are dt = 1e-3 s (biased: {out} of {of} comparisons outside 2σ) and a 48-segment wall "
+     "({s48}σ off at N = 37)", _pymunk_front),
+    ("no dish drift ({drift} cm, {drift_d}), no escape, level overlaps ({op} r, {od} r), kinetic energy last/first "
+     "third {kp} ± {kpe} and {kd} ± {kde}", _long),
     ("Main study: `--full` {m} min", lambda: {"m": num(first_invocation()["wall_s"] / 60, ".1f")}),
     ("soft disks accurate up to {da} g (overlaps > 0.05 r from {di} g, unstable from {du} g); pymunk accurate up to "
      "{pa} g (first inaccurate run at {pi} g)", _drive),
