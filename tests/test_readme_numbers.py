@@ -278,6 +278,25 @@ def _long() -> dict:
             "kd": num(t.loc["dem", "ke_ratio"], ".3f"), "kde": num(t.loc["dem", "ke_ratio_err"], ".3f")}
 
 
+def _impacts() -> dict:
+    """Worst-onset-phase restitution error of both integrators at t_c/dt = 200 [1e-3], and the orders."""
+    t = csv("dem_impact_convergence.csv").query("nominal_tc_over_dt == 200")
+    o = csv("bench_dem_orders.csv").set_index(["integrator", "problem"])["slope"]
+    return {"worst": span(1e3 * t["e_err_worst"][t["alignment"] == "generic"], ".1f"),
+            "v": num(o["verlet", "harmonic pair gamma_N=0, position"], ".2f"),
+            "g": num(o["gear5", "harmonic pair gamma_N=0, position"], ".1f")}
+
+
+def _stress_row(integrator: str) -> dict:
+    """The README stress table's measured columns for a soft-disk integrator: accurate / stable dt [us] at
+    1, 10 and 100 times the paper's stiffness (studies/results/stress/limits.csv)."""
+    t = csv("stress/limits.csv").query(f"engine == 'dem' and integrator == '{integrator}'").set_index(
+        "stiffness_factor")
+    cells = [f"accurate ≤ {1e6 * t.loc[k, 'measured_accurate_max']:.0f} µs, stable ≤ "
+             f"{1e6 * t.loc[k, 'measured_stable_max']:.0f} µs" for k in (1, 10, 100)]
+    return {"cells": " | ".join(cells), "name": integrator}
+
+
 def _wall_f() -> dict:
     out = {}
     for n in (26, 37):
@@ -391,6 +410,10 @@ CLAIMS: list[tuple[str, Callable[[], dict]]] = [
      "({s48}σ off at N = 37)", _pymunk_front),
     ("no dish drift ({drift} cm, {drift_d}), no escape, level overlaps ({op} r, {od} r), kinetic energy last/first "
      "third {kp} ± {kpe} and {kd} ± {kde}", _long),
+    ("but **{worst}e-3 in the worst onset phase**", _impacts),
+    ("Measured orders: harmonic pair Verlet {v}, Gear-5 {g}", _impacts),
+    ("| DEM {name} | {cells} |", lambda: _stress_row("verlet")),
+    ("| DEM {name} | {cells} |", lambda: _stress_row("gear5")),
     ("Main study: `--full` {m} min", lambda: {"m": num(first_invocation()["wall_s"] / 60, ".1f")}),
     ("soft disks accurate up to {da} g (overlaps > 0.05 r from {di} g, unstable from {du} g); pymunk accurate up to "
      "{pa} g (first inaccurate run at {pi} g)", _drive),
