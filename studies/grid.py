@@ -15,7 +15,7 @@ from pathlib import Path
 from typing import Any
 
 from . import engines
-from .options import SEEDS
+from .options import SEEDS, out_folder
 from .sweep import (
     Cell,
     Sweep,
@@ -44,7 +44,7 @@ def add_grid_options(p: argparse.ArgumentParser, default_out: str) -> None:
                        seeds_per_engine=True)
     add_run_options(p, batch_disks=400, n_boot=1000)
     p.add_argument("--summary-only", action="store_true", help="only recompute the summary from runs.csv")
-    p.add_argument("--out", default=default_out, help=f"output folder (default {default_out})")
+    p.add_argument("--out", type=out_folder, default=default_out, help=f"output folder (default {default_out})")
 
 
 def _seeds(args: argparse.Namespace, preset: Mapping[str, Any], name: str) -> list[int]:
@@ -74,7 +74,7 @@ def select_cells(cells: Sequence[Cell], only: str | None, name_tag: str) -> list
     names = [str(c.tags[name_tag]) for c in cells]
     unknown = sorted(set(wanted) - set(names))
     if unknown:
-        raise ValueError(f"unknown cell(s) {unknown}; choose from {names}")
+        raise ValueError(f"--only: unknown cell(s) {unknown}; choose from {names}")
     return [c for c, nm in zip(cells, names, strict=True) if nm in wanted]
 
 

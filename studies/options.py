@@ -17,6 +17,7 @@ import argparse
 import math
 import re
 from dataclasses import dataclass
+from pathlib import Path
 from typing import NoReturn
 
 #: Upper bound of run lengths in drive periods (one option): 10^6 periods are ~4.6 days of the paper's drive,
@@ -109,6 +110,20 @@ def integer(low: int | None = None, high: int | None = None) -> Number:
 
 def real(low: float | None = None, high: float | None = None, *, low_open: bool = False) -> Number:
     return Number(float, low, high, low_open)
+
+
+def out_folder(text: str) -> str:
+    """``--out`` of a study or benchmark: a folder (made if missing), not an existing file."""
+    if not text.strip():
+        raise argparse.ArgumentTypeError("must be a folder name")
+    if Path(text).exists() and not Path(text).is_dir():
+        raise argparse.ArgumentTypeError(f"must be a folder; {text} is a file")
+    return text
+
+
+def out_folder_path(text: str) -> Path:
+    """:func:`out_folder` as a Path (for the options whose value was a Path)."""
+    return Path(out_folder(text))
 
 
 #: The common option values.

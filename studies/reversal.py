@@ -25,7 +25,7 @@ from reference_dem.placement import check_fits
 
 from .critical import PAPER_NC, critical_n, crossing, nc_text, tag
 from .figures import read_runs
-from .options import SEEDS
+from .options import SEEDS, out_folder
 from .sweep import (
     BASE_COLUMNS,
     KEY,
@@ -124,7 +124,8 @@ def register(sub: argparse._SubParsersAction, groups: dict[str, argparse._SubPar
     mode.add_argument("--quick", action="store_true", help="quick preset (default)")
     mode.add_argument("--full", action="store_true", help="full preset: N = 1..42, 4 seeds, 50 periods")
     p.add_argument("--n", default=None, help="N values, e.g. 1-42 or 10,20,30-34 (default: the preset's)")
-    p.add_argument("--out", default="studies/results/quick", help="output folder (default studies/results/quick)")
+    p.add_argument("--out", type=out_folder, default="studies/results/quick",
+                   help="output folder (default studies/results/quick)")
     p.add_argument("--seeds", type=SEEDS, default=None,
                    help=f"number of seeds 0..K-1, {SEEDS.describe()} (preset: quick 2, full 4)")
     p.add_argument("--seed-list", default=None, help="explicit seeds, e.g. 0,3,7 (overrides --seeds)")

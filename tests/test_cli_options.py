@@ -267,3 +267,14 @@ def test_a_runs_table_cut_inside_its_header_is_an_error(tmp_path, capsys):
     (folder / "runs.csv").write_text(",".join(BASE_COLUMNS) + "\n")
     _one_line(cli.main(["plot", "reversal", str(folder)]), capsys, "no finished runs")
     _one_line(cli.main(["plot", "ablation", str(folder)]), capsys, "variant")
+
+
+def test_out_folders_that_are_files_and_missing_report_folders(tmp_path, capsys):
+    afile = tmp_path / "afile"
+    afile.write_text("x")
+    for words in (["study", "reversal"], ["study", "ablation"], ["stress"], ["bench", "dem", "speed"],
+                  ["bench", "pymunk"], ["bench", "accuracy"]):
+        _one_line(cli.main([*words, "--out", str(afile)]), capsys, "--out", "is a file")
+    _one_line(cli.main(["stress", "--report", str(tmp_path / "missing" / "x.md")]), capsys, "--report")
+    _one_line(cli.main(["study", "ablation", "--only", "nosuch", "--n", "2", "--out", str(tmp_path / "a")]), capsys,
+              "--only", "nosuch")

@@ -22,7 +22,7 @@ import argparse
 from pathlib import Path
 
 from studies import engines
-from studies.options import JOBS, REPEATS
+from studies.options import JOBS, REPEATS, out_folder
 
 from .common import RESULTS, write_keeping_notes
 
@@ -61,7 +61,7 @@ def register(sub: argparse._SubParsersAction, groups: dict[str, argparse._SubPar
     p.add_argument("--repeats", type=REPEATS, default=3, help="timing repeats, median quoted (default 3)")
     default = ",".join(engines.DEFAULT_STUDY_ENGINES)
     p.add_argument("--engines", default=default, help=f"comma list of {', '.join(engines.names())} (default {default})")
-    p.add_argument("--out", default=str(RESULTS), help="output folder (default studies/results)")
+    p.add_argument("--out", type=out_folder, default=str(RESULTS), help="output folder (default studies/results)")
     p.add_argument("--reuse-observables", default=None, metavar="CSV",
                    help="take the observable runs from this bench_accuracy_obs_runs.csv instead of rerunning them "
                    "(the slow part, ~15 min on 2 cores); cost, impact and short-horizon are always measured")
@@ -70,15 +70,15 @@ def register(sub: argparse._SubParsersAction, groups: dict[str, argparse._SubPar
                          description=scaling.__doc__, formatter_class=raw)
     s.add_argument("--quick", action="store_true", help="tiny smoke run, writes *_quick files")
     s.add_argument("--repeats", type=REPEATS, default=3, help="timing repeats, median quoted (default 3)")
-    s.add_argument("--out", default=str(RESULTS), help="output folder (default studies/results)")
+    s.add_argument("--out", type=out_folder, default=str(RESULTS), help="output folder (default studies/results)")
     s.set_defaults(func=scaling.cmd_scaling)
     pr = bench.add_parser("profile", help="cProfile of the hot loops -> studies/results/profile_*.txt",
                           description=profile.__doc__, formatter_class=raw)
-    pr.add_argument("--out", default=str(RESULTS), help="output folder (default studies/results)")
+    pr.add_argument("--out", type=out_folder, default=str(RESULTS), help="output folder (default studies/results)")
     pr.set_defaults(func=profile.cmd_profile)
     pc = bench.add_parser("profile-check", help="pymunk overlap check before/after (Gram matrix vs cell list) -> "
                           "profile_pymunk_check.{csv,md}", description=profile.__doc__, formatter_class=raw)
-    pc.add_argument("--out", default=str(RESULTS), help="output folder (default studies/results)")
+    pc.add_argument("--out", type=out_folder, default=str(RESULTS), help="output folder (default studies/results)")
     pc.set_defaults(func=profile.cmd_profile_check)
     d = bench.add_parser("dem", help="reference engine: speed, impact convergence and orders, dt choice",
                          description=dem.__doc__, formatter_class=raw)
@@ -97,5 +97,5 @@ def register(sub: argparse._SubParsersAction, groups: dict[str, argparse._SubPar
     pw.set_defaults(func=pymunk_wall.run)
     ob = bench.add_parser("oblique", help="oblique-impact table: disk-wall and disk-disk, every engine beside the "
                           "rigid-body Coulomb limits", description=oblique.__doc__, formatter_class=raw)
-    ob.add_argument("--out", default=str(RESULTS), help="output folder (default studies/results)")
+    ob.add_argument("--out", type=out_folder, default=str(RESULTS), help="output folder (default studies/results)")
     ob.set_defaults(func=_cmd_oblique)

@@ -29,7 +29,7 @@ from reference_dem import observables as obs
 from reference_dem.dem.impacts import harmonic_pair, impact_errors, slope
 from reference_dem.dem.integrators import INTEGRATORS
 from studies import engines
-from studies.options import DT, PERIODS, REPEATS, SEEDS, SETTLE, integer
+from studies.options import DT, PERIODS, REPEATS, SEEDS, SETTLE, integer, out_folder_path
 
 from .common import RESULTS
 
@@ -163,7 +163,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--dt-out", default="bench_dem_dt.csv", help="file name of the dt study's table")
     p.add_argument("--integrator", default="verlet", choices=sorted(INTEGRATORS),
                    help="integrator of the dt study (default verlet)")
-    p.add_argument("--out", type=Path, default=RESULTS, help="output folder (default studies/results)")
+    p.add_argument("--out", type=out_folder_path, default=RESULTS, help="output folder (default studies/results)")
 
 
 def main(argv=None) -> int:  # noqa: ANN001

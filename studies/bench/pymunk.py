@@ -31,7 +31,7 @@ import pandas as pd
 from reference_dem import Scene, initial_state
 from studies import engines
 from studies.executor import run_tasks
-from studies.options import DT, JOBS
+from studies.options import DT, JOBS, out_folder_path
 from swirl_pymunk import PymunkConfig, build_space
 from swirl_pymunk.config import STRAIGHTFORWARD
 from swirl_pymunk.engine import check_state, dish_schedule, run_steps
@@ -219,7 +219,7 @@ def add_arguments(ap: argparse.ArgumentParser) -> None:
     ap.add_argument("--quick", action="store_true", help="fewer repeats and shorter runs (smoke test)")
     ap.add_argument("--jobs", type=JOBS, default=2, help=f"processes for the f runs, {JOBS.describe()} (default 2)")
     ap.add_argument("--only", default="speed,split,index,dt,iter", help="comma list of sections (default all)")
-    ap.add_argument("--out", type=Path, default=RESULTS, help="output folder (default studies/results)")
+    ap.add_argument("--out", type=out_folder_path, default=RESULTS, help="output folder (default studies/results)")
     ap.add_argument(
         "--ladder", type=dt_ladder, default="4e-3,2e-3,1e-3,5e-4,2.5e-4",
         help=f"comma list of candidate dt [s], each {DT.describe()} and compared with dt/4",

@@ -37,7 +37,7 @@ import pandas as pd
 from reference_dem import Scene
 from studies import engines
 from studies.executor import run_tasks
-from studies.options import JOBS, PERIODS, SEEDS, SETTLE, integer
+from studies.options import JOBS, PERIODS, SEEDS, SETTLE, integer, out_folder_path
 from studies.sweep import Task, run_task
 from swirl_pymunk import PymunkConfig
 from swirl_pymunk.engine import COLUMNS
@@ -180,7 +180,7 @@ def add_arguments(ap: argparse.ArgumentParser) -> None:
     ap.add_argument("--segments", type=integer(8, 100_000), default=384,
                     help="the finer ring of the f runs (default 384)")
     ap.add_argument("--jobs", type=JOBS, default=2, help="processes for the f runs (default 2)")
-    ap.add_argument("--out", type=Path, default=RESULTS, help="output folder (default studies/results)")
+    ap.add_argument("--out", type=out_folder_path, default=RESULTS, help="output folder (default studies/results)")
 
 
 def _check(args: argparse.Namespace) -> tuple[set[str], list[float]]:

@@ -48,7 +48,7 @@ from pathlib import Path
 
 from studies import engines
 from studies.executor import run_tasks
-from studies.options import JOBS, PERIODS
+from studies.options import JOBS, PERIODS, out_folder
 from studies.table import ResultTable, check_settings, provenance
 
 from .classify import (
@@ -90,6 +90,8 @@ def open_tables(out: Path) -> dict[str, ResultTable]:
 
 def cmd_stress(args: argparse.Namespace) -> int:
     if args.report:
+        if not Path(args.report).parent.is_dir():
+            raise ValueError(f"--report {args.report}: folder {str(Path(args.report).parent)!r} does not exist")
         Path(args.report).write_text(format_report(Path(args.out)))
         return 0
     if args.jobs < 1:
@@ -138,7 +140,8 @@ def register(sub: argparse._SubParsersAction, groups: dict[str, argparse._SubPar
     p.add_argument("--preset", choices=sorted(PRESETS), default="default",
                    help="default: the committed study (~10-15 min CPU); tiny: a seconds-long smoke test")
     p.add_argument("--only", default=None, help=f"comma-separated sections (default all): {','.join(SECTIONS)}")
-    p.add_argument("--out", default="studies/results/stress", help="output folder (default studies/results/stress)")
+    p.add_argument("--out", type=out_folder, default="studies/results/stress",
+                   help="output folder (default studies/results/stress)")
     p.add_argument("--jobs", type=JOBS, default=2, help=f"worker processes, {JOBS.describe()} (default 2)")
     p.add_argument("--engines", nargs="+", choices=engines.names(), default=list(engines.DEFAULT_STUDY_ENGINES),
                    help=f"engines to stress (default: {' '.join(engines.DEFAULT_STUDY_ENGINES)})")
