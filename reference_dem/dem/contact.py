@@ -138,6 +138,7 @@ class ContactForces:
         self._buf = {}
         self._disp = bool(getattr(self.tangential, "needs_displacement", False))
         self._q_trial = self._q_committed = None
+        self._dish3 = np.zeros((self.n_systems, 3))
         self._rows_built = -1
         self.rows = 0
         self.n_pairs = 0
@@ -199,10 +200,9 @@ class ContactForces:
         """Tangential displacement [cm] of each touching row's contact point since the last accepted step:
         (dx_i - dx_j) . t - R_i dphi_i - R_j dphi_j (the wall: the dish's displacement, no turn). The first
         evaluation (the initial state) counts as accepted."""
-        m = self.m
-        qe = np.zeros((m + self.n_systems, 3))
-        qe[:m] = q
-        qe[m:, :2] = drive[:, :2]
+        dish = self._dish3  # (S, 3): dish centres, angle 0
+        dish[:, :2] = drive[:, :2]
+        qe = np.concatenate((q, dish))
         self._q_trial = qe
         if self._q_committed is None:
             self._q_committed = qe

@@ -64,9 +64,9 @@ def cundall_strack(vt, disp, fn, xi, vn, zeta, touch, dt, k_t, c_t, mu):  # noqa
     then, else 0.0); ``dt`` [s], ``k_t`` [dyn/cm], ``c_t`` = m_eff gamma_t [g/s], ``mu`` [-]. See
     :class:`CundallStrack` for the conventions.
     """
-    # A new contact touched tau = xi / |vn| (<= dt) ago: it keeps that last part of the step's displacement.
-    tau = xi / np.maximum(-vn, xi / dt)
-    z = touch * (zeta + disp) + (1.0 - touch) * (disp * (tau / dt))
+    # A new contact touched tau = xi / |vn| (<= dt) ago: it keeps the fraction tau / dt of the step's
+    # displacement; a continuing one (touch = 1) all of it (zeta is 0 on rows that were not touching).
+    z = zeta + disp * np.maximum(touch, xi / np.maximum(vn * -dt, xi))
     # Coulomb: the spring alone is held at the bound (zeta only ever shrinks), and the total force with the
     # dashpot is clamped to it too.
     cap = mu * np.abs(fn)
