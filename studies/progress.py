@@ -7,6 +7,7 @@ so logs stay short.
 
 from __future__ import annotations
 
+import shutil
 import sys
 import time
 from typing import IO
@@ -35,7 +36,8 @@ class Progress:
         fmt = "{desc}{percentage:5.1f}%|{bar}| [{elapsed}<{remaining}]"
         self.prefix = f"{label}: " if label else ""
         self.bar = tqdm(total=self.total, desc=self.prefix, file=self.stream, disable=not self.tty,
-                        bar_format=fmt, dynamic_ncols=True, leave=True, mininterval=0.2)  # fmt: skip
+                        bar_format=fmt, ncols=shutil.get_terminal_size((80, 24)).columns, leave=True,
+                        mininterval=0.2)  # fmt: skip (a terminal that reports 0 columns gets 80, not an empty bar)
         self.fmt = fmt
 
     def update(self, done: float) -> None:

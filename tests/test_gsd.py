@@ -77,3 +77,13 @@ def test_swirl_run_out_gsd_writes_every_frame(engine, tmp_path, capsys):
     assert not np.allclose(frames[0].particles.position[:4], frames[-1].particles.position[:4])
     np.testing.assert_allclose(np.hypot(*frames[-1].log["swirl/dish_position"]), Scene().amplitude, rtol=1e-6)
     assert not (tmp_path / "run.gsd.tmp").exists()
+
+
+def test_unrecorded_fields_are_written_as_rest_and_identity(tmp_path):
+    traj = rigid_rotation(n=3, frames=6)
+    bare = type(traj)(**{**{k: getattr(traj, k) for k in ("t", "pos", "dish_pos", "dish_vel", "scene", "engine",
+                                                         "config", "seed")}, "vel": None, "angle": None, "spin": None})
+    fr = _read(bare.to_gsd(tmp_path / "bare.gsd"))[-1]
+    assert np.all(fr.particles.velocity[:3] == 0)
+    np.testing.assert_array_equal(fr.particles.orientation, np.tile([1, 0, 0, 0], (4, 1)))
+    np.testing.assert_allclose(fr.particles.velocity[3, :2], traj.dish_vel[-1], rtol=1e-6)
