@@ -58,6 +58,14 @@ class Parser(argparse.ArgumentParser):
         self.register("type", int, integer())
         self.register("type", float, real())
 
+    def format_help(self) -> str:
+        # Every numeric option's help states its allowed range (once, whatever its help text already says).
+        for action in self._actions:
+            kind = self._registry_get("type", action.type, action.type)
+            if isinstance(kind, Number) and action.help and kind.describe() not in action.help:
+                action.help += f" [{kind.describe()}]"
+        return super().format_help()
+
     def error(self, message: str) -> NoReturn:
         m = re.match(r"argument (\S+?)(?:/\S+)?: (.*)", message, re.S)
         if m:

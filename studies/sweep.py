@@ -369,16 +369,16 @@ def warn_short(periods: float) -> None:
 def add_run_options(p: argparse.ArgumentParser, batch_disks: int, n_boot: int) -> None:
     """Run length, jobs, batching, bootstrap and scheduler options shared by the studies."""
     p.add_argument("--periods", type=real(1, MAX_PERIODS), default=None,
-                   help="measured drive periods per run, >= 1 (default: the preset's; < 2 gives nan error bars)")
+                   help="measured drive periods per run (default: the preset's; < 2 gives nan error bars)")
     p.add_argument("--settle", type=SETTLE, default=None,
-                   help="unrecorded periods before measuring, >= 0 (default: the preset's)")
+                   help="unrecorded periods before measuring (default: the preset's)")
     p.add_argument("--jobs", type=JOBS, default=2, help=f"worker processes, {JOBS.describe()} (default 2)")
     p.add_argument("--batch-disks", type=integer(1, 10**7), default=batch_disks,
                    help=f"batched engines: at most about this many disks per task (default {batch_disks}), and at "
                    f"most ~{MAX_TASK_S:g} CPU s of estimated work, so an interruption loses little; larger "
                    "batches run faster")
     p.add_argument("--n-boot", type=integer(1, 10**6), default=n_boot,
-                   help=f"bootstrap replicas for the N_c intervals, 1..10^6 (default {n_boot})")
+                   help=f"bootstrap replicas for the N_c intervals (default {n_boot})")
     p.add_argument("--scheduler", type=scheduler_address, default=None,
                    help="run on a Dask cluster at this address, tcp://host:port (needs the optional extra: "
                    "pip install -e '.[dask]')")

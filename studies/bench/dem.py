@@ -156,7 +156,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--dts", type=DT, nargs="+", default=[1e-4, 5e-5, 2.5e-5, 1.25e-5],
                    help=f"dt ladder [s], each {DT.describe()}")
     p.add_argument("--ns", type=integer(1, 42), nargs="+", default=[10, 26, 38],
-                   help="N of the dt study, each 1..42 (the paper's dish)")
+                   help="N of the dt study (the paper's dish holds up to 42)")
     p.add_argument("--seeds", type=SEEDS, default=4, help="seeds per N of the dt study (default 4)")
     p.add_argument("--dt-periods", type=PERIODS, default=12.0, help="recorded periods of the dt study (default 12)")
     p.add_argument("--dt-settle", type=SETTLE, default=3.0, help="settling periods of the dt study (default 3)")
