@@ -278,3 +278,10 @@ def test_out_folders_that_are_files_and_missing_report_folders(tmp_path, capsys)
     _one_line(cli.main(["stress", "--report", str(tmp_path / "missing" / "x.md")]), capsys, "--report")
     _one_line(cli.main(["study", "ablation", "--only", "nosuch", "--n", "2", "--out", str(tmp_path / "a")]), capsys,
               "--only", "nosuch")
+
+
+def test_help_states_each_numeric_range():
+    for words, parser in LEAVES:
+        text = " ".join(parser.format_help().split())
+        for option, kind in numeric_options(parser):
+            assert kind.describe() in text, (words, option)
