@@ -62,6 +62,20 @@ def _client_for(scheduler: Any):  # noqa: ANN202
         raise ValueError(f"cannot reach the Dask scheduler at {address!r}: {exc}") from exc
 
 
+def check_scheduler(scheduler: str, timeout: str = "10s") -> None:
+    """``--scheduler``: reach the cluster now (and let go), so an unreachable address fails before any work
+    and before the study's settings are written; a ValueError naming the option."""
+    try:
+        from distributed import Client
+    except ImportError:
+        raise ValueError("--scheduler needs the optional Dask extra: pip install -e '.[dask]'") from None
+    try:
+        Client(scheduler, timeout=timeout).close()
+    except (OSError, TimeoutError) as exc:
+        raise ValueError(f"--scheduler {scheduler}: cannot reach the Dask scheduler ({' '.join(str(exc).split())})"
+                         ) from None
+
+
 def run_on_dask(
     tasks: Sequence[Any],
     worker: Callable[[Any, Callable[[float], None]], list[dict[str, Any]]],

@@ -289,6 +289,10 @@ class Sweep:
         """Check ``settings`` against ``out/settings.json`` (except the ``growable`` ones, which only add rows
         and are recorded in provenance.json), then run every missing row, appending rows as tasks finish."""
         self.validate()
+        if isinstance(scheduler, str):
+            from .dask_executor import check_scheduler
+
+            check_scheduler(scheduler)
         check_settings(self.out, {k: v for k, v in settings.items() if k not in growable}, upgrade=upgrade_cells)
         with provenance(self.out, **{k: settings[k] for k in growable}) as entry:
             table = self.table()

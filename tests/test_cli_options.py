@@ -285,3 +285,10 @@ def test_help_states_each_numeric_range():
         text = " ".join(parser.format_help().split())
         for option, kind in numeric_options(parser):
             assert kind.describe() in text, (words, option)
+
+
+def test_unreachable_scheduler_is_refused_before_any_work():
+    from studies.dask_executor import check_scheduler
+
+    with pytest.raises(ValueError, match=r"--scheduler tcp://127.0.0.1:1: cannot reach"):
+        check_scheduler("tcp://127.0.0.1:1", timeout="1s")
