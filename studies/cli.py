@@ -354,7 +354,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"swirl: error: {first_line(exc)}", file=sys.stderr)
         return 1
     except KeyboardInterrupt:
-        print("swirl: interrupted; finished results are kept", file=sys.stderr)
+        kept = "nothing written" if args.command in ("run", "config") else "finished results are kept"
+        print(f"swirl: interrupted; {kept}", file=sys.stderr)
         return 130
 
 
