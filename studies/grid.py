@@ -72,6 +72,8 @@ def select_cells(cells: Sequence[Cell], only: str | None, name_tag: str) -> list
         return list(cells)
     wanted = [w.strip() for w in only.split(",") if w.strip()]
     names = [str(c.tags[name_tag]) for c in cells]
+    if not wanted:
+        raise ValueError(f"--only: no cell names in {only!r}; choose from {names}")
     unknown = sorted(set(wanted) - set(names))
     if unknown:
         raise ValueError(f"--only: unknown cell(s) {unknown}; choose from {names}")

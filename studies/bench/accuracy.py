@@ -225,6 +225,8 @@ def cmd_accuracy(args: argparse.Namespace) -> int:
     out, prefix = output(args.out, "bench_accuracy", args.quick)
     t_start = time.perf_counter()
     names = [e.strip() for e in args.engines.split(",") if e.strip()]
+    if not names:
+        raise ValueError(f"--engines: no engine names in {args.engines!r}; choose from {', '.join(engines.names())}")
     for name in names:
         try:
             engines.get(name)  # an unknown name fails here, naming the choices

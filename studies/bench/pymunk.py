@@ -237,6 +237,8 @@ def main(argv: list[str] | None = None) -> int:
 
 def run(args: argparse.Namespace) -> int:
     only = {s.strip() for s in args.only.split(",") if s.strip()}
+    if not only:
+        raise ValueError(f"--only: no section names in {args.only!r}; choose from speed,split,index,dt,iter")
     unknown = sorted(only - {"speed", "split", "index", "dt", "iter"})
     if unknown:
         raise ValueError(f"--only: unknown section(s) {unknown}; choose from speed,split,index,dt,iter")

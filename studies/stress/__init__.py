@@ -90,13 +90,17 @@ def open_tables(out: Path) -> dict[str, ResultTable]:
 
 def cmd_stress(args: argparse.Namespace) -> int:
     if args.report:
+        if not Path(args.out).is_dir():
+            raise ValueError(f"--out {args.out}: no such folder (--report summarises the tables of a stress run there)")
         if not Path(args.report).parent.is_dir():
             raise ValueError(f"--report {args.report}: folder {str(Path(args.report).parent)!r} does not exist")
         Path(args.report).write_text(format_report(Path(args.out)))
         return 0
     if args.jobs < 1:
         raise ValueError(f"--jobs must be >= 1, got {args.jobs}")
-    sections = list(SECTIONS) if not args.only else [s.strip() for s in args.only.split(",") if s.strip()]
+    sections = list(SECTIONS) if args.only is None else [s.strip() for s in args.only.split(",") if s.strip()]
+    if not sections:
+        raise ValueError(f"--only: no section names in {args.only!r}; choose from {','.join(SECTIONS)}")
     unknown = sorted(set(sections) - set(SECTIONS))
     if unknown:
         raise ValueError(f"--only: unknown section(s) {unknown}; choose from {list(SECTIONS)}")
