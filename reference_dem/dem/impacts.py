@@ -204,12 +204,14 @@ def probe(config, stiffness: float | None = None) -> dict[str, float]:
     """
     stiffness = Scene().stiffness if stiffness is None else stiffness
     integrator, dt = config.integrator, config.dt
+    # The probe runs the config's tangential law (its default coefficients): dem-spring's spin is the spring's.
+    law = getattr(config, "tangential", "viscous")
     out: dict[str, float] = {}
     with np.errstate(all="ignore"):
         for kind in ("disk", "wall"):
             sc = impact_scene(kind, stiffness=stiffness)
             try:
-                r = head_on(kind, integrator, sc.contact_time(kind) / dt, scene=sc)
+                r = head_on(kind, integrator, sc.contact_time(kind) / dt, scene=sc, tangential=law)
                 out[f"e_{kind}_err"] = float(r["e_rel_err"]) if np.isfinite(r["e"]) else math.inf
                 out[f"e_{kind}"] = float(r["e"])
             except (RuntimeError, FloatingPointError, ValueError):
@@ -217,7 +219,7 @@ def probe(config, stiffness: float | None = None) -> dict[str, float]:
                 out[f"e_{kind}"] = math.inf
         sc = impact_scene("wall", mu_wall=0.5, dish_radius=1e4, stiffness=stiffness)
         try:
-            r = oblique_wall(integrator, 10.0, 1.0, sc.contact_time("wall") / dt, clip=False, scene=sc)
+            r = oblique_wall(integrator, 10.0, 1.0, sc.contact_time("wall") / dt, clip=False, scene=sc, tangential=law)
             out["spin"] = float(r["dspin"])
         except (RuntimeError, FloatingPointError, ValueError):
             out["spin"] = math.nan
