@@ -13,6 +13,8 @@ import numbers
 from dataclasses import dataclass
 from typing import Any
 
+from .records import Record
+
 #: Largest packing fraction any arrangement of equal disks can reach in the plane (hexagonal packing).
 HEXAGONAL_PACKING = math.pi / (2.0 * math.sqrt(3.0))
 
@@ -41,7 +43,7 @@ def _check_non_negative(name: str, value: Any) -> float:
 
 
 @dataclass(frozen=True)
-class Scene:
+class Scene(Record):
     """A swirled Petri dish holding ``n`` equal disks, seen from above (no gravity). CGS units.
 
     The dish centre moves on the circle ``x_d(t) = A (cos wt, sense * sin wt)`` with ``w = 2 pi frequency``;
@@ -218,25 +220,8 @@ class Scene:
         return self.amplitude * self.omega * np.stack([-np.sin(phase), self.sense * np.cos(phase)], axis=-1)
 
     # ---- serialisation ------------------------------------------------------------------------------
-    def to_dict(self) -> dict[str, Any]:
-        """The public fields as a plain dict (JSON-ready)."""
-        return {f.name: getattr(self, f.name) for f in dataclasses.fields(self) if not f.name.startswith("_")}
-
     def to_json(self) -> str:
         return json.dumps(self.to_dict(), sort_keys=True)
-
-    @classmethod
-    def from_dict(cls, data: dict[str, Any]) -> Scene:
-        """Inverse of :meth:`to_dict`; unknown keys are an error (a foreign or newer file)."""
-        known = {f.name for f in dataclasses.fields(cls) if not f.name.startswith("_")}
-        unknown = set(data) - known
-        if unknown:
-            raise ValueError(f"unknown Scene field(s) {sorted(unknown)}; known: {sorted(known)}")
-        return cls(**data)
-
-    def replace(self, **changes: Any) -> Scene:
-        """A copy with some fields changed, validated again."""
-        return dataclasses.replace(self, **changes)
 
 
 #: Names of the public Scene fields, in declaration order (used for CLI options and CSV columns).

@@ -16,6 +16,7 @@ import os
 import re
 import sys
 import time
+import warnings
 from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
@@ -339,6 +340,21 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _warning_line(set_option: str) -> Callable[..., None]:
+    """``warnings.showwarning`` for the command line: ``swirl: warning: <message>`` in one line, options in CLI
+    spelling, each message once (not the source file and line of a library warning)."""
+    seen: set[str] = set()
+
+    def show(message: Warning | str, category: type, filename: str, lineno: int, file: Any = None,
+             line: str | None = None) -> None:
+        text = "swirl: warning: " + cli_spelling(first_line(message), set_option)
+        if text not in seen:
+            seen.add(text)
+            print(text, file=sys.stderr)
+
+    return show
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     try:
@@ -346,7 +362,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     except SystemExit as exc:  # --help, --version, or a bad option (one line already printed)
         return exc.code if isinstance(exc.code, int) else (0 if exc.code is None else 2)
     try:
-        return int(args.func(args) or 0)
+        with warnings.catch_warnings():
+            warnings.showwarning = _warning_line("--set" if args.command in ("run", "config") else "--set-ENGINE")
+            return int(args.func(args) or 0)
     except (ValueError, TypeError, StabilityError, SimulationError) as exc:
         print(f"swirl: error: {first_line(exc)}", file=sys.stderr)
         return 2

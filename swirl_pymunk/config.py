@@ -8,13 +8,12 @@ A = 1.27 cm, 2.5 Hz) and documented with the reason; the evidence for the measur
 
 from __future__ import annotations
 
-import dataclasses
 import math
 import warnings
 from dataclasses import dataclass
-from typing import Any
 
 from reference_dem.errors import StabilityError
+from reference_dem.records import Record
 from reference_dem.scene import Scene
 
 #: Largest plausible disk speed relative to the wall, in units of the drive speed A*omega [-]: a disk at
@@ -27,7 +26,7 @@ SPATIAL_INDEXES = ("bbtree", "hash")
 
 
 @dataclass(frozen=True)
-class PymunkConfig:
+class PymunkConfig(Record):
     """Numerical set-up of the pymunk (Chipmunk2D) engine.
 
     Attributes:
@@ -111,21 +110,6 @@ class PymunkConfig:
             )
         if not isinstance(self.force, bool):
             raise ValueError(f"PymunkConfig.force must be a bool, got {self.force!r}")
-
-    def to_dict(self) -> dict[str, Any]:
-        """The fields as a plain JSON-ready dict."""
-        return dataclasses.asdict(self)
-
-    @classmethod
-    def from_dict(cls, data: dict[str, Any]) -> PymunkConfig:
-        known = {f.name for f in dataclasses.fields(cls)}
-        unknown = set(data) - known
-        if unknown:
-            raise ValueError(f"unknown PymunkConfig field(s) {sorted(unknown)}; known: {sorted(known)}")
-        return cls(**data)
-
-    def replace(self, **changes: Any) -> PymunkConfig:
-        return dataclasses.replace(self, **changes)
 
     def travel_limit(self, scene: Scene) -> float:
         """Largest allowed per-step travel [cm]: a quarter of the thinner of wall and disk."""

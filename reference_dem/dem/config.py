@@ -2,13 +2,13 @@
 
 from __future__ import annotations
 
-import dataclasses
 import math
 import warnings
 from dataclasses import dataclass
 from typing import Any
 
 from ..errors import StabilityError
+from ..records import Record
 from .stability import NORMAL_MARGIN
 
 #: DemConfig.backend values (see reference_dem.dem.compiled).
@@ -16,7 +16,7 @@ BACKENDS = ("auto", "numpy", "numba")
 
 
 @dataclass(frozen=True)
-class DemConfig:
+class DemConfig(Record):
     """How the reference engine integrates a Scene.
 
     Attributes:
@@ -130,21 +130,6 @@ class DemConfig:
         ce = self.check_every
         if isinstance(ce, bool) or not isinstance(ce, int) or ce < 1:
             raise ValueError(f"DemConfig.check_every must be an integer >= 1, got {self.check_every!r}")
-
-    def to_dict(self) -> dict[str, Any]:
-        return dataclasses.asdict(self)
-
-    @classmethod
-    def from_dict(cls, data: dict[str, Any]) -> DemConfig:
-        """Inverse of :meth:`to_dict`; unknown keys are an error (a foreign or newer file)."""
-        known = {f.name for f in dataclasses.fields(cls)}
-        unknown = set(data) - known
-        if unknown:
-            raise ValueError(f"unknown DemConfig field(s) {sorted(unknown)}; known: {sorted(known)}")
-        return cls(**data)
-
-    def replace(self, **changes: Any) -> DemConfig:
-        return dataclasses.replace(self, **changes)
 
     def stability(self, scene) -> dict[str, Any]:
         """Contact time and t_c/dt of the stiffest contact, the explicit limit of the viscous tangential
