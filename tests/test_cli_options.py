@@ -293,3 +293,12 @@ def test_unreachable_scheduler_is_refused_before_any_work():
 
     with pytest.raises(ValueError, match=r"--scheduler tcp://127.0.0.1:1: cannot reach"):
         check_scheduler("tcp://127.0.0.1:1", timeout="1s")
+
+
+def test_warnings_are_one_line_in_cli_spelling(capsys):
+    assert cli.main(["run", "--n", "3", "--periods", "0.3", "--settle", "0", "--dt", "0.0003", "--set",
+                     "force=true"]) == 0  # fmt: skip
+    err = capsys.readouterr().err
+    warns = [ln for ln in err.splitlines() if "warning" in ln.lower()]
+    assert len(warns) == 1 and warns[0].startswith("swirl: warning:") and "(--set force=true)" in warns[0], err
+    assert "RuntimeWarning" not in err and "config.validate" not in err
