@@ -105,9 +105,11 @@ def test_pair_lists_equal_the_numpy_neighbour_list(seed):
     nl = NeighbourList(system, 4, 0.6115, 5.2, 0.15)
     nl.build(rel)
     offsets = np.concatenate([[0], np.cumsum(m_per)]).astype(np.int64)
-    pi, pj, n = kernels.build_pairs(rel[:, 0].copy(), rel[:, 1].copy(), offsets, np.full(len(rel), 0.6115), 0.15, 4)
-    assert n == len(nl.i) > 0
-    assert np.array_equal(pi[:n], nl.i) and np.array_equal(pj[:n], nl.j)
+    for brute_max in (0, kernels.BRUTE_MAX_N, 10**6):  # cell list, the default split, brute force
+        pi, pj, n = kernels.build_pairs(rel[:, 0].copy(), rel[:, 1].copy(), offsets, np.full(len(rel), 0.6115), 0.15,
+                                        4, brute_max)
+        assert n == len(nl.i) > 0
+        assert np.array_equal(pi[:n], nl.i) and np.array_equal(pj[:n], nl.j)
 
 
 # ---- forces on random contact sets -----------------------------------------------------------------

@@ -8,6 +8,7 @@
     swirl bench pymunk [--quick] [--only ...] [...]     # pymunk: speed, cost split, index x segments, dt, iterations
     swirl bench oblique [--out studies/results]         # oblique-impact table of every engine
     swirl bench pymunk-wall [--only facets,toi,f] [...] # pymunk: the faceted wall and the missing time of impact
+    swirl bench backend [--quick] [--no-study] [...]    # soft disks: compiled (numba) backend against numpy
 
 Modules: ``families`` (per-engine settings families, as data keyed by engine name), ``workprecision``
 (cost and the three kinds of error of one setting), ``accuracy`` and ``accuracy_notes`` (the accuracy
@@ -46,6 +47,12 @@ def _cmd_oblique(args: argparse.Namespace) -> int:
 
     run(Path(args.out))
     return 0
+
+
+def _cmd_backend(args: argparse.Namespace) -> int:
+    from .backend import cmd_backend
+
+    return cmd_backend(args)
 
 
 def register(sub: argparse._SubParsersAction, groups: dict[str, argparse._SubParsersAction]) -> None:
@@ -99,3 +106,9 @@ def register(sub: argparse._SubParsersAction, groups: dict[str, argparse._SubPar
                           "rigid-body Coulomb limits", description=oblique.__doc__, formatter_class=raw)
     ob.add_argument("--out", type=out_folder, default=str(RESULTS), help="output folder (default studies/results)")
     ob.set_defaults(func=_cmd_oblique)
+    from . import backend
+
+    bk = bench.add_parser("backend", help="soft-disk engine: compiled (numba) backend against numpy (speed, compile "
+                          "time, cost split, study wall time)", description=backend.__doc__, formatter_class=raw)
+    backend.add_arguments(bk)
+    bk.set_defaults(func=_cmd_backend)

@@ -37,7 +37,7 @@ jit = numba.njit(cache=True, error_model="numpy")
 
 #: Systems up to this many disks are paired by brute force at a rebuild, larger ones by a cell list
 #: (measured: studies/results/bench_backend.md).
-BRUTE_MAX_N = 64
+BRUTE_MAX_N = 48
 
 #: Tangential law codes of the kernel (``laws.TANGENTIAL_LAWS`` names) and the ``params`` order it reads.
 TANGENTIAL_CODES = {"viscous": 0, "spring": 1}
@@ -62,37 +62,45 @@ tangential_spring = jit(getattr(laws, "cundall_strack", _no_law))
 
 # ---- neighbour list --------------------------------------------------------------------------------
 @jit
-def _grow(arr, n):
-    out = np.empty(max(2 * len(arr), 16), arr.dtype)
-    out[:n] = arr[:n]
-    return out
+def build_pairs(relx, rely, offsets, radius, skin, cap, brute_max):
+    """Pairs (i < j, sorted by (i, j)) with |d| < r_i + r_j + skin inside each system; returns (pi, pj, n).
+
+    Systems of up to ``brute_max`` disks by brute force, larger ones through a cell list. Arrays of ``cap``
+    rows are filled; if more pairs are found they are reallocated and filled again (a fill loop that never
+    reallocates keeps the arrays loop-invariant, which is 10x faster in numba than growing them inside it).
+    """
+    pi = np.empty(max(cap, 16), np.int64)
+    pj = np.empty(max(cap, 16), np.int64)
+    n = _fill_pairs(relx, rely, offsets, radius, skin, brute_max, pi, pj)
+    if n > len(pi):
+        pi = np.empty(2 * n, np.int64)
+        pj = np.empty(2 * n, np.int64)
+        n = _fill_pairs(relx, rely, offsets, radius, skin, brute_max, pi, pj)
+    return pi, pj, n
 
 
 @jit
-def build_pairs(relx, rely, offsets, radius, skin, cap):
-    """Pairs (i < j, sorted by (i, j)) with |d| < r_i + r_j + skin inside each system; returns (pi, pj, n)."""
-    pi = np.empty(max(cap, 16), np.int64)
-    pj = np.empty(max(cap, 16), np.int64)
+def _fill_pairs(relx, rely, offsets, radius, skin, brute_max, pi, pj):
+    """Write the pairs into pi, pj while they fit; return how many there are."""
+    cap = len(pi)
     n = 0
     rmax = 0.0
     for d in range(len(radius)):
         rmax = max(rmax, radius[d])
     for s in range(len(offsets) - 1):
         lo, hi = offsets[s], offsets[s + 1]
-        if hi - lo <= BRUTE_MAX_N:
+        if hi - lo <= brute_max:
             for i in range(lo, hi):
                 for j in range(i + 1, hi):
                     dx = relx[i] - relx[j]
                     dy = rely[i] - rely[j]
                     reach = radius[i] + radius[j] + skin
                     if dx * dx + dy * dy < reach * reach:
-                        if n == len(pi):
-                            pi, pj = _grow(pi, n), _grow(pj, n)
-                        pi[n], pj[n] = i, j
+                        if n < cap:
+                            pi[n], pj[n] = i, j
                         n += 1
             continue
-        # Cell list: cells of side >= r_i + r_j + skin over the system's bounding box (positions clamped
-        # into it: two close disks stay in neighbouring cells), linked lists per cell.
+        # Cell list: cells of side >= r_i + r_j + skin over the system's bounding box, linked lists per cell.
         xmin, xmax, ymin, ymax = relx[lo], relx[lo], rely[lo], rely[lo]
         for i in range(lo, hi):
             xmin, xmax = min(xmin, relx[i]), max(xmax, relx[i])
@@ -104,7 +112,7 @@ def build_pairs(relx, rely, offsets, radius, skin, cap):
         nxt = np.full(hi - lo, -1, np.int64)
         cx = np.empty(hi - lo, np.int64)
         cy = np.empty(hi - lo, np.int64)
-        for i in range(hi - 1, lo - 1, -1):  # backwards, so each cell's list runs in increasing index
+        for i in range(hi - 1, lo - 1, -1):
             a = min(int((relx[i] - xmin) / side), nx - 1)
             b = min(int((rely[i] - ymin) / side), ny - 1)
             cx[i - lo], cy[i - lo] = a, b
@@ -112,7 +120,7 @@ def build_pairs(relx, rely, offsets, radius, skin, cap):
             head[a * ny + b] = i
         buf = np.empty(hi - lo, np.int64)
         for i in range(lo, hi):
-            m = 0
+            k = 0
             for a in range(max(cx[i - lo] - 1, 0), min(cx[i - lo] + 2, nx)):
                 for b in range(max(cy[i - lo] - 1, 0), min(cy[i - lo] + 2, ny)):
                     j = head[a * ny + b]
@@ -122,16 +130,20 @@ def build_pairs(relx, rely, offsets, radius, skin, cap):
                             dy = rely[i] - rely[j]
                             reach = radius[i] + radius[j] + skin
                             if dx * dx + dy * dy < reach * reach:
-                                buf[m] = j
-                                m += 1
+                                buf[k] = j
+                                k += 1
                         j = nxt[j - lo]
-            buf[:m].sort()
-            for c in range(m):
-                if n == len(pi):
-                    pi, pj = _grow(pi, n), _grow(pj, n)
-                pi[n], pj[n] = i, buf[c]
+            for c in range(1, k):  # insertion sort (a handful of neighbours): sorted by (i, j), as numpy's
+                key, e = buf[c], c - 1
+                while e >= 0 and buf[e] > key:
+                    buf[e + 1] = buf[e]
+                    e -= 1
+                buf[e + 1] = key
+            for c in range(k):
+                if n < cap:
+                    pi[n], pj[n] = i, buf[c]
                 n += 1
-    return pi, pj, n
+    return n
 
 
 @jit
@@ -158,6 +170,19 @@ def dish_at(t, drive, omega, s):
 
 
 @jit
+def dish_all(t, drive, omega, dish):
+    """(xd, yd, vxd, vyd) of every system into ``dish`` (S, 4); cos and sin once per distinct drive frequency
+    in a row (the same numbers as per system: a batch shares one schedule)."""
+    c = sn = 0.0
+    for s in range(len(omega)):
+        if s == 0 or omega[s] != omega[s - 1]:
+            c = math.cos(omega[s] * t)
+            sn = math.sin(omega[s] * t)
+        dish[s, 0], dish[s, 1], dish[s, 2], dish[s, 3] = drive[s, 0] * c, drive[s, 1] * sn, drive[s, 2] * sn, \
+            drive[s, 3] * c
+
+
+@jit
 def accel(t, q, v, out, system, offsets, radius, uniform_r, inv_m, inv_i, inner, drive, omega, ncode, tcode,
           cn, ct, skin, ref, nl, pi, pj, pstate, wstate, fbuf, qc, dc, write_state):
     """Accelerations a(t, q, v) into ``out`` (M, dim); rebuilds the neighbour list if needed.
@@ -173,8 +198,7 @@ def accel(t, q, v, out, system, offsets, radius, uniform_r, inv_m, inv_i, inner,
     fric = dim == 3
     n_sys = len(offsets) - 1
     dish = np.empty((n_sys, 4))
-    for s in range(n_sys):
-        dish[s, 0], dish[s, 1], dish[s, 2], dish[s, 3] = dish_at(t, drive, omega, s)
+    dish_all(t, drive, omega, dish)
     spring = tcode == 1 and fric
     if spring and nl[3] == 0:
         for i in range(m):
@@ -197,7 +221,7 @@ def accel(t, q, v, out, system, offsets, radius, uniform_r, inv_m, inv_i, inner,
             for i in range(m):
                 ref[i, 0] = q[i, 0] - dish[system[i], 0]
                 ref[i, 1] = q[i, 1] - dish[system[i], 1]
-            ni, nj, nn = build_pairs(ref[:, 0], ref[:, 1], offsets, radius, skin, len(pi))
+            ni, nj, nn = build_pairs(ref[:, 0], ref[:, 1], offsets, radius, skin, len(pi), BRUTE_MAX_N)
             if tcode == 1:
                 pstate = remap_state(pi, pj, nl[0], ni, nj, nn, pstate, m)
             if len(fbuf) < len(ni):
@@ -308,16 +332,15 @@ def accel(t, q, v, out, system, offsets, radius, uniform_r, inv_m, inv_i, inner,
                 out[i, 1] += fn * ny
         elif spring and write_state:
             wstate[i, 0], wstate[i, 1] = 0.0, 0.0
+        out[i, 0] *= inv_m[i]  # disk i's sum is complete (pairs as i, as j, then its wall row)
+        out[i, 1] *= inv_m[i]
+        if fric:
+            out[i, 2] *= inv_i[i]
     if spring and write_state:
         for i in range(m):
             qc[i, 0], qc[i, 1], qc[i, 2] = q[i, 0], q[i, 1], q[i, 2]
         for s in range(n_sys):
             dc[s, 0], dc[s, 1] = dish[s, 0], dish[s, 1]
-    for i in range(m):
-        out[i, 0] *= inv_m[i]
-        out[i, 1] *= inv_m[i]
-        if fric:
-            out[i, 2] *= inv_i[i]
     return pi, pj, pstate, fbuf
 
 
@@ -332,9 +355,10 @@ def guard(t, q, v, system, drive, omega, escape2, inner, max_depth, radius, pi, 
                 return NAN, i, -1, 0.0
     rx = np.empty(m)
     ry = np.empty(m)
+    dish = np.empty((len(omega), 4))
+    dish_all(t, drive, omega, dish)
     for i in range(m):
-        xd, yd, _, _ = dish_at(t, drive, omega, system[i])
-        rx[i], ry[i] = q[i, 0] - xd, q[i, 1] - yd
+        rx[i], ry[i] = q[i, 0] - dish[system[i], 0], q[i, 1] - dish[system[i], 1]
     for i in range(m):
         if rx[i] * rx[i] + ry[i] * ry[i] > escape2[i]:
             return ESCAPE, i, -1, 0.0
@@ -399,3 +423,31 @@ def run_verlet(k0, k1, dt, q, v, a, system, offsets, radius, uniform_r, inv_m, i
             pos_state[0] = f + 1
             pos_state[1] += every
     return k1, 0, -1, -1, 0.0, pi, pj, pstate, fbuf
+
+
+# ---- repeated calls for the benchmark's cost split (studies/bench/backend.py) ---------------------------
+@jit
+def repeat_accel(reps, t, q, v, out, system, offsets, radius, uniform_r, inv_m, inv_i, inner, drive, omega, ncode,
+                 tcode, cn, ct, skin, ref, nl, pi, pj, pstate, wstate, fbuf, qc, dc):
+    """``reps`` trial force evaluations at one state (the list check included, no rebuild after the first)."""
+    for _ in range(reps):
+        pi, pj, pstate, fbuf = accel(t, q, v, out, system, offsets, radius, uniform_r, inv_m, inv_i, inner, drive,
+                                     omega, ncode, tcode, cn, ct, skin, ref, nl, pi, pj, pstate, wstate, fbuf, qc, dc,
+                                     False)
+    return out[0, 0]
+
+
+@jit
+def repeat_guard(reps, t, q, v, system, drive, omega, escape2, inner, max_depth, radius, pi, pj, n_pairs):
+    code = 0
+    for _ in range(reps):
+        code += guard(t, q, v, system, drive, omega, escape2, inner, max_depth, radius, pi, pj, n_pairs)[0]
+    return code
+
+
+@jit
+def repeat_build(reps, relx, rely, offsets, radius, skin, cap, brute_max):
+    n = 0
+    for _ in range(reps):
+        n += build_pairs(relx, rely, offsets, radius, skin, cap, brute_max)[2]
+    return n
