@@ -4,7 +4,10 @@ A study's ``runs.csv`` holds one row per (engine, N, seed) and observable column
 with their block-average standard errors ``f_err``. Here the rows are combined over seeds at each N
 (:func:`seed_groups`, :func:`seed_means`), N_c is the last + to - sign change of the seed-mean curve
 (:func:`crossing`) with a 95 % bootstrap interval (:func:`critical_n`), and the N_c tables are printed
-(:func:`nc_text`).
+(:func:`nc_text`). ``critical_n`` also gives the *first* + to - sign change (``N_c_first`` with
+``ci_first_low``, ``ci_first_high``, from the same replicas): the two differ only where the curve crosses
+more than once (``sign_changes`` > 1), e.g. when f returns to ~0 in the jammed crystal start near close
+packing (N >= 39); the first one is where the rotation coming from small N first reverses.
 
 The interval (``ci_low``, ``ci_high``) is taken over the bootstrap replicas whose curve does cross; the
 fraction that does not is ``boot_no_crossing``. A printed table therefore always shows that fraction, and
@@ -50,9 +53,9 @@ def seed_means(df: pd.DataFrame, column: str) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
-def crossing(ns: np.ndarray, values: np.ndarray) -> tuple[float, int]:
-    """Last + to - sign change of ``values`` (sorted by ``ns``), linearly interpolated; and the count of
-    sign changes. NaN when the curve never turns negative after being positive."""
+def crossing(ns: np.ndarray, values: np.ndarray, which: str = "last") -> tuple[float, int]:
+    """Last (or, ``which="first"``, first) + to - sign change of ``values`` (sorted by ``ns``), linearly
+    interpolated; and the count of sign changes. NaN when the curve never turns negative after being positive."""
     ok = np.isfinite(values)
     ns, values = ns[ok], values[ok]
     sign = values > 0
@@ -60,7 +63,7 @@ def crossing(ns: np.ndarray, values: np.ndarray) -> tuple[float, int]:
     changes = int(np.count_nonzero(sign[:-1] != sign[1:]))
     if idx.size == 0:
         return math.nan, changes
-    i = idx[-1]
+    i = idx[0] if which == "first" else idx[-1]
     v0, v1 = values[i], values[i + 1]
     return float(ns[i] + (ns[i + 1] - ns[i]) * v0 / (v0 - v1)), changes
 
@@ -76,11 +79,15 @@ def critical_n(df: pd.DataFrame, observable: str, n_boot: int = 2000, seed: int 
     groups = seed_groups(df, observable)
     if len(groups) < 2:
         return {"observable": observable, "N_c": math.nan, "ci_low": math.nan, "ci_high": math.nan,
-                "sign_changes": 0, "boot_no_crossing": math.nan, "n_values": len(groups), "runs": len(df)}
+                "sign_changes": 0, "boot_no_crossing": math.nan, "n_values": len(groups), "runs": len(df),
+                "N_c_first": math.nan, "ci_first_low": math.nan, "ci_first_high": math.nan}
     ns = np.array([g[0] for g in groups], float)
-    point, changes = crossing(ns, np.array([g[1].mean() for g in groups]))
+    means = np.array([g[1].mean() for g in groups])
+    point, changes = crossing(ns, means)
+    first = crossing(ns, means, "first")[0]
     rng = np.random.default_rng(seed)
     boots = np.empty(n_boot)
+    boots_first = np.empty(n_boot)
     for b in range(n_boot):
         curve = []
         for _, vals, errs in groups:
@@ -88,12 +95,16 @@ def critical_n(df: pd.DataFrame, observable: str, n_boot: int = 2000, seed: int 
             noise = rng.normal(size=vals.size) * np.nan_to_num(errs[pick], nan=0.0)
             curve.append((vals[pick] + noise).mean())
         boots[b] = crossing(ns, np.array(curve))[0]
+        boots_first[b] = crossing(ns, np.array(curve), "first")[0]
     finite = boots[np.isfinite(boots)]
     lo, hi = (np.percentile(finite, [2.5, 97.5]) if finite.size else (math.nan, math.nan))
+    finite_first = boots_first[np.isfinite(boots_first)]
+    lo1, hi1 = (np.percentile(finite_first, [2.5, 97.5]) if finite_first.size else (math.nan, math.nan))
     return {
         "observable": observable, "N_c": point, "ci_low": float(lo), "ci_high": float(hi),
         "sign_changes": changes, "boot_no_crossing": float(1 - finite.size / n_boot),
         "n_values": len(groups), "runs": len(df),
+        "N_c_first": first, "ci_first_low": float(lo1), "ci_first_high": float(hi1),
     }  # fmt: skip
 
 

@@ -94,10 +94,16 @@ def plot_reversal(folder: Path, out: Path | None = None) -> list[Path]:
         if nc is not None and "f" in nc.index and np.isfinite(nc.loc["f", "N_c"]):
             # Near the top of the panel (x in data, y in axes units), where no data lie, one row per engine.
             r, y = nc.loc["f"], 0.93 - 0.08 * order.index(engine)
-            ax_z.errorbar([r["N_c"]], [y], xerr=[[r["N_c"] - r["ci_low"]], [r["ci_high"] - r["N_c"]]],
+            c, lo, hi, note = r["N_c"], r["ci_low"], r["ci_high"], ""
+            if int(r.get("sign_changes", 1)) > 1 and np.isfinite(r.get("N_c_first", np.nan)):
+                # Several crossings: mark the first (the reversal coming from rotation) and name the last,
+                # which lies where f returns to ~0 in the jammed pack (critical.py).
+                note = f"; last crossing {c:.1f}"
+                c, lo, hi = r["N_c_first"], r["ci_first_low"], r["ci_first_high"]
+            ax_z.errorbar([c], [y], xerr=[[c - lo], [hi - c]],
                           color=st["color"], marker=st["marker"], ms=5, capsize=3, lw=1.6,
                           transform=ax_z.get_xaxis_transform(),
-                          label=f"{st['label']}: $N_c$ = {r['N_c']:.1f} [{r['ci_low']:.1f}, {r['ci_high']:.1f}]")
+                          label=f"{st['label']}: $N_c$ = {c:.1f} [{lo:.1f}, {hi:.1f}]{note}")
     for ax in (ax_f, ax_z):
         ax.axhline(0.0, color="0.3", lw=0.8)
         ax.set_ylabel(r"cluster angular velocity $f$ [rad/s]")
@@ -110,8 +116,8 @@ def plot_reversal(folder: Path, out: Path | None = None) -> list[Path]:
     seeds = df.groupby(["engine", "n"]).size().max() if len(df) else 0
     ax_f.set_title(rf"(a) rotation to reptation: f and $\Omega_L$ (moment-weighted), {periods:g} measured periods, "
                    f"{seeds} seed(s) per point", fontsize=9, loc="left", pad=14)
-    ax_z.set_title(rf"(b) the reptation branch, N $\geq$ {zoom_lo:g}, own f scale; bars at the top: "
-                   "each engine's $N_c$ (f = 0) with its 95 % interval", fontsize=9, loc="left", pad=14)
+    ax_z.set_title(rf"(b) reptation branch, N $\geq$ {zoom_lo:g}, own f scale; top bars: each engine's $N_c$"
+                   "\n(first f = 0 coming from rotation) with its 95 % interval", fontsize=9, loc="left", pad=14)
     ax_d.set_title("(c) D, the paper's diffusion measure", fontsize=9, loc="left", pad=14)
     handles, labels = ax_f.get_legend_handles_labels()
     # f (points) first, then Omega_L (dashed), then the marks
