@@ -23,6 +23,7 @@ BAD = ("0", "-1", "nan", "inf", "1e300", "abc")
 #: Options whose value is a list in one string, and bad values for them.
 LIST_OPTIONS = {"--n": ("0", "-1", "5-2", "abc", "1,,x"), "--seed-list": ("-1", "x", "1-"),
                 "--ladder": ("0", "nan", "abc", "1e300", ""), "--angles": ("nan", "abc"), "--only": (",", "bogus"),
+                "--dt-out": ("x/y.csv", "y.txt"),
                 "--engines": (",", "bogus")}  # fmt: skip
 
 

@@ -149,6 +149,13 @@ def dt_study(dts=(1e-4, 5e-5, 2.5e-5, 1.25e-5), ns=(10, 26, 38), seeds=(0, 1, 2,
     return df
 
 
+def csv_name(text: str) -> str:
+    """``--dt-out``: a plain file name ending in .csv (the table goes into --out)."""
+    if Path(text).name != text or not text.endswith(".csv") or text == ".csv":
+        raise argparse.ArgumentTypeError(f"must be a file name ending in .csv (no folder), got {text!r}")
+    return text
+
+
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("what", choices=("speed", "impacts", "dt", "all"), help="which benchmark (all: every one)")
     p.add_argument("--repeats", type=REPEATS, default=3, help="timing repeats, median quoted (default 3)")
@@ -160,7 +167,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--seeds", type=SEEDS, default=4, help="seeds per N of the dt study (default 4)")
     p.add_argument("--dt-periods", type=PERIODS, default=12.0, help="recorded periods of the dt study (default 12)")
     p.add_argument("--dt-settle", type=SETTLE, default=3.0, help="settling periods of the dt study (default 3)")
-    p.add_argument("--dt-out", default="bench_dem_dt.csv", help="file name of the dt study's table")
+    p.add_argument("--dt-out", type=csv_name, default="bench_dem_dt.csv",
+                   help="file name of the dt study's table, inside --out (a name ending in .csv)")
     p.add_argument("--integrator", default="verlet", choices=sorted(INTEGRATORS),
                    help="integrator of the dt study (default verlet)")
     p.add_argument("--out", type=out_folder_path, default=RESULTS, help="output folder (default studies/results)")
