@@ -149,3 +149,63 @@ def test_few_disks_cluster_and_wall_rotation_agree():
         sigma = math.hypot(a.std(ddof=1) / math.sqrt(3), b.std(ddof=1) / math.sqrt(3))
         assert a.mean() > 0 and b.mean() > 0, name  # rotation regime: co-rotating with the swirl
         assert abs(a.mean() - b.mean()) < 4 * sigma + 0.05 * abs(a.mean()), (name, a, b)
+
+
+# ---- Cundall-Strack (dem-spring) against the paper's law (dem), issue 12 ---------------------------------
+# Measured first (seed spread of short runs, and the --full study's 50-period runs, 4 seeds each):
+#   N = 10, 20 + 5 periods, seeds 0-5:  Omega_L 6.06 +- 0.16 (dem) vs 4.66 +- 0.24 (dem-spring) rad/s,
+#           wall layer 7.94 +- 0.12 vs 7.39 +- 0.08, f 7.12 +- 0.26 vs 5.39 +- 0.34 (12 seeds: the same gaps);
+#           --full: dem-spring - dem = -1.24 +- 0.16 (Omega_L), -0.59 +- 0.08 (wall), -1.61 +- 0.25 (f),
+#           7, 7 and 6.5 sigma. The two laws truly differ here: the tangential spring lets contacts stick, and
+#           the few-disk cluster co-rotates ~20 % slower (a real model difference, not noise), so this test
+#           checks the sign and the size of that difference, not an agreement.
+#   N = 37, 8 + 4 periods, seeds 0-3:  Omega_L -0.91 +- 0.09 vs -0.74 +- 0.09, wall -0.29 +- 0.02 vs
+#           -0.23 +- 0.02, f -0.72 +- 0.02 vs -0.67 +- 0.05; --full: Omega_L and the wall layer agree (-0.2 and
+#           0.3 sigma), |f| is 0.054 +- 0.013 rad/s (8 %) smaller with the spring (4 sigma over 50 periods),
+#           a gap the short runs here cannot resolve (their sigma ~0.06 rad/s).
+#: dem-spring minus dem in the --full study (studies/results/full/runs.csv, N = 10, 4 seeds, 50 periods).
+SPRING_GAP_N10 = {"omega_l": -1.24, "omega_wall": -0.59, "f": -1.61}
+OBSERVABLES = (("omega_l", obs.omega_l), ("omega_wall", obs.omega_wall), ("f", obs.f))
+
+
+def _seed_values(n, periods, settle, seeds):
+    """Per law: {observable: array of per-seed values [rad/s], shape (seeds,)} at the paper's scene."""
+    out = {}
+    for name in ("dem", "dem-spring"):
+        e = engines.get(name)
+        trajs = e.simulate([Scene(n=n)] * len(seeds), e.default_config(), periods=periods, settle=settle,
+                           seeds=seeds)
+        out[name] = {key: np.array([fn(t).value for t in trajs]) for key, fn in OBSERVABLES}
+    return out
+
+
+def _gap(a, b):
+    """b - a of the seed means and its standard error from the seed-to-seed spread of both."""
+    return b.mean() - a.mean(), math.hypot(a.std(ddof=1) / math.sqrt(a.size), b.std(ddof=1) / math.sqrt(b.size))
+
+
+def test_spring_law_few_disks_co_rotate_slower():
+    # N = 10, six seeds, 20 measured periods. Both laws are in the rotation regime (every seed co-rotates);
+    # the spring law is slower by more than 2 sigma, and its gap lies within 4 sigma of the --full study's.
+    # Measured margins: the gaps are 4.8 (Omega_L), 3.8 (wall) and 4.0 (f) sigma below zero, and within
+    # 0.6 sigma of the --full gaps.
+    v = _seed_values(10, periods=20, settle=5, seeds=list(range(6)))
+    for key, _ in OBSERVABLES:
+        a, b = v["dem"][key], v["dem-spring"][key]
+        assert (a > 0).all() and (b > 0).all(), (key, a, b)
+        d, sigma = _gap(a, b)
+        assert d + 2 * sigma < 0, (key, d, sigma)
+        assert abs(d - SPRING_GAP_N10[key]) < 4 * sigma, (key, d, sigma)
+
+
+def test_spring_law_reptation_counter_rotates_alike():
+    # N = 37, four seeds, 8 measured periods: both laws counter-rotate (seed means below zero by more than
+    # 4 standard errors), and their seed means agree in a 4-sigma z-test (measured: 1.3, 2.1, 0.9 sigma for
+    # Omega_L, wall layer, f).
+    v = _seed_values(37, periods=8, settle=4, seeds=list(range(4)))
+    for key, _ in OBSERVABLES:
+        a, b = v["dem"][key], v["dem-spring"][key]
+        for law in (a, b):
+            assert law.mean() + 4 * law.std(ddof=1) / math.sqrt(law.size) < 0, (key, a, b)
+        d, sigma = _gap(a, b)
+        assert abs(d) < 4 * sigma, (key, a, b)
