@@ -82,27 +82,50 @@ def _flatten(d: dict[str, Any], prefix: str = "") -> dict[str, Any]:
     return out
 
 
+def _merge(base: dict[str, Any], extra: dict[str, Any]) -> dict[str, Any]:
+    """``base`` with the keys of ``extra`` it lacks added, recursively (``base`` wins where both have one)."""
+    out = dict(base)
+    for k, v in extra.items():
+        if k not in out:
+            out[k] = v
+        elif isinstance(out[k], dict) and isinstance(v, dict):
+            out[k] = _merge(out[k], v)
+    return out
+
+
+def _write_settings(path: Path, settings: dict[str, Any]) -> None:
+    tmp = path.with_name("settings.json.tmp")
+    tmp.write_text(json.dumps(settings, indent=2, sort_keys=True) + "\n")
+    tmp.replace(path)
+
+
 def check_settings(folder: Path, settings: dict[str, Any],
                    upgrade: Callable[[dict[str, Any]], dict[str, Any]] | None = None) -> None:
     """Write ``settings.json`` in a new folder; in an existing one, refuse settings that differ.
 
     A setting that exists now but not in the stored file (a field added by a newer version of an engine
-    config, whose default keeps the old behaviour) is reported as a warning, not refused. ``upgrade``, if
-    given, reads the stored settings of an older version in today's shape before comparing (the file is
-    left as it is).
+    config, whose default keeps the old behaviour, or a whole engine run in the folder for the first time)
+    is reported as a warning, not refused, and added to the stored file, so that it records every setting
+    its rows were made with. An engine stored in the file but not run now (``--engines`` naming a subset) is
+    no conflict. ``upgrade``, if given, reads the stored settings of an older version in today's shape
+    before comparing (the file is left in its old shape unless settings are added).
     """
     folder.mkdir(parents=True, exist_ok=True)
     path = folder / "settings.json"
     clean = json.loads(json.dumps(settings, sort_keys=True, default=str))
     if path.exists():
         try:
-            stored = json.loads(path.read_text())
+            raw = json.loads(path.read_text())
         except (json.JSONDecodeError, UnicodeDecodeError) as exc:
             raise TableError(f"{path}: corrupt settings file ({exc}); move it away to start afresh") from exc
-        if upgrade is not None and isinstance(stored, dict):
-            stored = upgrade(stored)
+        stored = upgrade(raw) if upgrade is not None and isinstance(raw, dict) else raw
         old, now = _flatten(stored), _flatten(clean)
-        diff = sorted(k for k in set(old) | set(now) if k in old and old.get(k) != now.get(k))
+        running = {k.split(".")[1] for k in now if k.startswith("engines.") and k.count(".") >= 2}
+
+        def not_run(k: str) -> bool:
+            return k.startswith("engines.") and k.count(".") >= 2 and k.split(".")[1] not in running
+
+        diff = sorted(k for k in set(old) | set(now) if k in old and not not_run(k) and old.get(k) != now.get(k))
         added = sorted(set(now) - set(old))
         if diff:
             detail = "; ".join(f"{k}: stored {old.get(k)!r}, now {now.get(k)!r}" for k in sorted(diff + added))
@@ -112,11 +135,10 @@ def check_settings(folder: Path, settings: dict[str, Any],
             )
         if added:
             print(f"warning: {path} predates the settings {added}; resuming with their current values "
-                  f"{[now[k] for k in added]}", file=sys.stderr)
+                  f"{[now[k] for k in added]} (added to {path.name})", file=sys.stderr)
+            _write_settings(path, _merge(stored, clean))
         return
-    tmp = path.with_name("settings.json.tmp")
-    tmp.write_text(json.dumps(clean, indent=2, sort_keys=True) + "\n")
-    tmp.replace(path)
+    _write_settings(path, clean)
 
 
 class ResultTable:

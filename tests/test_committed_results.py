@@ -16,7 +16,7 @@ from studies.cli import main
 RESULTS = Path(__file__).resolve().parents[1] / "studies" / "results"
 FULL = RESULTS / "full"
 #: Columns added to the study tables after the committed folders were written.
-ADDED_SINCE = {"measured_s", "contact_model"}
+ADDED_SINCE = {"measured_s", "contact_model", "start"}
 
 
 def test_full_study_table_is_complete():
@@ -25,7 +25,9 @@ def test_full_study_table_is_complete():
     df = pd.read_csv(FULL / "runs.csv")
     assert [c for c in reversal.COLUMNS if c in df.columns] == list(df.columns)
     assert set(reversal.COLUMNS) - set(df.columns) <= ADDED_SINCE
-    expected = {(e, n, s) for e in ("dem", "pymunk") for n in settings["n"] for s in settings["seeds"]}
+    # The three contact models of the main study (dem-spring added by issue 12).
+    assert set(settings["engines"]) == {"dem", "pymunk", "dem-spring"}
+    expected = {(e, n, s) for e in settings["engines"] for n in settings["n"] for s in settings["seeds"]}
     assert set(zip(df.engine, df.n, df.seed, strict=True)) == expected
     assert len(df) == len(expected)
     assert (df.status == "ok").all()
@@ -37,7 +39,7 @@ def test_full_study_table_is_complete():
 
 def test_nc_tables_match_the_runs():
     df = pd.read_csv(FULL / "runs.csv")
-    for engine in ("dem", "pymunk"):
+    for engine in ("dem", "pymunk", "dem-spring"):
         nc = pd.read_csv(FULL / f"nc_{engine}.csv").set_index("observable")
         point = reversal.critical_n(df[df.engine == engine], "f", n_boot=10)["N_c"]
         assert nc.loc["f", "N_c"] == point
@@ -45,7 +47,7 @@ def test_nc_tables_match_the_runs():
 
 
 def test_snapshot_trajectories_load():
-    for engine in ("dem", "pymunk"):
+    for engine in ("dem", "pymunk", "dem-spring"):
         for n in reversal.SNAPSHOT_N:
             traj = Trajectory.load(FULL / "traj" / f"{engine}_N{n}_seed0.npz")
             assert traj.n == n and traj.engine == engine
@@ -62,7 +64,9 @@ def _copy(name: str, tmp_path: Path) -> Path:
 
 # The commands that wrote the committed folders (their provenance.json), run again on copies: nothing to do.
 RESUME = {
-    "full": ["study", "reversal", "--full"],
+    "full": ["study", "reversal", "--full", "--engines", "dem", "pymunk", "dem-spring"],
+    # The first invocation's command (two engines): a subset of the folder's engines resumes too.
+    "full-two-engines": ["study", "reversal", "--full"],
     "ablation": ["study", "ablation", "--seeds", "2", "--engines", "dem", "--dt-pymunk", "0.001", "--set-pymunk",
                  "check_every=25"],
     "phase": ["study", "phase"],
@@ -71,13 +75,18 @@ RESUME = {
 
 @pytest.mark.parametrize("name", sorted(RESUME))
 def test_committed_folder_resumes_with_a_warning_naming_new_columns(name, tmp_path, capsys):
-    out = _copy(name, tmp_path)
+    folder = name.split("-")[0]
+    out = _copy(folder, tmp_path)
     before = (out / "runs.csv").read_bytes()
     assert main([*RESUME[name], "--jobs", "1", "--n-boot", "10", "--out", str(out)]) == 0
     err = capsys.readouterr().err
-    assert "0 runs to do" in err and "predates the columns" in err
-    warning = next(line for line in err.splitlines() if "predates the columns" in line)
-    assert all(c in warning for c in set(reversal.COLUMNS) - set(pd.read_csv(RESULTS / name / "runs.csv").columns))
+    assert "0 runs to do" in err
+    missing = set(reversal.COLUMNS) - set(pd.read_csv(RESULTS / folder / "runs.csv").columns)
+    if missing:  # a folder written before columns were added resumes, naming them
+        warning = next(line for line in err.splitlines() if "predates the columns" in line)
+        assert all(c in warning for c in missing)
+    else:
+        assert "predates the columns" not in err
     assert (out / "runs.csv").read_bytes() == before  # nothing appended: the file is left as it was
 
 

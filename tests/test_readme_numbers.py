@@ -227,6 +227,30 @@ def _bench_vs_reference() -> dict:
     return out
 
 
+def _spring_invocation() -> dict:
+    inv = [e for e in json.loads((FULL / "provenance.json").read_text())
+           if "dem-spring" in e["command"] and e.get("runs", 0) > 0][0]
+    return {"runs": inv["runs"], "wall": num(inv["wall_s"], ".0f"), "rev": inv["git_rev"][:7]}
+
+
+def _spring() -> dict:
+    d = pair_diff("f", "dem", "dem-spring")
+    plateau, rept = d.loc[8:22], d.loc[33:38]
+    dd = pair_diff("D", "dem", "dem-spring").loc[8:22]
+    f40 = means("dem-spring", "f").loc[40]
+    return {"f32": num(at("dem-spring", "f", 32), "+.2f"), "f33": num(at("dem-spring", "f", 33), ".2f"),
+            "nc": num(nc("dem-spring").loc["f", "N_c_first"], ".1f"),
+            "pm": num(-plateau["diff"].mean(), ".2f"), "pr": span(-plateau["diff"], ".2f"),
+            "ps": span(-plateau["sigma"], ".1f"), "dm": num(-dd["diff"].mean(), ".0f"),
+            "dx": num(-dd["diff"].min(), ".0f"), "ds": num(-dd["sigma"].min(), ".1f"),
+            "rm": num(rept["diff"].mean(), ".2f"), "rs": f"{num(rept['sigma'].min(), '.2f')} to "
+                                                          f"{num(rept['sigma'].max(), '.2f')}",
+            "nmin": int(means("dem-spring", "f")["mean"].idxmin()),
+            "fmin": num(means("dem-spring", "f")["mean"].min(), ".2f"),
+            "f40": num(f40["mean"], "+.3f"), "e40": num(f40["err"], ".3f"),
+            "last": num(nc("dem-spring").loc["f", "N_c"], ".1f")}
+
+
 CLAIMS: list[tuple[str, Callable[[], dict]]] = [
     # The main study (studies/results/full)
     ("{seeds} seeds each, {settle:g} settling + {periods:g} measured periods",
@@ -236,6 +260,14 @@ CLAIMS: list[tuple[str, Callable[[], dict]]] = [
      lambda: {"runs": int((pd.read_csv(FULL / "runs.csv")["git_rev"] == first_invocation()["git_rev"]).sum()),
               "minutes": num(first_invocation()["wall_s"] / 60, ".1f")}),
     ("made at git revision {rev}", lambda: {"rev": first_invocation()["git_rev"][:7]}),
+    ("`dem-spring` rows ({runs} runs, {wall} s with the numba backend) at revision {rev}", _spring_invocation),
+    ("f(32) = {f32} and f(33) = {f33} rad/s: N_c = {nc}", _spring),
+    ("over the plateau N = 8–22 its f is {pm} rad/s below the paper's law on average ({pr} rad/s, {ps} σ) and its "
+     "D is {dm} cm²/s lower on average (at most {dx} cm²/s, {ds} σ)", _spring),
+    ("over N = 33–38 the spring's f is {rm} rad/s more positive on average ({rs} σ), and its fastest "
+     "counter-rotation is f({nmin}) = {fmin} rad/s", _spring),
+    ("(f(40) = {f40} ± {e40} rad/s", _spring),
+    ("hence the \"last crossing\" {last}", _spring),
     ("f(32) = {d32} (dem) and {p32} (pymunk) rad/s, f(33) = {d33} and {p33} rad/s (seed-to-seed spread {sp})",
      lambda: {"d32": num(at("dem", "f", 32), "+.2f"), "p32": num(at("pymunk", "f", 32), "+.2f"),
               "d33": num(at("dem", "f", 33), ".2f"), "p33": num(at("pymunk", "f", 33), ".2f"),
@@ -350,8 +382,19 @@ def test_readme_quotes_the_committed_tables(phrase, compute):
 @pytest.mark.parametrize("engine", nc_engines())
 def test_readme_nc_table_row_per_engine(engine):
     t = nc(engine)
-    cells = (f"**{t.loc['f', 'N_c']:.1f}** | [{t.loc['f', 'ci_low']:.1f}, {t.loc['f', 'ci_high']:.1f}] | "
-             f"{t.loc['omega_l', 'N_c']:.1f} | [{t.loc['omega_l', 'ci_low']:.1f}, {t.loc['omega_l', 'ci_high']:.1f}]")
+
+    def est(obs: str) -> tuple[float, float, float]:
+        # Where the curve crosses more than once the README (like fig_reversal) quotes the first crossing,
+        # the reversal coming from rotation (studies/critical.py), and names the last one in the row.
+        r = t.loc[obs]
+        if int(r["sign_changes"]) > 1:
+            return r["N_c_first"], r["ci_first_low"], r["ci_first_high"]
+        return r["N_c"], r["ci_low"], r["ci_high"]
+
+    (fc, fl, fh), (oc, ol, oh) = est("f"), est("omega_l")
+    cells = f"**{fc:.1f}** | [{fl:.1f}, {fh:.1f}] | {oc:.1f} | [{ol:.1f}, {oh:.1f}]"
+    if int(t.loc["f", "sign_changes"]) > 1:
+        cells += f" | last crossing of f: {t.loc['f', 'N_c']:.1f}"
     rows = [line for line in (ROOT / "README.md").read_text().splitlines()
             if line.startswith("|") and f"`{engine}`" in line and "N_c" not in line]
     assert any(cells in " ".join(r.split()) for r in rows), f"README N_c table needs a `{engine}` row with {cells}"

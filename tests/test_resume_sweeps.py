@@ -321,3 +321,21 @@ def test_ctrl_c_mid_stress_study_keeps_rows_and_resumes(tmp_path, monkeypatch, c
     # and a resume with other settings is refused
     assert main(argv + ["--long-dem", "7"]) == 2
     assert "other settings" in capsys.readouterr().err
+
+
+def test_settings_gain_a_new_engine_and_accept_a_subset(tmp_path, capsys):
+    """A folder run with engines a, b, then a, b, c records c's settings; a later run of a alone resumes; a
+    changed setting of a run engine is still refused."""
+    import json
+
+    from studies.table import TableError, check_settings
+
+    two = {"study": "x", "engines": {"a": {"dt": 1.0}, "b": {"dt": 2.0}}}
+    check_settings(tmp_path, two)
+    three = {"study": "x", "engines": {"a": {"dt": 1.0}, "b": {"dt": 2.0}, "c": {"dt": 3.0}}}
+    check_settings(tmp_path, three)
+    assert "engines.c.dt" in capsys.readouterr().err
+    assert json.loads((tmp_path / "settings.json").read_text())["engines"]["c"] == {"dt": 3.0}
+    check_settings(tmp_path, {"study": "x", "engines": {"a": {"dt": 1.0}}})
+    with pytest.raises(TableError, match="engines.c.dt"):
+        check_settings(tmp_path, {"study": "x", "engines": {"c": {"dt": 4.0}}})
