@@ -20,9 +20,10 @@ study: $(STAMP)
 	$(BIN)/swirl study reversal --quick --jobs $(JOBS) --out studies/results/quick
 	$(BIN)/swirl plot reversal studies/results/quick
 
-## make study-full: the committed --full study (12.7 min measured on 2 cores)
+## make study-full: the committed --full study, three contact models (dem + pymunk 12.7 min measured on
+## 2 cores with the numpy soft-disk path, dem-spring 129 s with numba; resumes: only missing runs are made)
 study-full: $(STAMP)
-	$(BIN)/swirl study reversal --full --jobs $(JOBS) --out studies/results/full
+	$(BIN)/swirl study reversal --full --engines dem pymunk dem-spring --jobs $(JOBS) --out studies/results/full
 	$(BIN)/swirl plot reversal studies/results/full
 
 ## make beyond: resume/redo the committed ablation and phase studies (settings pinned in their folders)
