@@ -229,9 +229,9 @@ def accel(t, q, v, out, system, offsets, radius, uniform_r, inv_m, inv_i, inner,
             pi, pj = ni, nj
             nl[0], nl[2] = nn, 1
             nl[1] += 1
-    for i in range(m):
-        for c in range(dim):
-            out[i, c] = 0.0
+    outf = out.reshape(out.size)
+    for e in range(outf.size):
+        outf[e] = 0.0
     # ---- pair rows: the force on i (accumulated now) and kept for j ----
     r0 = radius[0]
     for p in range(nl[0]):
@@ -391,19 +391,20 @@ def run_verlet(k0, k1, dt, q, v, a, system, offsets, radius, uniform_r, inv_m, i
     vp = np.empty_like(v)
     a_new = np.empty_like(a)
     want_vel, want_ang, want_spin = rec_vel.shape[0] > 0, rec_ang.shape[0] > 0, rec_spin.shape[0] > 0
+    # Flat views for the elementwise updates (4x faster than (i, c) loops over a short, runtime-sized dim).
+    qf, vf, af, vpf, anf = q.reshape(q.size), v.reshape(v.size), a.reshape(a.size), vp.reshape(vp.size), \
+        a_new.reshape(a_new.size)
     for k in range(k0 + 1, k1 + 1):
-        for i in range(m):
-            for c in range(dim):
-                q[i, c] = q[i, c] + (dt * v[i, c] + h * a[i, c])
-                vp[i, c] = v[i, c] + dt * a[i, c]
+        for e in range(qf.size):
+            qf[e] = qf[e] + (dt * vf[e] + h * af[e])
+            vpf[e] = vf[e] + dt * af[e]
         t = k * dt
         pi, pj, pstate, fbuf = accel(t, q, vp, a_new, system, offsets, radius, uniform_r, inv_m, inv_i, inner,
                                      drive, omega, ncode, tcode, cn, ct, skin, ref, nl, pi, pj, pstate, wstate,
                                      fbuf, qc, dc, True)
-        for i in range(m):
-            for c in range(dim):
-                v[i, c] = v[i, c] + hd * (a[i, c] + a_new[i, c])
-                a[i, c] = a_new[i, c]
+        for e in range(qf.size):
+            vf[e] = vf[e] + hd * (af[e] + anf[e])
+            af[e] = anf[e]
         record = k == pos_state[1]
         if k % check_every == 0 or record:
             code, disk, partner, value = guard(t, q, v, system, drive, omega, escape2, inner, max_depth, radius,
