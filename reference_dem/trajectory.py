@@ -141,13 +141,6 @@ class Trajectory:
         return self.slice(int(np.searchsorted(self.t, t_min - 1e-12)), None)
 
     # ---- file format --------------------------------------------------------------------------------
-    def to_gsd(self, path: str | Path) -> Path:
-        """Write the frames to a ``.gsd`` file for OVITO, freud or HOOMD-blue (``reference_dem.gsd_export``
-        lists what goes where: disks as type ``disk``, the dish as a last particle and a log quantity)."""
-        from .gsd_export import write_gsd
-
-        return write_gsd(self, path)
-
     def save(self, path: str | Path) -> Path:
         """Write a compressed ``.npz``; written to a temporary name and renamed, so never half a file."""
         path = Path(path)

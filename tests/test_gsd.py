@@ -1,4 +1,4 @@
-"""GSD export (issue 14): a Trajectory written with ``to_gsd`` / ``swirl run --out x.gsd`` and read back with
+"""GSD export (issue 14): a Trajectory written with ``write_gsd`` / ``swirl run --out x.gsd`` and read back with
 ``gsd.hoomd`` holds the positions, orientations, diameters, velocities and the dish centre of every frame."""
 
 from __future__ import annotations
@@ -23,7 +23,7 @@ def test_round_trip_of_a_known_trajectory(tmp_path):
     angle = np.linspace(0, 7.0, traj.n_frames)[:, None] * np.arange(1, 6)[None, :]  # (T, N), past 2 pi
     traj = type(traj)(**{**{k: getattr(traj, k) for k in ("t", "pos", "vel", "spin", "dish_pos", "dish_vel", "scene",
                                                        "engine", "config", "seed")}, "angle": angle})
-    frames = _read(traj.to_gsd(tmp_path / "r.gsd"))
+    frames = _read(write_gsd(traj, tmp_path / "r.gsd"))
     n, sc = traj.n, traj.scene
     assert len(frames) == traj.n_frames
     for k in (0, 17, traj.n_frames - 1):
@@ -83,7 +83,7 @@ def test_unrecorded_fields_are_written_as_rest_and_identity(tmp_path):
     traj = rigid_rotation(n=3, frames=6)
     bare = type(traj)(**{**{k: getattr(traj, k) for k in ("t", "pos", "dish_pos", "dish_vel", "scene", "engine",
                                                          "config", "seed")}, "vel": None, "angle": None, "spin": None})
-    fr = _read(bare.to_gsd(tmp_path / "bare.gsd"))[-1]
+    fr = _read(write_gsd(bare, tmp_path / "bare.gsd"))[-1]
     assert np.all(fr.particles.velocity[:3] == 0)
     np.testing.assert_array_equal(fr.particles.orientation, np.tile([1, 0, 0, 0], (4, 1)))
     np.testing.assert_allclose(fr.particles.velocity[3, :2], traj.dish_vel[-1], rtol=1e-6)

@@ -133,8 +133,8 @@ class DemConfig(Record):
 
     def stability(self, scene) -> dict[str, Any]:
         """Contact time and t_c/dt of the stiffest contact, the explicit limit of the viscous tangential
-        term and the integrator's dt limits for ``scene`` (see :func:`stability.stability_report`)."""
-        from .stability import stability_report
+        term and the integrator's dt limits for ``scene`` (see :func:`laws.stability_report`)."""
+        from .laws import stability_report
 
         return stability_report(scene, self.integrator, self.dt, self)
 

@@ -293,3 +293,31 @@ def tangential_law(name: str) -> type[Law]:
         return TANGENTIAL_LAWS[name]
     except KeyError:
         raise ValueError(f"unknown tangential law {name!r}; known: {sorted(TANGENTIAL_LAWS)}") from None
+
+
+def stability_report(scene, integrator: str, dt: float, config=None) -> dict:
+    """Contact times, t_c/dt and the integrator's dt limits for ``scene`` (all in s; JSON-ready).
+
+    Asks the laws (the engine's normal law and ``config.tangential``, default the paper's viscous law): each
+    gives its section of the report and its named limits; the binding limit is the smallest of them.
+    """
+    normal = NORMAL_LAWS[NORMAL_LAW]
+    tangential = TANGENTIAL_LAWS[getattr(config, "tangential", "viscous")]
+    kinds, limits = normal.stability(scene, config, integrator, dt)
+    tang, t_limits = tangential.stability(scene, config, integrator, dt)
+    limits = {**limits, **t_limits}
+    stiffest = min(kinds, key=lambda k: kinds[k]["contact_time"])
+    binding = min(limits, key=limits.get)
+    return {
+        "integrator": integrator,
+        "dt": dt,
+        "stiffest_contact": stiffest,
+        "contact_time": kinds[stiffest]["contact_time"],
+        "tc_over_dt": kinds[stiffest]["tc_over_dt"],
+        "contacts": kinds,
+        "tangential": tang,
+        "limits": limits,
+        "dt_limit": limits[binding],
+        "binding_limit": binding,
+        "stable": dt <= limits[binding],
+    }
