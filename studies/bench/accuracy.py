@@ -30,7 +30,7 @@ from .families import family
 
 IMPACT_KEYS = ("e_disk", "e_wall", "tc_disk", "tc_wall", "spin_wall", "wall_kick")
 OBS_NS = (10, 20, 32, 37)
-PLOT_OBS_NS = (10, 32, 37)
+
 
 def obs_plan(quick: bool) -> dict:
     """Seeds, settle and recorded periods of the observable level, its N, and per engine the converged
@@ -155,25 +155,11 @@ def kind_errors(wide: pd.DataFrame, obs_err: pd.DataFrame) -> pd.DataFrame:
     out["err_short"] = out[sh].max(axis=1)
     eff = {}
     if len(obs_err):
-        g = obs_err[obs_err.n.isin(PLOT_OBS_NS)]
+        g = obs_err[obs_err.n.isin(wp.PLOT_OBS_NS)]
         for (engine, label), gg in g.groupby(["engine", "label"]):
             eff[(engine, label)] = float(np.nanmax(np.r_[gg.eff_f.to_numpy(), gg.eff_omega_l.to_numpy()]))
     out["err_obs"] = [eff.get((r.engine, r.label), math.nan) for r in out.itertuples()]
     return out
-
-
-def obs_pass_table(obs_err: pd.DataFrame) -> pd.DataFrame:
-    """Per setting: how many of the (N, f / Omega_L) comparisons with the converged run are outside 2 sigma,
-    and the largest |d| / sigma. With ~8 comparisons a setting, one outside 2 sigma happens by chance
-    about a third of the time; two or more, or |d| / sigma > 3, is a resolved bias."""
-    rows = []
-    for (engine, label), g in obs_err.groupby(["engine", "label"], sort=False):
-        z = np.r_[(g.d_f / g.sigma_f).to_numpy(), (g.d_omega_l / g.sigma_omega_l).to_numpy()]
-        out = [f"{q} N={n}" for q in ("f", "omega_l") for n, dd, ss in zip(g.n, g[f"d_{q}"], g[f"sigma_{q}"],
-                                                                        strict=True) if dd > 2 * ss]
-        rows.append({"engine": engine, "label": label, "comparisons": len(z), "outside_2sigma": len(out),
-                     "max_z": float(np.nanmax(z)), "which": ", ".join(out)})
-    return pd.DataFrame(rows)
 
 
 def pareto_verdicts(kinds: pd.DataFrame) -> pd.DataFrame:

@@ -10,9 +10,9 @@ import pandas as pd
 
 from studies import engines as registry
 
-from .accuracy import PLOT_OBS_NS, obs_pass_table
 from .common import command, table, write_keeping_notes
 from .families import CROSS_CHECK, family
+from .workprecision import PLOT_OBS_NS, obs_pass_table
 
 
 def plot_accuracy(kinds: pd.DataFrame, obs_err: pd.DataFrame, out: Path) -> list[Path]:

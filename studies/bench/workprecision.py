@@ -198,3 +198,21 @@ def pareto_distance(cost: np.ndarray, err: np.ndarray, i: int) -> float:
         return math.inf
     better = np.isfinite(err) & (err <= err[i])
     return float(cost[i] / cost[better].min())
+
+
+#: N values whose observable errors the accuracy figure and notes show.
+PLOT_OBS_NS = (10, 32, 37)
+
+
+def obs_pass_table(obs_err: pd.DataFrame) -> pd.DataFrame:
+    """Per setting: how many of the (N, f / Omega_L) comparisons with the converged run are outside 2 sigma,
+    and the largest |d| / sigma. With ~8 comparisons a setting, one outside 2 sigma happens by chance
+    about a third of the time; two or more, or |d| / sigma > 3, is a resolved bias."""
+    rows = []
+    for (engine, label), g in obs_err.groupby(["engine", "label"], sort=False):
+        z = np.r_[(g.d_f / g.sigma_f).to_numpy(), (g.d_omega_l / g.sigma_omega_l).to_numpy()]
+        out = [f"{q} N={n}" for q in ("f", "omega_l") for n, dd, ss in zip(g.n, g[f"d_{q}"], g[f"sigma_{q}"],
+                                                                        strict=True) if dd > 2 * ss]
+        rows.append({"engine": engine, "label": label, "comparisons": len(z), "outside_2sigma": len(out),
+                     "max_z": float(np.nanmax(z)), "which": ", ".join(out)})
+    return pd.DataFrame(rows)
