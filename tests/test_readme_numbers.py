@@ -251,6 +251,15 @@ def _spring() -> dict:
             "last": num(nc("dem-spring").loc["f", "N_c"], ".1f")}
 
 
+
+def _oblique() -> dict:
+    t = csv("oblique_impacts.csv")
+    w = t[(t["kind"] == "wall") & (t["vt_over_vn"] == 1)].set_index("engine")
+    rigid = w["rigid_r_omega_over_vn"].iloc[0]
+    same = [w.loc[e, "r_omega_over_vn"] for e in ("dem", "pymunk")] + [rigid]
+    return {"spring": num(w.loc["dem-spring", "r_omega_over_vn"], ".3f"), "others": span(same, ".3f")}
+
+
 CLAIMS: list[tuple[str, Callable[[], dict]]] = [
     # The main study (studies/results/full)
     ("{seeds} seeds each, {settle:g} settling + {periods:g} measured periods",
@@ -268,6 +277,8 @@ CLAIMS: list[tuple[str, Callable[[], dict]]] = [
      "counter-rotation is f({nmin}) = {fmin} rad/s", _spring),
     ("(f(40) = {f40} ± {e40} rad/s", _spring),
     ("hence the \"last crossing\" {last}", _spring),
+    ("a wall hit at v_t = v_n leaves r W/v_n = {spring} against {others} for the viscous law, pymunk and the "
+     "rigid-body limit", _oblique),
     ("f(32) = {d32} (dem) and {p32} (pymunk) rad/s, f(33) = {d33} and {p33} rad/s (seed-to-seed spread {sp})",
      lambda: {"d32": num(at("dem", "f", 32), "+.2f"), "p32": num(at("pymunk", "f", 32), "+.2f"),
               "d33": num(at("dem", "f", 33), ".2f"), "p33": num(at("pymunk", "f", 33), ".2f"),
