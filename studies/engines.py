@@ -164,6 +164,20 @@ def _bisect_guard(ok: Callable[[float], bool]) -> float:
     return lo
 
 
+def one_by_one(run: Callable[..., Trajectory], scenes: Sequence[Scene], seeds: Sequence[int],
+               inits: Sequence[dict | None], progress: Progress) -> list[Result]:
+    """``run(scene, seed=, initial=, progress=)`` for each system in turn; a system that raises its
+    SimulationError gets it as its result, so one failure never costs the others."""
+    out: list[Result] = []
+    for k, (sc, sd, ini) in enumerate(zip(scenes, seeds, inits, strict=True)):
+        sub = None if progress is None else (lambda x, k=k: progress((k + x) / len(scenes)))
+        try:
+            out.append(run(sc, seed=int(sd), initial=ini, progress=sub))
+        except SimulationError as exc:
+            out.append(exc)
+    return out
+
+
 class DemEngine(Engine):
     """The numpy soft-disk engine (``reference_dem.dem``) with the paper's viscous tangential law."""
 
@@ -195,14 +209,7 @@ class DemEngine(Engine):
             if len(scenes) == 1:
                 return [exc]
         # A batch failed: rerun its systems one by one, so only the failing one is lost.
-        out: list[Result] = []
-        for k, (sc, sd, ini) in enumerate(zip(scenes, seeds, inits, strict=True)):
-            sub = None if progress is None else (lambda x, k=k: progress((k + x) / len(scenes)))
-            try:
-                out.append(simulate(sc, config, seed=sd, initial=ini, progress=sub, **kw))
-            except SimulationError as exc:
-                out.append(exc)
-        return out
+        return one_by_one(lambda sc, **one: simulate(sc, config, **one, **kw), scenes, seeds, inits, progress)
 
     def guard_limit(self, scene, config):
         return float(config.stability(scene)["dt_limit"])
@@ -236,15 +243,8 @@ class PymunkEngine(Engine):
 
         scenes = list(scenes)
         inits = [None] * len(scenes) if initial is None else list(initial)
-        out: list[Result] = []
-        for k, (sc, sd, ini) in enumerate(zip(scenes, seeds, inits, strict=True)):
-            sub = None if progress is None else (lambda x, k=k: progress((k + x) / len(scenes)))
-            try:
-                out.append(simulate(sc, config, periods=periods, settle=settle, sample_every=sample_every,
-                                    seed=int(sd), fields=tuple(fields), initial=ini, progress=sub))
-            except SimulationError as exc:
-                out.append(exc)
-        return out
+        kw = dict(periods=periods, settle=settle, sample_every=sample_every, fields=tuple(fields))
+        return one_by_one(lambda sc, **one: simulate(sc, config, **one, **kw), scenes, seeds, inits, progress)
 
     def guard_limit(self, scene, config):
         def ok(dt: float) -> bool:
