@@ -30,12 +30,12 @@ from .options import DT, PERIODS, SETTLE, Parser, cli_spelling, first_line, help
 #: Modules that add subcommands, each with ``register(subparsers, groups)``. A missing or mistyped name
 #: fails ``swirl`` at once (ModuleNotFoundError naming it): edit this one constant to add or move a study.
 SUBCOMMAND_MODULES = ("studies.reversal", "studies.plots", "studies.ablation", "studies.phase", "studies.bench",
-                      "studies.stress")
+                      "studies.stress", "studies.dense")
 
 #: Keys of ``swirl run --json`` (a contract with scripts: extend, never rename): the run's identity, every
 #: observable of ``reference_dem.observables.SUMMARY_KEYS``, then how it ran.
 RUN_JSON_KEYS = (
-    "engine", "contact_model", "n", "seed", *SUMMARY_KEYS, "wall_s", "steps", "dt", "periods", "settle",
+    "engine", "contact_model", "n", "seed", *SUMMARY_KEYS, "wall_s", "steps", "dt", "periods", "settle", "start",
 )  # fmt: skip
 #: Command-line ranges of the Scene options (CGS). Scene checks signs and the physics (overdamping, the disk
 #: fitting the dish); these bounds keep a typo from reaching the engines (a 1e300 cm dish overflows the cell
@@ -201,11 +201,15 @@ def cmd_run(args: argparse.Namespace) -> int:
     engine = engines.get(args.engine)
     config = engine.make_config(parse_settings(args.settings), dt=args.dt)
     check_run(args, scene, config)
+    from reference_dem.starts import initial_for
+
+    initial = initial_for(args.start, scene, args.seed, args.state, engine.name)
     bar = Progress(1.0, f"{args.engine} N={scene.n}") if args.progress else None
     t0 = time.perf_counter()
     try:
         traj = engine.simulate_one(scene, config, periods=args.periods, settle=args.settle, seed=args.seed,
-                                   sample_every=args.sample_every, progress=None if bar is None else bar.update)
+                                   sample_every=args.sample_every, progress=None if bar is None else bar.update,
+                                   initial=initial)
     finally:
         if bar is not None:
             bar.close()
@@ -215,6 +219,7 @@ def cmd_run(args: argparse.Namespace) -> int:
         "engine": args.engine, "contact_model": engine.contact_model, "n": scene.n, "seed": args.seed, **summary,
         "wall_s": traj.info.get("wall_s", wall), "steps": traj.info.get("steps"),
         "dt": traj.info.get("dt", getattr(config, "dt", None)), "periods": args.periods, "settle": args.settle,
+        "start": args.start,
     }  # fmt: skip
     result = {k: values[k] for k in RUN_JSON_KEYS}
     if args.out:
@@ -307,6 +312,14 @@ def build_parser() -> argparse.ArgumentParser:
                      help="write the trajectory to FILE: .npz (swirl's format, Trajectory.load) or .gsd (for "
                      "OVITO, freud, HOOMD-blue); its folder must exist")
     run.add_argument("--json", action="store_true", help="print one JSON object instead of text")
+    from reference_dem.starts import STARTS
+
+    run.add_argument("--start", choices=STARTS, default="crystal",
+                     help="start protocol (reference_dem/starts.py; default crystal, today's placement): "
+                     "crystal, compress (random, radii grown), pour (N-1 state + a disk dropped in), remove "
+                     "(N+1 state - a random disk)")
+    run.add_argument("--state", default=None, metavar="FILE",
+                     help="--start pour/remove: the trajectory (.npz, swirl run --out) of N-1 / N+1 disks to continue")
     run.add_argument("--progress", action="store_true", help="show a progress bar on stderr")
     add_scene_options(run)
     add_engine_options(run)

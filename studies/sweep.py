@@ -27,7 +27,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from reference_dem import Scene, StabilityError, Trajectory, observables
+from reference_dem import Scene, StabilityError, Trajectory, observables, starts
 from reference_dem.placement import check_fits
 
 from . import engines
@@ -39,7 +39,7 @@ from .table import ResultTable, check_settings, provenance
 #: Columns of every study table after the cell's tags (a contract: extend, never rename).
 BASE_COLUMNS = [
     "engine", "n", "seed", "status", *observables.SUMMARY_KEYS,
-    "periods", "settle", "dt", "wall_s", "steps", "config", "git_rev", "contact_model",
+    "periods", "settle", "dt", "wall_s", "steps", "config", "git_rev", "contact_model", "start",
 ]  # fmt: skip
 #: Columns that identify a row after the cell's key tags.
 KEY = ["engine", "n", "seed"]
@@ -134,7 +134,9 @@ class Task:
     """Work for one worker: ``points`` (N, seed) of one cell on one engine (picklable, for pools and Dask).
 
     ``config`` is the engine config's ``to_dict()``; ``save`` lists points whose last
-    :data:`SNAPSHOT_PERIODS` periods go to ``traj_dir/<engine>_N<n>_seed<k>.npz``.
+    :data:`SNAPSHOT_PERIODS` periods go to ``traj_dir/<engine>_N<n>_seed<k>.npz``. ``start`` names the
+    start protocol (``reference_dem.starts``; "crystal", today's, lets the engine place the disks) and
+    ``initial``, if given, the initial state dict of each point (for protocols that continue a run).
     """
 
     engine: str
@@ -147,6 +149,8 @@ class Task:
     tags: Mapping[str, Any] = field(default_factory=dict)
     save: tuple[Point, ...] = ()
     traj_dir: str = ""
+    start: str = "crystal"
+    initial: tuple[dict | None, ...] = ()
 
     def scenes(self) -> list[Scene]:
         return [Scene(n=n, **self.scene) for n, _ in self.points]
@@ -165,6 +169,7 @@ def _row(task: Task, point: Point, result: Trajectory | Exception, wall: float |
         status="ok" if ok else f"error: {result}", periods=task.periods, settle=task.settle,
         dt=info.get("dt", task.config.get("dt")), wall_s=info.get("wall_s", math.nan) if wall is None else wall,
         steps=info.get("steps", ""), config=json.dumps(dict(task.config), sort_keys=True), git_rev=task.git_rev,
+        start=task.start,
     )  # fmt: skip
     return row
 
@@ -174,8 +179,12 @@ def run_task(task: Task, report: Callable[[float], None] | None = None) -> list[
     engine = engines.get(task.engine)
     config = engine.config_from_dict(dict(task.config))
     t0 = time.perf_counter()
-    results = engine.simulate(task.scenes(), config, periods=task.periods, settle=task.settle,
-                              seeds=[s for _, s in task.points], progress=report)
+    scenes = task.scenes()
+    inits = list(task.initial) or [starts.initial(task.start, sc, s)
+                                   for sc, (_, s) in zip(scenes, task.points, strict=True)]
+    results = engine.simulate(scenes, config, periods=task.periods, settle=task.settle,
+                              seeds=[s for _, s in task.points], progress=report,
+                              initial=None if all(i is None for i in inits) else inits)
     wall = time.perf_counter() - t0
     disks = sum(n for n, _ in task.points)
     rows = []
@@ -232,6 +241,7 @@ class Sweep:
     save: tuple[Point, ...] = ()
     batch_disks: int = 1000
     min_chunks: int = 1
+    start: str = "crystal"
 
     @property
     def columns(self) -> list[str]:
@@ -244,6 +254,9 @@ class Sweep:
         """Fail before any work (and before settings.json is written) on an N or cell that does not fit, or
         an engine config that one of the scenes it will run refuses (e.g. a dt past a stability limit for
         one cell): every (cell, engine, N) of the plan is checked now, not when its first task starts."""
+        if starts.check_start(self.start) not in starts.ENGINE_FREE:
+            raise ValueError(f"--start {self.start}: continues an engine run, which only `swirl study dense` "
+                             f"chains; a sweep takes {' or '.join(starts.ENGINE_FREE)}")
         for c in self.cells:
             for n in self.n:
                 check_fits(Scene(n=n, **c.scene))
@@ -279,7 +292,8 @@ class Sweep:
                         for n in sorted({n for n, _ in todo})}
                 for points in chunk(engine, todo, [cost[n] for n, _ in todo], self.batch_disks, self.min_chunks):
                     tasks.append(Task(name, cfg, tuple(points), self.periods, self.settle, git_rev, dict(c.scene),
-                                      dict(c.tags), tuple(p for p in self.save if p in points), str(self.out / "traj")))
+                                      dict(c.tags), tuple(p for p in self.save if p in points), str(self.out / "traj"),
+                                      self.start))
                     weights.append(sum(cost[n] for n, _ in points))
         order = sorted(range(len(tasks)), key=lambda k: -weights[k])  # the pool's last tasks are short ones
         return [tasks[k] for k in order], [weights[k] for k in order]

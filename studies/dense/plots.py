@@ -1,0 +1,123 @@
+"""Figures and the summary of a ``swirl study dense`` folder. Angular velocities in rad/s."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import pandas as pd
+
+from reference_dem.starts import STARTS
+
+from ..critical import critical_n, seed_means
+from ..figures import engine_order, figures_dir, read_runs, use_agg
+
+#: One colour and marker per start protocol.
+START_STYLE = {
+    "crystal": {"color": "#1f4e9c", "marker": "o"},
+    "compress": {"color": "#c0392b", "marker": "s"},
+    "pour": {"color": "#1e8449", "marker": "^"},
+    "remove": {"color": "#8e44ad", "marker": "v"},
+}
+
+
+def summarise(df: pd.DataFrame) -> pd.DataFrame:
+    """Per (engine, start, N): seed means of f and omega_l [rad/s] with their error bars (critical.seed_means),
+    the seeds, and the difference of f from the crystal start in units of the combined error (``f_sigma``)."""
+    rows = []
+    for (engine, start), g in df.groupby(["engine", "start"]):
+        f = seed_means(g, "f").set_index("n")
+        om = seed_means(g, "omega_l").set_index("n")
+        for n in f.index:
+            rows.append({"engine": engine, "start": start, "n": int(n), "seeds": int(f.loc[n, "seeds"]),
+                         "f": f.loc[n, "mean"], "f_err": f.loc[n, "err"], "omega_l": om.loc[n, "mean"],
+                         "omega_l_err": om.loc[n, "err"],
+                         "contacts_per_disk": g[g["n"] == n]["contacts_per_disk"].mean()})  # fmt: skip
+    out = pd.DataFrame(rows)
+    if out.empty:
+        return out
+    ref = out[out["start"] == "crystal"].set_index(["engine", "n"])
+    sig = []
+    for _, r in out.iterrows():
+        key = (r["engine"], r["n"])
+        if key in ref.index:
+            c = ref.loc[key]
+            sig.append((r["f"] - c["f"]) / math.hypot(r["f_err"], c["f_err"]) if r["start"] != "crystal" else 0.0)
+        else:
+            sig.append(math.nan)
+    out["f_sigma"] = sig
+    return out
+
+
+def nc_table(df: pd.DataFrame, n_boot: int = 1000) -> pd.DataFrame:
+    """N_c from f per (engine, start), with its 95 % bootstrap interval (critical.critical_n)."""
+    rows = []
+    for (engine, start), g in df.groupby(["engine", "start"]):
+        rows.append({"engine": engine, "start": start, **critical_n(g, "f", n_boot=n_boot)})
+    return pd.DataFrame(rows)
+
+
+def draw(folder: Path, out: Path | None = None) -> list[Path]:
+    """``swirl plot dense FOLDER``: fig_dense.png (f and Omega_L against N, one curve per start protocol, error
+    bars from the seeds, one column per engine), fig_dense_long.png (the long runs' f in windows) and
+    FOLDER/summary.csv, FOLDER/nc.csv."""
+    folder = Path(folder)
+    df = read_runs(folder)
+    plt = use_agg()
+    figs = figures_dir(folder, out)
+    summary = summarise(df)
+    summary.to_csv(folder / "summary.csv", index=False)
+    nc_table(df).to_csv(folder / "nc.csv", index=False)
+    names = engine_order(df["engine"])
+    fig, axes = plt.subplots(2, len(names), figsize=(4.2 * len(names), 6.4), sharex=True, squeeze=False)
+    for j, engine in enumerate(names):
+        for i, (col, label) in enumerate((("f", "f [rad/s]"), ("omega_l", r"$\Omega_L$ [rad/s]"))):
+            ax = axes[i, j]
+            for start in STARTS:
+                s = summary[(summary["engine"] == engine) & (summary["start"] == start)].sort_values("n")
+                if s.empty:
+                    continue
+                st = START_STYLE[start]
+                ax.errorbar(s["n"] + 0.08 * (STARTS.index(start) - 1.5), s[col], yerr=s[col + "_err"],
+                            color=st["color"], marker=st["marker"], ms=4, lw=1, capsize=2, label=start)
+            ax.axhline(0, color="0.6", lw=0.6)
+            ax.set_ylabel(label)
+            if i == 0:
+                ax.set_title(engine)
+            else:
+                ax.set_xlabel("N")
+        axes[0, j].legend(fontsize=8)
+    fig.suptitle("Dense packs by start protocol (error bars: standard error over seeds)")
+    fig.tight_layout()
+    paths = [figs / "fig_dense.png"]
+    fig.savefig(paths[0], dpi=130)
+    plt.close(fig)
+    long_path = folder / "long.csv"
+    if long_path.exists():
+        lg = pd.read_csv(long_path)
+        lg = lg[lg["status"] == "ok"]
+        if not lg.empty:
+            lnames = engine_order(lg["engine"])
+            fig, axes = plt.subplots(1, len(lnames), figsize=(4.2 * len(lnames), 3.4), squeeze=False, sharey=True)
+            for j, engine in enumerate(lnames):
+                ax = axes[0, j]
+                for start in STARTS:
+                    s = lg[(lg["engine"] == engine) & (lg["start"] == start)].sort_values("window")
+                    if s.empty:
+                        continue
+                    mid = 0.5 * (s["t_start"] + s["t_end"])
+                    ax.plot(mid, s["f"], color=START_STYLE[start]["color"], marker=START_STYLE[start]["marker"],
+                            ms=2.5, lw=0.8, label=start)
+                ax.axhline(0, color="0.6", lw=0.6)
+                ax.set_title(f"{engine}, N = {int(lg['n'].iloc[0])}")
+                ax.set_xlabel("t [s]")
+                axes[0, 0].set_ylabel("f in windows [rad/s]")
+                ax.legend(fontsize=8)
+            fig.tight_layout()
+            paths.append(figs / "fig_dense_long.png")
+            fig.savefig(paths[-1], dpi=130)
+            plt.close(fig)
+    return paths
+
+
+__all__ = ["START_STYLE", "draw", "nc_table", "summarise"]
