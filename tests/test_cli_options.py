@@ -77,6 +77,7 @@ LEAVES = leaves()
 TINY = {
     "run": ["--n", "2", "--periods", "0.2", "--settle", "0"],
     "study": ["--engines", "dem", "--n", "2", "--seeds", "1", "--periods", "1", "--settle", "0", "--jobs", "1"],
+    "study stiffness": ["--n", "2", "--seeds", "1", "--periods", "1", "--settle", "0", "--jobs", "1"],  # its one engine
     "stress": ["--preset", "tiny", "--no-plots", "--jobs", "1"],
     "bench accuracy": ["--quick"], "bench scaling": ["--quick"], "bench pymunk": ["--quick", "--only", "speed"],
 }  # fmt: skip
