@@ -23,6 +23,7 @@ import pandas as pd
 
 from reference_dem import Scene
 from reference_dem.placement import check_fits
+from reference_dem.starts import ENGINE_FREE
 
 from .critical import PAPER_NC, critical_n, crossing, nc_text, tag
 from .figures import read_runs
@@ -103,8 +104,11 @@ def _settings_from_args(args: argparse.Namespace) -> dict[str, Any]:
             check_fits(Scene(n=n))
         except ValueError as exc:
             raise ValueError(str(exc).replace("Scene.n=", "--n ", 1)) from None
+    # The start protocol joins settings.json only when it is not today's (so the committed folders resume as
+    # they are, and a folder of one protocol refuses another).
+    start = {} if args.start == "crystal" else {"start": args.start}
     return {"study": "reversal", "n": ns, "seeds": seeds, "periods": periods, "settle": settle,
-            "engines": engine_configs(args, args.engines)}
+            "engines": engine_configs(args, args.engines), **start}
 
 
 def cmd_reversal(args: argparse.Namespace) -> int:
@@ -114,7 +118,7 @@ def cmd_reversal(args: argparse.Namespace) -> int:
     sweep = Sweep(
         "reversal", out, tuple(settings["n"]), {e: settings["seeds"] for e in chosen}, settings["periods"],
         settings["settle"], settings["engines"], chosen, save=tuple((n, settings["seeds"][0]) for n in SNAPSHOT_N),
-        batch_disks=args.batch_disks, min_chunks=args.jobs,
+        batch_disks=args.batch_disks, min_chunks=args.jobs, start=args.start,
     )  # fmt: skip
     sweep.run(settings, jobs=args.jobs, scheduler=args.scheduler)
     summary = summarise(out, n_boot=args.n_boot)
@@ -140,5 +144,8 @@ def register(sub: argparse._SubParsersAction, groups: dict[str, argparse._SubPar
     p.add_argument("--seeds", type=SEEDS, default=None,
                    help=f"number of seeds 0..K-1, {SEEDS.describe()} (preset: quick 2, full 4)")
     p.add_argument("--seed-list", default=None, help="explicit seeds, e.g. 0,3,7 (overrides --seeds)")
+    p.add_argument("--start", choices=ENGINE_FREE, default="crystal",
+                   help="start protocol of every run (default crystal, today's placement; compress: random "
+                   "positions, radii grown; swirl study dense compares all four)")
     add_engine_options(p, "engines to run")
     add_run_options(p, batch_disks=1000, n_boot=2000)
