@@ -57,8 +57,9 @@ REFERENCE = Path(__file__).resolve().parent / "results" / "full"
 REFERENCE_ENGINES = ("dem", "pymunk")
 
 PRESETS: dict[str, dict[str, Any]] = {
-    # The committed run (studies/results/stiffness/README.md): issue 12's grid.
-    "full": {"n": [26, 30, 32, 33, 34, 37], "seeds": 4, "periods": 30.0, "settle": 10.0},
+    # The committed run (studies/results/stiffness/README.md): issue 12's grid, 8 seeds (>= 4 asked; a run
+    # of the 4 x 6 x 8 grid takes ~2 min on 2 cores with the numba backend).
+    "full": {"n": [26, 30, 32, 33, 34, 37], "seeds": 8, "periods": 30.0, "settle": 10.0},
     # A smoke test of the whole pipeline (seconds; no physics).
     "quick": {"n": [30, 34], "seeds": 2, "periods": 2.0, "settle": 0.5},
 }
@@ -280,7 +281,7 @@ def register(sub: argparse._SubParsersAction, groups: dict[str, argparse._SubPar
                     "Rerunning the same command resumes; --only chooses the k_t cells to run now.")
     mode = p.add_mutually_exclusive_group()
     mode.add_argument("--full", action="store_true", help="full preset (default): N = 26, 30, 32, 33, 34, 37, "
-                      "4 seeds, 30 periods after 10 settling")
+                      "8 seeds, 30 periods after 10 settling")
     mode.add_argument("--quick", action="store_true", help="smoke-test preset: N = 30, 34, 2 seeds, 2 periods")
     add_grid_options(p, "studies/results/stiffness")
     p.set_defaults(engines=[ENGINE])
