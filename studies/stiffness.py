@@ -17,7 +17,8 @@ Output folder (default studies/results/stiffness):
                       the most negative seed mean (f_min +- f_min_err at n_at_f_min), runs
 
 The printed table ends with the test of a constant N_c(k_t/Y): chi^2 of the weighted mean (sigma = half the
-95 % interval / 1.96) and the largest pairwise difference in sigma.
+95 % interval / 1.96), the largest pairwise difference in sigma and the slope of a weighted line in
+log2(k_t/Y) (disks per doubling of k_t).
 
 ``swirl plot stiffness DIR`` writes ``DIR/figures/fig_stiffness.png``: (a) N_c from f against k_t/Y with
 the 95 % intervals, beside the paper's viscous law (dem) and pymunk from the committed reversal study
@@ -117,11 +118,12 @@ def sigma_of(r: pd.Series) -> float:
 
 def dependence(t: pd.DataFrame, observable: str = "f") -> dict[str, float]:
     """Is N_c(k_t/Y) constant? chi^2 and degrees of freedom of the weighted mean, the weighted mean, and the
-    largest pairwise difference |N_c,i - N_c,j| / sqrt(s_i^2 + s_j^2) with the pair's k_t/Y."""
+    largest pairwise difference |N_c,i - N_c,j| / sqrt(s_i^2 + s_j^2) with the pair's k_t/Y, and the slope of
+    a weighted straight line in log2(k_t/Y) [disks per doubling of k_t] with its standard error."""
     rows = t[(t["observable"] == observable) & np.isfinite(t["N_c"]) & np.isfinite(t["ci_low"])]
     rows = rows[[sigma_of(r) > 0 for _, r in rows.iterrows()]]
     out = {"chi2": math.nan, "dof": max(len(rows) - 1, 0), "mean": math.nan, "max_sigma": math.nan,
-           "pair_low": math.nan, "pair_high": math.nan}
+           "pair_low": math.nan, "pair_high": math.nan, "slope": math.nan, "slope_err": math.nan}
     if len(rows) < 2:
         return out
     nc = rows["N_c"].to_numpy(float)
@@ -129,6 +131,11 @@ def dependence(t: pd.DataFrame, observable: str = "f") -> dict[str, float]:
     w = 1 / s**2
     mean = float((w * nc).sum() / w.sum())
     out.update(chi2=float((w * (nc - mean) ** 2).sum()), mean=mean)
+    # Weighted straight line N_c = a + b log2(k_t/Y): b [disks per doubling of k_t] and its standard error.
+    x = np.log2(rows["kt_ratio"].to_numpy(float))
+    design = np.stack([np.ones_like(x), x], 1)
+    cov = np.linalg.inv(design.T @ (design * w[:, None]))
+    out.update(slope=float((cov @ (design.T @ (w * nc)))[1]), slope_err=float(math.sqrt(cov[1, 1])))
     for i, j in itertools.combinations(range(len(rows)), 2):
         z = abs(nc[i] - nc[j]) / math.hypot(s[i], s[j])
         if not np.isfinite(out["max_sigma"]) or z > out["max_sigma"]:
@@ -148,7 +155,8 @@ def format_nc_line(t: pd.DataFrame) -> str:
             text += (f"\nN_c from {observable} constant in k_t/Y? weighted mean {d['mean']:.2f}, chi^2 = "
                      f"{d['chi2']:.1f} for {d['dof']} dof; largest pairwise difference {d['max_sigma']:.1f} sigma "
                      f"(k_t/Y = {Fraction(d['pair_low']).limit_denominator(20)} vs "
-                     f"{Fraction(d['pair_high']).limit_denominator(20)})")
+                     f"{Fraction(d['pair_high']).limit_denominator(20)}); slope {d['slope']:+.2f} +- "
+                     f"{d['slope_err']:.2f} per doubling of k_t")
     return text
 
 
@@ -182,11 +190,27 @@ def _reference_nc(reference: Path) -> list[tuple[str, pd.Series]]:
     return out
 
 
+def _named(engine: str) -> str:
+    """An engine's legend label with its registry name, once."""
+    label = engine_style(engine)["label"]
+    return label if engine in label else f"{label} ({engine})"
+
+
+def _reference_runs(reference: Path) -> str:
+    """" (N = a..b, P periods)" of the reference study's runs.csv, or "" without one."""
+    path = reference / "runs.csv"
+    if not path.exists():
+        return ""
+    ref = pd.read_csv(path, usecols=["n", "periods"])
+    periods = ", ".join(f"{p:g}" for p in sorted(ref["periods"].unique()))
+    return f" (N = {ref['n'].min()}..{ref['n'].max()}, {periods} periods)"
+
+
 def _panel_nc(ax: Any, line: pd.DataFrame, reference: Path) -> None:
     for engine, r in _reference_nc(reference):
         st = engine_style(engine)
         ax.axhspan(r["ci_low"], r["ci_high"], color=st["color"], alpha=0.18, lw=0,
-                   label=f"{st['label']} ({engine}), reversal study: N_c = {r['N_c']:.1f} "
+                   label=f"{_named(engine)}, reversal study: N_c = {r['N_c']:.1f} "
                    f"[{r['ci_low']:.1f}, {r['ci_high']:.1f}]")
         ax.axhline(r["N_c"], color=st["color"], lw=0.8, alpha=0.7)
     spring = reference / f"nc_{ENGINE}.csv"
@@ -197,8 +221,8 @@ def _panel_nc(ax: Any, line: pd.DataFrame, reference: Path) -> None:
             r = t.iloc[0]
             ax.errorbar([float(Fraction(2, 7)) * 1.06], [r["N_c_first"]], fmt="*", ms=10, color="0.35", capsize=2,
                         yerr=[[r["N_c_first"] - r["ci_first_low"]], [r["ci_first_high"] - r["N_c_first"]]],
-                        label=f"{ENGINE}, k_t/Y = 2/7, reversal study (N = 1..42, 50 periods): first crossing "
-                        "(drawn right of 2/7)")
+                        label=f"{ENGINE}, k_t/Y = 2/7, reversal study{_reference_runs(reference)}: first "
+                        "crossing (drawn right of 2/7)")
     g = line[line["observable"] == "f"].sort_values("kt_ratio")
     st = engine_style(ENGINE)
     ok = np.isfinite(g["N_c"]).to_numpy()
@@ -207,7 +231,7 @@ def _panel_nc(ax: Any, line: pd.DataFrame, reference: Path) -> None:
     hi = np.where(has_ci, g["ci_high"] - g["N_c"], 0.0)
     ax.errorbar(g["kt_ratio"][ok], g["N_c"][ok], yerr=[lo[ok], hi[ok]], color=st["color"], marker=st["marker"],
                 ms=7, capsize=3, lw=1.4,
-                label=f"{st['label']} ({ENGINE}), this study: N_c with its 95 % bootstrap interval")
+                label=f"{_named(ENGINE)}, this study: N_c with its 95 % bootstrap interval")
     for _, r in g[~ok].iterrows():
         ax.annotate("no crossing", (r["kt_ratio"], PAPER_NC), fontsize=8, ha="center", color=st["color"])
     ax.axhline(PAPER_NC, color="0.5", ls=":", lw=1, label=f"paper: N_c = {PAPER_NC}")
@@ -234,7 +258,7 @@ def _panel_f(plt: Any, ax: Any, df: pd.DataFrame, reference: Path) -> None:
             if not m.empty:
                 st = engine_style(engine)
                 ax.plot(m["n"], m["mean"], color=st["color"], ls="--", lw=1, alpha=0.8,
-                        label=f"{st['label']} (reversal study, 50 periods)")
+                        label=f"{_named(engine)}, reversal study (seed means)")
     ratios = sorted(df["kt_ratio"].unique())
     cmap = plt.get_cmap("viridis")
     marker = engine_style(ENGINE)["marker"]
@@ -245,7 +269,7 @@ def _panel_f(plt: Any, ax: Any, df: pd.DataFrame, reference: Path) -> None:
                     marker=marker, ms=4, capsize=2, lw=1.1,
                     label=f"{ENGINE}, k_t/Y = {Fraction(ratio).limit_denominator(20)}")
     ax.axhline(0, color="0.3", lw=0.8)
-    ax.axvline(PAPER_NC, color="0.5", ls=":", lw=1)
+    ax.axvline(PAPER_NC, color="0.5", ls=":", lw=1, label=f"paper: N_c = {PAPER_NC}")
     ax.set_xticks(ns)
     ax.set_xlabel("number of disks N  (the k_t curves' points shifted by up to ±0.12 in N)")
     ax.set_ylabel("cluster angular velocity f [rad/s]  (seed mean ± standard error)")

@@ -27,6 +27,8 @@ def test_dependence_of_a_constant_and_of_a_step():
     assert d["dof"] == 2 and math.isclose(d["mean"], 32 + 1 / 3)
     assert math.isclose(d["max_sigma"], 1 / math.hypot(0.2, 0.2)) and d["pair_high"] == 1.0
     assert math.isclose(d["chi2"], (2 * (1 / 3) ** 2 + (2 / 3) ** 2) / 0.04)
+    # log2 k = -2, -1, 0 with N_c 32, 32, 33, equal weights: least-squares slope 1/2 disk per doubling
+    assert math.isclose(d["slope"], 0.5) and math.isclose(d["slope_err"], 0.2 / math.sqrt(2))
 
 
 def test_tiny_stiffness_study_runs_resumes_and_plots(tmp_path, capsys):
