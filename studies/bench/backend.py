@@ -114,7 +114,8 @@ def _timed(fn, reps: int, repeats: int) -> float:
 
 
 def cost_split(repeats: int, quick: bool) -> list[dict]:
-    """Per-step cost of the pieces of the compiled N = 37 step (a settled state, 1 period in)."""
+    """Per-step cost of the pieces of the compiled N = 37 step (a settled state, 1 period in); fastest of
+    interleaved repeats."""
     from reference_dem.dem.compiled import kernels as K
     from reference_dem.dem.compiled.engine import Layout
 
@@ -124,7 +125,7 @@ def cost_split(repeats: int, quick: bool) -> list[dict]:
     for law in LAWS:
         cfg = _config("numba", law)
         tr = engines.get(DEM).simulate_one(sc, cfg, periods=1.0)
-        total = _per_step([sc], "numba", law, 4000 if quick else 40000, repeats)
+        steps = 4000 if quick else 40000
         lay = Layout([sc], cfg)
         q = np.zeros((sc.n, 3))
         v = np.zeros((sc.n, 3))
@@ -149,10 +150,18 @@ def cost_split(repeats: int, quick: bool) -> list[dict]:
                            K.BRUTE_MAX_N)
 
         builds_per_step = tr.info["neighbour_builds"] / tr.info["steps"]
-        parts = {"forces (+ list displacement test)": _timed(forces, reps, repeats),
-                 "neighbour-list rebuilds": _timed(build, reps // 10, repeats) * builds_per_step,
-                 "guards": _timed(guard, reps, repeats) / cfg.check_every}
-        parts["Verlet updates, recording, loop (rest)"] = total - sum(parts.values())
+        # Interleaved repeats, the fastest of each piece (the least disturbed by the machine's other jobs), so
+        # that the pieces and the total come from the same minutes.
+        times: dict[str, list[float]] = {}
+        for _ in range(max(repeats, 5)):
+            for name, value in (("total", _per_step([sc], "numba", law, steps, 1)),
+                                ("forces (+ list displacement test)", _timed(forces, reps, 1)),
+                                ("neighbour-list rebuilds", _timed(build, reps // 10, 1) * builds_per_step),
+                                ("guards", _timed(guard, reps, 1) / cfg.check_every)):
+                times.setdefault(name, []).append(value)
+        parts = {name: min(v) for name, v in times.items()}
+        total = parts.pop("total")
+        parts["rest: Verlet updates, law-state store, recording, loop"] = total - sum(parts.values())
         for case, value in parts.items():
             rows.append(dict(section="split", case=case, backend="numba", law=law, n=37, value=value * 1e6,
                              unit="us/step"))
@@ -247,7 +256,7 @@ def write_md(path: Path, df: pd.DataFrame, argv: str, elapsed: float, load0: str
         "`first_run_s` is the first `simulate` call of a process (a 10-step N = 3 run): with an empty cache it "
         "compiles every kernel; with a warm one it loads them from `__pycache__` (next to the sources).",
         "",
-        "## Where the compiled N = 37 step goes (us/step)",
+        "## Where the compiled N = 37 step goes (us/step; fastest of >= 5 interleaved repeats)",
         "",
         table(df[df.section == "split"].pivot_table(index="case", columns="law", values="value",
                                                      sort=False).reset_index()),
