@@ -61,11 +61,12 @@ class DemConfig(Record):
         tangential_damping_ratio: ``spring`` only: gamma_t / gamma_N [-], the tangential dashpot rate in
             units of the Scene's gamma_n (the force is -m_eff gamma_t v_rel); >= 0. Default 1/2.
         backend: how the engine computes, not what: ``"numba"`` (the compiled kernel of
-            reference_dem/dem/compiled: the same laws, ~10x faster; needs ``pip install -e '.[fast]'``),
-            ``"numpy"`` (the reference path) or ``"auto"`` (default: numba when importable, else numpy,
-            said once per process). Gear-5 stays on numpy (``"auto"`` picks numpy for it, ``"numba"``
-            refuses it). The backend used is in Trajectory.info["backend"]; both agree to round-off
-            (tests/test_numba_backend.py). Older config dicts without it load as ``"auto"``.
+            reference_dem/dem/compiled: the same laws, 5-50x faster (studies/results/bench_backend.md);
+            needs ``pip install -e '.[fast]'``), ``"numpy"`` (the reference path) or ``"auto"`` (default:
+            numba when importable, else numpy, said once per process). Gear-5 stays on numpy (``"auto"``
+            picks numpy for it, ``"numba"`` refuses it). The backend used is in Trajectory.info["backend"];
+            both give the same trajectories bit for bit in practice (tests/test_numba_backend.py). Older
+            config dicts without it load as ``"auto"``.
     """
 
     integrator: str = "verlet"
