@@ -260,6 +260,15 @@ def _oblique() -> dict:
     return {"spring": num(w.loc["dem-spring", "r_omega_over_vn"], ".3f"), "others": span(same, ".3f")}
 
 
+
+def _stiffness() -> dict:
+    t = csv("stiffness/nc_line.csv")
+    f = t[t["observable"] == "f"].sort_values("kt_ratio")
+    runs = csv("stiffness/runs.csv")
+    runs = runs[(runs["status"] == "ok") & (runs["n"] == 26)].groupby("kt_ratio")["f"].mean().sort_index()
+    return {"nc": ", ".join(num(v, ".2f") for v in f["N_c"]), "f26": ", ".join(num(v, ".2f") for v in runs)}
+
+
 CLAIMS: list[tuple[str, Callable[[], dict]]] = [
     # The main study (studies/results/full)
     ("{seeds} seeds each, {settle:g} settling + {periods:g} measured periods",
@@ -277,6 +286,8 @@ CLAIMS: list[tuple[str, Callable[[], dict]]] = [
      "counter-rotation is f({nmin}) = {fmin} rad/s", _spring),
     ("(f(40) = {f40} ± {e40} rad/s", _spring),
     ("hence the \"last crossing\" {last}", _spring),
+    ("N_c from f = {nc} (intervals about", _stiffness),
+    ("f below N_c does depend on k_t (f(26) = {f26} rad/s)", _stiffness),
     ("a wall hit at v_t = v_n leaves r W/v_n = {spring} against {others} for the viscous law, pymunk and the "
      "rigid-body limit", _oblique),
     ("f(32) = {d32} (dem) and {p32} (pymunk) rad/s, f(33) = {d33} and {p33} rad/s (seed-to-seed spread {sp})",
