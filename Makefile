@@ -26,12 +26,14 @@ study-full: $(STAMP)
 	$(BIN)/swirl study reversal --full --engines dem pymunk dem-spring --jobs $(JOBS) --out studies/results/full
 	$(BIN)/swirl plot reversal studies/results/full
 
-## make beyond: resume/redo the committed ablation and phase studies (settings pinned in their folders)
+## make beyond: resume/redo the committed ablation, phase and stiffness studies (settings pinned in their folders)
 beyond: $(STAMP)
 	$(BIN)/swirl study ablation --jobs $(JOBS) --seeds 2 --dt-pymunk 0.001 --set-pymunk check_every=25
 	$(BIN)/swirl study phase --jobs $(JOBS)
+	$(BIN)/swirl study stiffness --jobs $(JOBS)
 	$(BIN)/swirl plot ablation studies/results/ablation
 	$(BIN)/swirl plot phase studies/results/phase
+	$(BIN)/swirl plot stiffness studies/results/stiffness
 
 ## make stress / make bench: the stability stress test and the benchmarks (see studies/results/*.md)
 stress: $(STAMP)
