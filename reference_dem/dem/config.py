@@ -131,6 +131,12 @@ class DemConfig(Record):
         ce = self.check_every
         if isinstance(ce, bool) or not isinstance(ce, int) or ce < 1:
             raise ValueError(f"DemConfig.check_every must be an integer >= 1, got {self.check_every!r}")
+        if self.backend == "numba":
+            from .compiled import unsupported
+
+            why = unsupported(self)
+            if why is not None:
+                raise ValueError(f"DemConfig.backend='numba' does not run {why}; use backend='numpy' or 'auto'")
 
     def stability(self, scene) -> dict[str, Any]:
         """Contact time and t_c/dt of the stiffest contact, the explicit limit of the viscous tangential
