@@ -15,18 +15,22 @@ import sys
 import numpy as np
 import pytest
 
-pytest.importorskip("numba")
+from reference_dem import DemConfig, Scene, SimulationError, initial_state, simulate
+from reference_dem.dem import compiled, impacts
+from reference_dem.dem import engine as engine_mod
+from reference_dem.dem.contact import ContactForces
+from reference_dem.dem.laws import TANGENTIAL_LAWS
+from reference_dem.dem.neighbours import NeighbourList
 
-from reference_dem import DemConfig, Scene, SimulationError, initial_state, simulate  # noqa: E402
-from reference_dem.dem import compiled, impacts  # noqa: E402
-from reference_dem.dem import engine as engine_mod  # noqa: E402
-from reference_dem.dem.compiled import kernels  # noqa: E402
-from reference_dem.dem.compiled.engine import CompiledForces  # noqa: E402
-from reference_dem.dem.contact import ContactForces  # noqa: E402
-from reference_dem.dem.laws import TANGENTIAL_LAWS  # noqa: E402
-from reference_dem.dem.neighbours import NeighbourList  # noqa: E402
+from . import test_dem_contact, test_dem_engine, test_dem_integrators
 
-from . import test_dem_contact, test_dem_engine, test_dem_integrators  # noqa: E402
+if compiled.numba_available():
+    from reference_dem.dem.compiled import kernels
+    from reference_dem.dem.compiled.engine import CompiledForces
+#: Tests that need numba (all but those in RUN_WITHOUT_NUMBA, marked at the end of the module).
+needs_numba = pytest.mark.skipif(not compiled.numba_available(), reason="numba not installed: pip install -e '.[fast]'")
+RUN_WITHOUT_NUMBA = ("test_an_older_config_dict_without_backend_loads_as_auto",
+                     "test_without_numba_a_clear_error_or_one_warning")
 
 LAWS = [t for t in compiled.COMPILED_TANGENTIAL if t in TANGENTIAL_LAWS]
 REL = 1e-10
@@ -297,3 +301,8 @@ def test_compiled_spring_history_survives_a_rebuild_at_every_step():
     every = simulate(sc, cfg.replace(skin=0.0), periods=0.1, seed=4)
     assert every.info["neighbour_builds"] >= every.info["steps"] > 20 * base.info["neighbour_builds"]
     assert np.array_equal(every.pos, base.pos) and np.array_equal(every.spin, base.spin)
+
+
+for _name, _test in list(globals().items()):
+    if _name.startswith("test_") and callable(_test) and _name not in RUN_WITHOUT_NUMBA:  # not the test modules
+        globals()[_name] = needs_numba(_test)
