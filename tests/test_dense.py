@@ -62,11 +62,32 @@ def test_foreign_state_is_one_line_naming_out(folder, tmp_path, capsys):
     out = tmp_path / "copy"
     shutil.copytree(folder, out)
     states = out / "states" / "pour"
+    # the pymunk pour chain must continue from N = 39 (its N = 40 step is undone), whose state is dem's
+    for suffix in (".npz", ".row.json"):
+        (states / f"pymunk_N40_seed0{suffix}").unlink()
+    df = pd.read_csv(out / "runs.csv")
+    df[~((df["start"] == "pour") & (df["engine"] == "pymunk") & (df["n"] == 40) & (df["seed"] == 0))].to_csv(
+        out / "runs.csv", index=False)
     shutil.copy(states / "dem_N39_seed0.npz", states / "pymunk_N39_seed0.npz")
     capsys.readouterr()
     assert main([*TINY, "--out", str(out)]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "--out" in err[0] and "foreign state (its engine" in err[0], err
+    (states / "pymunk_N39_seed0.npz").unlink()  # missing
+    assert main([*TINY, "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "--out" in err[0] and "cannot continue the pour chain" in err[0], err
+
+
+def test_complete_folder_without_states_resumes_with_nothing_to_do(folder, tmp_path, capsys):
+    out = tmp_path / "copy"
+    shutil.copytree(folder, out)
+    shutil.rmtree(out / "states")  # a committed folder keeps only its tables
+    before = (out / "runs.csv").read_text()
+    capsys.readouterr()
+    assert main([*TINY, "--out", str(out)]) == 0
+    assert "0 runs to do" in capsys.readouterr().err
+    assert (out / "runs.csv").read_text() == before
 
 
 @pytest.mark.parametrize("args, message", [

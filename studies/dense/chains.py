@@ -7,11 +7,12 @@ step it continues each seed's previous state (``reference_dem.starts.drop_in`` /
 ``studies.sweep.run_task``, which saves the last :data:`studies.sweep.SNAPSHOT_PERIODS` periods as
 ``states/<start>/<engine>_N<n>_seed<k>.npz``; the step's table row then goes beside it as ``.row.json``.
 
-A step is finished when its ``.row.json`` exists (and, if its status is "ok", its state file): a resumed
-chain starts after the last finished step, and finished rows missing from ``runs.csv`` are appended from
-their ``.row.json``. A state is checked before it is continued (N, Scene, engine, seed, protocol, engine
-config): a foreign one is a one-line error naming ``--out``. A step that fails (a protocol that cannot
-reach its N, or an engine error) ends that seed's chain with an "error: ..." row.
+A step has finished when its row is in ``runs.csv`` or in its ``.row.json``: a resumed chain starts after
+the last finished step, and finished rows missing from ``runs.csv`` are appended from their ``.row.json``
+(the chain task returns its rows only when it ends). A state is checked before it is continued (N, Scene,
+engine, seed, engine config): a missing or foreign one is a one-line error naming ``--out``. A step that
+fails (a protocol that cannot reach its N, or an engine error) ends that seed's chain with an "error: ..."
+row. A complete chain needs no state files: a committed folder may keep only its tables.
 
 Chain roots (not in ``runs.csv``): ``pour`` starts from a ``compress`` pack of ``n_lo - 1`` disks and
 ``remove`` from the ``crystal`` pack of ``min(n_hi + 1, placement.max_n)`` disks (the only packing at
@@ -90,8 +91,8 @@ def load_state(out: str | Path, start: str, engine: str, n: int, seed: int, conf
     try:
         traj = Trajectory.load(path)
     except TrajectoryFileError as exc:
-        raise starts.StartError(f"--out {out}: state of a finished step is unreadable: {exc}; move "
-                                f"{_row_path(path)} away to rerun the step") from None
+        raise starts.StartError(f"--out {out}: cannot continue the {start} chain: {exc}; its N={n} row must be "
+                                "rerun (remove it from runs.csv and its .row.json) or choose another --out") from None
     want = {"n": n, "engine": engine, "seed": seed, "scene": Scene(n=n, **scene), "config": config}
     got = {"n": traj.scene.n, "engine": traj.engine, "seed": traj.seed, "scene": traj.scene, "config": traj.config}
     bad = [k for k in want if got[k] != want[k]]
@@ -170,25 +171,33 @@ def _json(obj: Any) -> Any:
 def plan_chains(out: Path, table: ResultTable, start: str, engine: str, config: dict[str, Any], ns: Sequence[int],
                 seeds: Sequence[int], periods: float, settle: float, scene: dict[str, Any],
                 git_rev: str) -> Chain | None:
-    """The chain task still to run (None if finished); finished rows missing from ``table`` are appended."""
+    """The chain task still to run (None if finished); finished rows missing from ``table`` are appended.
+
+    A step has finished if its row is in ``table`` or beside its state (``.row.json``); the steps before a
+    finished one have too (a chain is sequential), so a complete chain needs no state files (the committed
+    folder keeps only the tables). To continue an unfinished chain, the last finished step's state is
+    loaded and checked now (a missing or foreign one is a one-line error naming --out).
+    """
     steps = chain_steps(start, ns, scene)
-    done = table.done()
+    stored = {table.key_of(r): r for r in table.rows}
     begin = {}
     for s in seeds:
-        b = 0
+        rows: dict[int, dict[str, Any]] = {}
         for k, n in enumerate(steps):
+            key = table.key_of({"start": start, "engine": engine, "n": n, "seed": s})
             row = finished_row(out, start, engine, n, s)
-            if row is None:
-                break
-            if row["status"] == "ok":
-                load_state(out, start, engine, n, s, config, scene)  # a foreign or broken state fails now
-            if k > 0 and table.key_of(row) not in done:
-                table.append({c: row.get(c, "") for c in table.columns})
-            b = k + 1
-            if row["status"] != "ok":
-                b = len(steps)
-                break
-        begin[s] = b
+            if row is not None:
+                rows[k] = row
+            elif k > 0 and key in stored:
+                rows[k] = stored[key]
+        last = max(rows, default=-1)
+        for k in range(1, last + 1):
+            if k in rows and table.key_of(rows[k]) not in stored:
+                table.append({c: rows[k].get(c, "") for c in table.columns})
+        failed = [k for k in rows if rows[k]["status"] != "ok"]
+        begin[s] = len(steps) if failed or last == len(steps) - 1 else last + 1
+        if begin[s] < len(steps) and last >= 0:
+            load_state(out, start, engine, steps[last], s, config, scene)  # a missing or foreign state fails now
     if all(b >= len(steps) for b in begin.values()):
         return None
     return Chain(engine, dict(config), start, steps, begin, periods, settle, str(out), dict(scene), git_rev)
