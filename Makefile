@@ -15,9 +15,9 @@ $(STAMP): pyproject.toml
 
 install: $(STAMP)
 
-## make study: install, then run the main study (quick preset, 66 s measured on 2 cores) and draw its figures
+## make study: install, then run the main study (quick preset, three contact models, 38 s measured on 2 cores) and draw its figures
 study: $(STAMP)
-	$(BIN)/swirl study reversal --quick --jobs $(JOBS) --out studies/results/quick
+	$(BIN)/swirl study reversal --quick --engines dem pymunk dem-spring --jobs $(JOBS) --out studies/results/quick
 	$(BIN)/swirl plot reversal studies/results/quick
 
 ## make study-full: the committed --full study, three contact models (dem + pymunk 12.7 min measured on

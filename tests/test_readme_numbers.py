@@ -361,6 +361,8 @@ CLAIMS: list[tuple[str, Callable[[], dict]]] = [
     ("Measured orders: harmonic pair Verlet {v}, Gear-5 {g}", _impacts),
     ("| DEM {name} | {cells} |", lambda: _stress_row("verlet")),
     ("| DEM {name} | {cells} |", lambda: _stress_row("gear5")),
+    ("three contact models, {s} s measured on 2 cores", lambda: {"s": num(csv("quick_timing.csv")["wall_s"].iloc[0], ".0f")}),
+    ("runs all three contact models in {s} s", lambda: {"s": num(csv("quick_timing.csv")["wall_s"].iloc[0], ".0f")}),
     ("Main study: `--full` {m} min", lambda: {"m": num(first_invocation()["wall_s"] / 60, ".1f")}),
     ("soft disks accurate up to {da} g (overlaps > 0.05 r from {di} g, unstable from {du} g); pymunk accurate up to "
      "{pa} g (first inaccurate run at {pi} g)", _drive),
