@@ -269,6 +269,11 @@ def _stiffness() -> dict:
     return {"nc": ", ".join(num(v, ".2f") for v in f["N_c"]), "f26": ", ".join(num(v, ".2f") for v in runs)}
 
 
+
+def _quick_s() -> str:
+    return num(csv("quick_timing.csv")["wall_s"].iloc[0], ".0f")
+
+
 CLAIMS: list[tuple[str, Callable[[], dict]]] = [
     # The main study (studies/results/full)
     ("{seeds} seeds each, {settle:g} settling + {periods:g} measured periods",
@@ -361,8 +366,8 @@ CLAIMS: list[tuple[str, Callable[[], dict]]] = [
     ("Measured orders: harmonic pair Verlet {v}, Gear-5 {g}", _impacts),
     ("| DEM {name} | {cells} |", lambda: _stress_row("verlet")),
     ("| DEM {name} | {cells} |", lambda: _stress_row("gear5")),
-    ("three contact models, {s} s measured on 2 cores", lambda: {"s": num(csv("quick_timing.csv")["wall_s"].iloc[0], ".0f")}),
-    ("runs all three contact models in {s} s", lambda: {"s": num(csv("quick_timing.csv")["wall_s"].iloc[0], ".0f")}),
+    ("three contact models, {s} s measured on 2 cores", lambda: {"s": _quick_s()}),
+    ("runs all three contact models in {s} s", lambda: {"s": _quick_s()}),
     ("Main study: `--full` {m} min", lambda: {"m": num(first_invocation()["wall_s"] / 60, ".1f")}),
     ("soft disks accurate up to {da} g (overlaps > 0.05 r from {di} g, unstable from {du} g); pymunk accurate up to "
      "{pa} g (first inaccurate run at {pi} g)", _drive),
