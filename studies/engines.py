@@ -179,15 +179,24 @@ def one_by_one(run: Callable[..., Trajectory], scenes: Sequence[Scene], seeds: S
 
 
 class DemEngine(Engine):
-    """The numpy soft-disk engine (``reference_dem.dem``) with the paper's viscous tangential law."""
+    """The soft-disk engine (``reference_dem.dem``; numpy, or its numba kernel) with the paper's viscous law."""
 
     name = "dem"
     label = "soft disks (numpy, paper's law)"
     contact_model = "soft spring-dashpot, viscous tangential (paper)"
     batched = True
-    #: Measured: the batched N = 1..42 ensemble costs 3.8-5.8 us per system-step at ~21 disks a system
-    #: (studies/results/bench_dem.md), ~2.5e-7 s per disk-step; lone systems pay more (numpy overhead).
+    #: Measured on the numpy path: the batched N = 1..42 ensemble costs 3.8-5.8 us per system-step at ~21
+    #: disks a system (studies/results/bench_dem.md), ~2.5e-7 s per disk-step; lone systems pay more.
     cost_per_disk_step = 4e-7
+    #: The same on the numba backend: 0.74 us per system-step of the ensemble (studies/results/
+    #: bench_backend.md), ~3.5e-8 s per disk-step; a study task also pays its observables (~2x here).
+    cost_per_disk_step_compiled = 7e-8
+
+    def cost(self, scene, config, periods, settle=0.0):
+        from reference_dem.dem.compiled import resolve
+
+        per = self.cost_per_disk_step_compiled if resolve(config) == "numba" else self.cost_per_disk_step
+        return (periods + settle) * scene.period / config.dt * max(scene.n, 1) * per
 
     @property
     def config_class(self) -> type:  # type: ignore[override]
