@@ -91,7 +91,9 @@ def test_pool_feeds_the_bar_from_one_place_monotonically(monkeypatch):
 def test_default_batches_bound_what_an_interruption_loses(tmp_path):
     quick = PRESETS["quick"]
     dem = engines.get("dem")
-    config = dem.default_config().to_dict()
+    # The numpy path's cost (~140 CPU s for the quick study's dem runs): with the numba backend the whole
+    # set is ~15 CPU s, so the 20 s cap alone would not split it (and need not: it bounds the loss anyway).
+    config = dem.default_config().replace(backend="numpy").to_dict()
     sweep = Sweep("reversal", tmp_path, tuple(quick["n"]), {"dem": list(range(quick["seeds"]))}, quick["periods"],
                   quick["settle"], {"dem": config}, ("dem",), min_chunks=2)  # fmt: skip
     table = ResultTable(tmp_path / "runs.csv", sweep.columns, ["engine", "n", "seed"])
