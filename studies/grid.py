@@ -14,6 +14,8 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
+from reference_dem.starts import ENGINE_FREE
+
 from . import engines
 from .options import SEEDS, out_folder
 from .sweep import (
@@ -44,6 +46,9 @@ def add_grid_options(p: argparse.ArgumentParser, default_out: str) -> None:
                        seeds_per_engine=True)
     add_run_options(p, batch_disks=400, n_boot=1000)
     p.add_argument("--summary-only", action="store_true", help="only recompute the summary from runs.csv")
+    p.add_argument("--start", choices=ENGINE_FREE, default="crystal",
+                   help="start protocol of every run (default crystal, today's placement; compress: random "
+                   "positions, radii grown; swirl study dense compares all four)")
     p.add_argument("--out", type=out_folder, default=default_out, help=f"output folder (default {default_out})")
 
 
@@ -64,7 +69,9 @@ def grid_settings(args: argparse.Namespace, preset: Mapping[str, Any], study: st
     periods, settle = run_length(args, preset)
     names = recorded_engines(args.engines)
     return {"study": study, "n": ns, "seeds": {e: _seeds(args, preset, e) for e in names}, "periods": periods,
-            "settle": settle, "configs": engine_configs(args, names), "cells": [c.to_json() for c in cells]}
+            "settle": settle, "configs": engine_configs(args, names), "cells": [c.to_json() for c in cells],
+            # in settings.json only when not today's start, so the committed folders resume as they are
+            **({} if args.start == "crystal" else {"start": args.start})}
 
 
 def select_cells(cells: Sequence[Cell], only: str | None, name_tag: str) -> list[Cell]:
@@ -86,5 +93,5 @@ def run_grid(args: argparse.Namespace, settings: dict[str, Any], cells: Sequence
     chosen = tuple(e for e in engines.names() if e in args.engines)
     sweep = Sweep(label, Path(args.out), tuple(settings["n"]), settings["seeds"], settings["periods"],
                   settings["settle"], settings["configs"], chosen, tuple(cells), tuple(tag_columns), tuple(key_tags),
-                  batch_disks=args.batch_disks)
+                  batch_disks=args.batch_disks, start=args.start)
     return sweep.run(settings, growable=GROWABLE, jobs=args.jobs, scheduler=args.scheduler)

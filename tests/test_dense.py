@@ -109,3 +109,18 @@ def test_plot(folder):
     s = pd.read_csv(folder / "summary.csv")
     assert set(s["start"]) == {"crystal", "compress", "pour", "remove"} and (s["seeds"] == 2).all()
     assert (s.loc[s["start"] == "crystal", "f_sigma"] == 0).all()
+
+
+def test_sweep_studies_take_an_engine_free_start(tmp_path, capsys):
+    out = tmp_path / "r"
+    base = ["study", "reversal", "--n", "39", "--seeds", "2", "--periods", "1", "--settle", "0", "--engines", "pymunk",
+            "--jobs", "1", "--out", str(out)]  # fmt: skip
+    assert main([*base, "--start", "compress"]) == 0
+    df = pd.read_csv(out / "runs.csv")
+    assert list(df["start"]) == ["compress", "compress"] and set(df["status"]) == {"ok"}
+    capsys.readouterr()
+    assert main(base) == 2  # a folder of one protocol refuses another
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "start: stored 'compress'" in err[0], err
+    assert main([*base, "--start", "pour"]) == 2  # pour/remove continue a run: only the dense study chains them
+    assert "--start: invalid choice: 'pour'" in capsys.readouterr().err
