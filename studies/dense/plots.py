@@ -22,16 +22,18 @@ START_STYLE = {
 
 
 def summarise(df: pd.DataFrame) -> pd.DataFrame:
-    """Per (engine, start, N): seed means of f and omega_l [rad/s] with their error bars (critical.seed_means),
+    """Per (engine, start, N): seed means of f, omega_l, omega_wall [rad/s] with their error bars (seed_means),
     the seeds, and the difference of f from the crystal start in units of the combined error (``f_sigma``)."""
     rows = []
     for (engine, start), g in df.groupby(["engine", "start"]):
         f = seed_means(g, "f").set_index("n")
         om = seed_means(g, "omega_l").set_index("n")
+        ow = seed_means(g, "omega_wall").set_index("n")
         for n in f.index:
             rows.append({"engine": engine, "start": start, "n": int(n), "seeds": int(f.loc[n, "seeds"]),
                          "f": f.loc[n, "mean"], "f_err": f.loc[n, "err"], "omega_l": om.loc[n, "mean"],
-                         "omega_l_err": om.loc[n, "err"],
+                         "omega_l_err": om.loc[n, "err"], "omega_wall": ow.loc[n, "mean"],
+                         "omega_wall_err": ow.loc[n, "err"],
                          "contacts_per_disk": g[g["n"] == n]["contacts_per_disk"].mean()})  # fmt: skip
     out = pd.DataFrame(rows)
     if out.empty:
@@ -58,9 +60,9 @@ def nc_table(df: pd.DataFrame, n_boot: int = 1000) -> pd.DataFrame:
 
 
 def draw(folder: Path, out: Path | None = None) -> list[Path]:
-    """``swirl plot dense FOLDER``: fig_dense.png (f and Omega_L against N, one curve per start protocol, error
-    bars from the seeds, one column per engine), fig_dense_long.png (the long runs' f in windows) and
-    FOLDER/summary.csv, FOLDER/nc.csv."""
+    """``swirl plot dense FOLDER``: fig_dense.png (f, Omega_L and the wall layer's angular velocity against N,
+    one curve per start protocol, error bars from the seeds, one column per engine), fig_dense_long.png (the
+    long runs' f in windows) and FOLDER/summary.csv, FOLDER/nc.csv."""
     folder = Path(folder)
     df = read_runs(folder)
     plt = use_agg()
@@ -69,9 +71,10 @@ def draw(folder: Path, out: Path | None = None) -> list[Path]:
     summary.to_csv(folder / "summary.csv", index=False)
     nc_table(df).to_csv(folder / "nc.csv", index=False)
     names = engine_order(df["engine"])
-    fig, axes = plt.subplots(2, len(names), figsize=(4.2 * len(names), 6.4), sharex=True, squeeze=False)
+    fig, axes = plt.subplots(3, len(names), figsize=(4.2 * len(names), 8.6), sharex=True, squeeze=False)
     for j, engine in enumerate(names):
-        for i, (col, label) in enumerate((("f", "f [rad/s]"), ("omega_l", r"$\Omega_L$ [rad/s]"))):
+        rows = (("f", "f [rad/s]"), ("omega_l", r"$\Omega_L$ [rad/s]"), ("omega_wall", "wall layer [rad/s]"))
+        for i, (col, label) in enumerate(rows):
             ax = axes[i, j]
             for start in STARTS:
                 s = summary[(summary["engine"] == engine) & (summary["start"] == start)].sort_values("n")
@@ -84,7 +87,7 @@ def draw(folder: Path, out: Path | None = None) -> list[Path]:
             ax.set_ylabel(label)
             if i == 0:
                 ax.set_title(engine)
-            else:
+            if i == len(rows) - 1:
                 ax.set_xlabel("N")
         axes[0, j].legend(fontsize=8)
     fig.suptitle("Dense packs by start protocol (error bars: standard error over seeds)")
