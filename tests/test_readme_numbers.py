@@ -274,6 +274,14 @@ def _quick_s() -> str:
     return num(csv("quick_timing.csv")["wall_s"].iloc[0], ".0f")
 
 
+
+def _spring_cost() -> dict:
+    t = csv("bench_backend.csv")
+    b = t[t["section"] == "batch"].set_index(["backend", "law"])["value"]
+    return {"np": num(b[("numpy", "spring")] / b[("numpy", "viscous")], ".2f"),
+            "nb": num(b[("numba", "spring")] / b[("numba", "viscous")], ".2f")}
+
+
 CLAIMS: list[tuple[str, Callable[[], dict]]] = [
     # The main study (studies/results/full)
     ("{seeds} seeds each, {settle:g} settling + {periods:g} measured periods",
@@ -292,6 +300,7 @@ CLAIMS: list[tuple[str, Callable[[], dict]]] = [
     ("(f(40) = {f40} ± {e40} rad/s", _spring),
     ("hence the \"last crossing\" {last}", _spring),
     ("N_c from f = {nc} (intervals about", _stiffness),
+    ("the spring law costs {np}× the viscous law on the numpy path and {nb}× compiled", _spring_cost),
     ("f below N_c does depend on k_t (f(26) = {f26} rad/s)", _stiffness),
     ("a wall hit at v_t = v_n leaves r W/v_n = {spring} against {others} for the viscous law, pymunk and the "
      "rigid-body limit", _oblique),
