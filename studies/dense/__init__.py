@@ -14,7 +14,8 @@ Output folder layout:
     settings.json, provenance.json   the study's settings (a rerun must match them to resume) and invocations
     runs.csv                         one row per (start, engine, N, seed): the sweep columns, start included
     long.csv                         the long runs, one row per window
-    states/<start>/<engine>_N<n>_seed<k>.npz (+ .row.json)   each chain step's last 2 periods (and its row)
+    states/<start>/<engine>_N<n>_seed<k>.npz (+ .row.json)   each chain step's last 2 periods (and its row);
+                                     not committed (51 MB for the full study): a complete chain resumes without
     summary.csv, figures/            written by ``swirl plot dense FOLDER``
 
 Resuming: rerun the same command. An interrupted chain resumes after its last finished N; a foreign or
