@@ -38,8 +38,9 @@ from ..executor import run_tasks
 from ..options import SEEDS, out_folder, real
 from ..sweep import BASE_COLUMNS, add_engine_options, add_run_options, engine_configs, int_list_option, run_length
 from ..table import ResultTable, check_settings, provenance
-from .chains import chain_cost, plan_chains, plan_independent, state_path, work
+from .chains import chain_cost, plan_chains, plan_independent, state_path
 from .long import LONG_COLUMNS, LONG_KEY, LongRun
+from .worker import work
 
 #: The table key: the start protocol, then the sweep's.
 KEY = ["start", "engine", "n", "seed"]

@@ -227,14 +227,3 @@ def chain_cost(chain: Chain) -> float:
     cfg = eng.config_from_dict(chain.config)
     return sum(eng.cost(Scene(n=n, **chain.scene), cfg, chain.periods, chain.settle)
                for s, b in chain.begin.items() for n in chain.steps[b:])
-
-
-def work(task: Any, report: Callable[[float], None] | None = None) -> list[dict[str, Any]]:
-    """Pool worker of the dense study: a chain, a long run or a sweep task."""
-    from .long import LongRun, run_long
-
-    if isinstance(task, Chain):
-        return run_chain(task, report)
-    if isinstance(task, LongRun):
-        return run_long(task, report)
-    return run_task(task, report)
