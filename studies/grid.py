@@ -18,9 +18,7 @@ from reference_dem.starts import ENGINE_FREE
 
 from . import engines
 from .options import SEEDS, out_folder
-from .sweep import (
-    Cell,
-    Sweep,
+from .study_options import (
     add_engine_options,
     add_run_options,
     dest,
@@ -29,6 +27,7 @@ from .sweep import (
     recorded_engines,
     run_length,
 )
+from .sweep import Cell, Sweep
 from .table import ResultTable
 
 #: Settings that only add rows to a table (not checked against settings.json; recorded in provenance.json).

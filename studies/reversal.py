@@ -28,11 +28,7 @@ from reference_dem.starts import ENGINE_FREE
 from .critical import PAPER_NC, critical_n, crossing, nc_text, tag
 from .figures import read_runs
 from .options import SEEDS, out_folder
-from .sweep import (
-    BASE_COLUMNS,
-    KEY,
-    SNAPSHOT_PERIODS,
-    Sweep,
+from .study_options import (
     add_engine_options,
     add_run_options,
     engine_configs,
@@ -40,6 +36,7 @@ from .sweep import (
     parse_int_list,
     run_length,
 )
+from .sweep import BASE_COLUMNS, KEY, SNAPSHOT_PERIODS, Sweep
 
 #: The paper's Figs. 1 and 2 (L and H in its Fig. 3).
 SNAPSHOT_N = (26, 37)

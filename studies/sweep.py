@@ -16,10 +16,8 @@ resume with it empty, see ``studies.table``).
 
 from __future__ import annotations
 
-import argparse
 import json
 import math
-import re
 import sys
 import time
 from collections.abc import Callable, Mapping, Sequence
@@ -31,9 +29,8 @@ from reference_dem import Scene, StabilityError, Trajectory, observables, starts
 from reference_dem.placement import check_fits
 
 from . import engines
-from .cli import parse_settings
 from .executor import balanced_chunks, run_tasks
-from .options import DT, JOBS, MAX_PERIODS, SEEDS, SETTLE, cli_spelling, first_line, integer, real
+from .options import cli_spelling, first_line
 from .table import ResultTable, check_settings, provenance
 
 #: Columns of every study table after the cell's tags (a contract: extend, never rename).
@@ -51,40 +48,6 @@ SNAPSHOT_PERIODS = 2.0
 MAX_TASK_S = 20.0
 
 Point = tuple[int, int]  # (N, seed)
-
-
-def int_list_option(option: str, text: str, low: int = 0) -> list[int]:
-    """:func:`parse_int_list` for option ``option`` (e.g. ``--n``): errors name it, values below ``low`` fail."""
-    try:
-        values = parse_int_list(text)
-    except ValueError as exc:
-        raise ValueError(f"{option}: {first_line(exc)} (expected e.g. 1-5,8,10-12)") from None
-    if values[0] < low:
-        raise ValueError(f"{option} values must be integers >= {low}, got {values[0]}")
-    return values
-
-
-def parse_int_list(text: str) -> list[int]:
-    """ "1-5,8,10-12" -> [1, 2, 3, 4, 5, 8, 10, 11, 12]."""
-    out: list[int] = []
-    for part in text.split(","):
-        part = part.strip()
-        if not part:
-            continue
-        if "-" in part[1:]:
-            a, b = part.split("-", 1)
-            lo, hi = int(a), int(b)
-            if hi < lo:
-                raise ValueError(f"empty range {part!r}")
-            out.extend(range(lo, hi + 1))
-        else:
-            out.append(int(part))
-    if not out:
-        raise ValueError(f"no integers in {text!r}")
-    return sorted(set(out))
-
-
-# ---- cells and tasks ---------------------------------------------------------------------------------
 
 
 @dataclass(frozen=True)
@@ -330,84 +293,8 @@ class Sweep:
 # ---- command-line options, shared by the studies --------------------------------------------------------
 
 
-def dest(kind: str, engine: str) -> str:
-    """The argparse attribute of a per-engine option, e.g. ``dest("dt", "dem-spring") == "dt_dem_spring"``."""
-    return f"{kind}_{engine.replace('-', '_')}"
-
-
-def add_engine_options(p: argparse.ArgumentParser, engines_help: str, seeds_per_engine: bool = False) -> None:
-    """``--engines`` and, per registered engine E, ``--dt-E``, ``--set-E KEY=VALUE`` (and ``--seeds-E``)."""
-    p.add_argument("--engines", nargs="+", choices=engines.names(), default=list(engines.DEFAULT_STUDY_ENGINES),
-                   help=f"{engines_help} (default: {' '.join(engines.DEFAULT_STUDY_ENGINES)})")
-    for name, engine in engines.ENGINES.items():
-        p.add_argument(f"--dt-{name}", dest=dest("dt", name), type=DT, default=None, metavar="DT",
-                       help=f"time step of engine {name} ({engine.label}) [s], {DT.describe()}; checked against "
-                       "every scene of the plan before any run")
-        p.add_argument(f"--set-{name}", dest=dest("set", name), action="append", default=[], metavar="KEY=VALUE",
-                       help=f"engine {name} setting, repeatable (`swirl config --engine {name}` lists them)")
-        if seeds_per_engine:
-            p.add_argument(f"--seeds-{name}", dest=dest("seeds", name), type=SEEDS, default=None, metavar="K",
-                           help=f"engine {name}: seeds 0..K-1 (default: the preset's, else --seeds)")
-
-
-def engine_configs(args: argparse.Namespace, names: Sequence[str]) -> dict[str, dict[str, Any]]:
-    """Each engine's config from its ``--dt-E`` and ``--set-E`` options, as ``to_dict()``."""
-    out = {}
-    for name in names:
-        try:
-            settings = parse_settings(getattr(args, dest("set", name)))
-            out[name] = engines.get(name).make_config(settings, dt=getattr(args, dest("dt", name))).to_dict()
-        except (ValueError, TypeError) as exc:  # name the option as typed here (--set-E, not swirl run's --set)
-            raise ValueError(re.sub(r"^--set\b", f"--set-{name}", first_line(exc))) from None
-    return out
-
-
-def recorded_engines(chosen: Sequence[str]) -> list[str]:
-    """The default study engines and the chosen ones, in registry order (whose configs a grid records)."""
-    return [e for e in engines.names() if e in engines.DEFAULT_STUDY_ENGINES or e in chosen]
-
-
-def run_length(args: argparse.Namespace, preset: Mapping[str, Any]) -> tuple[float, float]:
-    """(periods, settle) from the options or the preset; a ValueError naming the option if out of range."""
-    periods = args.periods if args.periods is not None else preset["periods"]
-    settle = args.settle if args.settle is not None else preset["settle"]
-    for name, value, low in (("periods", periods, 1), ("settle", settle, 0)):
-        if not math.isfinite(value) or value < low:
-            raise ValueError(f"--{name} must be finite and >= {low}, got {value}")
-    return float(periods), float(settle)
-
-
 def warn_short(periods: float) -> None:
     """One note on stderr when the runs are too short for error bars (block errors need 2 periods)."""
     if periods < 2:
         print(f"note: --periods {periods:g} < 2: the error columns (f_err, D_err, ...) will be nan, because each "
               "block average spans at least one drive period and an error needs >= 2 blocks", file=sys.stderr)
-
-
-def add_run_options(p: argparse.ArgumentParser, batch_disks: int, n_boot: int) -> None:
-    """Run length, jobs, batching, bootstrap and scheduler options shared by the studies."""
-    p.add_argument("--periods", type=real(1, MAX_PERIODS), default=None,
-                   help="measured drive periods per run (default: the preset's; < 2 gives nan error bars)")
-    p.add_argument("--settle", type=SETTLE, default=None,
-                   help="unrecorded periods before measuring (default: the preset's)")
-    p.add_argument("--jobs", type=JOBS, default=2, help=f"worker processes, {JOBS.describe()} (default 2)")
-    p.add_argument("--batch-disks", type=integer(1, 10**7), default=batch_disks,
-                   help=f"batched engines: at most about this many disks per task (default {batch_disks}), and at "
-                   f"most ~{MAX_TASK_S:g} CPU s of estimated work, so an interruption loses little; larger "
-                   "batches run faster")
-    p.add_argument("--n-boot", type=integer(1, 10**6), default=n_boot,
-                   help=f"bootstrap replicas for the N_c intervals (default {n_boot})")
-    p.add_argument("--scheduler", type=scheduler_address, default=None,
-                   help="run on a Dask cluster at this address, tcp://host:port (needs the optional extra: "
-                   "pip install -e '.[dask]')")
-
-
-def scheduler_address(text: str) -> str:
-    """``--scheduler``: an address, and the Dask extra installed (checked now, before any work)."""
-    import importlib.util
-
-    if importlib.util.find_spec("distributed") is None:
-        raise argparse.ArgumentTypeError("needs the optional Dask extra: pip install -e '.[dask]'")
-    if not text.strip():
-        raise argparse.ArgumentTypeError("must be a scheduler address such as tcp://host:8786")
-    return text

@@ -11,7 +11,7 @@ import pandas as pd
 import pytest
 
 from reference_dem import Scene, SimulationError, observables
-from studies import cli, engines, sweep
+from studies import cli, engines, study_options, sweep
 from studies.figures import engine_style
 from studies.table import ResultTable, TableError
 
@@ -163,7 +163,7 @@ def test_options_and_styles_come_from_the_registry(monkeypatch):
                               "--set-third-engine", "skin=0.2", "--dt-dem", "2e-5"])  # fmt: skip
     assert args.dt_third_engine == 1e-5 and args.set_third_engine == ["skin=0.2"] and args.dt_dem == 2e-5
     assert parser.parse_args(["study", "reversal"]).engines == list(engines.DEFAULT_STUDY_ENGINES)
-    cfgs = sweep.engine_configs(args, args.engines)
+    cfgs = study_options.engine_configs(args, args.engines)
     assert cfgs["third-engine"]["dt"] == 1e-5 and cfgs["third-engine"]["skin"] == 0.2
     styles = {e: engine_style(e) for e in engines.ENGINES}
     assert styles["third-engine"]["label"] == "a third engine"

@@ -36,7 +36,8 @@ from reference_dem.placement import check_fits
 from .. import engines
 from ..executor import run_tasks
 from ..options import SEEDS, out_folder, real
-from ..sweep import BASE_COLUMNS, add_engine_options, add_run_options, engine_configs, int_list_option, run_length
+from ..study_options import add_engine_options, add_run_options, engine_configs, int_list_option, run_length
+from ..sweep import BASE_COLUMNS
 from ..table import ResultTable, check_settings, provenance
 from .chains import chain_cost, plan_chains, plan_independent, state_path
 from .long import LONG_COLUMNS, LONG_KEY, LongRun
