@@ -282,6 +282,18 @@ def _spring_cost() -> dict:
             "nb": num(b[("numba", "spring")] / b[("numba", "viscous")], ".2f")}
 
 
+
+def _backend() -> dict:
+    t = csv("bench_backend.csv")
+    v = t[t["law"] == "viscous"].set_index(["section", "case", "backend"])["value"]
+    s = t[(t["section"] == "study") & (t["unit"] == "wall_s")].set_index("case")["value"]
+    lone_nb, lone_np = v[("lone", "N=37", "numba")], v[("lone", "N=37", "numpy")]
+    b_nb, b_np = v[("batch", "N=1..42", "numba")], v[("batch", "N=1..42", "numpy")]
+    return {"lnb": num(lone_nb, ".1f"), "lnp": num(lone_np, ".0f"), "lr": num(lone_np / lone_nb, ".1f"),
+            "bnb": num(b_nb, ".2f"), "bnp": num(b_np, ".1f"), "br": num(b_np / b_nb, ".0f"),
+            "sd": num(s["dem (auto: numba)"], ".0f"), "sp": num(s["pymunk"], ".0f")}
+
+
 CLAIMS: list[tuple[str, Callable[[], dict]]] = [
     # The main study (studies/results/full)
     ("{seeds} seeds each, {settle:g} settling + {periods:g} measured periods",
@@ -300,6 +312,9 @@ CLAIMS: list[tuple[str, Callable[[], dict]]] = [
     ("(f(40) = {f40} ± {e40} rad/s", _spring),
     ("hence the \"last crossing\" {last}", _spring),
     ("N_c from f = {nc} (intervals about", _stiffness),
+    ("N = 37 alone {lnb} µs per step against {lnp} ({lr}×); the batched N = 1…42 ensemble {bnb} against {bnp} µs "
+     "per system-step ({br}×); `swirl study reversal --quick --engines dem` {sd} s wall against pymunk's {sp} s",
+     _backend),
     ("the spring law costs {np}× the viscous law on the numpy path and {nb}× compiled", _spring_cost),
     ("f below N_c does depend on k_t (f(26) = {f26} rad/s)", _stiffness),
     ("a wall hit at v_t = v_n leaves r W/v_n = {spring} against {others} for the viscous law, pymunk and the "
