@@ -227,73 +227,6 @@ def _bench_vs_reference() -> dict:
     return out
 
 
-def _spring_invocation() -> dict:
-    inv = [e for e in json.loads((FULL / "provenance.json").read_text())
-           if "dem-spring" in e["command"] and e.get("runs", 0) > 0][0]
-    return {"runs": inv["runs"], "wall": num(inv["wall_s"], ".0f"), "rev": inv["git_rev"][:7]}
-
-
-def _spring() -> dict:
-    d = pair_diff("f", "dem", "dem-spring")
-    plateau, rept = d.loc[8:22], d.loc[33:38]
-    dd = pair_diff("D", "dem", "dem-spring").loc[8:22]
-    f40 = means("dem-spring", "f").loc[40]
-    return {"f32": num(at("dem-spring", "f", 32), "+.2f"), "f33": num(at("dem-spring", "f", 33), ".2f"),
-            "nc": num(nc("dem-spring").loc["f", "N_c_first"], ".1f"),
-            "pm": num(-plateau["diff"].mean(), ".2f"), "pr": span(-plateau["diff"], ".2f"),
-            "ps": span(-plateau["sigma"], ".1f"), "dm": num(-dd["diff"].mean(), ".0f"),
-            "dx": num(-dd["diff"].min(), ".0f"), "ds": num(-dd["sigma"].min(), ".1f"),
-            "rm": num(rept["diff"].mean(), ".2f"), "rs": f"{num(rept['sigma'].min(), '.2f')} to "
-                                                          f"{num(rept['sigma'].max(), '.2f')}",
-            "nmin": int(means("dem-spring", "f")["mean"].idxmin()),
-            "fmin": num(means("dem-spring", "f")["mean"].min(), ".2f"),
-            "f40": num(f40["mean"], "+.3f"), "e40": num(f40["err"], ".3f"),
-            "last": num(nc("dem-spring").loc["f", "N_c"], ".1f")}
-
-
-
-def _oblique() -> dict:
-    t = csv("oblique_impacts.csv")
-    w = t[(t["kind"] == "wall") & (t["vt_over_vn"] == 1)].set_index("engine")
-    rigid = w["rigid_r_omega_over_vn"].iloc[0]
-    same = [w.loc[e, "r_omega_over_vn"] for e in ("dem", "pymunk")] + [rigid]
-    return {"spring": num(w.loc["dem-spring", "r_omega_over_vn"], ".3f"), "others": span(same, ".3f")}
-
-
-
-def _stiffness() -> dict:
-    t = csv("stiffness/nc_line.csv")
-    f = t[t["observable"] == "f"].sort_values("kt_ratio")
-    runs = csv("stiffness/runs.csv")
-    runs = runs[(runs["status"] == "ok") & (runs["n"] == 26)].groupby("kt_ratio")["f"].mean().sort_index()
-    return {"nc": ", ".join(num(v, ".2f") for v in f["N_c"]), "f26": ", ".join(num(v, ".2f") for v in runs)}
-
-
-
-def _quick_s() -> str:
-    return num(csv("quick_timing.csv")["wall_s"].iloc[0], ".0f")
-
-
-
-def _spring_cost() -> dict:
-    t = csv("bench_backend.csv")
-    b = t[t["section"] == "batch"].set_index(["backend", "law"])["value"]
-    return {"np": num(b[("numpy", "spring")] / b[("numpy", "viscous")], ".2f"),
-            "nb": num(b[("numba", "spring")] / b[("numba", "viscous")], ".2f")}
-
-
-
-def _backend() -> dict:
-    t = csv("bench_backend.csv")
-    v = t[t["law"] == "viscous"].set_index(["section", "case", "backend"])["value"]
-    s = t[(t["section"] == "study") & (t["unit"] == "wall_s")].set_index("case")["value"]
-    lone_nb, lone_np = v[("lone", "N=37", "numba")], v[("lone", "N=37", "numpy")]
-    b_nb, b_np = v[("batch", "N=1..42", "numba")], v[("batch", "N=1..42", "numpy")]
-    return {"lnb": num(lone_nb, ".1f"), "lnp": num(lone_np, ".0f"), "lr": num(lone_np / lone_nb, ".1f"),
-            "bnb": num(b_nb, ".2f"), "bnp": num(b_np, ".1f"), "br": num(b_np / b_nb, ".0f"),
-            "sd": num(s["dem (auto: numba)"], ".0f"), "sp": num(s["pymunk"], ".0f")}
-
-
 CLAIMS: list[tuple[str, Callable[[], dict]]] = [
     # The main study (studies/results/full)
     ("{seeds} seeds each, {settle:g} settling + {periods:g} measured periods",
@@ -303,22 +236,6 @@ CLAIMS: list[tuple[str, Callable[[], dict]]] = [
      lambda: {"runs": int((pd.read_csv(FULL / "runs.csv")["git_rev"] == first_invocation()["git_rev"]).sum()),
               "minutes": num(first_invocation()["wall_s"] / 60, ".1f")}),
     ("made at git revision {rev}", lambda: {"rev": first_invocation()["git_rev"][:7]}),
-    ("`dem-spring` rows ({runs} runs, {wall} s with the numba backend) at revision {rev}", _spring_invocation),
-    ("f(32) = {f32} and f(33) = {f33} rad/s: N_c = {nc}", _spring),
-    ("over the plateau N = 8–22 its f is {pm} rad/s below the paper's law on average ({pr} rad/s, {ps} σ) and its "
-     "D is {dm} cm²/s lower on average (at most {dx} cm²/s, {ds} σ)", _spring),
-    ("over N = 33–38 the spring's f is {rm} rad/s more positive on average ({rs} σ), and its fastest "
-     "counter-rotation is f({nmin}) = {fmin} rad/s", _spring),
-    ("(f(40) = {f40} ± {e40} rad/s", _spring),
-    ("hence the \"last crossing\" {last}", _spring),
-    ("N_c from f = {nc} (intervals about", _stiffness),
-    ("N = 37 alone {lnb} µs per step against {lnp} ({lr}×); the batched N = 1…42 ensemble {bnb} against {bnp} µs "
-     "per system-step ({br}×); `swirl study reversal --quick --engines dem` {sd} s wall against pymunk's {sp} s",
-     _backend),
-    ("the spring law costs {np}× the viscous law on the numpy path and {nb}× compiled", _spring_cost),
-    ("f below N_c does depend on k_t (f(26) = {f26} rad/s)", _stiffness),
-    ("a wall hit at v_t = v_n leaves r W/v_n = {spring} against {others} for the viscous law, pymunk and the "
-     "rigid-body limit", _oblique),
     ("f(32) = {d32} (dem) and {p32} (pymunk) rad/s, f(33) = {d33} and {p33} rad/s (seed-to-seed spread {sp})",
      lambda: {"d32": num(at("dem", "f", 32), "+.2f"), "p32": num(at("pymunk", "f", 32), "+.2f"),
               "d33": num(at("dem", "f", 33), ".2f"), "p33": num(at("pymunk", "f", 33), ".2f"),
@@ -390,8 +307,6 @@ CLAIMS: list[tuple[str, Callable[[], dict]]] = [
     ("Measured orders: harmonic pair Verlet {v}, Gear-5 {g}", _impacts),
     ("| DEM {name} | {cells} |", lambda: _stress_row("verlet")),
     ("| DEM {name} | {cells} |", lambda: _stress_row("gear5")),
-    ("three contact models, {s} s measured on 2 cores", lambda: {"s": _quick_s()}),
-    ("runs all three contact models in {s} s", lambda: {"s": _quick_s()}),
     ("Main study: `--full` {m} min", lambda: {"m": num(first_invocation()["wall_s"] / 60, ".1f")}),
     ("soft disks accurate up to {da} g (overlaps > 0.05 r from {di} g, unstable from {du} g); pymunk accurate up to "
      "{pa} g (first inaccurate run at {pi} g)", _drive),
