@@ -15,9 +15,20 @@ from tests.readme_tables import FULL, at, csv, means, nc, num, pair_diff, span
 from tests.test_readme_numbers import readme
 
 
+def _invocations() -> list[dict]:
+    """The main study's invocations that ran something, after the first (two-engine) one."""
+    return [e for e in json.loads((FULL / "provenance.json").read_text())[1:] if e.get("runs", 0) > 0]
+
+
 def _spring_invocation() -> dict:
-    inv = [e for e in json.loads((FULL / "provenance.json").read_text())
-           if "dem-spring" in e["command"] and e.get("runs", 0) > 0][0]
+    inv = _invocations()[0]
+    return {"runs": inv["runs"], "wall": num(inv["wall_s"], ".0f"), "rev": inv["git_rev"][:7]}
+
+
+def _dem_rerun() -> dict:
+    inv = _invocations()[-1]
+    rows = csv("full/runs.csv")
+    assert set(rows[rows["git_rev"] == inv["git_rev"]]["engine"]) == {"dem"}
     return {"runs": inv["runs"], "wall": num(inv["wall_s"], ".0f"), "rev": inv["git_rev"][:7]}
 
 
@@ -84,6 +95,7 @@ def _backend() -> dict:
 
 CLAIMS: list[tuple[str, Callable[[], dict]]] = [
     ("`dem-spring` rows ({runs} runs, {wall} s with the numba backend) at revision {rev}", _spring_invocation),
+    ("`dem` rows ({runs} runs, {wall} s with the numba backend) at revision {rev}", _dem_rerun),
     ("f(32) = {f32} and f(33) = {f33} rad/s: N_c = {nc}", _spring),
     ("over the plateau N = 8–22 its f is {pm} rad/s below the paper's law on average ({pr} rad/s, {ps} σ) and its "
      "D is {dm} cm²/s lower on average (at most {dx} cm²/s, {ds} σ)", _spring),

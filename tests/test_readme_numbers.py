@@ -232,9 +232,10 @@ CLAIMS: list[tuple[str, Callable[[], dict]]] = [
     ("{seeds} seeds each, {settle:g} settling + {periods:g} measured periods",
      lambda: {k: (len(v) if k == "seeds" else v) for k, v in json.loads((FULL / "settings.json").read_text()).items()
               if k in ("seeds", "settle", "periods")}),
-    ("{runs} runs, {minutes} min on the 2-core machine",
+    ("The `pymunk` rows ({runs} runs) were made at git revision {rev} (that invocation ran `dem` too, on the "
+     "numpy path: {minutes} min on the 2-core machine",
      lambda: {"runs": int((pd.read_csv(FULL / "runs.csv")["git_rev"] == first_invocation()["git_rev"]).sum()),
-              "minutes": num(first_invocation()["wall_s"] / 60, ".1f")}),
+              "rev": first_invocation()["git_rev"][:7], "minutes": num(first_invocation()["wall_s"] / 60, ".1f")}),
     ("made at git revision {rev}", lambda: {"rev": first_invocation()["git_rev"][:7]}),
     ("f(32) = {d32} (dem) and {p32} (pymunk) rad/s, f(33) = {d33} and {p33} rad/s (seed-to-seed spread {sp})",
      lambda: {"d32": num(at("dem", "f", 32), "+.2f"), "p32": num(at("pymunk", "f", 32), "+.2f"),
