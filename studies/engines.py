@@ -182,7 +182,7 @@ class DemEngine(Engine):
     """The soft-disk engine (``reference_dem.dem``; numpy, or its numba kernel) with the paper's viscous law."""
 
     name = "dem"
-    label = "soft disks (numpy, paper's law)"
+    label = "soft disks (paper's viscous law)"
     contact_model = "soft spring-dashpot, viscous tangential (paper)"
     batched = True
     #: Measured on the numpy path: the batched N = 1..42 ensemble costs 3.8-5.8 us per system-step at ~21
