@@ -144,7 +144,11 @@ class Engine:
     def cost(self, scene: Scene, config: Any, periods: float, settle: float = 0.0) -> float:
         """Estimated seconds of one core to run ``scene`` for ``settle + periods`` drive periods."""
         steps = (periods + settle) * scene.period / config.dt
-        return steps * max(scene.n, 1) * self.cost_per_disk_step
+        return steps * max(scene.n, 1) * self.disk_step_cost(config)
+
+    def disk_step_cost(self, config: Any) -> float:
+        """Seconds of one core per disk per step under ``config`` (default: ``cost_per_disk_step``)."""
+        return self.cost_per_disk_step
 
     def impacts(self, config: Any, stiffness: float | None = None) -> dict[str, float]:  # pragma: no cover
         """The two-body impact probe at ``config``: restitution of a head-on disk-disk and disk-wall impact
@@ -192,11 +196,10 @@ class DemEngine(Engine):
     #: bench_backend.md), ~3.5e-8 s per disk-step; a study task also pays its observables (~2x here).
     cost_per_disk_step_compiled = 7e-8
 
-    def cost(self, scene, config, periods, settle=0.0):
+    def disk_step_cost(self, config):
         from reference_dem.dem.compiled import resolve
 
-        per = self.cost_per_disk_step_compiled if resolve(config) == "numba" else self.cost_per_disk_step
-        return (periods + settle) * scene.period / config.dt * max(scene.n, 1) * per
+        return self.cost_per_disk_step_compiled if resolve(config) == "numba" else self.cost_per_disk_step
 
     @property
     def config_class(self) -> type:  # type: ignore[override]
