@@ -281,7 +281,7 @@ def phase_lag(traj: Trajectory) -> Estimate:
 #: The keys of :func:`summary`, in the order of the study tables: the one list from which the study
 #: tables' columns (``studies/sweep.py``), ``swirl run --json`` and its printed table are derived. A key
 #: ``X`` with a partner ``X_err`` is an estimate with a block-average error bar. Adding an observable:
-#: compute it in :func:`summary` and name it here (``tests/test_observables.py`` checks the two agree).
+#: compute it in :func:`summary` and name it here (``tests/core/test_observables.py`` checks the two agree).
 SUMMARY_KEYS: tuple[str, ...] = (
     "f", "f_err", "omega_l", "omega_l_err", "omega_wall", "omega_wall_err", "D", "D_err",
     "phase_lag", "phase_lag_err", "com_radius", "max_overlap", "contacts_per_disk", "block_s", "measured_s",

@@ -2,7 +2,7 @@
 
 Every study, benchmark, stress test and ``swirl run`` reaches an engine only through this module
 (``get(name)`` or ``ENGINES``); nothing outside the engines themselves branches on an engine's name
-(``tests/test_house.py`` greps for it). CLI choices (``--engine``, ``--engines``) and per-engine options
+(``tests/studies/test_house.py`` greps for it). CLI choices (``--engine``, ``--engines``) and per-engine options
 (``--dt-<name>``, ``--set-<name>``) are generated from the registry.
 
 Adding an engine (the written contract, in the spirit of scipy's ``OdeSolver``)

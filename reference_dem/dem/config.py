@@ -65,7 +65,7 @@ class DemConfig(Record):
             needs ``pip install -e '.[fast]'``), ``"numpy"`` (the reference path) or ``"auto"`` (default:
             numba when importable, else numpy, said once per process). Gear-5 stays on numpy (``"auto"``
             picks numpy for it, ``"numba"`` refuses it). The backend used is in Trajectory.info["backend"];
-            both give the same trajectories bit for bit in practice (tests/test_numba_backend.py). Older
+            both give the same trajectories bit for bit in practice (tests/dem/test_numba_backend.py). Older
             config dicts without it load as ``"auto"``.
     """
 

@@ -18,7 +18,7 @@ mu_wall). Disk i gets F_N n + F_T t and torque -R_i F_T, disk j the opposite for
 The paper's law (Scherer et al. 1996, eqs. force-meff; the defaults): F_N = Y xi - m_eff gamma_N v_n,
 F_T = -sign(v_rel) min(m_eff gamma_T |v_rel|, mu |F_N|). The paper writes ``+ R_i W_i + R_j W_j``: with
 counterclockwise spins W and the t above, the surface velocity of i at the contact point is v_i - R_i W_i t,
-hence our signs; the power F_T v_rel <= 0 (tests/test_dem_contact.py checks it).
+hence our signs; the power F_T v_rel <= 0 (tests/dem/test_dem_contact.py checks it).
 
 Summation: every disk's force is one ``bincount`` over rows in the order (pair rows as i, pair rows as j,
 wall rows), so a system in a batch gets exactly the sums it gets alone. Stateful laws see each call as a

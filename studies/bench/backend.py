@@ -241,7 +241,7 @@ def write_md(path: Path, df: pd.DataFrame, argv: str, elapsed: float, load0: str
         f"Machine: {load0} at the start, {load1} at the end (shared: other jobs ran meanwhile, so absolute times "
         "scatter; each ratio compares numbers taken minutes apart in this run).",
         "",
-        "Both backends compute the same numbers (tests/test_numba_backend.py: N = 37 after 200 steps, the batched "
+        "Both backends compute the same numbers (tests/dem/test_numba_backend.py: N = 37 after 200 steps, the batched "
         "ensemble, both laws, clipped or not, agree bit for bit). Gear-5 stays on numpy.",
         "",
         "## Speed (medians)",

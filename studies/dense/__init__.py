@@ -6,7 +6,7 @@ The protocols (``reference_dem/starts.py``): ``crystal`` (today's start: the sto
 ``compress`` (random, radii grown), ``pour`` (an up-sweep: each N continues the N - 1 run's final state with
 one disk dropped in at a free place, then settles for the ``settle`` periods), ``remove`` (a down-sweep from
 the crystal at N = 42: each N continues the N + 1 run with one random disk taken out). Seeds are independent
-for compress and pour (tests/test_starts.py). Long runs (one per protocol and engine, N = 40, seed 0,
+for compress and pour (tests/core/test_starts.py). Long runs (one per protocol and engine, N = 40, seed 0,
 ``--long-periods`` periods) give f in windows of ``--window`` periods: does a jammed start unjam, and when?
 
 Output folder layout:

@@ -2,7 +2,7 @@
 
 The laws are not written here: the kernels call the pointwise functions of :mod:`..laws` compiled by
 ``numba.njit`` (one source per law). Everything else mirrors the numpy path operation for operation, so the
-two agree to the last bit in practice (tests/test_numba_backend.py):
+two agree to the last bit in practice (tests/dem/test_numba_backend.py):
 
 * contact rows: the listed pairs (i < j, sorted by (i, j)), then one wall row per disk; the same geometry
   expressions (n = d / |d|, xi = 2 r_i - |d| or |x_i - x_d| - (R_d - r_i), v_n, v_rel);

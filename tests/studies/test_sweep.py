@@ -15,7 +15,7 @@ from studies import cli, engines, study_options, sweep
 from studies.figures import engine_style
 from studies.table import ResultTable, TableError
 
-STUDIES = Path(__file__).resolve().parents[1] / "studies"
+STUDIES = Path(__file__).resolve().parents[2] / "studies"
 
 
 def tiny(out: Path, *extra: str) -> int:

@@ -1,6 +1,6 @@
 """The README's numbers about the three contact models (the Cundall-Strack engine, its stiffness study, the
 oblique impacts, the compiled backend and the quick study's time), recomputed from the committed tables the way
-tests/test_readme_numbers.py does for the rest (same helpers; a failing phrase names what the README should say).
+tests/docs/test_readme_numbers.py does for the rest (same helpers; a failing phrase names what the README should say).
 """
 
 from __future__ import annotations
@@ -11,8 +11,8 @@ from collections.abc import Callable
 
 import pytest
 
-from tests.readme_tables import FULL, at, csv, means, nc, num, pair_diff, span
-from tests.test_readme_numbers import readme
+from tests.docs.readme_tables import FULL, at, csv, means, nc, num, pair_diff, span
+from tests.docs.test_readme_numbers import readme
 
 
 def _invocations() -> list[dict]:

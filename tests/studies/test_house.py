@@ -27,7 +27,7 @@ def test_core_does_not_load_pymunk_or_the_soft_engine():
 def _study_sources():
     from pathlib import Path
 
-    root = Path(__file__).resolve().parents[1] / "studies"
+    root = Path(__file__).resolve().parents[2] / "studies"
     return [p for p in root.rglob("*.py") if "results" not in p.parts]
 
 

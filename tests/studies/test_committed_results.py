@@ -13,7 +13,7 @@ from reference_dem import Trajectory
 from studies import reversal
 from studies.cli import main
 
-RESULTS = Path(__file__).resolve().parents[1] / "studies" / "results"
+RESULTS = Path(__file__).resolve().parents[2] / "studies" / "results"
 FULL = RESULTS / "full"
 #: Columns added to the study tables after the committed folders were written.
 ADDED_SINCE = {"measured_s", "contact_model", "start"}

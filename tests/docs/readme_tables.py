@@ -1,5 +1,5 @@
 """The committed tables under studies/results, read and combined the way the README quotes them (used by
-tests/test_readme_numbers.py and tests/test_readme_dense.py; the last section writes the dense study's
+tests/docs/test_readme_numbers.py and tests/docs/test_readme_dense.py; the last section writes the dense study's
 readme_checks/ tables). Negative numbers are formatted with the typographic minus (−), as in the README.
 """
 
@@ -23,7 +23,7 @@ from reference_dem import Scene, Trajectory, placement, starts
 from reference_dem.observables import f_series, omega_l_series
 from studies.critical import crossing, seed_means
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 RESULTS = ROOT / "studies" / "results"
 FULL = RESULTS / "full"
 
@@ -194,9 +194,9 @@ def dense_long(folder: str = "dense") -> pd.DataFrame:
 # ---- the dense study's numbers from states: readme_checks/, written once --------------------------------
 #
 # The dense study's numbers that come from states rather than from its tables, written once as small tables
-# under studies/results/dense/readme_checks/ (read by tests/test_readme_dense.py). CGS units (cm, rad/s).
+# under studies/results/dense/readme_checks/ (read by tests/docs/test_readme_dense.py). CGS units (cm, rad/s).
 #
-# .venv/bin/python -m tests.test_readme_dense --write    # ~3 min on 2 cores; needs the local states of the study
+# .venv/bin/python -m tests.docs.test_readme_dense --write    # ~3 min on 2 cores; needs the local states of the study
 #
 # It needs ``studies/results/dense/states/`` (not committed: written by ``swirl study dense``) for the pour and
 # remove packs; the crystal and compress runs at N = 40 are rerun (their rows must equal runs.csv bit for bit,
@@ -302,7 +302,7 @@ def write_dense_checks() -> None:
     dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"], capture_output=True, text=True,
                            cwd=ROOT).stdout.strip()
     (CHECKS / "provenance.json").write_text(json.dumps(
-        {"command": ".venv/bin/python -m tests.test_readme_dense --write",
+        {"command": ".venv/bin/python -m tests.docs.test_readme_dense --write",
          "git_rev": rev.stdout.strip() + ("-dirty" if dirty else ""), "started": started,
          "wall_s": round(time.time() - t0, 1),
          "states": "studies/results/dense/states of the committed study (git_rev in ../provenance.json)"},

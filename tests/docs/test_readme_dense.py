@@ -1,7 +1,7 @@
-"""Every number of the README's dense section recomputed from the committed tables (as tests/test_readme_numbers.py
+"""Every number of the README's dense section recomputed from the committed tables (as tests/docs/test_readme_numbers.py
 does for the rest of the README): studies/results/dense/ (runs, summary, nc, long), dense_long_dem/, and the
-small tables of numbers that come from states, dense/readme_checks/ (written once by tests/readme_tables.py:
-``.venv/bin/python -m tests.test_readme_dense --write``). Bounds the README quotes as "≥" / "≤" are rounded
+small tables of numbers that come from states, dense/readme_checks/ (written once by tests/docs/readme_tables.py:
+``.venv/bin/python -m tests.docs.test_readme_dense --write``). Bounds the README quotes as "≥" / "≤" are rounded
 down / up, so they hold for the unrounded value.
 """
 
@@ -17,7 +17,7 @@ import pandas as pd
 import pytest
 
 from reference_dem import Scene, placement, starts
-from tests.readme_tables import (
+from tests.docs.readme_tables import (
     CHECKS,
     DENSE,
     ceil_num,
@@ -32,7 +32,7 @@ from tests.readme_tables import (
     span,
     write_dense_checks,
 )
-from tests.test_readme_numbers import readme
+from tests.docs.test_readme_numbers import readme
 
 ENGINES = ("dem", "dem-spring", "pymunk")
 PROTOCOLS = ("compress", "crystal", "pour", "remove")

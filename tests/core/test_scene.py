@@ -84,7 +84,7 @@ def test_scene_is_validated_without_placing_disks():
     start = time.perf_counter()
     scene = Scene(n=300, dish_radius=15)
     assert time.perf_counter() - start < 0.05
-    assert Scene(n=43).n == 43  # valid fields; placing them is what fails (tests/test_placement.py)
+    assert Scene(n=43).n == 43  # valid fields; placing them is what fails (tests/core/test_placement.py)
     assert scene.n == 300
 
 

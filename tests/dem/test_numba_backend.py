@@ -3,7 +3,7 @@
 Agreement: the kernel mirrors the numpy path operation for operation (same expressions, bincount's
 summation order), so the two agree bit for bit in practice; the tests demand <= 1e-10 relative (issue 15)
 and report the level seen in their failure messages. The analytic checks are the numpy engine's own test
-functions (tests/test_dem_contact.py, test_dem_engine.py, test_dem_integrators.py), run with ``simulate``
+functions (tests/dem/test_dem_contact.py, test_dem_engine.py, test_dem_integrators.py), run with ``simulate``
 sent to the compiled loop and the impact helpers' force swapped for the compiled force kernel.
 Systems are small so that the suite stays fast (the kernels compile once, cached on disk).
 """

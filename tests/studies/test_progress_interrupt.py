@@ -20,7 +20,7 @@ from studies.reversal import PRESETS
 from studies.sweep import MAX_TASK_S, Sweep
 from studies.table import ResultTable
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 
 
 class Tty(io.StringIO):

@@ -2,7 +2,7 @@
 
 Tolerances come from measured spread, not from convenience:
 * binary impacts are deterministic; pymunk's restitution is configured to the soft model's e and
-  measured within 2 % of it (tests/test_pymunk_contacts.py), so outcomes must agree within 3 %;
+  measured within 2 % of it (tests/pymunk/test_pymunk_contacts.py), so outcomes must agree within 3 %;
 * the swirled runs are chaotic, so engines are compared by seed means with a z-test: the difference
   must lie within 4 combined standard errors (seed-to-seed spread), a bound a real model difference of
   the size seen in the study (e.g. N = 6, below) would break.

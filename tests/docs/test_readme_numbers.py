@@ -22,7 +22,7 @@ import pytest
 
 from reference_dem import Scene
 from studies.critical import PAPER_NC
-from tests.readme_tables import (
+from tests.docs.readme_tables import (
     FULL,
     ROOT,
     ablation,

@@ -118,7 +118,7 @@ def _run_pair(cfg, monkeypatch=None, rebuild_every_step=False):
 
         monkeypatch.setattr(NeighbourList, "update", always)
     # The numpy path: the patches above reach its neighbour list and law (the compiled kernel's are its own,
-    # tested against this path in tests/test_numba_backend.py).
+    # tested against this path in tests/dem/test_numba_backend.py).
     return simulate(scenes[0], cfg.replace(backend="numpy"), periods=0.3, seed=4)
 
 
@@ -272,7 +272,7 @@ def test_stability_limits_come_from_the_spring_law():
 
 @pytest.mark.parametrize("sense", [1, -1])
 def test_single_disk_rolling_with_spring(sense):
-    """As tests/test_agreement.py's rolling test: a disk rolling on the wall at the drive's angular velocity
+    """As tests/studies/test_agreement.py's rolling test: a disk rolling on the wall at the drive's angular velocity
     keeps rolling with it (no lag) under the spring law too."""
     scene = Scene(n=1, sense=sense)
     rho = scene.dish_radius - scene.disk_radius - 1e-4

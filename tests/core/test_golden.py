@@ -15,10 +15,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-sys.path.insert(0, str(Path(__file__).parent / "golden"))
+sys.path.insert(0, str(Path(__file__).parents[1] / "golden"))
 import make_golden  # noqa: E402
 
-GOLDEN = np.load(Path(__file__).parent / "golden" / "golden.npz")
+GOLDEN = np.load(Path(__file__).parents[1] / "golden" / "golden.npz")
 TOL = {"pos": 1e-9, "vel": 1e-7, "angle": 1e-7, "spin": 1e-7}
 
 

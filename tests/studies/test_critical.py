@@ -37,7 +37,7 @@ def test_reversed_branch_flags_only_the_jammed_pack_crossings_of_the_phase_study
     # (studies/results/findings.md); every other crossing has a clearly negative branch before N = 42.
     from pathlib import Path
 
-    t = pd.read_csv(Path(__file__).resolve().parents[1] / "studies" / "results" / "phase" / "nc_line.csv")
+    t = pd.read_csv(Path(__file__).resolve().parents[2] / "studies" / "results" / "phase" / "nc_line.csv")
     real = t.apply(lambda r: critical.reversed_branch(r["f_min"], r["f_min_err"], r["n_at_f_min"], r["f_at_n_max"],
                                                        42), axis=1)
     assert set(t[~real]["axis"] + "=" + t[~real]["value"].astype(str)) == {"mu=0.1"}
