@@ -10,7 +10,7 @@ JOBS ?= 2
 $(STAMP): pyproject.toml
 	$(PY) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
-	$(BIN)/python -m pip install --quiet -e '.[test,dask,fast]'
+	$(BIN)/python -m pip install --quiet -e '.[test,dask,fast,box2d]'
 	touch $(STAMP)
 
 install: $(STAMP)
@@ -45,11 +45,11 @@ bench: $(STAMP)
 
 ## make test: install, lint, run the tests
 test: $(STAMP)
-	$(BIN)/ruff check reference_dem swirl_pymunk studies tests
+	$(BIN)/ruff check reference_dem swirl_pymunk swirl_box2d studies tests
 	$(BIN)/python -m pytest -q
 
 lint: $(STAMP)
-	$(BIN)/ruff check reference_dem swirl_pymunk studies tests
+	$(BIN)/ruff check reference_dem swirl_pymunk swirl_box2d studies tests
 
 clean:
 	rm -rf $(VENV) build *.egg-info

@@ -1,0 +1,202 @@
+"""The swirled dish in Box2D: a kinematic ring and dynamic disks, sequential impulses. CGS units.
+
+* **World**: built by ``swirl_box2d/world.py`` (kinematic ring of M edges as a chain, two circles a disk for
+  the per-kind materials, the Scene's mass and inertia, the length unit; see its docstring).
+* **Drive without drift**: before every step the dish body gets the velocity (x_d(t_{k+1}) - p) / dt from its
+  current float32 position p, so Box2D's own integration lands it on the exact circle up to float32 rounding
+  (about 5e-7 cm at 6 cm from the origin); nothing accumulates.
+* **Solver**: Box2D 2.3 -- sequential impulses with warm starting (``velocity_iterations`` sweeps), then a
+  separate position correction (``position_iterations`` sweeps) that moves positions, not velocities;
+  restitution only for approaches faster than the velocity threshold (1 Box2D unit/s); float32 throughout.
+* State is read body by body at checks and frames only.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+import warnings
+from collections.abc import Callable, Sequence
+from typing import Any
+
+import numpy as np
+
+from reference_dem.cells import cell_pairs
+from reference_dem.errors import SimulationError, StabilityError
+from reference_dem.placement import initial_state
+from reference_dem.scene import Scene
+from reference_dem.schedule import make_schedule
+from reference_dem.trajectory import OPTIONAL_FIELDS, Trajectory
+
+from .config import Box2DConfig
+from .world import COLUMNS, Box2DSystem, box2d, build_world
+
+ENGINE_NAME = "box2d"
+#: Above this many disks the overlap check uses a cell list instead of the N x N Gram matrix.
+GRAM_MAX_N = 200
+
+
+def check_state(system: Box2DSystem, rows: np.ndarray, t: float) -> None:
+    """Raise SimulationError on NaN, a disk outside the dish or an overlap deeper than configured.
+
+    ``rows``: :meth:`Box2DSystem.read` (N+1, 6) [cm, cm/s]; ``t`` [s] names the time in the error.
+    """
+    scene = system.scene
+    r, big_r = scene.disk_radius, scene.dish_radius
+    limit = system.config.max_overlap_fraction * r
+    c = COLUMNS["pos"]
+    if not np.isfinite(rows).all():
+        bad = ~np.isfinite(rows[1:]).all(axis=1)
+        raise SimulationError("NaN or infinite disk state", disk=int(np.argmax(bad)), time=t)
+    p = rows[1:, c : c + 2] - rows[0, c : c + 2]
+    rad = np.sqrt(np.einsum("ij,ij->i", p, p))
+    i = int(np.argmax(rad))
+    if rad[i] > big_r:
+        raise SimulationError(f"disk outside the dish (centre {rad[i]:.4g} cm from the dish centre, wall at "
+                              f"{big_r} cm): tunnelled through the wall", disk=i, time=t)
+    if rad[i] > big_r - r + limit:
+        raise SimulationError(f"disk-wall overlap {rad[i] + r - big_r:.4g} cm deeper than "
+                              f"max_overlap_fraction*radius = {limit:.4g} cm", disk=i, time=t)
+    n = len(p)
+    if n < 2:
+        return
+    if n > GRAM_MAX_N:
+        ci, cj = cell_pairs(p, np.zeros(n, dtype=np.int64), 1, big_r + r, 2 * r)
+    else:
+        ci, cj = np.triu_indices(n, 1)
+    d = p[ci] - p[cj]
+    d2 = np.einsum("ij,ij->i", d, d)
+    if d2.size and d2.min() < (2 * r - limit) ** 2:
+        k = int(np.argmin(d2))
+        raise SimulationError(f"disk-disk overlap {2 * r - math.sqrt(d2[k]):.4g} cm between disks {int(ci[k])} "
+                              f"and {int(cj[k])} deeper than max_overlap_fraction*radius = {limit:.4g} cm",
+                              disk=int(ci[k]), time=t)
+
+
+def _check_initial_travel(scene: Scene, config: Box2DConfig, vel: np.ndarray) -> None:
+    """validate() bounds the drive's travel per step; a given initial state can be faster than any drive."""
+    rel = vel - scene.dish_velocity(0.0)[None, :]
+    speed = np.sqrt((rel * rel).sum(1))
+    if not np.isfinite(speed).all():
+        return  # build_world names the non-finite field
+    travel, limit = float(speed.max()) * config.dt, min(config.travel_limit(scene), config.max_translation)
+    if travel > limit:
+        msg = (f"dt={config.dt:.4g} s: initial disk {int(speed.argmax())} moves {travel:.4g} cm a step relative "
+               f"to the dish, more than the travel limit {limit:.4g} cm (a quarter of a disk diameter)")
+        if not config.force:
+            raise StabilityError(msg + f"; use dt <= {limit / speed.max():.4g} s or force=True")
+        warnings.warn(msg + "; running anyway (force=True)", RuntimeWarning, stacklevel=3)
+
+
+def _initial(scene: Scene, config: Box2DConfig, seed: int, initial: dict[str, Any] | None):
+    if initial is None:
+        pos, vel = initial_state(scene, seed)
+        return pos, vel, None, None
+    pos, vel = np.asarray(initial["pos"], dtype=float), np.asarray(initial["vel"], dtype=float)
+    angle, spin = initial.get("angle"), initial.get("spin")
+    for name, arr, shape in (("pos", pos, (scene.n, 2)), ("vel", vel, (scene.n, 2)), ("angle", angle, (scene.n,)),
+                             ("spin", spin, (scene.n,))):
+        if arr is not None and np.shape(arr) != shape:
+            raise ValueError(f"initial[{name!r}] must have shape {shape}, got {np.shape(arr)}")
+    _check_initial_travel(scene, config, vel)
+    return pos, vel, angle, spin
+
+
+def simulate(
+    scene: Scene,
+    config: Box2DConfig | None = None,
+    *,
+    periods: float,
+    settle: float = 0.0,
+    sample_every: int | None = None,
+    seed: int = 0,
+    fields: Sequence[str] = OPTIONAL_FIELDS,
+    initial: dict[str, Any] | None = None,
+    progress: Callable[[float], None] | None = None,
+) -> Trajectory:
+    """Run the swirled dish in Box2D and return the sampled frames (as ``swirl_pymunk.simulate``).
+
+    Args:
+        scene: the physical set-up.
+        config: engine configuration (default :class:`Box2DConfig`()).
+        periods: recorded drive periods; settle: unrecorded periods before (see make_schedule).
+        sample_every: steps between frames (default about 50 frames a period).
+        seed: seed of the initial placement (ignored for positions when ``initial`` is given).
+        fields: optional Trajectory fields to record, any of "vel", "angle", "spin".
+        initial: optional lab-frame state at t = 0: dict with "pos" (N, 2) [cm], "vel" (N, 2) [cm/s] and
+            optional "angle" (N,) [rad], "spin" (N,) [rad/s].
+        progress: optional callable(fraction_done), called at most about 200 times.
+
+    Raises:
+        ImportError: the box2d package is not installed (one line saying how to install it).
+        SimulationError: NaN or infinite initial state; NaN, a disk outside the dish or a deep overlap
+            (checked every ``config.check_every`` steps and at every frame).
+        StabilityError: a dt refused by :meth:`Box2DConfig.validate`.
+    """
+    config = Box2DConfig() if config is None else config
+    if not isinstance(scene, Scene):
+        raise TypeError(f"swirl_box2d.simulate runs one Scene, got {type(scene).__name__}; run a list with "
+                        "studies.engines.get('box2d').simulate(scenes, ...)")
+    if not isinstance(config, Box2DConfig):
+        raise TypeError(f"config must be a Box2DConfig, got {type(config).__name__}")
+    fields = tuple(fields)
+    unknown = set(fields) - set(OPTIONAL_FIELDS)
+    if unknown:
+        raise ValueError(f"unknown field(s) {sorted(unknown)}; choose from {OPTIONAL_FIELDS}")
+    b2 = box2d()
+    config.validate(scene)
+    sched = make_schedule(scene.period, config.dt, periods, settle, sample_every)
+    wall0 = time.perf_counter()
+    pos, vel, angle, spin = _initial(scene, config, seed, initial)
+    system = build_world(scene, config, pos, vel, angle, spin, t0=0.0)
+
+    frame_steps = sched.settle_steps + sched.sample_every * np.arange(sched.n_frames)
+    total = int(frame_steps[-1])
+    n_t, n, dt = sched.n_frames, scene.n, config.dt
+    out = {name: np.empty((n_t, n, 2) if name in ("pos", "vel") else (n_t, n)) for name in ("pos", *fields)}
+    dish_pos = np.empty((n_t, 2))
+    dish_err = 0.0
+    stops = np.union1d(np.arange(0, total + 1, config.check_every), frame_steps)
+    every = max(1, -(-len(stops) // 200))  # ceil: at most ~200 progress calls
+    frame_of = {int(s): j for j, s in enumerate(frame_steps)}
+    k = 0
+    for i_stop, stop in enumerate(stops.tolist()):
+        system.run(k, stop)
+        k = stop
+        rows = system.read()
+        t = k * dt
+        check_state(system, rows, t)
+        j = frame_of.get(k)
+        if j is not None:
+            c = COLUMNS["pos"]
+            dish_pos[j] = rows[0, c : c + 2]
+            dish_err = max(dish_err, float(np.hypot(*(dish_pos[j] - scene.dish_position(t)))))
+            for name, arr in out.items():
+                col = COLUMNS[name]
+                arr[j] = rows[1:, col : col + 2] if name in ("pos", "vel") else rows[1:, col]
+        if progress is not None and (i_stop % every == 0 or i_stop == len(stops) - 1):
+            progress(k / total if total else 1.0)
+
+    t_frames = sched.frame_times()
+    return Trajectory(
+        t=t_frames,
+        pos=out["pos"],
+        vel=out.get("vel"),
+        angle=out.get("angle"),
+        spin=out.get("spin"),
+        dish_pos=dish_pos,
+        dish_vel=scene.dish_velocity(t_frames),
+        scene=scene,
+        engine=ENGINE_NAME,
+        config=config.to_dict(),
+        seed=int(seed),
+        info={
+            "wall_s": time.perf_counter() - wall0,
+            "steps": total,
+            "dt": dt,
+            "box2d_version": b2.__version__,
+            "wall_radius_error": system.wall_radius_error,
+            "dish_position_error": dish_err,
+            "initial": "given" if initial is not None else "placement",
+        },
+    )

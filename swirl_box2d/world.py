@@ -1,0 +1,167 @@
+"""The Box2D world of a swirled dish: the kinematic ring, the disks, their materials. CGS units outside.
+
+* **Units**: Box2D works in its own length unit, ``Box2DConfig.length_unit`` cm (default 1: Box2D in cm);
+  masses stay in g, times in s. Positions and velocities are divided by the unit on the way in and
+  multiplied on the way out (:meth:`Box2DSystem.read`); a moment of inertia is in g u^2.
+* **Dish**: one kinematic body carrying a ring of M edges, either one closed chain shape (ghost vertices:
+  each edge knows its neighbours, so a disk sliding over a joint never meets the vertex) or M separate
+  edge shapes. Chain and edge shapes have Box2D's compiled skin ``B2_POLYGON_RADIUS`` (0.01 u), so the
+  vertex radius R_v satisfies R_v (1 + cos(pi/M)) / 2 - skin = R: the inner surface lies within
+  +-R_v (1 - cos(pi/M)) / 2 of the circle (``info["wall_radius_error"]``).
+* **Materials**: Box2D mixes a pair's friction as sqrt(f_a f_b) and its restitution as max(e_a, e_b), so one
+  circle per disk cannot give the paper's e_wall = 0.558 < e_disk = 0.664. Every disk carries two circles on
+  one body: one meets only disks (friction mu_disk, restitution e_disk: sqrt(mu mu) = mu, max(e, e) = e), one
+  meets only the wall (friction mu_wall, restitution e_wall, against wall friction mu_wall and restitution
+  0), by collision filters. No Python runs per contact; the second circle costs the broad phase a little
+  (bench_box2d.csv). The mass and moment of inertia are the Scene's, set on the body (not from a density).
+* No gravity, no damping, no sleeping. Everything inside Box2D is float32.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from reference_dem.errors import SimulationError
+from reference_dem.scene import Scene
+
+from .config import Box2DConfig
+
+_CAT_DISK = 0x0001
+_CAT_DISK_WALL = 0x0002
+_CAT_WALL = 0x0004
+
+#: Columns of :meth:`Box2DSystem.read` rows ("pos"/"vel": the x column, y follows).
+COLUMNS = {"angle": 0, "pos": 1, "vel": 3, "spin": 5}
+
+INSTALL_HINT = "the box2d engine needs the optional package box2d: pip install 'swirl[box2d]' (make install does)"
+
+
+def box2d() -> Any:
+    """The Box2D module; ImportError in one line saying how to install it."""
+    try:
+        import Box2D
+    except ImportError:
+        raise ImportError(INSTALL_HINT) from None
+    return Box2D
+
+
+def ring_geometry(scene: Scene, config: Box2DConfig) -> tuple[float, float, float]:
+    """(vertex radius R_v, skin, max |radius error| of the inner surface) [cm]."""
+    c = math.cos(math.pi / config.wall_segments)
+    skin = config.skin
+    r_v = (scene.dish_radius + skin) * 2.0 / (1.0 + c)
+    return r_v, skin, r_v * (1.0 - c) / 2.0
+
+
+def new_world(config: Box2DConfig) -> Any:
+    """An empty world: no gravity, no sleeping, continuous collision as configured."""
+    b2 = box2d()
+    world = b2.b2World(gravity=(0.0, 0.0), doSleep=False)
+    world.warmStarting = True
+    world.continuousPhysics = config.continuous
+    world.subStepping = False
+    return world
+
+
+def add_ring(body: Any, verts: list[tuple[float, float]], scene: Scene, config: Box2DConfig,
+             closed: bool = True) -> list:
+    """The wall on ``body``: ``verts`` [Box2D units] as one chain (``config.wall == "chain"``) or separate
+    edges; wall material (friction mu_wall, restitution 0). Returns the fixtures."""
+    b2 = box2d()
+    filt = b2.b2Filter(categoryBits=_CAT_WALL, maskBits=_CAT_DISK_WALL)
+    kw = dict(friction=scene.mu_wall, restitution=0.0, filter=filt)
+    if config.wall == "chain":
+        chain = b2.b2ChainShape(vertices_loop=verts) if closed else b2.b2ChainShape(vertices_chain=verts)
+        return [body.CreateFixture(b2.b2FixtureDef(shape=chain, **kw))]
+    m = len(verts)
+    pairs = [(verts[i], verts[(i + 1) % m]) for i in range(m if closed else m - 1)]
+    return [body.CreateFixture(b2.b2FixtureDef(shape=b2.b2EdgeShape(vertices=list(p)), **kw)) for p in pairs]
+
+
+def add_disk(world: Any, scene: Scene, config: Box2DConfig, pos, vel=(0.0, 0.0), angle: float = 0.0,
+             spin: float = 0.0) -> Any:
+    """One dynamic disk at ``pos`` [cm] with ``vel`` [cm/s], ``angle`` [rad], ``spin`` [rad/s]: two circles
+    (disk-only and wall-only materials), the Scene's mass [g] and moment of inertia. Returns the body."""
+    b2 = box2d()
+    u = config.length_unit
+    body = world.CreateDynamicBody(position=(pos[0] / u, pos[1] / u), linearVelocity=(vel[0] / u, vel[1] / u),
+                                   angle=float(angle), angularVelocity=float(spin))
+    r = scene.disk_radius / u
+    body.CreateFixture(b2.b2FixtureDef(
+        shape=b2.b2CircleShape(radius=r), density=1.0, friction=scene.mu_disk,
+        restitution=scene.restitution_disk, filter=b2.b2Filter(categoryBits=_CAT_DISK, maskBits=_CAT_DISK)))
+    body.CreateFixture(b2.b2FixtureDef(
+        shape=b2.b2CircleShape(radius=r), density=0.0, friction=scene.mu_wall,
+        restitution=scene.restitution_wall, filter=b2.b2Filter(categoryBits=_CAT_DISK_WALL, maskBits=_CAT_WALL)))
+    body.massData = b2.b2MassData(mass=scene.mass, center=(0.0, 0.0), I=scene.inertia / u**2)
+    return body
+
+
+@dataclass
+class Box2DSystem:
+    """A built world: the dish body and the disk bodies (in disk order)."""
+
+    world: Any
+    dish: Any
+    disks: list
+    scene: Scene
+    config: Box2DConfig
+    wall_radius_error: float
+
+    def read(self) -> np.ndarray:
+        """All bodies' [angle, x, y, vx, vy, spin] rows (N+1, 6) in CGS, row 0 the dish."""
+        rows = []
+        for b in [self.dish, *self.disks]:
+            p, v = b.position, b.linearVelocity
+            rows.append((b.angle, p.x, p.y, v.x, v.y, b.angularVelocity))
+        out = np.array(rows, dtype=float)
+        out[:, 1:5] *= self.config.length_unit
+        return out
+
+    def run(self, k0: int, k1: int) -> None:
+        """Advance from step k0 (t = k0 dt) to step k1: before each step the dish gets the velocity that
+        carries it from where it is (float32) to x_d(t_{k+1}), so its position never drifts off the circle;
+        the contacts of the step are solved with the wall moving at that velocity."""
+        if k1 <= k0:
+            return
+        cfg, scene = self.config, self.scene
+        # Box2D integrates with the float32 time step: aim with the same h.
+        h = float(np.float32(cfg.dt))
+        target = (scene.dish_position(np.arange(k0 + 1, k1 + 1) * cfg.dt) / cfg.length_unit).tolist()
+        dish, step = self.dish, self.world.Step
+        vi, pi = cfg.velocity_iterations, cfg.position_iterations
+        for tx, ty in target:
+            p = dish.position
+            dish.linearVelocity = ((tx - p.x) / h, (ty - p.y) / h)
+            step(cfg.dt, vi, pi)
+
+
+def build_world(scene: Scene, config: Box2DConfig, pos: np.ndarray, vel: np.ndarray,
+                angle: np.ndarray | None = None, spin: np.ndarray | None = None, t0: float = 0.0) -> Box2DSystem:
+    """A world with the dish at x_d(t0) and disks at ``pos`` [cm] / ``vel`` [cm/s] (N, 2) (lab frame).
+
+    Raises SimulationError (naming the field and disk) on a NaN or infinite initial state.
+    """
+    n = scene.n
+    pos = np.asarray(pos, dtype=float).reshape(n, 2)
+    vel = np.asarray(vel, dtype=float).reshape(n, 2)
+    angle = np.zeros(n) if angle is None else np.asarray(angle, dtype=float).reshape(n)
+    spin = np.zeros(n) if spin is None else np.asarray(spin, dtype=float).reshape(n)
+    for name, arr in (("pos", pos), ("vel", vel), ("angle", angle), ("spin", spin)):
+        ok = np.isfinite(arr).reshape(n, -1).all(1)
+        if not ok.all():
+            raise SimulationError(f"NaN or infinite initial {name}", disk=int(np.flatnonzero(~ok)[0]), time=t0)
+    u = config.length_unit
+    world = new_world(config)
+    r_v, _, err = ring_geometry(scene, config)
+    m = config.wall_segments
+    verts = [(r_v / u * math.cos(2 * math.pi * k / m), r_v / u * math.sin(2 * math.pi * k / m)) for k in range(m)]
+    x0 = scene.dish_position(t0)
+    dish = world.CreateKinematicBody(position=(x0[0] / u, x0[1] / u))
+    add_ring(dish, verts, scene, config)
+    disks = [add_disk(world, scene, config, pos[i], vel[i], angle[i], spin[i]) for i in range(n)]
+    return Box2DSystem(world, dish, disks, scene, config, err)
