@@ -45,7 +45,7 @@ import pandas as pd
 
 from reference_dem import Scene
 
-from .critical import PAPER_NC, curve_row, nc_text, seed_means, tag
+from .critical import NC_COLUMNS, PAPER_NC, curve_row, nc_text, seed_means, tag
 from .figures import LINESTYLES, engine_order, engine_style, figures_dir, read_runs, use_agg
 from .grid import add_grid_options, grid_settings, run_grid, select_cells
 from .sweep import Cell
@@ -135,8 +135,7 @@ def ablation_summary(out: Path, n_boot: int = 1000) -> pd.DataFrame:
         rows.append({
             "variant": variant, "engine": engine, "param": g["param"].iloc[0], "value": g["value"].iloc[0],
             "e_disk": scene.restitution_disk, "e_wall": scene.restitution_wall,
-            **{k: curve[k] for k in ("N_c", "ci_low", "ci_high", "sign_changes", "boot_no_crossing", "f_min",
-                                     "f_min_err", "n_at_f_min")},
+            **{k: curve[k] for k in (*NC_COLUMNS, "f_min", "f_min_err", "n_at_f_min")},
             "reverses": bool(curve["f_min"] + 2 * curve["f_min_err"] < 0),
             **{k: curve[k] for k in ("n_min", "f_at_n_min", "n_max", "f_at_n_max")},
             "df_vs_baseline": d, "df_err": d_err, "paired_points": d_count, "runs": len(g),
@@ -253,7 +252,7 @@ def _plot_nc(plt: Any, df: pd.DataFrame, summary: pd.DataFrame, order: list[str]
     ax.set_yticklabels([LABELS.get(v, v) for v in variants], fontsize=8)
     ax.invert_yaxis()
     ax.set_xlim(lo_x - 0.5, hi_x + 0.5)
-    ax.set_xlabel("N_c (last + to - sign change of f; 95 % bootstrap interval)")
+    ax.set_xlabel("N_c (first + to - sign change of f; 95 % bootstrap interval)")
     ax.legend(fontsize=7, loc="upper left", framealpha=0.9)
     fig.tight_layout()
     fig.savefig(path, dpi=130)

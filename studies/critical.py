@@ -2,17 +2,23 @@
 
 A study's ``runs.csv`` holds one row per (engine, N, seed) and observable columns such as ``f`` [rad/s]
 with their block-average standard errors ``f_err``. Here the rows are combined over seeds at each N
-(:func:`seed_groups`, :func:`seed_means`), N_c is the last + to - sign change of the seed-mean curve
-(:func:`crossing`) with a 95 % bootstrap interval (:func:`critical_n`), and the N_c tables are printed
-(:func:`nc_text`). ``critical_n`` also gives the *first* + to - sign change (``N_c_first`` with
-``ci_first_low``, ``ci_first_high``, from the same replicas): the two differ only where the curve crosses
-more than once (``sign_changes`` > 1), e.g. when f returns to ~0 in the jammed crystal start near close
-packing (N >= 39); the first one is where the rotation coming from small N first reverses.
+(:func:`seed_groups`, :func:`seed_means`), N_c is found on the seed-mean curve (:func:`crossing`) with a
+95 % bootstrap interval (:func:`critical_n`), and the N_c tables are printed (:func:`nc_text`).
 
-The interval (``ci_low``, ``ci_high``) is taken over the bootstrap replicas whose curve does cross; the
-fraction that does not is ``boot_no_crossing``. A printed table therefore always shows that fraction, and
-shows no interval when the seed-mean curve itself does not cross (N_c "none"): the crossings of a few
-replicas are then not an interval around anything.
+**One definition of N_c, everywhere** (tables, terminal, figures, README): the *first* + to - sign change
+of the seed-mean curve, coming from rotation at small N, linearly interpolated between the two N values
+around it; its interval (``ci_low``, ``ci_high``) comes from the same definition applied to every bootstrap
+replica. Where the curve crosses more than once (``sign_changes`` > 1; e.g. f of the jammed crystal start
+returns to ~0 near close packing, N >= 39) the other crossings have their own columns: ``N_c_last`` with
+``ci_last_low``, ``ci_last_high`` (the last + to - sign change, same replicas) and ``crossings`` (every sign
+change in order, e.g. ``+-32.75;-+39.71;+-40.11``: ``+-`` from + to -, ``-+`` back). ``N_c_first``,
+``ci_first_low``, ``ci_first_high`` are the same numbers as ``N_c``, ``ci_low``, ``ci_high`` (kept for
+readers of the tables written before the two were one definition, when ``N_c`` held the last crossing).
+
+The interval is taken over the bootstrap replicas whose curve does cross; the fraction that does not is
+``boot_no_crossing``. A printed table therefore always shows that fraction, and shows no interval when the
+seed-mean curve itself does not cross (N_c "none"): the crossings of a few replicas are then not an interval
+around anything.
 
 Error bars of a seed mean: with several seeds, the standard error of the mean over seeds (the spread
 between seeds includes each run's own noise); with one seed, that run's block-average standard error.
@@ -53,23 +59,46 @@ def seed_means(df: pd.DataFrame, column: str) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
-def crossing(ns: np.ndarray, values: np.ndarray, which: str = "last") -> tuple[float, int]:
-    """Last (or, ``which="first"``, first) + to - sign change of ``values`` (sorted by ``ns``), linearly
-    interpolated; and the count of sign changes. NaN when the curve never turns negative after being positive."""
+def crossings(ns: np.ndarray, values: np.ndarray) -> list[tuple[float, str]]:
+    """Every sign change of ``values`` (sorted by ``ns``; NaN values skipped), in order, linearly interpolated:
+    ``(position, "+-")`` from positive to not positive, ``(position, "-+")`` back."""
     ok = np.isfinite(values)
-    ns, values = ns[ok], values[ok]
+    ns, values = np.asarray(ns, float)[ok], np.asarray(values, float)[ok]
     sign = values > 0
-    idx = np.nonzero(sign[:-1] & ~sign[1:])[0]
-    changes = int(np.count_nonzero(sign[:-1] != sign[1:]))
-    if idx.size == 0:
-        return math.nan, changes
-    i = idx[0] if which == "first" else idx[-1]
-    v0, v1 = values[i], values[i + 1]
-    return float(ns[i] + (ns[i + 1] - ns[i]) * v0 / (v0 - v1)), changes
+    out = []
+    for i in np.nonzero(sign[:-1] != sign[1:])[0]:
+        v0, v1 = values[i], values[i + 1]
+        out.append((float(ns[i] + (ns[i + 1] - ns[i]) * v0 / (v0 - v1)), "+-" if sign[i] else "-+"))
+    return out
+
+
+def crossing(ns: np.ndarray, values: np.ndarray, which: str = "first") -> tuple[float, int]:
+    """N_c: the first (or, ``which="last"``, the last) + to - sign change of ``values`` (sorted by ``ns``),
+    linearly interpolated; and the count of sign changes. NaN when the curve never turns negative after being
+    positive."""
+    if which not in ("first", "last"):
+        raise ValueError(f"which={which!r}: 'first' or 'last'")
+    found = crossings(ns, values)
+    down = [x for x, kind in found if kind == "+-"]
+    if not down:
+        return math.nan, len(found)
+    return (down[0] if which == "first" else down[-1]), len(found)
+
+
+def _interval(boots: np.ndarray) -> tuple[float, float]:
+    finite = boots[np.isfinite(boots)]
+    lo, hi = np.percentile(finite, [2.5, 97.5]) if finite.size else (math.nan, math.nan)
+    return float(lo), float(hi)
+
+
+#: The N_c columns every study's table carries (see the module docstring), in this order.
+NC_COLUMNS = ("N_c", "ci_low", "ci_high", "sign_changes", "boot_no_crossing", "N_c_last", "ci_last_low",
+              "ci_last_high", "crossings")
 
 
 def critical_n(df: pd.DataFrame, observable: str, n_boot: int = 2000, seed: int = 0) -> dict[str, Any]:
-    """N_c from the seed-mean curve of ``observable`` (rows with status "ok") and a 95 % bootstrap interval.
+    """N_c (the first + to - crossing) from the seed-mean curve of ``observable`` (rows with status "ok"), a
+    95 % bootstrap interval from the same definition, and the other crossings (module docstring).
 
     Each bootstrap replica resamples the seeds at every N with replacement and adds to each run's value
     a normal deviate of its block-average standard error, so both the seed-to-seed spread and the
@@ -77,39 +106,39 @@ def critical_n(df: pd.DataFrame, observable: str, n_boot: int = 2000, seed: int 
     """
     df = df[(df["status"] == "ok") & np.isfinite(df[observable])]
     groups = seed_groups(df, observable)
+    nan = math.nan
     if len(groups) < 2:
-        return {"observable": observable, "N_c": math.nan, "ci_low": math.nan, "ci_high": math.nan,
-                "sign_changes": 0, "boot_no_crossing": math.nan, "n_values": len(groups), "runs": len(df),
-                "N_c_first": math.nan, "ci_first_low": math.nan, "ci_first_high": math.nan}
+        return {"observable": observable, "N_c": nan, "ci_low": nan, "ci_high": nan, "sign_changes": 0,
+                "boot_no_crossing": nan, "N_c_last": nan, "ci_last_low": nan, "ci_last_high": nan, "crossings": "",
+                "n_values": len(groups), "runs": len(df), "N_c_first": nan, "ci_first_low": nan,
+                "ci_first_high": nan}
     ns = np.array([g[0] for g in groups], float)
     means = np.array([g[1].mean() for g in groups])
-    point, changes = crossing(ns, means)
-    first = crossing(ns, means, "first")[0]
+    first, changes = crossing(ns, means)
+    last = crossing(ns, means, "last")[0]
     rng = np.random.default_rng(seed)
-    boots = np.empty(n_boot)
-    boots_first = np.empty(n_boot)
+    boots = np.empty((n_boot, 2))
     for b in range(n_boot):
         curve = []
         for _, vals, errs in groups:
             pick = rng.integers(0, vals.size, vals.size)
             noise = rng.normal(size=vals.size) * np.nan_to_num(errs[pick], nan=0.0)
             curve.append((vals[pick] + noise).mean())
-        boots[b] = crossing(ns, np.array(curve))[0]
-        boots_first[b] = crossing(ns, np.array(curve), "first")[0]
-    finite = boots[np.isfinite(boots)]
-    lo, hi = (np.percentile(finite, [2.5, 97.5]) if finite.size else (math.nan, math.nan))
-    finite_first = boots_first[np.isfinite(boots_first)]
-    lo1, hi1 = (np.percentile(finite_first, [2.5, 97.5]) if finite_first.size else (math.nan, math.nan))
+        boots[b] = crossing(ns, np.array(curve))[0], crossing(ns, np.array(curve), "last")[0]
+    lo, hi = _interval(boots[:, 0])
+    lo_last, hi_last = _interval(boots[:, 1])
     return {
-        "observable": observable, "N_c": point, "ci_low": float(lo), "ci_high": float(hi),
-        "sign_changes": changes, "boot_no_crossing": float(1 - finite.size / n_boot),
-        "n_values": len(groups), "runs": len(df),
-        "N_c_first": first, "ci_first_low": float(lo1), "ci_first_high": float(hi1),
+        "observable": observable, "N_c": first, "ci_low": lo, "ci_high": hi, "sign_changes": changes,
+        "boot_no_crossing": float(np.mean(~np.isfinite(boots[:, 0]))),
+        "N_c_last": last, "ci_last_low": lo_last, "ci_last_high": hi_last,
+        "crossings": ";".join(f"{kind}{x:.2f}" for x, kind in crossings(ns, means)),
+        "n_values": len(groups), "runs": len(df), "N_c_first": first, "ci_first_low": lo, "ci_first_high": hi,
     }  # fmt: skip
 
 
 def curve_row(g: pd.DataFrame, column: str = "f", n_boot: int = 1000) -> dict[str, Any]:
-    """One summary row of a study cell's rows ``g`` (status "ok"): N_c from ``column`` with its interval,
+    """One summary row of a study cell's rows ``g`` (status "ok"): N_c from ``column`` with its interval and
+    the other crossings (``NC_COLUMNS``),
     the most negative seed mean (f_min +- f_min_err at n_at_f_min), and the mean at the smallest and
     largest N (n_min, f_at_n_min, n_max, f_at_n_max; named after f whatever ``column`` is), runs."""
     nc = critical_n(g, column, n_boot=n_boot)
@@ -117,8 +146,7 @@ def curve_row(g: pd.DataFrame, column: str = "f", n_boot: int = 1000) -> dict[st
     n_low = int(m["mean"].idxmin())
     by_n = g.groupby("n")[column].mean()
     return {
-        "N_c": nc["N_c"], "ci_low": nc["ci_low"], "ci_high": nc["ci_high"], "sign_changes": nc["sign_changes"],
-        "boot_no_crossing": nc["boot_no_crossing"], "f_min": m.loc[n_low, "mean"], "f_min_err": m.loc[n_low, "err"],
+        **{k: nc[k] for k in NC_COLUMNS}, "f_min": m.loc[n_low, "mean"], "f_min_err": m.loc[n_low, "err"],
         "n_at_f_min": n_low, "n_min": int(by_n.index.min()), "f_at_n_min": by_n.iloc[0],
         "n_max": int(by_n.index.max()), "f_at_n_max": by_n.iloc[-1], "runs": len(g),
     }  # fmt: skip
@@ -160,10 +188,22 @@ def _no_crossing(r: pd.Series) -> str:
     return "" if not np.isfinite(frac) else f"{100 * frac:.0f} %"
 
 
+def _others(r: pd.Series) -> str:
+    # Only where the curve crosses more than once: the last + to - crossing with its interval, and every
+    # sign change in order (the first of them is N_c).
+    if int(r.get("sign_changes", 0)) <= 1 or not np.isfinite(r.get("N_c_last", math.nan)):
+        return ""
+    ci = f" [{r['ci_last_low']:.1f}, {r['ci_last_high']:.1f}]" if np.isfinite(r.get("ci_last_low", math.nan)) else ""
+    return f"last {r['N_c_last']:.1f}{ci}; all {r.get('crossings', '')}"
+
+
 def nc_text(table: pd.DataFrame, lead: Sequence[Column], tail: Sequence[Column] = (), note: str = "") -> str:
-    """The N_c table every study prints: the ``lead`` columns, N_c, its 95 % interval (none when N_c is none),
-    the percentage of bootstrap replicas without a crossing, the ``tail`` columns."""
+    """The N_c table every study prints: the ``lead`` columns, N_c (the first + to - crossing), its 95 %
+    interval (none when N_c is none), the percentage of bootstrap replicas without a crossing, the ``tail``
+    columns, and, for curves that cross more than once, the other crossings."""
     cols = [*lead, ("N_c", -7, _nc), ("95% interval", 16, _ci), ("boot no crossing", -16, _no_crossing), *tail]
+    if "sign_changes" in table and (table["sign_changes"] > 1).any():
+        cols.append(("other crossings (last + to -; all sign changes)", 1, _others))
 
     def cell(text: str, width: int) -> str:
         return f"{text:>{-width}s}" if width < 0 else f"{text:{width}s}"

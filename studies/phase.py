@@ -33,7 +33,7 @@ import pandas as pd
 
 from reference_dem import Scene
 
-from .critical import PAPER_NC, curve_row, nc_text, reversed_branch, tag
+from .critical import NC_COLUMNS, PAPER_NC, curve_row, nc_text, reversed_branch, tag
 from .figures import engine_order, figures_dir, read_runs, use_agg
 from .grid import add_grid_options, grid_settings, run_grid, select_cells
 from .sweep import Cell
@@ -86,8 +86,7 @@ def nc_line(out: Path, n_boot: int = 1000) -> pd.DataFrame:
         curve = curve_row(g, "f", n_boot)
         rows.append({
             "axis": axis, "value": value, "engine": engine,
-            **{k: curve[k] for k in ("N_c", "ci_low", "ci_high", "sign_changes", "boot_no_crossing", "f_at_n_min",
-                                     "f_at_n_max", "f_min", "f_min_err", "n_at_f_min")},
+            **{k: curve[k] for k in (*NC_COLUMNS, "f_at_n_min", "f_at_n_max", "f_min", "f_min_err", "n_at_f_min")},
             "peak_acceleration": scene.peak_acceleration, "runs": len(g),
         })  # fmt: skip
     t = pd.DataFrame(rows)

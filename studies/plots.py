@@ -95,11 +95,10 @@ def plot_reversal(folder: Path, out: Path | None = None) -> list[Path]:
             # Near the top of the panel (x in data, y in axes units), where no data lie, one row per engine.
             r, y = nc.loc["f"], 0.93 - 0.08 * order.index(engine)
             c, lo, hi, note = r["N_c"], r["ci_low"], r["ci_high"], ""
-            if int(r.get("sign_changes", 1)) > 1 and np.isfinite(r.get("N_c_first", np.nan)):
-                # Several crossings: mark the first (the reversal coming from rotation) and name the last,
+            if int(r.get("sign_changes", 1)) > 1 and np.isfinite(r.get("N_c_last", np.nan)):
+                # Several crossings: N_c is the first (the reversal coming from rotation); name the last,
                 # which lies where f returns to ~0 in the jammed pack (critical.py).
-                note = f"; last crossing {c:.1f}"
-                c, lo, hi = r["N_c_first"], r["ci_first_low"], r["ci_first_high"]
+                note = f"; last crossing {r['N_c_last']:.1f}"
             ax_z.errorbar([c], [y], xerr=[[c - lo], [hi - c]],
                           color=st["color"], marker=st["marker"], ms=5, capsize=3, lw=1.6,
                           transform=ax_z.get_xaxis_transform(),

@@ -5,7 +5,8 @@ Output folder layout (the plot scripts read only these files):
     settings.json          the study's settings (a rerun must match them to resume)
     provenance.json        command lines, git revisions and wall times of each invocation
     runs.csv               one row per (engine, N, seed), appended as each run finishes (studies.sweep)
-    nc_<engine>.csv        N_c from the sign change of f and of Omega_L, with a 95 % bootstrap interval
+    nc_<engine>.csv        N_c (first + to - sign change) of f and of Omega_L, with a 95 % bootstrap
+                           interval, and the other crossings in their own columns (studies.critical)
     traj/<engine>_N<n>_seed<k>.npz   the last periods of the snapshot runs (N = 26 and 37, seed 0)
 
 Units: angular velocities rad/s (positive counterclockwise), D cm^2/s, phase lag rad, times s.
@@ -18,7 +19,6 @@ import sys
 from pathlib import Path
 from typing import Any
 
-import numpy as np
 import pandas as pd
 
 from reference_dem import Scene
@@ -72,19 +72,9 @@ def summarise(out: Path, n_boot: int = 2000) -> pd.DataFrame:
     return pd.concat(tables, ignore_index=True) if tables else pd.DataFrame()
 
 
-def _first(r: pd.Series) -> str:
-    # Shown only where the curve crosses more than once: there the first crossing is the reversal coming
-    # from small N, and the last one may sit in the jammed pack near close packing.
-    if int(r["sign_changes"]) <= 1 or not np.isfinite(r.get("N_c_first", np.nan)):
-        return ""
-    ci = f" [{r['ci_first_low']:.1f}, {r['ci_first_high']:.1f}]" if np.isfinite(r["ci_first_low"]) else ""
-    return f"{r['N_c_first']:.1f}{ci}"
-
-
 def format_nc_table(table: pd.DataFrame) -> str:
     return nc_text(table, [tag("engine", 10), tag("observable", 8, header="from")],
-                   [("sign changes", 12, lambda r: f"{int(r['sign_changes']):3d}"),
-                    ("first + to - crossing", 22, _first)], f"(paper: N_c = {PAPER_NC})")
+                   [("sign changes", 12, lambda r: f"{int(r['sign_changes']):3d}")], f"(paper: N_c = {PAPER_NC})")
 
 
 # ---- command -----------------------------------------------------------------------------------------

@@ -11,8 +11,9 @@ Output folder (default studies/results/stiffness):
     settings.json, provenance.json   as for every study (a rerun with the same settings resumes; more N
                       values or seeds only add rows)
     runs.csv          one row per (k_t/Y, N, seed): the reversal study's columns + kt_ratio, cell
-    nc_line.csv       per (k_t/Y, observable f or omega_l): N_c (last + to - sign change of the seed-mean
-                      curve) with its 95 % bootstrap interval, the number of sign changes, the fraction of
+    nc_line.csv       per (k_t/Y, observable f or omega_l): N_c (first + to - sign change of the seed-mean
+                      curve) with its 95 % bootstrap interval, the number of sign changes and the other
+                      crossings (studies.critical.NC_COLUMNS), the fraction of
                       bootstrap replicas without a crossing, f at the smallest and largest N,
                       the most negative seed mean (f_min +- f_min_err at n_at_f_min), runs
 
@@ -42,7 +43,7 @@ import numpy as np
 import pandas as pd
 
 from . import engines
-from .critical import PAPER_NC, curve_row, nc_text, seed_means, tag
+from .critical import NC_COLUMNS, PAPER_NC, curve_row, nc_text, seed_means, tag
 from .figures import engine_style, figures_dir, read_runs, use_agg
 from .grid import add_grid_options, grid_settings, run_grid, select_cells
 from .sweep import Cell
@@ -102,8 +103,8 @@ def nc_line(out: Path, n_boot: int = 1000) -> pd.DataFrame:
             curve = curve_row(g, observable, n_boot)
             rows.append({
                 "kt_ratio": ratio, "cell": g["cell"].iloc[0], "engine": engine, "observable": observable,
-                **{k: curve[k] for k in ("N_c", "ci_low", "ci_high", "sign_changes", "boot_no_crossing",
-                                         "f_at_n_min", "f_at_n_max", "f_min", "f_min_err", "n_at_f_min", "runs")},
+                **{k: curve[k] for k in (*NC_COLUMNS, "f_at_n_min", "f_at_n_max", "f_min", "f_min_err",
+                                         "n_at_f_min", "runs")},
                 "seeds": int(g.groupby("n")["seed"].nunique().min()),
             })  # fmt: skip
     t = pd.DataFrame(rows)
@@ -217,12 +218,12 @@ def _panel_nc(ax: Any, line: pd.DataFrame, reference: Path) -> None:
     if spring.exists():  # the same engine at its default k_t in the reversal study: a consistency point
         t = pd.read_csv(spring)
         t = t[t["observable"] == "f"]
-        if not t.empty and "N_c_first" in t and np.isfinite(t["N_c_first"].iloc[0]):
+        if not t.empty and np.isfinite(t["N_c"].iloc[0]):
             r = t.iloc[0]
-            ax.errorbar([float(Fraction(2, 7)) * 1.06], [r["N_c_first"]], fmt="*", ms=10, color="0.35", capsize=2,
-                        yerr=[[r["N_c_first"] - r["ci_first_low"]], [r["ci_first_high"] - r["N_c_first"]]],
-                        label=f"{ENGINE}, k_t/Y = 2/7, reversal study{_reference_runs(reference)}: first "
-                        "crossing (drawn right of 2/7)")
+            ax.errorbar([float(Fraction(2, 7)) * 1.06], [r["N_c"]], fmt="*", ms=10, color="0.35", capsize=2,
+                        yerr=[[r["N_c"] - r["ci_low"]], [r["ci_high"] - r["N_c"]]],
+                        label=f"{ENGINE}, k_t/Y = 2/7, reversal study{_reference_runs(reference)}: N_c "
+                        "(drawn right of 2/7)")
     g = line[line["observable"] == "f"].sort_values("kt_ratio")
     st = engine_style(ENGINE)
     ok = np.isfinite(g["N_c"]).to_numpy()
@@ -241,7 +242,7 @@ def _panel_nc(ax: Any, line: pd.DataFrame, reference: Path) -> None:
     ax.minorticks_off()
     ax.set_xlim(float(RATIOS[0]) / 1.35, float(RATIOS[-1]) * 1.35)
     ax.set_xlabel("tangential stiffness k_t / Y  (log scale; Y = normal stiffness)")
-    ax.set_ylabel("N_c  (number of disks at the last + to − sign change of f)")
+    ax.set_ylabel("N_c  (number of disks at the first + to − sign change of f)")
     ax.set_title("(a) critical number against the tangential spring", fontsize=10)
     # Below the panel, never over its points.
     ax.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.14), ncol=1, frameon=False)

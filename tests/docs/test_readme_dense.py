@@ -109,9 +109,9 @@ def _nc() -> dict:
     out, spread, overlap = {}, [], True
     for e in ENGINES:
         rows = [dense_nc(e, p) for p in PROTOCOLS]
-        out[e] = " / ".join(num(r["N_c_first"], ".2f") for r in rows)
-        spread.append(max(r["N_c_first"] for r in rows) - min(r["N_c_first"] for r in rows))
-        overlap &= max(r["ci_first_low"] for r in rows) < min(r["ci_first_high"] for r in rows)
+        out[e] = " / ".join(num(r["N_c"], ".2f") for r in rows)
+        spread.append(max(r["N_c"] for r in rows) - min(r["N_c"] for r in rows))
+        overlap &= max(r["ci_low"] for r in rows) < min(r["ci_high"] for r in rows)
     s = dense_table("summary.csv")
     cmp = s[(s["start"] != "crystal") & s["f_sigma"].notna() & (s["n"] != 40) & (s["n"] != 41)]
     worst = cmp.loc[cmp["f_sigma"].abs().idxmax()]

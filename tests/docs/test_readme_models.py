@@ -38,7 +38,7 @@ def _spring() -> dict:
     dd = pair_diff("D", "dem", "dem-spring").loc[8:22]
     f40 = means("dem-spring", "f").loc[40]
     return {"f32": num(at("dem-spring", "f", 32), "+.2f"), "f33": num(at("dem-spring", "f", 33), ".2f"),
-            "nc": num(nc("dem-spring").loc["f", "N_c_first"], ".1f"),
+            "nc": num(nc("dem-spring").loc["f", "N_c"], ".1f"),
             "pm": num(-plateau["diff"].mean(), ".2f"), "pr": span(-plateau["diff"], ".2f"),
             "ps": span(-plateau["sigma"], ".1f"), "dm": num(-dd["diff"].mean(), ".0f"),
             "dx": num(-dd["diff"].min(), ".0f"), "ds": num(-dd["sigma"].min(), ".1f"),
@@ -47,7 +47,7 @@ def _spring() -> dict:
             "nmin": int(means("dem-spring", "f")["mean"].idxmin()),
             "fmin": num(means("dem-spring", "f")["mean"].min(), ".2f"),
             "f40": num(f40["mean"], "+.3f"), "e40": num(f40["err"], ".3f"),
-            "last": num(nc("dem-spring").loc["f", "N_c"], ".1f")}
+            "last": num(nc("dem-spring").loc["f", "N_c_last"], ".1f")}
 
 
 

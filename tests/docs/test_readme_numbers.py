@@ -353,17 +353,15 @@ def test_readme_nc_table_row_per_engine(engine):
     t = nc(engine)
 
     def est(obs: str) -> tuple[float, float, float]:
-        # Where the curve crosses more than once the README (like fig_reversal) quotes the first crossing,
-        # the reversal coming from rotation (studies/critical.py), and names the last one in the row.
+        # N_c is the first + to - crossing (the reversal coming from rotation; studies/critical.py), in the
+        # README as in the tables and fig_reversal; a curve crossing more than once names its last one.
         r = t.loc[obs]
-        if int(r["sign_changes"]) > 1:
-            return r["N_c_first"], r["ci_first_low"], r["ci_first_high"]
         return r["N_c"], r["ci_low"], r["ci_high"]
 
     (fc, fl, fh), (oc, ol, oh) = est("f"), est("omega_l")
     cells = f"**{fc:.1f}** | [{fl:.1f}, {fh:.1f}] | {oc:.1f} | [{ol:.1f}, {oh:.1f}]"
     if int(t.loc["f", "sign_changes"]) > 1:
-        cells += f" | last crossing of f: {t.loc['f', 'N_c']:.1f}"
+        cells += f" | last crossing of f: {t.loc['f', 'N_c_last']:.1f}"
     rows = [line for line in (ROOT / "README.md").read_text().splitlines()
             if line.startswith("|") and f"`{engine}`" in line and "N_c" not in line]
     assert any(cells in " ".join(r.split()) for r in rows), f"README N_c table needs a `{engine}` row with {cells}"

@@ -1,8 +1,9 @@
 """The printed N_c tables (studies.critical.nc_text): no interval without a point estimate, and the fraction of
-bootstrap replicas without a crossing always shown (issue 14)."""
+bootstrap replicas without a crossing always shown (issue 14); N_c is the first + to - crossing (issue 20)."""
 
 import numpy as np
 import pandas as pd
+import pytest
 
 from studies import critical, reversal
 
@@ -43,3 +44,51 @@ def test_reversed_branch_flags_only_the_jammed_pack_crossings_of_the_phase_study
     assert set(t[~real]["axis"] + "=" + t[~real]["value"].astype(str)) == {"mu=0.1"}
     assert critical.reversed_branch(-0.5, float("nan"), 37, -0.01, 42)
     assert not critical.reversed_branch(-0.05, 0.06, 38, -0.03, 42)
+
+
+def test_nc_is_the_first_crossing_and_the_others_have_their_own_columns():
+    # f crosses down at 31.5, back up at 38.5 and down again at 40.5 (the jammed pack of dem-spring's crystal
+    # start): N_c and its interval are the first crossing; the old table held the last (issue 20).
+    curve = {30: 1.0, 31: 0.5, 32: -0.5, 33: -1.0, 38: -0.5, 39: 0.5, 40: 0.5, 41: -0.5}
+    df = _runs({n: [v - 0.01, v + 0.01] for n, v in curve.items()}, err=0.01)
+    nc = critical.critical_n(df, "f", n_boot=200)
+    assert nc["N_c"] == nc["N_c_first"] == pytest.approx(31.5)
+    assert nc["ci_low"] < 31.5 < nc["ci_high"] < 32 and nc["sign_changes"] == 3
+    assert nc["N_c_last"] == pytest.approx(40.5) and 40 < nc["ci_last_low"] < 40.5 < nc["ci_last_high"] < 41
+    assert nc["crossings"] == "+-31.50;-+38.50;+-40.50"
+    row = critical.curve_row(df, "f", n_boot=50)
+    assert {k: row[k] for k in ("N_c", "N_c_last", "crossings")} == {"N_c": pytest.approx(31.5),
+                                                                      "N_c_last": pytest.approx(40.5),
+                                                                      "crossings": "+-31.50;-+38.50;+-40.50"}
+    line = reversal.format_nc_table(pd.DataFrame([{"engine": "dem", **nc}])).splitlines()[1]
+    assert line.split()[2] == "31.5" and "last 40.5" in line
+
+
+def _first_down(means: pd.Series) -> float:
+    """The first + to - sign change of a seed-mean curve, by a plain loop (a naive reference)."""
+    ns, vals = list(means.index), list(means.values)
+    for i in range(len(vals) - 1):
+        if vals[i] > 0 >= vals[i + 1]:
+            return ns[i] + (ns[i + 1] - ns[i]) * vals[i] / (vals[i] - vals[i + 1])
+    return float("nan")
+
+
+def test_committed_nc_tables_hold_the_first_crossing():
+    # full/nc_dem-spring.csv said 40.1 and dense/nc.csv gave an "interval" [32.67, 40.20] (issue 20).
+    from pathlib import Path
+
+    results = Path(__file__).resolve().parents[2] / "studies" / "results"
+    runs = pd.read_csv(results / "full" / "runs.csv").query("status == 'ok'")
+    for engine, g in runs.groupby("engine"):
+        t = pd.read_csv(results / "full" / f"nc_{engine}.csv").set_index("observable")
+        for obs in ("f", "omega_l"):
+            first = _first_down(g.groupby("n")[obs].mean())
+            assert t.loc[obs, "N_c"] == pytest.approx(first, abs=1e-9)
+            assert t.loc[obs, "ci_low"] <= first <= t.loc[obs, "ci_high"]
+    dense = pd.read_csv(results / "dense" / "runs.csv").query("status == 'ok'")
+    nc = pd.read_csv(results / "dense" / "nc.csv")
+    for _, r in nc.iterrows():
+        g = dense[(dense["engine"] == r["engine"]) & (dense["start"] == r["start"])]
+        first = _first_down(g.groupby("n")["f"].mean())
+        assert r["N_c"] == pytest.approx(first, abs=1e-9)
+        assert r["ci_low"] <= first <= r["ci_high"] and r["ci_high"] - r["ci_low"] < 1.0

@@ -9,12 +9,13 @@ from studies.cli import main
 from studies.table import TableError
 
 
-def test_crossing_interpolates_last_sign_change():
+def test_crossing_interpolates_first_sign_change_and_names_the_last():
     ns = np.array([10, 20, 30, 40])
     nc, changes = reversal.crossing(ns, np.array([3.0, 1.0, -1.0, -2.0]))
     assert nc == pytest.approx(25.0) and changes == 1
     nc, changes = reversal.crossing(ns, np.array([3.0, -1.0, 1.0, -1.0]))
-    assert nc == pytest.approx(35.0) and changes == 3
+    assert nc == pytest.approx(17.5) and changes == 3
+    assert reversal.crossing(ns, np.array([3.0, -1.0, 1.0, -1.0]), "last")[0] == pytest.approx(35.0)
     nc, _ = reversal.crossing(ns, np.array([3.0, 2.0, 1.0, 0.5]))
     assert math.isnan(nc)
 

@@ -1,0 +1,74 @@
+"""Rewrite the committed studies' summary tables (N_c tables, seed-mean summaries) from their own ``runs.csv``.
+
+Development tool: no run is made, only the statistics of ``studies.critical`` are applied again to the rows
+already in each folder (with each study's default number of bootstrap replicas), e.g. after a change of the
+N_c definition or of the error model. Figures are redrawn separately with ``swirl plot <study> FOLDER``.
+
+    .venv/bin/python -m studies.tools.resummarise            # every committed folder below
+    .venv/bin/python -m studies.tools.resummarise full dense # some of them
+"""
+
+from __future__ import annotations
+
+import sys
+from collections.abc import Callable
+from pathlib import Path
+
+RESULTS = Path(__file__).resolve().parents[1] / "results"
+
+
+def _reversal(folder: Path) -> None:
+    from studies.reversal import summarise
+
+    summarise(folder, n_boot=2000)
+
+
+def _dense(folder: Path) -> None:
+    from studies.dense.plots import nc_table, summarise
+    from studies.figures import read_runs
+
+    df = read_runs(folder)
+    summarise(df).to_csv(folder / "summary.csv", index=False)
+    nc_table(df).to_csv(folder / "nc.csv", index=False)
+
+
+def _ablation(folder: Path) -> None:
+    from studies.ablation import ablation_summary
+
+    ablation_summary(folder, n_boot=1000)
+
+
+def _phase(folder: Path) -> None:
+    from studies.phase import nc_line
+
+    nc_line(folder, n_boot=1000)
+
+
+def _stiffness(folder: Path) -> None:
+    from studies.stiffness import nc_line
+
+    nc_line(folder, n_boot=1000)
+
+
+#: The committed folders and how each one's tables are written (the study's own summary function).
+FOLDERS: dict[str, Callable[[Path], None]] = {
+    "full": _reversal, "near_nc": _reversal, "dense": _dense, "dense_long_dem": _dense, "ablation": _ablation,
+    "ablation_pymunk_default_dt": _ablation, "phase": _phase, "stiffness": _stiffness,
+}
+
+
+def main(names: list[str]) -> int:
+    for name in names or list(FOLDERS):
+        if name not in FOLDERS:
+            print(f"resummarise: unknown folder {name!r} (one of {', '.join(FOLDERS)})", file=sys.stderr)
+            return 2
+        folder = RESULTS / name
+        if not (folder / "runs.csv").exists():
+            continue
+        FOLDERS[name](folder)
+        print(f"rewrote the tables of {folder.relative_to(RESULTS.parents[1])}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main(sys.argv[1:]))
