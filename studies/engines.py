@@ -293,7 +293,54 @@ class DemSpringEngine(DemEngine):
         return [dataclasses.replace(r, engine=self.name) if isinstance(r, Trajectory) else r for r in out]
 
 
-ENGINES: dict[str, Engine] = {e.name: e for e in (DemEngine(), DemSpringEngine(), PymunkEngine())}
+class Box2DEngine(Engine):
+    """Box2D 2.3 through pybox2d (``swirl_box2d``, optional extra ``box2d``): a kinematic ring wall (a closed
+    chain) and sequential-impulse contacts. The registry loads without the package; running says how to
+    install it."""
+
+    name = "box2d"
+    label = "impulse contacts (Box2D)"
+    contact_model = ("rigid impulses, Coulomb friction (Box2D: sequential impulses with warm starting, "
+                     "position correction, float32)")
+    batched = False
+    #: Measured: ~80 us per step at N = 37, dt = 5e-4 s (studies/results/bench_box2d_cost.csv): ~2.2e-6 s per
+    #: disk-step plus the ring; 1.7x pymunk's step.
+    cost_per_disk_step = 2.2e-6
+
+    @property
+    def config_class(self) -> type:  # type: ignore[override]
+        from swirl_box2d import Box2DConfig
+
+        return Box2DConfig
+
+    def simulate(self, scenes, config, *, periods, settle=0.0, seeds, sample_every=None, fields=DEFAULT_FIELDS,
+                 initial=None, progress=None):
+        from swirl_box2d import simulate
+        from swirl_box2d.world import box2d
+
+        box2d()  # one line saying how to install it, before any work
+        scenes = list(scenes)
+        inits = [None] * len(scenes) if initial is None else list(initial)
+        kw = dict(periods=periods, settle=settle, sample_every=sample_every, fields=tuple(fields))
+        return one_by_one(lambda sc, **one: simulate(sc, config, **one, **kw), scenes, seeds, inits, progress)
+
+    def guard_limit(self, scene, config):
+        def ok(dt: float) -> bool:
+            try:
+                config.replace(dt=dt, force=False).validate(scene)
+            except StabilityError:
+                return False
+            return True
+
+        return _bisect_guard(ok)
+
+    def impacts(self, config, stiffness=None):
+        from swirl_box2d.impacts import probe
+
+        return probe(config, stiffness)
+
+
+ENGINES: dict[str, Engine] = {e.name: e for e in (DemEngine(), DemSpringEngine(), PymunkEngine(), Box2DEngine())}
 
 #: The engines a study runs when ``--engines`` is not given: the set behind the committed results (kept
 #: fixed for their reproducibility); an engine added to ``ENGINES`` later joins a study by ``--engines``.
@@ -337,5 +384,5 @@ def simulate(name: str, scenes: Sequence[Scene], config: Any, *, seeds: Sequence
     return out
 
 
-__all__ = ["DEFAULT_FIELDS", "DEFAULT_STUDY_ENGINES", "ENGINES", "DemEngine", "DemSpringEngine", "Engine",
-           "PymunkEngine", "get", "names"]
+__all__ = ["DEFAULT_FIELDS", "DEFAULT_STUDY_ENGINES", "ENGINES", "Box2DEngine", "DemEngine", "DemSpringEngine",
+           "Engine", "PymunkEngine", "get", "names"]

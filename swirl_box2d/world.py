@@ -14,12 +14,19 @@
   meets only the wall (friction mu_wall, restitution e_wall, against wall friction mu_wall and restitution
   0), by collision filters. No Python runs per contact; the second circle costs the broad phase a little
   (bench_box2d.csv). The mass and moment of inertia are the Scene's, set on the body (not from a density).
-* No gravity, no damping, no sleeping. Everything inside Box2D is float32.
+* **Anchor**: everything inside Box2D is float32, whose resolution is 1.2e-7 of a coordinate's size. Box2D's
+  world origin is put at the lab point ``origin`` (float64, on our side): the mean initial disk position;
+  the dish body's own origin is that point too, carried with the dish. In the paper's dish nothing is
+  further than ~9 cm from it (resolution < 1e-6 cm); a disk near the wall of a 1e4 cm dish (the oblique
+  table) sees its nearby edges with small coordinates instead of ~1e4 cm ones (resolution 1e-3 cm, a
+  tenth of a step's travel).
+* No gravity, no damping, no sleeping.
 """
 
 from __future__ import annotations
 
 import math
+import warnings
 from dataclasses import dataclass
 from typing import Any
 
@@ -40,12 +47,20 @@ COLUMNS = {"angle": 0, "pos": 1, "vel": 3, "spin": 5}
 INSTALL_HINT = "the box2d engine needs the optional package box2d: pip install 'swirl[box2d]' (make install does)"
 
 
+class Box2DMissing(ImportError, ValueError):
+    """The optional box2d package is not installed (a ValueError too: a choice the command line refuses in
+    one line, as any other bad option)."""
+
+
 def box2d() -> Any:
-    """The Box2D module; ImportError in one line saying how to install it."""
+    """The Box2D module; :class:`Box2DMissing` in one line saying how to install it."""
     try:
-        import Box2D
+        with warnings.catch_warnings():
+            # pybox2d's SWIG wrapper warns about its own builtin types at import (not our concern, nor a user's)
+            warnings.simplefilter("ignore", DeprecationWarning)
+            import Box2D
     except ImportError:
-        raise ImportError(INSTALL_HINT) from None
+        raise Box2DMissing(INSTALL_HINT) from None
     return Box2D
 
 
@@ -103,7 +118,11 @@ def add_disk(world: Any, scene: Scene, config: Box2DConfig, pos, vel=(0.0, 0.0),
 
 @dataclass
 class Box2DSystem:
-    """A built world: the dish body and the disk bodies (in disk order)."""
+    """A built world: the dish body and the disk bodies (in disk order).
+
+    Box2D's world coordinates are lab coordinates minus ``origin`` [cm], in Box2D units; the dish body's
+    position is x_d(t) - x_d(t0) there (its local frame is anchored at ``origin``).
+    """
 
     world: Any
     dish: Any
@@ -111,15 +130,19 @@ class Box2DSystem:
     scene: Scene
     config: Box2DConfig
     wall_radius_error: float
+    origin: tuple[float, float] = (0.0, 0.0)
+    dish0: tuple[float, float] = (0.0, 0.0)
 
     def read(self) -> np.ndarray:
-        """All bodies' [angle, x, y, vx, vy, spin] rows (N+1, 6) in CGS, row 0 the dish."""
+        """All bodies' [angle, x, y, vx, vy, spin] rows (N+1, 6) in CGS (lab frame), row 0 the dish centre."""
         rows = []
         for b in [self.dish, *self.disks]:
             p, v = b.position, b.linearVelocity
             rows.append((b.angle, p.x, p.y, v.x, v.y, b.angularVelocity))
         out = np.array(rows, dtype=float)
         out[:, 1:5] *= self.config.length_unit
+        out[1:, 1:3] += self.origin
+        out[0, 1:3] += self.dish0
         return out
 
     def run(self, k0: int, k1: int) -> None:
@@ -131,7 +154,8 @@ class Box2DSystem:
         cfg, scene = self.config, self.scene
         # Box2D integrates with the float32 time step: aim with the same h.
         h = float(np.float32(cfg.dt))
-        target = (scene.dish_position(np.arange(k0 + 1, k1 + 1) * cfg.dt) / cfg.length_unit).tolist()
+        x = scene.dish_position(np.arange(k0 + 1, k1 + 1) * cfg.dt) - np.asarray(self.dish0)
+        target = (x / cfg.length_unit).tolist()
         dish, step = self.dish, self.world.Step
         vi, pi = cfg.velocity_iterations, cfg.position_iterations
         for tx, ty in target:
@@ -159,9 +183,13 @@ def build_world(scene: Scene, config: Box2DConfig, pos: np.ndarray, vel: np.ndar
     world = new_world(config)
     r_v, _, err = ring_geometry(scene, config)
     m = config.wall_segments
-    verts = [(r_v / u * math.cos(2 * math.pi * k / m), r_v / u * math.sin(2 * math.pi * k / m)) for k in range(m)]
     x0 = scene.dish_position(t0)
-    dish = world.CreateKinematicBody(position=(x0[0] / u, x0[1] / u))
+    origin = pos.mean(axis=0)
+    a = origin - x0  # the anchor in the dish frame
+    verts = [((r_v * math.cos(2 * math.pi * k / m) - a[0]) / u, (r_v * math.sin(2 * math.pi * k / m) - a[1]) / u)
+             for k in range(m)]
+    dish = world.CreateKinematicBody(position=(0.0, 0.0))
     add_ring(dish, verts, scene, config)
-    disks = [add_disk(world, scene, config, pos[i], vel[i], angle[i], spin[i]) for i in range(n)]
-    return Box2DSystem(world, dish, disks, scene, config, err)
+    disks = [add_disk(world, scene, config, pos[i] - origin, vel[i], angle[i], spin[i]) for i in range(n)]
+    return Box2DSystem(world, dish, disks, scene, config, err, (float(origin[0]), float(origin[1])),
+                       (float(x0[0]), float(x0[1])))

@@ -1,0 +1,329 @@
+"""Benchmark and default-choosing study of the Box2D engine (issue 21). CGS units.
+
+``python -m studies.bench.box2d [--only f,cost,wall,unit,stress] [--jobs 2] [--quick] [--out studies/results]``
+
+* f: work-precision of the paper's f at N = 26 and 37 against dt, velocity and position iterations (8 seeds,
+  10 + 40 periods), with each setting's CPU cost per step from the same runs; pymunk's default at the same
+  seeds beside it. Writes bench_box2d_f_runs.csv (one row a run), bench_box2d_f.csv (seed means) and
+  bench_box2d_f.md (with the Pareto front: no cheaper setting is closer to the finest).
+* cost: CPU microseconds per step, Box2D's default beside pymunk's at N = 10, 37 (paper dish) and 300 (a
+  big dish at the paper's area fraction), interleaved repeats in one process, medians; and Box2D variants
+  (continuous collision, separate edges, mm unit, one circle a disk). bench_box2d_cost.csv.
+* wall: the ring as a chain (ghost vertices) against separate edges: the sideways kick of a radial strike
+  at 9 places from a vertex to a facet middle, and the trailing angle of a disk rolling locked to the drive.
+  bench_box2d_wall.csv.
+* unit: restitution against approach speed in cm and mm (Box2D's velocity threshold is 1 unit/s).
+  bench_box2d_unit.csv.
+* stress: failures (SimulationError) of forced runs past the guard's dt, N = 10, 37, 42, 4 seeds x 20
+  periods. bench_box2d_stress.csv.
+
+Every .md names the command and the git revision. Timings are process CPU time (a shared machine).
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import statistics
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from reference_dem import Scene, SimulationError, initial_state
+from reference_dem import observables as obs
+from studies import engines
+from studies.executor import run_tasks
+from studies.table import git_revision
+
+from .common import RESULTS, machine_note, table
+
+NS_F = (26, 37)
+
+
+def _box2d():
+    from swirl_box2d import Box2DConfig, build_world, simulate
+
+    return Box2DConfig, build_world, simulate
+
+
+def f_settings() -> list[tuple[str, dict]]:
+    """(family, config changes) of the work-precision: a dt ladder at (8, 3) iterations, then iterations."""
+    out = [("dt", {"dt": dt}) for dt in (1e-3, 7.5e-4, 5e-4, 2.5e-4, 1.25e-4)]
+    out += [("velocity_iterations", {"velocity_iterations": v}) for v in (2, 4, 16, 32)]
+    out += [("position_iterations", {"position_iterations": p}) for p in (1, 8)]
+    return out
+
+
+def _f_worker(task: dict, progress) -> list[dict]:
+    name, changes, n, seed, settle, periods = (task[k] for k in ("engine", "changes", "n", "seed", "settle",
+                                                                 "periods"))
+    e = engines.get(name)
+    cfg = e.default_config().replace(**changes)
+    c0 = time.process_time()
+    row = {"engine": name, "n": n, "seed": seed, "settle": settle, "periods": periods, "dt": cfg.dt,
+           "velocity_iterations": changes.get("velocity_iterations", getattr(cfg, "velocity_iterations", None)),
+           "position_iterations": changes.get("position_iterations", getattr(cfg, "position_iterations", None)),
+           "family": task["family"]}
+    try:
+        tr = e.simulate_one(Scene(n=n), cfg, seed=seed, periods=periods, settle=settle, fields=("vel",),
+                            progress=progress)
+    except SimulationError as exc:
+        return [{**row, "status": f"failed: {exc}"}]
+    cpu = time.process_time() - c0
+    f = obs.f(tr)
+    return [{**row, "status": "ok", "f": f.value, "f_err": f.err, "cpu_s": cpu,
+             "us_per_step": cpu / tr.info["steps"] * 1e6}]
+
+
+def run_f(out: Path, jobs: int, quick: bool) -> str:
+    seeds = range(2 if quick else 8)
+    settle, periods = (2, 4) if quick else (10, 40)
+    tasks = [{"engine": "box2d", "family": fam, "changes": ch, "n": n, "seed": s, "settle": settle,
+              "periods": periods} for fam, ch in f_settings() for n in NS_F for s in seeds]
+    tasks += [{"engine": "pymunk", "family": "pymunk default", "changes": {}, "n": n, "seed": s, "settle": settle,
+               "periods": periods} for n in NS_F for s in seeds]
+    weights = [t["n"] / t["changes"].get("dt", 5e-4) * (t["changes"].get("velocity_iterations", 8) + 8)
+               for t in tasks]
+    rows: list[dict] = []
+    run_tasks(tasks, _f_worker, lambda task, r: rows.extend(r), jobs=jobs, weights=weights, label="box2d f")
+    runs = pd.DataFrame(rows).sort_values(["engine", "family", "n", "dt", "velocity_iterations",
+                                           "position_iterations", "seed"])
+    runs.to_csv(out / "bench_box2d_f_runs.csv", index=False)
+    key = ["engine", "family", "n", "dt", "velocity_iterations", "position_iterations"]
+    ok = runs[runs.status.eq("ok")]
+    comb = ok.groupby(key, dropna=False).agg(f=("f", "mean"), f_sd=("f", "std"), seeds=("f", "size"),
+                                             us_per_step=("us_per_step", "median")).reset_index()
+    comb["f_sem"] = comb.f_sd / np.sqrt(comb.seeds)
+    fails = runs[~runs.status.eq("ok")].groupby(key, dropna=False).size().rename("failed").reset_index()
+    comb = comb.merge(fails, on=key, how="left").fillna({"failed": 0})
+    # Finest Box2D setting per N: the smallest dt of the ladder.
+    ref = comb[(comb.engine == "box2d") & (comb.family == "dt")].sort_values("dt").groupby("n").head(1)
+    ref = ref.set_index("n")
+    comb["diff_vs_finest"] = comb.f - comb.n.map(ref.f)
+    comb["sigma"] = np.hypot(comb.f_sem, comb.n.map(ref.f_sem))
+    comb["z"] = comb.diff_vs_finest / comb.sigma
+    comb.to_csv(out / "bench_box2d_f.csv", index=False)
+    md = [f"## Work-precision of f (settle {settle}, record {periods} periods, {len(seeds)} seeds per setting)\n",
+          "Finest = the smallest dt of the ladder (velocity 8, position 3 iterations); sigma combines both "
+          "standard errors of the seed means; us_per_step = median CPU microseconds per step of the runs.\n",
+          table(comb[key + ["f", "f_sem", "seeds", "failed", "us_per_step", "diff_vs_finest", "z"]]), ""]
+    return "\n".join(md)
+
+
+def _time_steps(build, run, repeats: int, steps: int) -> float:
+    """Median CPU microseconds per step of ``run(system, k0, k1)`` over ``repeats`` (a warm-up first)."""
+    system = build()
+    run(system, 0, 50)
+    k, ts = 50, []
+    for _ in range(repeats):
+        c0 = time.process_time()
+        run(system, k, k + steps)
+        ts.append((time.process_time() - c0) / steps * 1e6)
+        k += steps
+    return statistics.median(ts)
+
+
+def big_scene(n: int) -> Scene:
+    """A dish of N disks at the paper's N = 32 area fraction (as studies/bench/scaling.py)."""
+    r = Scene().disk_radius
+    return Scene(n=n, dish_radius=r * math.sqrt(n / (32 * (r / 4.5) ** 2)))
+
+
+def _single_circle(system) -> None:
+    """Variant: one circle a disk meeting disks and wall (Box2D's max(e) then gives e_disk at the wall)."""
+    import Box2D
+
+    for body in system.disks:
+        body.DestroyFixture(body.fixtures[1])
+        body.fixtures[0].filterData = Box2D.b2Filter(categoryBits=0x1, maskBits=0x5)
+    for fx in system.dish.fixtures:
+        fx.filterData = Box2D.b2Filter(categoryBits=0x4, maskBits=0x1)
+
+
+def _cost_at(n: int, repeats: int, steps: int) -> list[dict]:
+    """Rows of bench_box2d_cost.csv at N = ``n``."""
+    from swirl_pymunk import PymunkConfig, build_space
+    from swirl_pymunk.engine import run_steps
+
+    box_cfg, build_world, _ = _box2d()
+    scene = Scene(n=n) if n <= 42 else big_scene(n)
+    pos, vel = initial_state(scene, 0)
+
+    def box(changes: dict, single: bool = False):
+        system = build_world(scene, box_cfg(**changes), pos, vel)
+        if single:
+            _single_circle(system)
+        return system
+
+    def box_run(system, k0, k1):
+        system.run(k0, k1)
+
+    b_us, p_us = [], []
+    for _ in range(3):  # interleave the engines: both see the same machine load
+        b_us.append(_time_steps(lambda: box({}), box_run, repeats, steps))
+        p_us.append(_time_steps(lambda: build_space(scene, PymunkConfig(), pos, vel), run_steps, repeats, steps))
+    b, p = statistics.median(b_us), statistics.median(p_us)
+    base = {"n": n, "dish_radius": scene.dish_radius}
+    rows = [{**base, "engine": "pymunk", "config": "default", "us_per_step": p, "ratio_to_pymunk": 1.0},
+            {**base, "engine": "box2d", "config": "default", "us_per_step": b, "ratio_to_pymunk": b / p,
+             "ratio_to_default": 1.0}]
+    for label, changes, single in (("continuous=True", {"continuous": True}, False),
+                                   ("wall=edges", {"wall": "edges"}, False),
+                                   ("length_unit=0.1 (mm)", {"length_unit": 0.1}, False),
+                                   ("one circle a disk", {}, True)):
+        us = _time_steps(lambda changes=changes, single=single: box(changes, single), box_run, repeats, steps)
+        rows.append({**base, "engine": "box2d", "config": label, "us_per_step": us, "ratio_to_pymunk": us / p,
+                     "ratio_to_default": us / b})
+    return rows
+
+
+def run_cost(out: Path, quick: bool) -> str:
+    repeats, steps = (2, 100) if quick else (7, 1000)
+    df = pd.DataFrame([row for n in (10, 37, 300) for row in _cost_at(n, repeats, steps)])
+    df.to_csv(out / "bench_box2d_cost.csv", index=False)
+    return "\n".join([f"## Cost per step (CPU us, medians of 3 x {repeats} repeats of {steps} steps, dt = 5e-4 s)\n",
+                      table(df), ""])
+
+
+def _strike_kick(cfg, frac: float, v0: float = 15.0) -> tuple[float, float]:
+    """(restitution, sideways speed / v0) of a radial wall strike at ``frac`` of the way from a vertex
+    (0) to a facet middle (1)."""
+    _, _, simulate = _box2d()
+    scene = Scene(n=1, amplitude=0.0, mu_disk=0.0, mu_wall=0.0)
+    phi = frac * math.pi / cfg.wall_segments
+    u = np.array([math.cos(phi), math.sin(phi)])
+    init = {"pos": ((scene.dish_radius - scene.disk_radius - 0.01) * u)[None], "vel": (v0 * u)[None]}
+    v = simulate(scene, cfg, periods=0.02 / scene.period, initial=init, sample_every=1).vel[-1, 0]
+    return float(-(v @ u) / v0), float((v[1] * u[0] - v[0] * u[1]) / v0)
+
+
+def _locked_lag(cfg, periods: float = 10) -> tuple[float, float, float]:
+    _, _, simulate = _box2d()
+    scene = Scene(n=1)
+    rho = scene.dish_radius - scene.disk_radius - 1e-4
+    init = {"pos": (scene.dish_position(0.0) + [rho, 0.0])[None],
+            "vel": (scene.dish_velocity(0.0) + [0.0, scene.omega * rho])[None],
+            "spin": np.array([-scene.omega * rho / scene.disk_radius])}
+    tr = simulate(scene, cfg, periods=periods, settle=2, initial=init)
+    lag = obs.phase_lag(tr)
+    rel, _ = tr.dish_frame()
+    return lag.value, lag.err, float(np.hypot(rel[:, 0, 0], rel[:, 0, 1]).std())
+
+
+def run_wall(out: Path, quick: bool) -> str:
+    box_cfg, _, _ = _box2d()
+    rows = []
+    for wall in ("chain", "edges"):
+        for m in (48, 96) if quick else (48, 96, 192, 384):
+            cfg = box_cfg(wall=wall, wall_segments=m)
+            kicks = [_strike_kick(cfg, fr) for fr in np.linspace(0, 1, 9)]
+            lag, lag_err, rad_sd = _locked_lag(cfg, 4 if quick else 10)
+            rows.append({"wall": wall, "wall_segments": m, "max_abs_kick": max(abs(k) for _, k in kicks),
+                         "kick_bound_sin_pi_M_1_e": math.sin(math.pi / m) * (1 + Scene().restitution_wall),
+                         "max_e_err": max(abs(e - Scene().restitution_wall) for e, _ in kicks),
+                         "kicks": " ".join(f"{k:+.4f}" for _, k in kicks), "rolling_lag": lag,
+                         "rolling_lag_err": lag_err, "rolling_radius_sd": rad_sd})
+    df = pd.DataFrame(rows)
+    df.to_csv(out / "bench_box2d_wall.csv", index=False)
+    return "\n".join(["## Wall: chain (ghost vertices) against separate edges\n",
+                      "kicks: sideways speed / impact speed of radial strikes (15 cm/s) at 0, 1/8, ..., 1 of the "
+                      "way from a vertex to a facet middle; rolling_lag: trailing angle [rad] of a disk rolling "
+                      "locked to the drive (10 periods).\n", table(df), ""])
+
+
+def run_unit(out: Path) -> str:
+    box_cfg, _, simulate = _box2d()
+    rows = []
+    for unit in (1.0, 0.1):
+        cfg = box_cfg(length_unit=unit)
+        for v0 in (0.05, 0.09, 0.11, 0.5, 0.9, 1.1, 2.0, 20.0):
+            for kind in ("disk", "wall"):
+                scene = Scene(n=2 if kind == "disk" else 1, amplitude=0.0, mu_disk=0.0, mu_wall=0.0)
+                r, gap = scene.disk_radius, 0.01
+                if kind == "disk":
+                    init = {"pos": np.array([[-r - gap / 2, 0.0], [r + gap / 2, 0.0]]),
+                            "vel": np.array([[v0 / 2, 0.0], [-v0 / 2, 0.0]])}
+                else:
+                    u = np.array([math.cos(math.pi / 96), math.sin(math.pi / 96)])
+                    init = {"pos": ((scene.dish_radius - r - gap) * u)[None], "vel": (v0 * u)[None]}
+                dur = 2 * gap / v0 + 0.01
+                v = simulate(scene, cfg, periods=dur / scene.period, initial=init, sample_every=1).vel[-1]
+                e = (v[1, 0] - v[0, 0]) / v0 if kind == "disk" else -(v[0] @ u) / v0
+                rows.append({"length_unit_cm": unit, "velocity_threshold_cm_s": cfg.velocity_threshold,
+                             "kind": kind, "v_approach": v0, "e_measured": float(e),
+                             "e_scene": scene.restitution(kind)})
+    df = pd.DataFrame(rows)
+    df.to_csv(out / "bench_box2d_unit.csv", index=False)
+    return "\n".join(["## Length unit: restitution against approach speed (head-on, frictionless)\n", table(df), ""])
+
+
+def _stress_worker(task: dict, progress) -> list[dict]:
+    box_cfg, _, simulate = _box2d()
+    cfg = box_cfg(dt=task["dt"], force=True)
+    row = dict(task)
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        try:
+            tr = simulate(Scene(n=task["n"]), cfg, periods=task["periods"], seed=task["seed"], fields=(),
+                          progress=progress)
+            row.update(status="ok", f=obs.f(tr).value if tr.vel is not None else math.nan)
+        except SimulationError as exc:
+            row.update(status="failed", error=str(exc).split(":")[0][:60], time=exc.time)
+    return [row]
+
+
+def run_stress(out: Path, jobs: int, quick: bool) -> str:
+    box_cfg, _, _ = _box2d()
+    dts = (1e-3, 2e-3, 4e-3) if quick else (1e-3, 1.5e-3, 2e-3, 3e-3, 4e-3, 6e-3, 8e-3)
+    tasks = [{"n": n, "dt": dt, "seed": s, "periods": 20} for n in (10, 37, 42) for dt in dts
+             for s in range(2 if quick else 4)]
+    rows: list[dict] = []
+    run_tasks(tasks, _stress_worker, lambda t, r: rows.extend(r), jobs=jobs,
+              weights=[t["n"] / t["dt"] for t in tasks], label="box2d stress")
+    df = pd.DataFrame(rows).sort_values(["n", "dt", "seed"])
+    df.to_csv(out / "bench_box2d_stress.csv", index=False)
+    summ = df.groupby(["n", "dt"]).agg(runs=("seed", "size"), failed=("status", lambda s: (s != "ok").sum()))
+    guard = engines.get("box2d").guard_limit(Scene(n=37), box_cfg())
+    return "\n".join([f"## Stress: forced runs past the guard (20 periods; guard refuses dt > {guard:.4g} s)\n",
+                      table(summ.reset_index()), ""])
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--only", default="f,cost,wall,unit,stress", help="comma list of f, cost, wall, unit, stress")
+    p.add_argument("--jobs", type=int, default=2, help="processes for the f and stress runs (default 2)")
+    p.add_argument("--quick", action="store_true", help="tiny smoke run, writes bench_box2d_quick.md only")
+    p.add_argument("--out", type=Path, default=RESULTS, help="output folder (default studies/results)")
+    args = p.parse_args(argv)
+    only = set(args.only.split(","))
+    unknown = only - {"f", "cost", "wall", "unit", "stress"}
+    if unknown:
+        p.error(f"--only: unknown section(s) {sorted(unknown)}; choose from f, cost, wall, unit, stress")
+    engines.get("box2d")  # refuses in one line if the engine is missing
+    args.out.mkdir(parents=True, exist_ok=True)
+    t0 = time.perf_counter()
+    parts = []
+    sections = {"f": lambda: run_f(args.out, args.jobs, args.quick), "cost": lambda: run_cost(args.out, args.quick),
+                "wall": lambda: run_wall(args.out, args.quick), "unit": lambda: run_unit(args.out),
+                "stress": lambda: run_stress(args.out, args.jobs, args.quick)}
+    for name, fn in sections.items():
+        if name in only:
+            parts.append(fn())
+            print(parts[-1])
+    head = [f"# Box2D engine benchmark ({', '.join(sorted(only))})\n",
+            f"Command: `python -m studies.bench.box2d --only {args.only} --jobs {args.jobs}"
+            f"{' --quick' if args.quick else ''}`; git revision {git_revision()}; {machine_note()}; "
+            f"{time.perf_counter() - t0:.0f} s.\n"]
+    stem = "bench_box2d_quick" if args.quick else "bench_box2d_" + "_".join(sorted(only))
+    (args.out / f"{stem}.md").write_text("\n".join(head + parts) + "\n")
+    print(f"wrote {args.out / (stem + '.md')}", file=sys.stderr)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
