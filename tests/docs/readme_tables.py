@@ -28,6 +28,17 @@ RESULTS = ROOT / "studies" / "results"
 FULL = RESULTS / "full"
 
 
+def user_pages() -> list[Path]:
+    """The text a user reads: README.md and the documentation's Markdown pages (docs/**/*.md), where the
+    results sections live; the README-number tests look for each claim in all of them."""
+    return [ROOT / "README.md", *sorted((ROOT / "docs").rglob("*.md"))]
+
+
+def user_text() -> str:
+    """All of :func:`user_pages`, one after the other."""
+    return "\n".join(p.read_text() for p in user_pages())
+
+
 def num(x: float, spec: str) -> str:
     """``x`` formatted with ``spec``, with the README's minus sign."""
     return format(x, spec).replace("-", "−")

@@ -24,7 +24,6 @@ from reference_dem import Scene
 from studies.critical import PAPER_NC
 from tests.docs.readme_tables import (
     FULL,
-    ROOT,
     ablation,
     at,
     bench_obs,
@@ -43,12 +42,14 @@ from tests.docs.readme_tables import (
     span,
     spread,
     toi,
+    user_text,
     wall_f,
 )
 
 
 def readme() -> str:
-    return " ".join((ROOT / "README.md").read_text().split())
+    """README.md and the docs pages, whitespace-normalised (a claim may live in either)."""
+    return " ".join(user_text().split())
 
 
 # ---- the claims: (README phrase, how to recompute its fields) -----------------------------------------
@@ -364,6 +365,6 @@ def test_readme_nc_table_row_per_engine(engine):
     cells = f"**{fc:.1f}** | [{fl:.1f}, {fh:.1f}] | {oc:.1f} | [{ol:.1f}, {oh:.1f}]"
     if int(t.loc["f", "sign_changes"]) > 1:
         cells += f" | last crossing of f: {t.loc['f', 'N_c']:.1f}"
-    rows = [line for line in (ROOT / "README.md").read_text().splitlines()
+    rows = [line for line in user_text().splitlines()
             if line.startswith("|") and f"`{engine}`" in line and "N_c" not in line]
     assert any(cells in " ".join(r.split()) for r in rows), f"README N_c table needs a `{engine}` row with {cells}"
