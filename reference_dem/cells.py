@@ -59,3 +59,106 @@ def cell_pairs(
     a = np.concatenate(out_a)
     b = np.concatenate(out_b)
     return np.minimum(a, b), np.maximum(a, b)
+
+
+# ---- pairs closer than a cutoff, in the order np.triu_indices lists them ------------------------------
+#
+# Callers that must reproduce an all-pairs computation bit for bit (placement's FIRE sums its pair forces in
+# this order) get the pairs sorted lexicographically by (i, j): the same subsequence of np.triu_indices(n, 1)
+# that an all-pairs mask would select. The search is compiled with numba when it is importable (it pays from
+# a few hundred disks on; the numpy path builds the same set), else numpy.
+
+try:  # numba is an optional extra: the numpy search gives the same pairs
+    import numba as _numba
+except ImportError:  # pragma: no cover - exercised where numba is absent
+    _numba = None
+
+
+def _close_pairs_numpy(x: np.ndarray, cutoff: float) -> tuple[np.ndarray, np.ndarray]:
+    half_width = float(np.abs(x).max()) + cutoff
+    a, b = cell_pairs(x, np.zeros(len(x), dtype=np.int64), 1, half_width, cutoff)
+    d = x[a] - x[b]
+    near = np.sqrt((d * d).sum(1)) < cutoff
+    a, b = a[near], b[near]
+    order = np.lexsort((b, a))
+    return a[order], b[order]
+
+
+def _close_pairs_loop(x: np.ndarray, cutoff: float) -> tuple[np.ndarray, np.ndarray]:
+    """Scalar cell-list search (compiled by numba); same result as :func:`_close_pairs_numpy`."""
+    n = x.shape[0]
+    x0 = x[:, 0].min()
+    y0 = x[:, 1].min()
+    nx = int((x[:, 0].max() - x0) / cutoff) + 1
+    ny = int((x[:, 1].max() - y0) / cutoff) + 1
+    cell = np.empty(n, dtype=np.int64)
+    count = np.zeros(nx * ny + 1, dtype=np.int64)
+    for i in range(n):
+        cx = min(int((x[i, 0] - x0) / cutoff), nx - 1)
+        cy = min(int((x[i, 1] - y0) / cutoff), ny - 1)
+        cell[i] = cx * ny + cy
+        count[cell[i] + 1] += 1
+    start = np.cumsum(count)  # start[c]..start[c + 1]: the disks of cell c, ascending (stable fill)
+    fill = start[:-1].copy()
+    members = np.empty(n, dtype=np.int64)
+    for i in range(n):
+        members[fill[cell[i]]] = i
+        fill[cell[i]] += 1
+    cap = 8 * n + 16
+    out_a = np.empty(cap, dtype=np.int64)
+    out_b = np.empty(cap, dtype=np.int64)
+    buf = np.empty(n, dtype=np.int64)
+    k = 0
+    c2 = cutoff * cutoff
+    for i in range(n):
+        cx, cy = cell[i] // ny, cell[i] % ny
+        m = 0
+        for gx in range(max(cx - 1, 0), min(cx + 2, nx)):
+            for gy in range(max(cy - 1, 0), min(cy + 2, ny)):
+                c = gx * ny + gy
+                for s in range(start[c], start[c + 1]):
+                    j = members[s]
+                    if j > i:
+                        dx = x[i, 0] - x[j, 0]
+                        dy = x[i, 1] - x[j, 1]
+                        if dx * dx + dy * dy < c2:
+                            buf[m] = j
+                            m += 1
+        if k + m > cap:
+            cap = 2 * (k + m)
+            grown_a = np.empty(cap, dtype=np.int64)
+            grown_b = np.empty(cap, dtype=np.int64)
+            grown_a[:k] = out_a[:k]
+            grown_b[:k] = out_b[:k]
+            out_a, out_b = grown_a, grown_b
+        found = np.sort(buf[:m])
+        for q in range(m):
+            out_a[k] = i
+            out_b[k] = found[q]
+            k += 1
+    return out_a[:k], out_b[:k]
+
+
+_close_pairs_compiled = _numba.njit(cache=True)(_close_pairs_loop) if _numba is not None else None
+#: Below this many disks the numpy search is used even with numba (compiling would not pay in one call).
+COMPILED_MIN_N = 64
+
+
+def close_pairs(x: np.ndarray, cutoff: float, compiled: bool | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Index pairs (i, j), i < j, of positions ``x`` (n, 2) [cm] closer than ``cutoff`` [cm]: O(n) cell list.
+
+    Returned as two int64 arrays (k,), sorted by (i, j): the subsequence of ``np.triu_indices(n, 1)`` whose
+    distance ``sqrt(dx*dx + dy*dy)`` is below ``cutoff`` (up to the last bit of that distance, so callers
+    that need an exact criterion apply it again to these candidates). ``compiled`` picks the numba search
+    (True), the numpy one (False) or numba when importable and n >= :data:`COMPILED_MIN_N` (None).
+    """
+    x = np.ascontiguousarray(x, dtype=float)
+    if len(x) < 2:
+        return np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64)
+    if compiled is None:
+        compiled = _close_pairs_compiled is not None and len(x) >= COMPILED_MIN_N
+    if compiled:
+        if _close_pairs_compiled is None:
+            raise ImportError("close_pairs(compiled=True) needs numba")
+        return _close_pairs_compiled(x, float(cutoff))
+    return _close_pairs_numpy(x, float(cutoff))

@@ -2,16 +2,23 @@
 
 Random sequential placement jams long before close packing, so the routine picks by density:
 
-1. loose (area fraction <= ``LOOSE_FRACTION``, n <= ``RELAX_MAX_N``): random positions relaxed by
-   soft-disk energy minimisation (FIRE) while the radii grow from half size to slightly above the true
-   radius -- a small Lubachevsky-Stillinger-like compression; a few restarts;
+1. loose (area fraction <= ``LOOSE_FRACTION``, any n): random positions relaxed by soft-disk energy
+   minimisation (FIRE, :mod:`reference_dem.relax`: O(n) per iteration, compiled when numba is importable)
+   while the radii grow from half size to slightly above the true radius -- a small
+   Lubachevsky-Stillinger-like compression; a few restarts. Until the cell list (2026) this stopped at
+   n = 300 (all pairs every iteration); the placements up to n = 300 are unchanged bit for bit, larger
+   loose dishes now get this random start instead of the lattice;
 2. dense, n in the stored table: the best packing found for that n (``data/close_packings.json``,
    made by ``studies/make_close_packings.py``), scaled to the dish, turned and mirrored by the seed,
    then jiggled inside whatever slack the dish leaves and relaxed again. The paper's N = 42 leaves a
    slack of only 0.13 % of the radius (best ratio R/r found 7.3497 against the paper's 7.3590), so
    there every seed gives the same packing up to rotation, reflection and relabelling;
-3. otherwise (large dishes): a hexagonal lattice with a seeded offset and orientation, keeping the
-   sites nearest the centre.
+3. otherwise (dense large dishes, or when 1. and 2. fail): a hexagonal lattice with a seeded offset and
+   orientation, keeping the sites nearest the centre.
+
+Every step is O(n) (cell lists; no all-pairs array): n = 10^4 places in about 1.5 s. A placement is
+computed once per (n, radii, seed) and process: the fit check and the run share it (:func:`place_disks`
+keeps the last few).
 
 The same rule decides how many disks fit (:func:`max_disks`, :func:`max_n`), so "fits" means "this routine
 places it". The check runs here, where disks are placed (:func:`check_fits`, called by :func:`initial_state`),
@@ -27,14 +34,16 @@ from importlib import resources
 
 import numpy as np
 
+from .cells import close_pairs
+from .relax import fire as _fire
 from .scene import HEXAGONAL_PACKING, Scene
 
 #: Clearance kept between disks and from the wall, as a fraction of the radius.
 GAP = 5e-4
 #: Area fraction n r^2 / R^2 up to which random starts plus relaxation are used.
 LOOSE_FRACTION = 0.71
-#: Largest n for the O(n^2) random relaxation; beyond it the lattice is used.
-RELAX_MAX_N = 300
+#: Placements kept per process (the fit check's and the run's are the same array).
+_CACHE_SIZE = 8
 
 
 class PlacementError(ValueError):
@@ -45,49 +54,6 @@ class PlacementError(ValueError):
 def _close_packings() -> dict[int, tuple[float, np.ndarray]]:
     text = resources.files(__package__).joinpath("data/close_packings.json").read_text()
     return {int(k): (float(v["ratio"]), np.asarray(v["xy"], dtype=float)) for k, v in json.loads(text).items()}
-
-
-def _forces(x: np.ndarray, a: float, wall: float, iu: np.ndarray, ju: np.ndarray) -> tuple[np.ndarray, float]:
-    """Harmonic overlap forces and energy for disks of radius ``a`` inside a wall of radius ``wall``."""
-    force = np.zeros_like(x)
-    energy = 0.0
-    if iu.size:
-        d = x[iu] - x[ju]
-        dist = np.sqrt((d * d).sum(1))
-        over = 2 * a - dist
-        m = over > 0
-        if m.any():
-            fd = d[m] / np.maximum(dist[m], 1e-300)[:, None] * over[m][:, None]
-            np.add.at(force, iu[m], fd)
-            np.add.at(force, ju[m], -fd)
-            energy += float((over[m] ** 2).sum())
-    rad = np.sqrt((x * x).sum(1))
-    out = rad - (wall - a)
-    w = out > 0
-    if w.any():
-        force[w] -= x[w] / np.maximum(rad[w], 1e-300)[:, None] * out[w][:, None]
-        energy += float((out[w] ** 2).sum())
-    return force, energy
-
-
-def _fire(x: np.ndarray, a: float, wall: float, iters: int) -> tuple[np.ndarray, float]:
-    """Minimise the overlap energy with FIRE (Bitzek et al. 2006); returns positions and final energy."""
-    iu, ju = np.triu_indices(len(x), 1)
-    v = np.zeros_like(x)
-    dt, alpha, energy = 0.1, 0.1, math.inf
-    for _ in range(iters):
-        force, energy = _forces(x, a, wall, iu, ju)
-        if energy == 0.0:
-            break
-        if (force * v).sum() > 0:
-            fn = math.sqrt((force * force).sum())
-            vn = math.sqrt((v * v).sum())
-            v = (1 - alpha) * v + alpha * force / max(fn, 1e-300) * vn
-        else:
-            v[:] = 0.0
-        v += force * dt
-        x = x + v * dt
-    return x, energy
 
 
 def _compress(x: np.ndarray, wall: float, a_start: float, a_target: float, iters: int = 400) -> np.ndarray | None:
@@ -106,7 +72,7 @@ def _valid(x: np.ndarray, dish_radius: float, r: float) -> bool:
     if (np.sqrt((x * x).sum(1)) > dish_radius - r * (1 + GAP)).any():
         return False
     if len(x) > 1:
-        iu, ju = np.triu_indices(len(x), 1)
+        iu, ju = close_pairs(x, 2 * r * (1 + GAP) * (1 + 1e-9))  # candidates; the exact test follows
         d = x[iu] - x[ju]
         if (np.sqrt((d * d).sum(1)) < 2 * r * (1 + GAP)).any():
             return False
@@ -164,14 +130,30 @@ def _lattice(n: int, dish_radius: float, r: float, rng: np.random.Generator) -> 
 def place_disks(n: int, dish_radius: float, disk_radius: float, seed: int = 0) -> np.ndarray:
     """Positions (n, 2) [cm] of ``n`` disks relative to the dish centre: no overlap, inside the wall.
 
-    Reproducible: the same arguments give the same array. Raises :class:`PlacementError` if the routine
-    (see the module docstring) cannot place them.
+    Reproducible: the same arguments give the same array (a fresh copy; the last few are cached). Raises
+    :class:`PlacementError` if the routine (see the module docstring) cannot place them.
     """
     if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 1:
         raise PlacementError(f"n must be an integer >= 1, got {n!r}")
     if not (0 < disk_radius < dish_radius):
         raise PlacementError(f"need 0 < disk_radius={disk_radius} < dish_radius={dish_radius} cm")
-    rng = np.random.default_rng(seed)
+    return _placed(int(n), float(dish_radius), float(disk_radius), seed).copy()
+
+
+@functools.lru_cache(maxsize=_CACHE_SIZE)
+def _placed_cached(n: int, dish_radius: float, disk_radius: float, seed: int) -> np.ndarray:
+    x = _place(n, dish_radius, disk_radius, np.random.default_rng(seed))
+    x.flags.writeable = False
+    return x
+
+
+def _placed(n: int, dish_radius: float, disk_radius: float, seed) -> np.ndarray:
+    if isinstance(seed, (int, np.integer)) and not isinstance(seed, bool):
+        return _placed_cached(n, dish_radius, disk_radius, int(seed))
+    return _place(n, dish_radius, disk_radius, np.random.default_rng(seed))  # not hashable: not cached
+
+
+def _place(n: int, dish_radius: float, disk_radius: float, rng: np.random.Generator) -> np.ndarray:
     if n == 1:
         rho = (dish_radius - disk_radius * (1 + GAP)) * math.sqrt(rng.random())
         phi = 2 * math.pi * rng.random()
@@ -180,7 +162,7 @@ def place_disks(n: int, dish_radius: float, disk_radius: float, seed: int = 0) -
     if fraction > HEXAGONAL_PACKING:
         raise PlacementError(f"{n} disks exceed the hexagonal packing fraction of the dish")
     x = None
-    if fraction <= LOOSE_FRACTION and n <= RELAX_MAX_N:
+    if fraction <= LOOSE_FRACTION:
         x = _random_relaxed(n, dish_radius, disk_radius, rng)
     if x is None:
         x = _from_table(n, dish_radius, disk_radius, rng)
@@ -228,9 +210,19 @@ def max_n(scene: Scene) -> int:
     return max_disks(scene.dish_radius, scene.disk_radius)
 
 
-def check_fits(scene: Scene) -> None:
+def check_fits(scene: Scene, seed: int | None = None) -> None:
     """Raise :class:`PlacementError` (one line naming ``Scene.n`` and its allowed range) if ``scene.n``
-    disks do not fit its dish by this module's rule (decided with seed 0, cached); cheap when they fit."""
+    disks do not fit its dish by this module's rule (decided with seed 0, cached); cheap when they fit.
+
+    With ``seed``, the run's own placement is tried first (and cached, so the run does not place again):
+    if that seed places the disks, they fit.
+    """
+    if seed is not None:
+        try:
+            place_disks(scene.n, scene.dish_radius, scene.disk_radius, seed=seed)
+            return
+        except PlacementError:
+            pass
     if not fits(scene.n, scene.dish_radius, scene.disk_radius):
         raise PlacementError(
             f"Scene.n={scene.n} disks of radius {scene.disk_radius} cm do not fit in a dish of radius "
@@ -244,8 +236,11 @@ def initial_state(scene: Scene, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
     Raises :class:`PlacementError` (a ValueError) naming ``Scene.n`` and its allowed range if the disks do
     not fit (:func:`check_fits`); engines call this before any step.
     """
-    check_fits(scene)
-    rel = place_disks(scene.n, scene.dish_radius, scene.disk_radius, seed=seed)
+    try:  # placing the run's own seed first: when it succeeds the disks fit, and nothing is placed twice
+        rel = place_disks(scene.n, scene.dish_radius, scene.disk_radius, seed=seed)
+    except PlacementError:
+        check_fits(scene)  # the one-line message with the allowed range, if seed 0 does not place them either
+        raise
     pos = rel + scene.dish_position(0.0)[None, :]
     vel = np.repeat(scene.dish_velocity(0.0)[None, :], scene.n, axis=0)
     return pos, vel

@@ -168,7 +168,7 @@ def check_run(args: argparse.Namespace, scene: Scene, config: Any) -> None:
     from reference_dem.schedule import make_schedule
 
     try:
-        check_fits(scene)
+        check_fits(scene, seed=args.seed if args.start == "crystal" else None)  # the run reuses this placement
     except ValueError as exc:
         raise ValueError(str(exc).replace("Scene.n=", "--n ", 1)) from None
     try:
