@@ -5,12 +5,12 @@ BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 JOBS ?= 2
 
-.PHONY: study study-full beyond stress bench test lint install clean
+.PHONY: study study-full beyond stress bench test lint docs install clean
 
 $(STAMP): pyproject.toml
 	$(PY) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
-	$(BIN)/python -m pip install --quiet -e '.[test,dask,fast,box2d]'
+	$(BIN)/python -m pip install --quiet -e '.[test,dask,fast,box2d,docs]'
 	touch $(STAMP)
 
 install: $(STAMP)
@@ -45,11 +45,15 @@ bench: $(STAMP)
 
 ## make test: install, lint, run the tests
 test: $(STAMP)
-	$(BIN)/ruff check reference_dem swirl_pymunk swirl_box2d studies tests
+	$(BIN)/ruff check reference_dem swirl_pymunk swirl_box2d studies tests examples docs/conf.py
 	$(BIN)/python -m pytest -q
 
+## make docs: the documentation site in docs/_build/html (warnings are errors, as in the tests)
+docs: $(STAMP)
+	$(BIN)/sphinx-build -W -q -b html docs docs/_build/html
+
 lint: $(STAMP)
-	$(BIN)/ruff check reference_dem swirl_pymunk swirl_box2d studies tests
+	$(BIN)/ruff check reference_dem swirl_pymunk swirl_box2d studies tests examples docs/conf.py
 
 clean:
 	rm -rf $(VENV) build *.egg-info

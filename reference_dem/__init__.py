@@ -6,11 +6,15 @@ The core is what every engine shares: ``swirl_pymunk`` imports these modules and
 soft-disk engine. Imports numpy only: never pymunk. CGS units throughout (cm, g, s).
 """
 
+from . import observables
 from .errors import SimulationError, StabilityError
 from .placement import PlacementError, initial_state, place_disks
 from .scene import Scene
 from .schedule import Schedule, make_schedule
-from .trajectory import Trajectory, TrajectoryFileError
+from .trajectory import Trajectory, TrajectoryFileError, package_version
+
+#: The installed version of the swirl distribution (one number for reference_dem, swirl_pymunk, studies).
+__version__ = package_version()
 
 __all__ = [
     "PlacementError",
@@ -22,6 +26,7 @@ __all__ = [
     "TrajectoryFileError",
     "initial_state",
     "make_schedule",
+    "observables",
     "place_disks",
 ]
 

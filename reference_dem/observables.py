@@ -15,6 +15,12 @@ import numpy as np
 
 from .trajectory import Trajectory
 
+__all__ = [
+    "DEFAULT_BLOCKS", "R_U", "SUMMARY_KEYS", "Estimate", "block_average", "centre_of_mass", "diffusion",
+    "diffusion_rates", "energy_series", "f", "f_series", "omega_dish_series", "omega_l", "omega_l_series",
+    "omega_wall", "overlap_series", "phase_lag", "phase_lag_series", "summary", "wall_layer_mask",
+]  # fmt: skip
+
 #: Neighbourhood radius R_U of the paper's diffusion coefficient [cm].
 R_U = 3.0
 #: Number of blocks used for the standard error when the caller does not choose a block length.

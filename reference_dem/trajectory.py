@@ -97,6 +97,12 @@ class Trajectory:
                 raise ValueError(f"Trajectory.{name} must have shape {shape}, got {value.shape}")
             object.__setattr__(self, name, value)
 
+    def __repr__(self) -> str:
+        # Short: the arrays are megabytes; name the run and its extent instead.
+        span = f"t = {self.t[0]:.4g}..{self.t[-1]:.4g} s" if self.t.size else "no frames"
+        return (f"Trajectory(engine={self.engine!r}, n={self.n}, frames={self.n_frames}, {span}, "
+                f"seed={self.seed})")
+
     @property
     def n_frames(self) -> int:
         return self.t.size

@@ -170,7 +170,7 @@ def simulate(
 
     Args:
         scene: the physical set-up.
-        config: engine configuration (default :class:`PymunkConfig`()).
+        config: engine configuration (default ``PymunkConfig()``).
         periods: recorded drive periods; settle: unrecorded periods before (see make_schedule).
         sample_every: steps between frames (default about 50 frames a period).
         seed: seed of the initial placement (ignored for positions when ``initial`` is given).

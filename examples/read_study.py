@@ -1,0 +1,41 @@
+"""Reading a study folder with pandas: seed means of f per engine and N, and the N_c tables.
+
+A study folder (``swirl study reversal --out DIR``) holds ``runs.csv`` (one row per engine, N and seed, with
+every observable and how it ran), ``nc_<engine>.csv`` (N_c with its bootstrap interval), ``settings.json``
+and ``provenance.json``. ``swirl show DIR`` prints the same summary from the command line.
+
+    python examples/read_study.py [DIR]     # default: the committed main study, studies/results/full
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+import pandas as pd
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def main(folder: Path = ROOT / "studies" / "results" / "full") -> pd.DataFrame:
+    runs = pd.read_csv(folder / "runs.csv")
+    ok = runs[runs["status"] == "ok"]
+    settings = json.loads((folder / "settings.json").read_text())
+    print(f"{folder}: {len(ok)} runs, engines {sorted(ok['engine'].unique())}, "
+          f"{settings['periods']:g} measured periods after {settings['settle']:g}")
+    # Seed means and their standard errors (seed-to-seed spread / sqrt(seeds)).
+    g = ok.groupby(["engine", "n"])["f"]
+    means = pd.DataFrame({"f": g.mean(), "f_sem": g.sem(), "seeds": g.size()}).reset_index()
+    wide = means.pivot(index="n", columns="engine", values="f")
+    print("f [rad/s], seed means, N = 30..36:")
+    print(wide.loc[30:36].to_string(float_format=lambda x: f"{x:+.3f}"))
+    for path in sorted(folder.glob("nc_*.csv")):
+        nc = pd.read_csv(path).set_index("observable")
+        r = nc.loc["f"]
+        print(f"{path.stem[3:]:11s} N_c from f = {r['N_c']:.2f} [{r['ci_low']:.2f}, {r['ci_high']:.2f}]")
+    return means
+
+
+if __name__ == "__main__":
+    main(Path(sys.argv[1]) if len(sys.argv) > 1 else ROOT / "studies" / "results" / "full")
