@@ -43,13 +43,25 @@ def cell_pairs(
     skey = key[order]
     pos_in_sorted = np.empty(m, dtype=np.int64)
     pos_in_sorted[order] = np.arange(m)
+    n_keys = n_systems * nc * nc
+    # Where each cell's run of sorted disks starts: a dense table when it is small against the disks (O(M),
+    # the usual case), else binary search; both give the same start/end.
+    first = None
+    if n_keys <= 4 * m + (1 << 16):
+        first = np.zeros(n_keys + 2, dtype=np.int64)
+        np.cumsum(np.bincount(skey, minlength=n_keys), out=first[1 : n_keys + 1])
+        first[n_keys + 1] = m
     out_a, out_b = [], []
     for dx, dy in _OFFSETS:
         nx, ny = cx + dx, cy + dy
         valid = (nx >= 0) & (nx < nc) & (ny >= 0) & (ny < nc)
         nkey = sysk + nx * nc + ny
-        start = np.searchsorted(skey, nkey, "left")
-        end = np.searchsorted(skey, nkey, "right")
+        if first is not None:
+            safe = np.where(valid, nkey, n_keys)  # invalid neighbours (outside the grid) get an empty run
+            start, end = first[safe], first[safe + 1]
+        else:
+            start = np.searchsorted(skey, nkey, "left")
+            end = np.searchsorted(skey, nkey, "right")
         if dx == 0 and dy == 0:
             start = pos_in_sorted + 1
         count = np.where(valid, end - start, 0)

@@ -13,6 +13,7 @@ from typing import Any
 
 import numpy as np
 
+from .cells import cell_pairs
 from .trajectory import Trajectory
 
 #: Neighbourhood radius R_U of the paper's diffusion coefficient [cm].
@@ -175,21 +176,57 @@ def energy_series(traj: Trajectory) -> dict[str, np.ndarray]:
     return out
 
 
+#: Disks per batch of frames handed to one cell-list call (bounds the pair arrays' memory).
+_PAIR_CHUNK = 1 << 18
+
+
+def frame_pairs(traj: Trajectory, frames: np.ndarray, cutoff: float):
+    """Candidate pairs of disks within ``cutoff`` [cm] in the given frames, O(N) per frame (cell lists).
+
+    Yields ``(k, i, j)`` int arrays: the position ``k`` in ``frames`` and disks i < j of every pair closer
+    than ``cutoff`` (and some a little farther: callers apply their exact criterion). Binned in the dish
+    frame; every pair within ``cutoff`` is found once.
+    """
+    s = traj.scene
+    n = traj.n
+    frames = np.asarray(frames, dtype=np.int64)
+    step = max(1, _PAIR_CHUNK // max(n, 1))
+    for lo in range(0, len(frames), step):
+        sel = frames[lo : lo + step]
+        rel = (traj.pos[sel] - traj.dish_pos[sel][:, None, :]).reshape(-1, 2)
+        system = np.repeat(np.arange(len(sel)), n)
+        a, b = cell_pairs(rel, system, len(sel), s.dish_radius + s.disk_radius, cutoff)
+        yield lo + a // n, a % n, b % n
+
+
 def overlap_series(traj: Trajectory) -> dict[str, np.ndarray]:
-    """Per-frame contact statistics (T,): deepest disk-disk and disk-wall overlap [cm], contacts per disk [-]."""
+    """Per-frame contact statistics (T,): deepest disk-disk and disk-wall overlap [cm], contacts per disk [-].
+
+    The disk-disk overlap 2r - |r_i - r_j| is that of the closest pair (negative when no pair touches: minus
+    the closest gap). O(N) per frame: contacts from cell lists; a frame with no touching pair looks for its
+    closest pair with a doubling search radius.
+    """
     s = traj.scene
     rel, _ = traj.dish_frame()
     wall = np.sqrt((rel * rel).sum(-1)) + s.disk_radius - s.dish_radius
-    n = traj.n
+    n, t = traj.n, traj.n_frames
+    max_pair = np.full(t, -np.inf)
+    pair_contacts = np.zeros(t, dtype=np.int64)
     if n > 1:
-        iu, ju = np.triu_indices(n, 1)
-        d = traj.pos[:, iu] - traj.pos[:, ju]
-        pair = 2 * s.disk_radius - np.sqrt((d * d).sum(-1))
-        max_pair = pair.max(1)
-        pair_contacts = (pair > 0).sum(1)
-    else:
-        max_pair = np.full(traj.n_frames, -np.inf)
-        pair_contacts = np.zeros(traj.n_frames)
+        todo = np.arange(t)
+        cutoff = 2 * s.disk_radius
+        while todo.size:
+            for k, i, j in frame_pairs(traj, todo, cutoff):
+                f = todo[k]
+                d = traj.pos[f, i] - traj.pos[f, j]
+                pair = 2 * s.disk_radius - np.sqrt((d * d).sum(-1))
+                np.maximum.at(max_pair, f, pair)
+                if cutoff == 2 * s.disk_radius:
+                    pair_contacts += np.bincount(f[pair > 0], minlength=t)
+            # A frame whose closest pair is farther than the search radius is searched again, wider: the
+            # closest pair within a radius is the closest of all once any pair lies within it.
+            todo = todo[max_pair[todo] <= 2 * s.disk_radius - cutoff]
+            cutoff *= 2
     wall_contacts = (wall > 0).sum(1)
     return {
         "max_overlap_disk": max_pair,
@@ -208,7 +245,8 @@ def diffusion_rates(
     drive's own oscillation). In each window the neighbour sets U(i) = {j != i: |r_i - r_j| <= radius}
     are fixed at the window's start, and the rate is the change of
     S = sum_i sum_{j in U(i)} |r_i - r_j|^2 over the window divided by its duration. Ordered pairs are
-    summed, as in the paper's double sum, so each neighbouring pair counts twice.
+    summed, as in the paper's double sum, so each neighbouring pair counts twice. O(N) per window for
+    dishes much wider than ``radius`` (cell lists).
     """
     if lag_s is None:
         lag_s = traj.scene.period
@@ -221,16 +259,15 @@ def diffusion_rates(
     starts = np.arange(0, traj.n_frames - k, k)
     if starts.size == 0 or traj.n < 2:
         return np.empty(0), np.empty(0)
-    p0 = traj.pos[starts]
-    p1 = traj.pos[starts + k]
-    d0 = p0[:, :, None, :] - p0[:, None, :, :]
-    d1 = p1[:, :, None, :] - p1[:, None, :, :]
-    sq0 = (d0 * d0).sum(-1)
-    sq1 = (d1 * d1).sum(-1)
-    mask = sq0 <= radius * radius
-    idx = np.arange(traj.n)
-    mask[:, idx, idx] = False
-    rate = ((sq1 - sq0) * mask).sum((1, 2)) / (traj.t[starts + k] - traj.t[starts])
+    change = np.zeros(len(starts))
+    for w, i, j in frame_pairs(traj, starts, radius):
+        d0 = traj.pos[starts[w], i] - traj.pos[starts[w], j]
+        d1 = traj.pos[starts[w] + k, i] - traj.pos[starts[w] + k, j]
+        sq0 = (d0 * d0).sum(-1)
+        sq1 = (d1 * d1).sum(-1)
+        near = sq0 <= radius * radius
+        change += 2 * np.bincount(w[near], (sq1 - sq0)[near], minlength=len(starts))
+    rate = change / (traj.t[starts + k] - traj.t[starts])
     return traj.t[starts], rate
 
 

@@ -41,6 +41,7 @@ import math
 import numpy as np
 
 from . import placement
+from .cells import close_pairs
 from .placement import PlacementError
 from .scene import Scene
 from .trajectory import Trajectory
@@ -76,8 +77,8 @@ def max_overlap(x: np.ndarray, dish_radius: float, a: float) -> float:
     """Deepest disk-disk or disk-wall overlap [cm] of disks of radius ``a`` at ``x`` (n, 2), dish frame."""
     rad = np.sqrt((x * x).sum(1))
     worst = float((rad - (dish_radius - a)).max())
-    if len(x) > 1:
-        iu, ju = np.triu_indices(len(x), 1)
+    iu, ju = close_pairs(x, 2 * a)  # only touching pairs can overlap: O(n), not all pairs
+    if iu.size:
         d = x[iu] - x[ju]
         worst = max(worst, float((2 * a - np.sqrt((d * d).sum(1))).max()))
     return max(worst, 0.0)

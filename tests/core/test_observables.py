@@ -178,3 +178,70 @@ def test_summary_keys_are_the_one_list():
     out = obs.summary(traj)
     assert tuple(out) == obs.SUMMARY_KEYS
     assert all(k[:-4] in out for k in out if k.endswith("_err"))  # every error bar has its estimate
+
+
+def _naive_overlaps(traj):
+    s = traj.scene
+    iu, ju = np.triu_indices(traj.n, 1)
+    d = traj.pos[:, iu] - traj.pos[:, ju]
+    pair = 2 * s.disk_radius - np.sqrt((d * d).sum(-1))
+    return pair.max(1), (pair > 0).sum(1)
+
+
+@pytest.mark.parametrize("n, dish", [(2, 4.5), (9, 4.5), (40, 4.5), (300, 0.6115 * math.sqrt(300 / 0.591))])
+def test_cell_list_observables_equal_all_pairs(n, dish):
+    """overlap_series exactly, diffusion_rates to round-off (summation order), against all pairs."""
+    rng = np.random.default_rng(n)
+    scene = Scene(n=n, dish_radius=dish)
+    frames = 60
+    t = np.linspace(0, 3 * scene.period, frames)
+    spread = dish - scene.disk_radius
+    pos = scene.dish_position(t)[:, None, :] + rng.uniform(-spread, spread, size=(frames, n, 2)) / 1.5
+    if n == 2:
+        pos[::2, 1] = pos[::2, 0] + [2.5 * dish / 2, 0.0]  # frames with a far closest pair: the widening search
+    traj = make_traj(scene, t, pos, np.zeros_like(pos))
+    ov = obs.overlap_series(traj)
+    max_pair, contacts = _naive_overlaps(traj)
+    assert np.array_equal(ov["max_overlap_disk"], max_pair)
+    wall = np.sqrt(((pos - scene.dish_position(t)[:, None, :]) ** 2).sum(-1)) + scene.disk_radius - dish
+    assert np.array_equal(ov["contacts_per_disk"], (2 * contacts + (wall > 0).sum(1)) / n)
+    k = int(round(scene.period / (t[1] - t[0])))
+    for radius in (obs.R_U, 1.0):
+        _, rates = obs.diffusion_rates(traj, radius=radius)
+        assert np.allclose(rates, _naive_d_rates(pos, t, k, radius), rtol=1e-11, atol=1e-9)
+
+
+def test_observables_count_O_N_pairs_at_N_2000(monkeypatch):
+    """No all-pairs work: at N = 2000 (1 999 000 pairs a frame) the summary evaluates O(N) pairs a frame."""
+    from reference_dem import cells, placement
+
+    n = 2000
+    scene = Scene(n=n, dish_radius=scene_r(n))
+    x = placement.place_disks(n, scene.dish_radius, scene.disk_radius, seed=1)
+    frames = 2 * 8 + 1
+    t = np.arange(frames) * scene.period / 8
+    rng = np.random.default_rng(0)
+    pos = scene.dish_position(t)[:, None, :] + x[None] + rng.normal(scale=0.01, size=(frames, n, 2))
+    traj = make_traj(scene, t, pos, rng.normal(size=pos.shape))
+    evaluated = []
+    real = cells.cell_pairs
+
+    def counting(*args, **kwargs):
+        a, b = real(*args, **kwargs)
+        evaluated.append(len(a))
+        return a, b
+
+    def refuse(*args, **kwargs):
+        raise AssertionError("an all-pairs index array was built")
+
+    monkeypatch.setattr(obs, "cell_pairs", counting)
+    monkeypatch.setattr(np, "triu_indices", refuse)
+    summary = obs.summary(traj)
+    per_frame = sum(evaluated) / frames
+    assert 0 < per_frame < 60 * n, per_frame  # all pairs would be n (n - 1) / 2 = 1999000
+    assert summary["contacts_per_disk"] >= 0 and math.isfinite(summary["D"])
+
+
+def scene_r(n: int) -> float:
+    """Dish radius [cm] holding n paper disks at the packing fraction of N = 32 in the paper's dish."""
+    return 0.6115 * math.sqrt(n / 0.591)
