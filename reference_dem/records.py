@@ -21,8 +21,16 @@ class Record:
         return {f.name: getattr(self, f.name) for f in dataclasses.fields(self) if not f.name.startswith("_")}
 
     @classmethod
+    def upgrade_dict(cls, data: dict[str, Any]) -> dict[str, Any]:
+        """A stored dict of an older version in today's shape (a field added since gets the value the old
+        files were made with, where that differs from today's default). Identity unless overridden."""
+        return dict(data)
+
+    @classmethod
     def from_dict(cls: type[R], data: dict[str, Any]) -> R:
-        """Inverse of :meth:`to_dict`; unknown keys are an error (a foreign or newer file)."""
+        """Inverse of :meth:`to_dict` (after :meth:`upgrade_dict`); unknown keys are an error (a foreign or
+        newer file)."""
+        data = cls.upgrade_dict(data)
         known = {f.name for f in dataclasses.fields(cls) if not f.name.startswith("_")}
         unknown = set(data) - known
         if unknown:

@@ -77,7 +77,10 @@ class Cell:
 def upgrade_cells(stored: dict[str, Any]) -> dict[str, Any]:
     """Stored settings with cells in the pre-registry shape (the config overrides under an engine-name key,
     always listing the then default engines) read as :meth:`Cell.to_json` writes them, so the committed
-    ablation and phase folders resume."""
+    ablation and phase folders resume; each engine's stored config through its config class's
+    ``upgrade_dict`` (a field added since gets the value the stored rows were made with, e.g. the spring's
+    Coulomb rule), so a resume with another value is refused rather than relabelled."""
+    stored = _upgrade_configs(stored)
     cells = stored.get("cells")
     if not isinstance(cells, list):
         return stored
@@ -90,6 +93,18 @@ def upgrade_cells(stored: dict[str, Any]) -> dict[str, Any]:
                  "engines": None if sorted(listed or []) == sorted(engines.DEFAULT_STUDY_ENGINES) else listed}
         new.append(c)
     return {**stored, "cells": new}
+
+
+def _upgrade_configs(stored: dict[str, Any]) -> dict[str, Any]:
+    out = dict(stored)
+    for key in ("engines", "configs"):  # the reversal study's and the grids' name for the engine configs
+        block = stored.get(key)
+        if isinstance(block, dict):
+            out[key] = {name: engines.get(name).config_class.upgrade_dict(cfg)
+                        if name in engines.ENGINES and isinstance(cfg, dict)
+                        and hasattr(engines.get(name).config_class, "upgrade_dict") else cfg
+                        for name, cfg in block.items()}
+    return out
 
 
 @dataclass(frozen=True)

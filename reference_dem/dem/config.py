@@ -13,6 +13,8 @@ from .stability import NORMAL_MARGIN
 
 #: DemConfig.backend values (see reference_dem.dem.compiled).
 BACKENDS = ("auto", "numpy", "numba")
+#: The spring law's Coulomb rule of configs written before the field existed (issue 19).
+LEGACY_COULOMB = "spring_only"
 
 
 @dataclass(frozen=True)
@@ -60,6 +62,12 @@ class DemConfig(Record):
             granular literature and DEM codes; for disks, k = 1/2, omega_t / omega_n = sqrt(6/7)).
         tangential_damping_ratio: ``spring`` only: gamma_t / gamma_N [-], the tangential dashpot rate in
             units of the Scene's gamma_n (the force is -m_eff gamma_t v_rel); >= 0. Default 1/2.
+        tangential_coulomb: ``spring`` only: the Coulomb rule (laws.CundallStrack). ``"total"`` (default;
+            LAMMPS gran/hooke/history and Luding 2008): the total trial force spring + dashpot is tested
+            against mu |F_N| and, when over it, the spring is reset so that the total equals the bound;
+            ``"spring_only"``: the spring alone is held at the bound, then spring + dashpot is clamped (the
+            rule before issue 19). A config dict with ``tangential="spring"`` written without this field
+            loads as ``"spring_only"`` (the rule those rows were made with, :meth:`upgrade_dict`).
         backend: how the engine computes, not what: ``"numba"`` (the compiled kernel of
             reference_dem/dem/compiled: the same laws, 5-50x faster (studies/results/bench_backend.md);
             needs ``pip install -e '.[fast]'``), ``"numpy"`` (the reference path) or ``"auto"`` (default:
@@ -79,7 +87,17 @@ class DemConfig(Record):
     tangential: str = "viscous"
     tangential_stiffness_ratio: float = 2.0 / 7.0
     tangential_damping_ratio: float = 0.5
+    tangential_coulomb: str = "total"
     backend: str = "auto"
+
+    @classmethod
+    def upgrade_dict(cls, data: dict[str, Any]) -> dict[str, Any]:
+        """A stored config dict in today's shape: a spring-law config written before ``tangential_coulomb``
+        existed gets the rule it ran with, ``"spring_only"`` (a new config defaults to ``"total"``)."""
+        data = dict(data)
+        if data.get("tangential") == "spring" and "tangential_coulomb" not in data:
+            data["tangential_coulomb"] = LEGACY_COULOMB
+        return data
 
     def __post_init__(self) -> None:
         if self.backend not in BACKENDS:
@@ -91,6 +109,11 @@ class DemConfig(Record):
             raise ValueError(
                 f"DemConfig.tangential must be one of {sorted(TANGENTIAL_LAWS)}, got {self.tangential!r}"
             )
+        from .laws import COULOMB_RULES
+
+        if not isinstance(self.tangential_coulomb, str) or self.tangential_coulomb not in COULOMB_RULES:
+            raise ValueError(f"DemConfig.tangential_coulomb must be one of {sorted(COULOMB_RULES)}, got "
+                             f"{self.tangential_coulomb!r}")
         for name, low in (("tangential_stiffness_ratio", "> 0"), ("tangential_damping_ratio", ">= 0")):
             value = getattr(self, name)
             ok = not isinstance(value, bool) and isinstance(value, (int, float)) and math.isfinite(value)

@@ -28,8 +28,9 @@ from .integrators import make_integrator
 
 
 def _integrate(scene: Scene, q0, v0, integrator: str, dt: float, steps: int, clip: bool = False,
-               record=None, dish_radius: float | None = None, tangential: str = "viscous"):
-    forces = ContactForces([scene], clip_attraction=clip, skin=0.1, tangential=tangential)
+               record=None, dish_radius: float | None = None, tangential: str = "viscous", config=None):
+    """``config`` (a DemConfig, default the defaults) gives the laws' other settings (e.g. the spring's)."""
+    forces = ContactForces([scene], config, clip_attraction=clip, skin=0.1, tangential=tangential)
     if dish_radius is not None:  # a wall tighter than Scene allows (harmonic_pair): patch the force
         inner = dish_radius - scene.disk_radius
         forces.inner, forces.inner2, forces.escape2 = inner, inner * inner, dish_radius**2
@@ -99,7 +100,7 @@ def head_on(kind: str, integrator: str, tc_over_dt: float, phase: float = 0.37, 
 
 
 def oblique_wall(integrator: str, vn: float, slip: float, tc_over_dt: float = 200.0, clip: bool = True,
-                 scene: Scene | None = None, tangential: str = "viscous") -> dict:
+                 scene: Scene | None = None, tangential: str = "viscous", config=None) -> dict:
     """A disk hits the wall (at +x) with normal speed ``vn`` and tangential velocity ``slip`` (+y), no spin.
 
     Returns the changes of the normal and tangential velocity (along t = (0, -1) for the contact at +x)
@@ -114,7 +115,7 @@ def oblique_wall(integrator: str, vn: float, slip: float, tc_over_dt: float = 20
     steps = int(math.ceil((g0 / vn + 2.0 * tc) / dt)) + 3
     q0 = [[scene.dish_radius - r - g0, 0.0, 0.0]]
     v0 = [[vn, slip, 0.0]]
-    integ = _integrate(scene, q0, v0, integrator, dt, steps, clip, tangential=tangential)
+    integ = _integrate(scene, q0, v0, integrator, dt, steps, clip, tangential=tangential, config=config)
     v = integ.v[0]
     # At the contact (+x side): n = (-1, 0), t = z x n = (0, -1); slip = v.t - r W.
     vt0, vt1 = -slip, -v[1]
@@ -224,3 +225,36 @@ def probe(config, stiffness: float | None = None) -> dict[str, float]:
         except (RuntimeError, FloatingPointError, ValueError):
             out["spin"] = math.nan
     return out
+
+
+def sticking_slip(scene: Scene, config, kind: str) -> dict[str, float]:
+    """Closed form of a sticking Cundall-Strack impact (mu -> inf, where both Coulomb rules coincide). CGS.
+
+    Derivation, 2-D disks of mass m, radius r, I = k m r^2 (k = 1/2 for uniform disks): a tangential force F
+    on disk i along t (and -F on its partner j), with torques -r F on each, changes the contact point's
+    relative surface velocity u = (v_i - v_j) . t - r W_i - r W_j at du/dt = F / m_t with
+    1/m_t = 1/m_i + 1/m_j + r^2/I_i + r^2/I_j: for the wall (m_j, I_j -> inf) m_t = m k / (1 + k), for a
+    pair m_t = (m/2) k / (1 + k), i.e. m_t = m_eff k / (1 + k) in both cases (not m_eff / (1 + m_eff r^2/I)
+    for the pair: both disks turn). While the contact sticks, zeta' = u and
+    m_t u' = -k_t zeta - c_t u (c_t = m_eff gamma_t): u'' + g u' + omega_t^2 u = 0 with omega_t^2 = k_t / m_t,
+    g = c_t / m_t = gamma_t (1 + 1/k), from u(0) = u0, zeta(0) = 0, so u'(0) = -g u0:
+
+        u(t) = u0 exp(-g t / 2) [cos(w_d t) - g / (2 w_d) sin(w_d t)],   w_d = sqrt(omega_t^2 - g^2 / 4),
+
+    for the normal contact's duration t_c = Scene.contact_time(kind) (the normal motion is not coupled to
+    the tangential one while the cap is not reached; for a pair the line of centres turns during the contact,
+    a correction of relative order v_n / (2 r omega_t)). Returns ``ratio`` = u(t_c) / u0, ``du_ratio`` =
+    u'(t_c) / u0 [1/s] (the tangential force at the end, m_t u'), ``g`` [1/s], ``omega_t`` [rad/s],
+    ``m_t`` [g] and ``t_c`` [s]; the disk's spin change follows from W' = -r F / I.
+    """
+    k = scene.inertia_factor
+    m_t = scene.m_eff(kind) * k / (1.0 + k)
+    k_t = config.tangential_stiffness_ratio * scene.stiffness
+    g = scene.m_eff(kind) * config.tangential_damping_ratio * scene.gamma_n / m_t
+    w_t = math.sqrt(k_t / m_t)
+    w_d = math.sqrt(w_t * w_t - g * g / 4.0)
+    tc = scene.contact_time(kind)
+    decay = math.exp(-g * tc / 2.0)
+    c, s = math.cos(w_d * tc), math.sin(w_d * tc)
+    return {"ratio": decay * (c - g / (2.0 * w_d) * s), "du_ratio": decay * (-g * c + (g * g / (4.0 * w_d) - w_d) * s),
+            "g": g, "omega_t": w_t, "m_t": m_t, "t_c": tc}

@@ -55,8 +55,9 @@ def viscous_coulomb(vt, fn, c_t, mu):  # noqa: ANN001, ANN201
     return np.minimum(np.maximum(-c_t * vt, -cap), cap)
 
 
-def cundall_strack(vt, disp, fn, xi, vn, zeta, touch, dt, k_t, c_t, mu):  # noqa: ANN001, ANN201
-    """Cundall-Strack tangential force [dyn] and the new spring elongation zeta [cm] of one step.
+def cundall_strack(vt, disp, fn, xi, vn, zeta, touch, dt, k_t, c_t, mu):  # noqa: ANN001, ANN201 - floats or arrays
+    """Cundall-Strack tangential force [dyn] and the new spring elongation zeta [cm] of one step, with the
+    field's Coulomb rule (LAMMPS ``gran/hooke/history``, Luding 2008): the *total* trial force is tested.
 
     Inputs per contact: ``vt`` v_rel [cm/s] at this evaluation, ``disp`` the tangential displacement of the
     contact point since the last accepted step [cm], ``fn`` F_N [dyn], ``xi`` overlap [cm], ``vn`` [cm/s];
@@ -67,11 +68,27 @@ def cundall_strack(vt, disp, fn, xi, vn, zeta, touch, dt, k_t, c_t, mu):  # noqa
     # A new contact touched tau = xi / |vn| (<= dt) ago: it keeps the fraction tau / dt of the step's
     # displacement; a continuing one (touch = 1) all of it (zeta is 0 on rows that were not touching).
     z = zeta + disp * np.maximum(touch, xi / np.maximum(vn * -dt, xi))
-    # Coulomb: the spring alone is held at the bound (zeta only ever shrinks), and the total force with the
-    # dashpot is clamped to it too.
+    # Coulomb on the total: |-k_t z - c_t vt| <= mu |F_N| holds exactly for z in [(-cap - c_t vt) / k_t,
+    # (cap - c_t vt) / k_t]; outside it the contact slides and z is reset to the nearer end, i.e. so that
+    # spring + dashpot equals the cap with the trial force's sign (LAMMPS: shear = -(F_cap + m_eff gamma_t
+    # v_t) / k_t). The force is clamped too, against round-off at the window's ends.
+    cap = mu * np.abs(fn)
+    dash = c_t * vt
+    z = np.minimum(np.maximum(z, (-cap - dash) / k_t), (cap - dash) / k_t)
+    return np.minimum(np.maximum(-k_t * z - dash, -cap), cap), z
+
+
+def cundall_strack_spring_only(vt, disp, fn, xi, vn, zeta, touch, dt, k_t, c_t, mu):  # noqa: ANN001, ANN201
+    """The same with the rule before issue 19 (``tangential_coulomb="spring_only"``): the spring *alone* is
+    held at mu |F_N| (zeta rescaled to sign(zeta) cap / k_t), then spring + dashpot is clamped to the cap."""
+    z = zeta + disp * np.maximum(touch, xi / np.maximum(vn * -dt, xi))  # as in cundall_strack
     cap = mu * np.abs(fn)
     z = np.minimum(np.maximum(z, -cap / k_t), cap / k_t)
     return np.minimum(np.maximum(-k_t * z - c_t * vt, -cap), cap), z
+
+
+#: The spring law's Coulomb rules (``DemConfig.tangential_coulomb``) and their pointwise functions.
+COULOMB_RULES = {"total": cundall_strack, "spring_only": cundall_strack_spring_only}
 
 
 # ---- registered classes ------------------------------------------------------------------------------
@@ -188,20 +205,33 @@ class CundallStrack(Law):
       the same stability limit); a new contact, which touched tau = min(xi / |v_n|, dt) ago, starts from
       zeta = disp tau / dt;
     * Coulomb, with the bound mu |F_N| (|F_N| as in the viscous law: the attractive end of the unclipped
-      F_N bounds it too): first the spring alone, if k_t |zeta| > mu |F_N| the contact slides and zeta is
-      rescaled so that the spring alone gives the bound, zeta = sign(zeta) mu |F_N| / k_t; then the force
-      F_T = -k_t zeta - m_eff gamma_t v_rel (v_rel at the evaluation, i.e. Verlet's predicted velocity, as
-      for the normal dashpot) is clamped to [-mu |F_N|, mu |F_N|]. So the dashpot enters the force's
-      Coulomb test but not the memory: testing the total and rescaling zeta to -F_T / k_t would *raise*
-      zeta (and store energy) whenever the dashpot alone exceeds the bound, which is common in impacts
-      (m_eff gamma_t |v_rel| ~ 1e4 dyn against mu F_N ~ 4e3 dyn); with this order the contact's energy
-      (kinetic + spring) never grows: its rate is v_rel (F_T + k_t zeta) <= 0 in every case;
+      F_N bounds it too), by ``DemConfig.tangential_coulomb``:
+
+      - ``"total"`` (default; the rule of LAMMPS ``gran/hooke/history`` and of Luding, Granular Matter 10,
+        235 (2008), eq. 13): the *total* trial force F_T = -k_t zeta - m_eff gamma_t v_rel (v_rel at the
+        evaluation, i.e. Verlet's predicted velocity, as for the normal dashpot) is tested; if |F_T| >
+        mu |F_N| the contact slides, F_T = sign(F_T) mu |F_N| and the spring is reset so that spring +
+        dashpot give it, zeta = -(F_T + m_eff gamma_t v_rel) / k_t. This is the field's convention, so that
+        our dem-spring numbers compare with the literature's and other codes'. Its known price: where the
+        dashpot alone exceeds the bound (m_eff gamma_t |v_rel| ~ 1e4 dyn against mu F_N ~ 4e3 dyn early in
+        an impact), the reset loads the spring against the dashpot, so the contact's energy (kinetic +
+        spring) can grow by a little during a step (tests/dem/test_cundall_strack.py measures it);
+      - ``"spring_only"`` (the rule before issue 19, kept by name: the committed tables made before it
+        read back as this rule): the spring alone is held at the bound (if k_t |zeta| > mu |F_N|, zeta =
+        sign(zeta) mu |F_N| / k_t), then spring + dashpot is clamped to [-mu |F_N|, mu |F_N|]; the
+        contact's energy never grows (its rate is v_rel (F_T + k_t zeta) <= 0), but during a sticking
+        impact, whose slip has reversed while the spring is loaded (the dashpot then opposes the spring),
+        it slides earlier and springs back less than the field's rule;
+
+      the two coincide while |F_T| stays below the bound (mu -> inf: the closed form of a damped sticking
+      impact, tests/dem/test_cundall_strack.py);
     * :meth:`commit` (after each accepted step) keeps zeta and "touching" for the touching rows and zeroes
       every other row: zeta is deleted when a contact opens, and a pair that meets again starts afresh.
       Rows follow pairs (i, j) through neighbour-list rebuilds (:meth:`remap`); wall rows are per disk.
 
     Parameters (DemConfig): k_t = tangential_stiffness_ratio * Y [dyn/cm] (default 2/7),
-    gamma_t = tangential_damping_ratio * gamma_N [1/s] (default 1/2); mu from the Scene. The Scene's
+    gamma_t = tangential_damping_ratio * gamma_N [1/s] (default 1/2), the rule tangential_coulomb (default
+    "total"); mu from the Scene. The Scene's
     gamma_T (the viscous law's) is not used.
     """
 
@@ -211,6 +241,10 @@ class CundallStrack(Law):
     #: The engine passes each touching row's tangential displacement since the last accepted step.
     needs_displacement = True
     pointwise = staticmethod(cundall_strack)
+
+    def __init__(self, config: Any = None):
+        super().__init__(config)
+        self.pointwise = COULOMB_RULES[getattr(config, "tangential_coulomb", "total")]
 
     @classmethod
     def coefficients(cls, scene, config, kind):
@@ -238,7 +272,7 @@ class CundallStrack(Law):
 
     def force(self, vt, fn, xi, vn, coef, rows, disp=None):
         s = self.state.take(rows, axis=0)
-        ft, z = cundall_strack(vt, disp, fn, xi, vn, s[:, 0], s[:, 1], coef("dt"), coef("k_t"), coef("c_t"),
+        ft, z = self.pointwise(vt, disp, fn, xi, vn, s[:, 0], s[:, 1], coef("dt"), coef("k_t"), coef("c_t"),
                                coef("mu"))
         new = np.ones((len(rows), 2))
         new[:, 0] = z

@@ -6,7 +6,7 @@
     swirl bench profile-check [--out studies/results]   # pymunk's overlap check: Gram matrix vs cell list
     swirl bench dem {speed,impacts,dt,all} [...]        # the reference engine's speed, impacts, dt choice
     swirl bench pymunk [--quick] [--only ...] [...]     # pymunk: speed, cost split, index x segments, dt, iterations
-    swirl bench oblique [--out studies/results]         # oblique-impact table of every engine
+    swirl bench oblique [--out studies/results]         # oblique-impact tables: every engine; the spring's rules
     swirl bench pymunk-wall [--only facets,toi,f] [...] # pymunk: the faceted wall and the missing time of impact
     swirl bench backend [--quick] [--no-study] [...]    # soft disks: compiled (numba) backend against numpy
 
@@ -20,7 +20,6 @@ of repeats made one after the other in the same process.
 from __future__ import annotations
 
 import argparse
-from pathlib import Path
 
 from studies import engines
 from studies.options import JOBS, REPEATS, out_folder
@@ -43,10 +42,9 @@ def _cmd_pymunk(args: argparse.Namespace) -> int:
 
 
 def _cmd_oblique(args: argparse.Namespace) -> int:
-    from .oblique import run
+    from .oblique import cmd
 
-    run(Path(args.out))
-    return 0
+    return cmd(args)
 
 
 def _cmd_backend(args: argparse.Namespace) -> int:
@@ -105,6 +103,7 @@ def register(sub: argparse._SubParsersAction, groups: dict[str, argparse._SubPar
     ob = bench.add_parser("oblique", help="oblique-impact table: disk-wall and disk-disk, every engine beside the "
                           "rigid-body Coulomb limits", description=oblique.__doc__, formatter_class=raw)
     ob.add_argument("--out", type=out_folder, default=str(RESULTS), help="output folder (default studies/results)")
+    oblique.add_arguments(ob)
     ob.set_defaults(func=_cmd_oblique)
     from . import backend
 

@@ -74,35 +74,110 @@ def wall_face(scene: Scene, config) -> float:
     return r_v * math.cos(math.pi / config.wall_segments) - r_s
 
 
-def impact(engine_name: str, kind: str, s: float) -> dict[str, float]:
-    """One impact on ``engine_name``'s default config: e_n, vt_ratio, r W'/v_n."""
+def impact(engine_name: str, kind: str, s: float, phase: float | None = None, config=None) -> dict[str, float]:
+    """One impact on ``engine_name``'s config (default its default config): e_n, vt_ratio, r W'/v_n and
+    ``slip_ratio``, the contact point's relative surface velocity after / before (NaN for v_t = 0).
+
+    ``phase`` in [0, 1): the contact starts that fraction of a step after a step boundary (None: GAP / V_N
+    after the start, which is a whole number of steps at the default dt -- the round-off tie of issue 19).
+    """
     engine = engines.get(engine_name)
-    config = engine.default_config()
+    config = engine.default_config() if config is None else config
     scene = Scene(n=1 if kind == "wall" else 2, amplitude=0.0, dish_radius=DISH_RADIUS)
     r, vt = scene.disk_radius, s * V_N
-    # Start a time t_hit = GAP / V_N before touching, on the straight line that touches at the contact
-    # point aimed at (so the contact starts head-on in the normal direction whatever v_t).
-    t_hit = GAP / V_N
+    # Start a time t_hit before touching, on the straight line that touches at the contact point aimed at
+    # (so the contact starts head-on in the normal direction whatever v_t).
+    t_hit = GAP / V_N if phase is None else (math.floor(GAP / V_N / config.dt) + phase) * config.dt
     if kind == "wall":
         segments = getattr(engines.get("pymunk").default_config(), "wall_segments", 96)
         phi = math.pi / segments  # a segment's middle of pymunk's ring (any angle for the round soft wall)
         nrm = np.array([math.cos(phi), math.sin(phi)])
         tan = np.array([-nrm[1], nrm[0]])
-        pos = [(wall_face(scene, config) - r - GAP) * nrm - vt * t_hit * tan]
+        pos = [(wall_face(scene, config) - r - V_N * t_hit) * nrm - vt * t_hit * tan]
         vel = [V_N * nrm + vt * tan]
     else:
         nrm, tan = np.array([1.0, 0.0]), np.array([0.0, 1.0])
-        pos = [[-(r + GAP / 2), -vt * t_hit / 2], [r + GAP / 2, vt * t_hit / 2]]
+        pos = [[-(r + V_N * t_hit / 2), -vt * t_hit / 2], [r + V_N * t_hit / 2, vt * t_hit / 2]]
         vel = [[V_N / 2, vt / 2], [-V_N / 2, -vt / 2]]
     initial = {"pos": np.asarray(pos), "vel": np.asarray(vel), "spin": np.zeros(scene.n)}
     tr = engine.simulate_one(scene, config, periods=DURATION / scene.period, initial=initial, sample_every=10)
     v, w = tr.vel[-1], tr.spin[-1]
     rel = v[0] if kind == "wall" else v[0] - v[1]
+    # the contact point's relative surface velocity along tan: rel . tan + r (W_0 [+ W_1]); before: v_t
+    surface = rel @ tan + r * float(np.sum(w))
     return {
         "e_n": float(-(rel @ nrm) / V_N),
         "vt_ratio": float(rel @ tan / vt) if vt else math.nan,
         "r_omega_over_vn": float(r * w[0] / V_N),
+        "slip_ratio": float(surface / vt) if vt else math.nan,
     }
+
+
+#: Contact-onset phases (fractions of a step) that the phase-averaged tables average over.
+PHASES = tuple((np.arange(8) + 0.5) / 8)
+COULOMB_COLUMNS = ["kind", "vt_over_vn", "rule", "slip_ratio", "slip_ratio_sd", "r_omega_over_vn", "e_n",
+                   "sticking_slip_ratio"]
+
+
+def coulomb_rules(phases: Sequence[float] = PHASES) -> pd.DataFrame:
+    """The spring law's two Coulomb rules side by side (``dem-spring``, mu = 0.5, the paper's damping).
+
+    Per impact (kind, v_t / v_n) and rule (``DemConfig.tangential_coulomb``): the slip ratio u'/u0 of the
+    contact point, r W'/v_n and e_n, each the mean over ``phases`` onset phases (``slip_ratio_sd`` their
+    standard deviation), beside the sticking closed form u(t_c)/u0 (mu -> inf, where the rules coincide;
+    :func:`reference_dem.dem.impacts.sticking_slip`).
+    """
+    from reference_dem.dem.impacts import sticking_slip
+    from reference_dem.dem.laws import COULOMB_RULES
+
+    engine = engines.get("dem-spring")
+    base = engine.default_config()
+    rows = []
+    for kind in ("wall", "disk"):
+        sticking = sticking_slip(Scene(n=1 if kind == "wall" else 2), base, kind)["ratio"]
+        for s in RATIOS:
+            if s == 0:
+                continue
+            for rule in COULOMB_RULES:
+                cfg = base.replace(tangential_coulomb=rule)
+                runs = pd.DataFrame([impact("dem-spring", kind, s, phase=p, config=cfg) for p in phases])
+                rows.append({"kind": kind, "vt_over_vn": s, "rule": rule, "slip_ratio": runs.slip_ratio.mean(),
+                             "slip_ratio_sd": runs.slip_ratio.std(ddof=1),
+                             "r_omega_over_vn": runs.r_omega_over_vn.mean(),
+                             "e_n": runs.e_n.mean(), "sticking_slip_ratio": sticking})
+    return pd.DataFrame(rows, columns=COULOMB_COLUMNS)
+
+
+def write_coulomb(out_dir: str | Path, argv: Sequence[str] | None = None) -> pd.DataFrame:
+    """Write ``oblique_coulomb.csv`` / ``.md`` (:func:`coulomb_rules`) into ``out_dir`` and return it."""
+    df = coulomb_rules()
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    df.to_csv(out / "oblique_coulomb.csv", index=False, float_format="%.6g")
+    cmd = "swirl bench oblique" + (" " + " ".join(argv) if argv else "")
+    scene = Scene()
+    lines = [
+        "# The Cundall-Strack spring's two Coulomb rules on one contact",
+        "",
+        f"Command: `{cmd}` (studies/bench/oblique.py) at git revision `{git_revision()}`.",
+        f"dem-spring's default config (k_t = 2/7 Y, gamma_t = gamma_N / 2, dt = 5e-5 s), v_n = {V_N:g} cm/s, "
+        f"mu = {scene.mu_wall:g}, no initial spin; means over {len(PHASES)} contact-onset phases within a step. "
+        "`total` (the default): the total trial force spring + dashpot is tested against mu |F_N| and the "
+        "spring reset so the total equals the cap (LAMMPS gran/hooke/history, Luding 2008); `spring_only`: "
+        "the spring alone held at the cap, then the total clamped (the rule before issue 19, which the "
+        "committed dem-spring tables made before it used). `slip_ratio`: the contact point's relative surface "
+        "velocity after/before (negative: thrown back); `sticking_slip_ratio`: the closed form for mu -> inf, "
+        "where the rules coincide.",
+        "",
+    ]
+    for kind in ("wall", "disk"):
+        part = df[df.kind == kind]
+        wide = part.pivot(index="vt_over_vn", columns="rule", values=["slip_ratio", "r_omega_over_vn"])
+        wide.columns = [f"{q}[{e}]" for q, e in wide.columns]
+        wide = wide.join(part.groupby("vt_over_vn")[["sticking_slip_ratio"]].first()).reset_index()
+        lines += [f"## disk-{kind}", "", table(wide, digits=3), ""]
+    (out / "oblique_coulomb.md").write_text("\n".join(lines))
+    return df
 
 
 def run(out_dir: str | Path = RESULTS, argv: Sequence[str] | None = None) -> pd.DataFrame:
@@ -141,14 +216,32 @@ def run(out_dir: str | Path = RESULTS, argv: Sequence[str] | None = None) -> pd.
     return df
 
 
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--tables", choices=("all", "impacts", "coulomb"), default="all",
+                        help="which tables to write: oblique_impacts (the three models), oblique_coulomb (the "
+                             "spring's two Coulomb rules) or both (default)")
+
+
+def cmd(args: argparse.Namespace) -> int:
+    """Write the tables ``args.tables`` into ``args.out``."""
+    out = str(args.out)
+    extra = [] if out == str(RESULTS) else ["--out", out]
+    extra += [] if args.tables == "all" else ["--tables", args.tables]
+    if args.tables in ("all", "impacts"):
+        df = run(out, argv=extra or None)
+        print(f"wrote {Path(out) / 'oblique_impacts.csv'} ({len(df)} rows)")
+    if args.tables in ("all", "coulomb"):
+        df = write_coulomb(out, argv=extra or None)
+        print(f"wrote {Path(out) / 'oblique_coulomb.csv'} ({len(df)} rows)")
+    return 0
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="swirl bench oblique", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--out", default=str(RESULTS), help="output folder (default studies/results)")
-    args = parser.parse_args(argv)
-    df = run(args.out, argv=None if args.out == str(RESULTS) else ["--out", args.out])
-    print(f"wrote {Path(args.out) / 'oblique_impacts.csv'} ({len(df)} rows)")
-    return 0
+    add_arguments(parser)
+    return cmd(parser.parse_args(argv))
 
 
 if __name__ == "__main__":

@@ -19,7 +19,7 @@ from reference_dem import Scene
 from reference_dem import observables as obs
 from reference_dem.dem import DemConfig, simulate
 from reference_dem.dem.contact import ContactForces
-from reference_dem.dem.impacts import oblique_wall
+from reference_dem.dem.impacts import oblique_wall, sticking_slip
 from reference_dem.dem.integrators import make_integrator
 from reference_dem.dem.laws import CundallStrack
 from reference_dem.dem.neighbours import NeighbourList
@@ -32,8 +32,10 @@ NUMPY = SPRING.replace(backend="numpy") if "backend" in DemConfig.__dataclass_fi
 
 
 def _sticking_impact(kind: str, phase: float, tc_over_dt: float = 200.0, vn: float | None = None,
-                     slip: float | None = None):
-    """Undamped (gamma = 0), mu = 1e6 oblique impact; returns (u0, u_after, u_exact, e, omega_t dt).
+                     slip: float | None = None, gamma_n: float = 0.0, damping: float = 0.0, mu: float = 1e6,
+                     rule: str = "total"):
+    """Oblique impact, undamped (gamma = 0) and mu = 1e6 unless told; returns (u0, u_after, u_exact, e,
+    omega_t dt, spin of disk 0 after) (u_exact: the undamped closed form).
 
     Wall: a flat wall (dish radius 1e4 cm), v_n = 20 cm/s, slip 10 cm/s. Disk pair: the line of centres turns
     at w / (2 r) (w the centres' relative tangential speed), which couples u to v_n at relative order
@@ -42,15 +44,14 @@ def _sticking_impact(kind: str, phase: float, tc_over_dt: float = 200.0, vn: flo
     n = 2 if kind == "disk" else 1
     vn = (20.0 if kind == "wall" else 1.0) if vn is None else vn
     slip = (10.0 if kind == "wall" else 0.5) if slip is None else slip
-    scene = Scene(n=n, amplitude=0.0, dish_radius=1e4 if kind == "wall" else 20.0, gamma_n=0.0,
-                  mu_disk=1e6, mu_wall=1e6)
+    scene = Scene(n=n, amplitude=0.0, dish_radius=1e4 if kind == "wall" else 20.0, gamma_n=gamma_n,
+                  mu_disk=mu, mu_wall=mu)
     m_eff = scene.m_eff(kind)
     k = scene.inertia_factor
     w_n = math.sqrt(scene.stiffness / m_eff)
     w_t = math.sqrt(SPRING.tangential_stiffness_ratio * scene.stiffness / (m_eff * k / (1 + k)))
-    tc = math.pi / w_n
-    dt = tc / tc_over_dt
-    cfg = DemConfig(tangential="spring", tangential_damping_ratio=0.0, dt=dt)
+    dt = scene.contact_time(kind) / tc_over_dt
+    cfg = DemConfig(tangential="spring", tangential_damping_ratio=damping, tangential_coulomb=rule, dt=dt)
     r = scene.disk_radius
     g0 = vn * dt * (3 + phase)  # the contact starts `phase` of the way into step 4
     if kind == "disk":
@@ -59,7 +60,7 @@ def _sticking_impact(kind: str, phase: float, tc_over_dt: float = 200.0, vn: flo
     else:
         pos = [[scene.dish_radius - r - g0, 0.0]]
         vel = [[vn, slip]]
-    duration = g0 / vn + tc + 10 * dt
+    duration = g0 / vn + scene.contact_time(kind) + 10 * dt
     tr = simulate(scene, cfg, periods=duration / scene.period, initial={"pos": pos, "vel": vel}, sample_every=1)
     v, w = tr.vel[-1], tr.spin[-1]
     # Both contacts have n = (-1, 0) (from j to i), t = (0, -1): u = -(v_i - v_j)_y - r (W_i + W_j).
@@ -67,7 +68,7 @@ def _sticking_impact(kind: str, phase: float, tc_over_dt: float = 200.0, vn: flo
         u0, u1, e = -slip, -(v[0, 1] - v[1, 1]) - r * (w[0] + w[1]), (v[1, 0] - v[0, 0]) / vn
     else:
         u0, u1, e = -slip, -v[0, 1] - r * w[0], -v[0, 0] / vn
-    return u0, u1, u0 * math.cos(math.pi * w_t / w_n), e, w_t * dt
+    return u0, u1, u0 * math.cos(math.pi * w_t / w_n), e, w_t * dt, w[0]
 
 
 @pytest.mark.parametrize("kind", ["disk", "wall"])
@@ -78,7 +79,7 @@ def test_sticking_impact_closed_form(kind):
     u0), and the phases' mean cancels it: mean error <= 1e-3 (measured 1e-5 wall, 3e-4 pair)."""
     errs = []
     for phase in (np.arange(8) + 0.5) / 8:
-        u0, u1, exact, e, wdt = _sticking_impact(kind, phase)
+        u0, u1, exact, e, wdt, _ = _sticking_impact(kind, phase)
         assert e == pytest.approx(1.0, abs=1e-3)  # undamped normal spring (the normal law is unchanged)
         assert abs(exact - u0) > 1.5 * abs(u0)  # the spring reverses the slip: far from the viscous answer
         errs.append((u1 - exact) / abs(u0))
@@ -87,6 +88,65 @@ def test_sticking_impact_closed_form(kind):
     assert abs(errs.mean()) < 1e-3, errs
     assert np.abs(errs).max() < bound, (errs, bound)
     assert np.abs(errs).max() > 0.1 * bound  # and the worst phase really is first order
+
+
+@pytest.mark.parametrize("kind", ["disk", "wall"])
+def test_damped_sticking_impact_closed_form_both_rules(kind):
+    """mu = 1e6 (both Coulomb rules coincide: the cap is never reached), the paper's gamma_N and the default
+    gamma_t = gamma_N / 2: u(t_c) / u0 = exp(-g t_c/2) [cos(w_d t_c) - g/(2 w_d) sin(w_d t_c)]
+    (impacts.sticking_slip: -0.436 wall, -0.553 pair). 8 onset phases at t_c/dt = 200: the dashpot force
+    jumps by c_t |u0| at the onset and the total force by m_t |u'(t_c)| at the end, so the worst phase is
+    bounded by (g + |u'(t_c)| / |u0|) dt and the phases' mean cancels it (measured mean 4e-5 wall, 2.5e-4
+    pair -- the pair's line of centres turns; worst 9e-4, 1.2e-3). The two rules give the same numbers bit
+    for bit here."""
+    scene = Scene(n=1 if kind == "wall" else 2)
+    closed = sticking_slip(scene, SPRING, kind)
+    undamped = math.cos(math.pi * closed["omega_t"] / math.sqrt(scene.stiffness / scene.m_eff(kind)))
+    assert abs(closed["ratio"] - undamped) > 0.3  # the damping matters: not the undamped answer
+    runs = {}
+    for rule in ("total", "spring_only"):
+        errs = []
+        for phase in (np.arange(8) + 0.5) / 8:
+            u0, u1, _, e, _, spin = _sticking_impact(kind, phase, gamma_n=scene.gamma_n, damping=0.5, rule=rule)
+            assert e == pytest.approx(scene.restitution(kind), rel=0.02)  # the normal law is unchanged
+            errs.append((u1 - closed["ratio"] * u0) / abs(u0))
+        runs[rule] = np.array(errs)
+        dt = scene.contact_time(kind) / 200
+        assert abs(runs[rule].mean()) < 1e-3, runs[rule]
+        assert np.abs(runs[rule]).max() < (closed["g"] + abs(closed["du_ratio"])) * dt
+    np.testing.assert_array_equal(runs["total"], runs["spring_only"])
+
+
+@pytest.mark.parametrize("kind", ["disk", "wall"])
+def test_at_mu_half_the_spring_only_rule_springs_back_less(kind):
+    """mu = 0.5, v_t = v_n / 2 (the rigid-body limit: rolling), paper's damping, 8 phases: the spring-only
+    rule (the spring held at the cap while the dashpot opposes it) slides earlier and throws the slip back
+    less than the total-force rule, which stays near the sticking closed form. Measured u'/u0: wall -0.428
+    (total) and -0.347 (spring only) against -0.436 sticking; the committed table
+    studies/results/oblique_coulomb.md has both at every v_t / v_n."""
+    scene = Scene(n=1 if kind == "wall" else 2)
+    ratio = {}
+    for rule in ("total", "spring_only"):
+        out = [_sticking_impact(kind, p, vn=20.0, slip=10.0, gamma_n=scene.gamma_n, damping=0.5, mu=0.5, rule=rule)
+               for p in (np.arange(8) + 0.5) / 8]
+        ratio[rule] = float(np.mean([u1 / u0 for u0, u1, *_ in out]))
+    sticking = sticking_slip(scene, SPRING, kind)["ratio"]
+    assert ratio["total"] < ratio["spring_only"] - 0.05 < 0  # reversed slip, more of it under the total rule
+    assert abs(ratio["total"] - sticking) < abs(ratio["spring_only"] - sticking)
+
+
+def test_an_old_spring_config_reads_back_as_the_old_rule():
+    """Rows and settings written before tangential_coulomb existed were made with the spring-only rule."""
+    old = SPRING.to_dict()
+    del old["tangential_coulomb"]
+    assert DemConfig.from_dict(old).tangential_coulomb == "spring_only"
+    assert SPRING.tangential_coulomb == "total"  # a new config has the field's rule
+    assert DemConfig.from_dict(SPRING.to_dict()) == SPRING
+    viscous = DemConfig().to_dict()
+    del viscous["tangential_coulomb"]
+    assert DemConfig.from_dict(viscous) == DemConfig()  # the viscous law has no such rule
+    with pytest.raises(ValueError, match=r"^DemConfig.tangential_coulomb must be one of \['spring_only', 'total'\]"):
+        DemConfig(tangential="spring", tangential_coulomb="spring")
 
 
 @pytest.mark.parametrize("clip", [True, False])
@@ -214,9 +274,13 @@ def test_energy_conserved_with_persistent_sticking_contacts():
     assert 3.0 < drift[0] / drift[1] < 5.0
 
 
-def test_energy_never_increases_with_friction_and_damping():
-    """Undriven gas of 12 disks, default damping and mu: the energy (springs included) never grows beyond
-    the integrator's error (measured ~1e-6 of E0 at t_c/dt = 100)."""
+@pytest.mark.parametrize("rule", ["spring_only", "total"])
+def test_energy_with_friction_and_damping(rule):
+    """Undriven gas of 12 disks, default damping and mu. The spring-only rule: the energy (springs included)
+    never grows beyond the integrator's error (measured ~1e-6 of E0 at t_c/dt = 100). The total-force rule
+    (the default) resets the spring so that spring + dashpot equals the cap, which loads the spring against
+    the dashpot where the dashpot alone exceeds the cap: the energy then rises by up to 2.9e-3 of E0 in a
+    step (measured) while the gas still loses energy overall -- the documented price of the field's rule."""
     scene = Scene(n=12, amplitude=0.0, dish_radius=3.0)
     rng = np.random.default_rng(2)
     from reference_dem.placement import place_disks
@@ -224,11 +288,14 @@ def test_energy_never_increases_with_friction_and_damping():
     q0 = np.zeros((12, 3))
     q0[:, :2] = place_disks(12, 3.0, scene.disk_radius, seed=2)
     v0 = rng.normal(size=(12, 3)) * [30.0, 30.0, 40.0]
-    cfg = DemConfig(tangential="spring", dt=scene.contact_time_disk / 100)
+    cfg = DemConfig(tangential="spring", tangential_coulomb=rule, dt=scene.contact_time_disk / 100)
     e, _ = _energy_run(scene, cfg, q0, v0, 0.02)
     rise = np.max(e - np.minimum.accumulate(e))
     assert e[-1] < 0.8 * e[0]  # it really dissipates
-    assert rise < 1e-4 * e[0], rise / e[0]
+    if rule == "spring_only":
+        assert rise < 1e-4 * e[0], rise / e[0]
+    else:
+        assert 1e-4 * e[0] < rise < 1e-2 * e[0], rise / e[0]
 
 
 def test_system_in_a_batch_equals_the_system_alone():

@@ -63,6 +63,20 @@ def test_backends_agree_after_200_steps_of_a_driven_n37_system(law, clip):
     assert np.abs(a.spin).max() > 0.1  # friction really acted (spins driven from zero)
 
 
+@pytest.mark.parametrize("rule", ["total", "spring_only"])
+def test_backends_agree_for_both_coulomb_rules_of_the_spring(rule):
+    """Each rule of the spring law (laws.COULOMB_RULES) compiled; the rules differ in a driven N = 37 run."""
+    sc = Scene(n=37)
+    cfg = DemConfig(tangential="spring", tangential_coulomb=rule)
+    runs = _both(sc, cfg, periods=400 * cfg.dt / sc.period, sample_every=50, seed=3)
+    for f in ("pos", "vel", "angle", "spin"):
+        err = _rel(getattr(runs["numba"], f), getattr(runs["numpy"], f))
+        assert err <= REL, f"{rule}: {f} differs by {err:.3g} relative"
+    other = simulate(sc, cfg.replace(tangential_coulomb="spring_only" if rule == "total" else "total"),
+                     periods=400 * cfg.dt / sc.period, sample_every=50, seed=3)
+    assert np.abs(other.spin - runs["numba"].spin).max() > 1e-3  # the rule really changed the run
+
+
 @pytest.mark.parametrize("law", LAWS)
 def test_backends_agree_on_a_mixed_batch_and_a_system_in_a_batch_is_the_system_alone(law):
     """Mixed N, sense and mu (per-disk coefficient arrays), long enough for neighbour rebuilds."""

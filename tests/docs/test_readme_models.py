@@ -60,6 +60,14 @@ def _oblique() -> dict:
 
 
 
+def _coulomb() -> dict:
+    t = csv("oblique_coulomb.csv")
+    w = t[(t["kind"] == "wall") & (t["vt_over_vn"] == 1)].set_index("rule")
+    return {"total": num(w.loc["total", "slip_ratio"], ".3f"), "only": num(w.loc["spring_only", "slip_ratio"], ".3f"),
+            "stick": num(w["sticking_slip_ratio"].iloc[0], ".3f")}
+
+
+
 def _stiffness() -> dict:
     t = csv("stiffness/nc_line.csv")
     f = t[t["observable"] == "f"].sort_values("kt_ratio")
@@ -111,6 +119,8 @@ CLAIMS: list[tuple[str, Callable[[], dict]]] = [
     ("f below N_c does depend on k_t (f(26) = {f26} rad/s)", _stiffness),
     ("a wall hit at v_t = v_n leaves r W/v_n = {spring} against {others} for the viscous law, pymunk and the "
      "rigid-body limit", _oblique),
+    ("wall hit throws the slip back to u′/u₀ = {total} under `total` and {only} under `spring_only`, against\n  "
+     "{stick} for sticking", _coulomb),
     ("three contact models, {s} s measured on 2 cores", lambda: {"s": _quick_s()}),
     ("runs all three contact models in {s} s", lambda: {"s": _quick_s()}),
 ]

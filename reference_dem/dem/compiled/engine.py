@@ -55,6 +55,8 @@ class Layout:
                                f"{normal.params} and {tangential.params}: update compiled/kernels.py")
         self.ncode = 1 if config.clip_attraction else 0
         self.tcode = K.TANGENTIAL_CODES[config.tangential]
+        if config.tangential == "spring":
+            self.tcode = K.SPRING_RULE_CODES[config.tangential_coulomb]
         self.stateful = bool(tangential.stateful)
         self.cn = np.zeros((2, 2, m))
         self.ct = np.zeros((2, 4, m))

@@ -35,8 +35,10 @@ from .pairs import BRUTE_MAX_N, build_pairs, jit, remap_state
 __all__ = ["BRUTE_MAX_N", "accel", "build_pairs", "guard", "remap_state", "run_verlet"]
 
 
-#: Tangential law codes of the kernel (``laws.TANGENTIAL_LAWS`` names) and the ``params`` order it reads.
+#: Tangential law codes of the kernel (``laws.TANGENTIAL_LAWS`` names) and the ``params`` order it reads;
+#: the spring law's Coulomb rules (``laws.COULOMB_RULES``) are codes 1 ("total") and 2 ("spring_only").
 TANGENTIAL_CODES = {"viscous": 0, "spring": 1}
+SPRING_RULE_CODES = {"total": 1, "spring_only": 2}
 TANGENTIAL_PARAMS = {"viscous": ("c_t", "mu"), "spring": ("k_t", "c_t", "mu", "dt")}
 NORMAL_PARAMS = ("y", "c_n")
 
@@ -54,6 +56,7 @@ tangential_viscous = jit(laws.viscous_coulomb)
 # The spring law arrived with issue 12; a checkout without it compiles a placeholder never called
 # (the backend selection offers only the laws in TANGENTIAL_LAWS).
 tangential_spring = jit(getattr(laws, "cundall_strack", _no_law))
+tangential_spring_only = jit(getattr(laws, "cundall_strack_spring_only", _no_law))
 
 
 # ---- forces ----------------------------------------------------------------------------------------
@@ -84,7 +87,7 @@ def accel(t, q, v, out, system, offsets, radius, uniform_r, inv_m, inv_i, inner,
     """Accelerations a(t, q, v) into ``out`` (M, dim); rebuilds the neighbour list if needed.
 
     ``nl`` = [listed pairs, builds, reference set (0/1), committed positions set (0/1)] (int64, updated in
-    place); ``ref`` (M, 2) the dish-frame positions at the last build. The spring law (tcode 1) reads its
+    place); ``ref`` (M, 2) the dish-frame positions at the last build. The spring law (tcode 1, 2) reads its
     state (zeta, touching) per row from pstate (P_cap, 2) / wstate (M, 2) and the contact point's tangential
     displacement since the last accepted evaluation from q - qc (M, 3) and the dish's d - dc (S, 2) (the
     first evaluation counts as accepted, as in ContactForces). ``write_state``: this evaluation is the
@@ -95,7 +98,7 @@ def accel(t, q, v, out, system, offsets, radius, uniform_r, inv_m, inv_i, inner,
     n_sys = len(offsets) - 1
     dish = np.empty((n_sys, 4))
     dish_all(t, drive, omega, dish)
-    spring = tcode == 1 and fric
+    spring = tcode >= 1 and fric
     if spring and nl[3] == 0:
         for i in range(m):
             qc[i, 0], qc[i, 1], qc[i, 2] = q[i, 0], q[i, 1], q[i, 2]
@@ -118,7 +121,7 @@ def accel(t, q, v, out, system, offsets, radius, uniform_r, inv_m, inv_i, inner,
                 ref[i, 0] = q[i, 0] - dish[system[i], 0]
                 ref[i, 1] = q[i, 1] - dish[system[i], 1]
             ni, nj, nn = build_pairs(ref[:, 0], ref[:, 1], offsets, radius, skin, len(pi), BRUTE_MAX_N)
-            if tcode == 1:
+            if tcode >= 1:
                 pstate = remap_state(pi, pj, nl[0], ni, nj, nn, pstate, m)
             if len(fbuf) < len(ni):
                 fbuf = np.empty((len(ni), 4))
@@ -163,8 +166,12 @@ def accel(t, q, v, out, system, offsets, radius, uniform_r, inv_m, inv_i, inner,
                 else:
                     turn = radius[i] * (q[i, 2] - qc[i, 2]) + radius[j] * (q[j, 2] - qc[j, 2])
                 disp = ddy * nx - ddx * ny - turn
-                ft, z = tangential_spring(vt, disp, fn, xi, vn, pstate[p, 0], pstate[p, 1], ct[0, 3, i],
-                                          ct[0, 0, i], ct[0, 1, i], ct[0, 2, i])
+                if tcode == 1:
+                    ft, z = tangential_spring(vt, disp, fn, xi, vn, pstate[p, 0], pstate[p, 1], ct[0, 3, i],
+                                              ct[0, 0, i], ct[0, 1, i], ct[0, 2, i])
+                else:
+                    ft, z = tangential_spring_only(vt, disp, fn, xi, vn, pstate[p, 0], pstate[p, 1], ct[0, 3, i],
+                                                   ct[0, 0, i], ct[0, 1, i], ct[0, 2, i])
                 if write_state:
                     pstate[p, 0], pstate[p, 1] = z, 1.0
             px = fn * nx - ft * ny
@@ -216,8 +223,12 @@ def accel(t, q, v, out, system, offsets, radius, uniform_r, inv_m, inv_i, inner,
                     else:
                         turn = radius[i] * (q[i, 2] - qc[i, 2]) + 0.0
                     disp = ddy * nx - ddx * ny - turn
-                    ft, z = tangential_spring(vt, disp, fn, xi, vn, wstate[i, 0], wstate[i, 1], ct[1, 3, i],
-                                              ct[1, 0, i], ct[1, 1, i], ct[1, 2, i])
+                    if tcode == 1:
+                        ft, z = tangential_spring(vt, disp, fn, xi, vn, wstate[i, 0], wstate[i, 1], ct[1, 3, i],
+                                                  ct[1, 0, i], ct[1, 1, i], ct[1, 2, i])
+                    else:
+                        ft, z = tangential_spring_only(vt, disp, fn, xi, vn, wstate[i, 0], wstate[i, 1],
+                                                       ct[1, 3, i], ct[1, 0, i], ct[1, 1, i], ct[1, 2, i])
                     if write_state:
                         wstate[i, 0], wstate[i, 1] = z, 1.0
                 out[i, 0] += fn * nx - ft * ny
