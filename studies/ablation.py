@@ -124,7 +124,7 @@ ABLATION_TAGS = ["variant", "param", "value"]
 
 def ablation_summary(out: Path, n_boot: int = 1000) -> pd.DataFrame:
     """Write and return ``summary.csv`` (see the module docstring)."""
-    df = read_runs(out, columns=tuple(ABLATION_TAGS))
+    df = read_runs(out, columns=tuple(ABLATION_TAGS), study="ablation")
     cells = {c.tags["variant"]: c for c in ablation_cells()}
     rows = []
     for (variant, engine), g in df.groupby(["variant", "engine"], sort=False):
@@ -263,8 +263,8 @@ def _plot_nc(plt: Any, df: pd.DataFrame, summary: pd.DataFrame, order: list[str]
 def plot_ablation(folder: Path, out: Path | None = None) -> list[Path]:
     """The two ablation figures (see the module docstring) from ``folder``; returns the files written."""
     plt = use_agg()
+    df = read_runs(folder, columns=tuple(ABLATION_TAGS), study="ablation")
     out = figures_dir(folder, out)
-    df = read_runs(folder, columns=tuple(ABLATION_TAGS))
     order = engine_order(df["engine"])
     paths = [out / "fig_ablation_f.png", out / "fig_ablation_nc.png"]
     _plot_f(plt, df, order, paths[0])

@@ -63,10 +63,13 @@ def figures_dir(folder: Path, out: Path | None = None) -> Path:
     return out
 
 
-def read_runs(folder: Path, ok_only: bool = True, columns: tuple[str, ...] = ()) -> pd.DataFrame:
+def read_runs(folder: Path, ok_only: bool = True, columns: tuple[str, ...] = (), study: str | None = None
+              ) -> pd.DataFrame:
     """``folder/runs.csv`` (only the rows with status "ok" unless ``ok_only`` is False); a ValueError naming
     the file if there is no table, its header lacks a study column (cut short, or another study's table:
-    ``columns`` are the ones this study adds) or it holds no finished run."""
+    ``columns`` are the ones this study adds), it holds no finished run or a run twice, or the folder's
+    ``settings.json`` names another study than ``study``."""
+    check_study(folder, study)
     path = Path(folder) / "runs.csv"
     if not path.exists():
         raise ValueError(f"{folder} has no runs.csv: run the study with --out {folder} first")
@@ -75,13 +78,36 @@ def read_runs(folder: Path, ok_only: bool = True, columns: tuple[str, ...] = ())
             raise ValueError(f"{path}: cut inside its header line (no complete row): delete it and rerun the study")
     try:
         df = pd.read_csv(path)
-    except (pd.errors.EmptyDataError, pd.errors.ParserError) as exc:
+    except (pd.errors.EmptyDataError, pd.errors.ParserError, UnicodeDecodeError) as exc:
         raise ValueError(f"{path}: not a readable study table ({' '.join(str(exc).split())})") from None
     missing = [c for c in ("engine", "n", "seed", "status", "f", *columns) if c not in df.columns]
     if missing:
         raise ValueError(f"{path}: no column(s) {', '.join(missing)}: the file is cut short or belongs to another "
                          "study")
+    key = [c for c in (*columns, "start", "engine", "n", "seed") if c in df.columns]
+    twice = int(df.duplicated(subset=key).sum())
+    if twice:
+        raise ValueError(f"{path}: {twice} duplicated row(s) (same {', '.join(key)}); rerun the study command on "
+                         "this folder once to drop them, then plot")
     ok = df[df["status"] == "ok"]
     if ok.empty:
         raise ValueError(f"{path}: no finished runs yet ({len(df)} rows, none with status ok)")
     return ok if ok_only else df
+
+
+def check_study(folder: Path, study: str | None) -> None:
+    """Refuse (ValueError) a folder whose ``settings.json`` names another study than ``study`` (a plot of one
+    study drawn from another's table would average over its variants or protocols)."""
+    path = Path(folder) / "settings.json"
+    if study is None or not path.exists():
+        return
+    import json
+
+    try:
+        stored = json.loads(path.read_text())
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise ValueError(f"{path}: unreadable settings file ({' '.join(str(exc).split())})") from None
+    found = stored.get("study") if isinstance(stored, dict) else None
+    if found != study:
+        hint = f"; draw it with: swirl plot {found} {folder}" if isinstance(found, str) else ""
+        raise ValueError(f"{folder} holds a swirl study {found or '(unnamed)'} folder, not a {study} one{hint}")

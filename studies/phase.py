@@ -68,7 +68,7 @@ def phase_cells(axes: dict[str, dict[str, Any]] | None = None) -> list[Cell]:
 
 def load_runs(out: Path) -> pd.DataFrame:
     """``runs.csv`` with the shared paper-point rows copied into every axis at its paper value."""
-    df = read_runs(out, columns=tuple(PHASE_TAGS))
+    df = read_runs(out, columns=tuple(PHASE_TAGS), study="phase")
     paper = df[df["axis"] == "paper"]
     parts = [df[df["axis"] != "paper"]]
     for axis, spec in AXES.items():
@@ -133,8 +133,8 @@ def plot_phase(folder: Path, out: Path | None = None) -> list[Path]:
     from matplotlib.colors import TwoSlopeNorm
     from matplotlib.ticker import MaxNLocator
 
-    out = figures_dir(folder, out)
     df = load_runs(folder)
+    out = figures_dir(folder, out)
     line = nc_line(folder)
     engines = engine_order(df["engine"])
     axes_names = [a for a in AXES if a in set(df["axis"])]

@@ -68,8 +68,8 @@ def plot_reversal(folder: Path, out: Path | None = None) -> list[Path]:
     plt = use_agg()
     from matplotlib.lines import Line2D
 
+    df = read_runs(folder, study="reversal")
     out = figures_dir(folder, out)
-    df = read_runs(folder)
     order = engine_order(df["engine"])
     fig, (ax_f, ax_z, ax_d) = plt.subplots(3, 1, figsize=(8.6, 10.0), gridspec_kw={"height_ratios": [3, 2.4, 2.2]})
     n_lo, n_hi = (float(df["n"].min()), float(df["n"].max())) if len(df) else (1.0, 42.0)

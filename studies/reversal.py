@@ -61,7 +61,7 @@ __all__ = ["COLUMNS", "KEY", "PAPER_NC", "PRESETS", "SNAPSHOT_N", "SNAPSHOT_PERI
 
 def summarise(out: Path, n_boot: int = 2000) -> pd.DataFrame:
     """Write ``nc_<engine>.csv`` for every engine in ``runs.csv`` and return the combined table."""
-    df = read_runs(out, ok_only=False)
+    df = read_runs(out, ok_only=False, study="reversal")
     tables = []
     for engine, g in df.groupby("engine", sort=True):
         t = pd.DataFrame([critical_n(g, obs, n_boot) for obs in ("f", "omega_l")])

@@ -95,7 +95,7 @@ def check_options(args: argparse.Namespace, settings: dict[str, Any]) -> None:
 
 def nc_line(out: Path, n_boot: int = 1000) -> pd.DataFrame:
     """Write and return ``nc_line.csv`` (see the module docstring)."""
-    df = read_runs(out, columns=tuple(STIFFNESS_TAGS))
+    df = read_runs(out, columns=tuple(STIFFNESS_TAGS), study="stiffness")
     rows = []
     for (ratio, engine), g in df.groupby(["kt_ratio", "engine"], sort=True):
         for observable in OBSERVABLES:
@@ -280,7 +280,7 @@ def _panel_f(plt: Any, ax: Any, df: pd.DataFrame, reference: Path) -> None:
 def plot_stiffness(folder: Path, out: Path | None = None, reference: Path = REFERENCE) -> list[Path]:
     """``fig_stiffness.png`` (see the module docstring) from ``folder``; returns the files written."""
     plt = use_agg()
-    df = read_runs(folder, columns=tuple(STIFFNESS_TAGS))
+    df = read_runs(folder, columns=tuple(STIFFNESS_TAGS), study="stiffness")
     line = nc_line(folder)
     out = figures_dir(folder, out)
     fig, axes = plt.subplots(1, 2, figsize=(13, 6.6))

@@ -30,8 +30,9 @@ from reference_dem.placement import check_fits
 
 from . import engines
 from .executor import balanced_chunks, run_tasks
+from .folder_lock import locked
 from .options import cli_spelling, first_line
-from .table import ResultTable, check_settings, provenance
+from .table import ResultTable, TableError, check_settings, format_cell, git_revision, provenance
 
 #: Columns of every study table after the cell's tags (a contract: extend, never rename).
 BASE_COLUMNS = [
@@ -261,32 +262,84 @@ class Sweep:
         order = sorted(range(len(tasks)), key=lambda k: -weights[k])  # the pool's last tasks are short ones
         return [tasks[k] for k in order], [weights[k] for k in order]
 
+    def foreign_rows(self, table: ResultTable) -> list[str]:
+        """Rows of ``table`` made with other settings than this sweep's (run length, start, or, for the cells
+        and engines of this sweep, a config field with another value), one description each. A field a row
+        does not record (added to the config since) is no conflict, as in ``check_settings``."""
+        cells = {tuple(format_cell(c.tags.get(t, "")) for t in self.key_tags): c for c in self.cells}
+        bad = []
+        for i, row in enumerate(table.rows, start=1):
+            ident = ", ".join(f"{k} {row.get(k, '')}" for k in (*self.key_tags, *KEY))
+            where = f"row {i} ({ident})"
+            for name, want in (("periods", self.periods), ("settle", self.settle)):
+                try:
+                    same = float(row.get(name, "")) == float(want)
+                except ValueError:
+                    same = False
+                if not same:
+                    bad.append(f"{where}: {name} {row.get(name)!r}, the folder's {want:g}")
+                    break
+            else:
+                if row.get("start", "") not in ("", self.start):
+                    bad.append(f"{where}: start {row['start']}, the folder's {self.start}")
+                    continue
+                cell = cells.get(tuple(row.get(t, "") for t in self.key_tags))
+                name = row.get("engine", "")
+                if cell is None or name not in self.configs or not row.get("config"):
+                    continue
+                try:
+                    made = json.loads(row["config"])
+                except ValueError:
+                    bad.append(f"{where}: unreadable config {row['config'][:40]!r}")
+                    continue
+                want = {**self.configs[name], **cell.config.get(name, {})}
+                diff = [k for k in made if k in want and made[k] != want[k]]
+                if diff:
+                    bad.append(f"{where}: {name} config {diff[0]} = {made[diff[0]]!r}, the folder's "
+                               f"{want[diff[0]]!r}")
+        return bad
+
     def run(self, settings: dict[str, Any], *, growable: Sequence[str] = (), jobs: int = 2,
             scheduler: str | None = None) -> ResultTable:
         """Check ``settings`` against ``out/settings.json`` (except the ``growable`` ones, which only add rows
-        and are recorded in provenance.json), then run every missing row, appending rows as tasks finish."""
+        and are recorded in provenance.json) and every stored row against them, then run every missing row,
+        appending rows as tasks finish. The folder is locked meanwhile (``studies.folder_lock``); a run with
+        nothing to do writes nothing."""
         self.validate()
         if isinstance(scheduler, str):
             from .dask_executor import check_scheduler
 
             check_scheduler(scheduler)
-        check_settings(self.out, {k: v for k, v in settings.items() if k not in growable}, upgrade=upgrade_cells)
-        with provenance(self.out, **{k: settings[k] for k in growable}) as entry:
+        with locked(self.out):
+            write_settings = check_settings(self.out, {k: v for k, v in settings.items() if k not in growable},
+                                            upgrade=upgrade_cells, defer=True)
             table = self.table()
+            foreign = self.foreign_rows(table)
+            if foreign:
+                raise TableError(f"{table.path}: {len(foreign)} row(s) were made with other settings than "
+                                 f"{self.out / 'settings.json'} (first: {foreign[0]}); move them out of the table, "
+                                 "or choose another --out folder")
             done = len(table.done())
-            tasks, weights = self.plan(table, entry["git_rev"])
+            git_rev = git_revision()
+            tasks, weights = self.plan(table, git_rev)
             n_runs = sum(len(t.points) for t in tasks)
             print(f"{self.label} study in {self.out}: {n_runs} runs to do, {done} already done, in {len(tasks)} "
                   f"tasks; jobs = {jobs}" + (f", scheduler {scheduler}" if scheduler else ""), file=sys.stderr)
-            entry["runs"] = n_runs
-            if n_runs:
-                warn_short(self.periods)
+            if not n_runs:
+                return table
+            warn_short(self.periods)
+            write_settings()
+            with provenance(self.out, git_rev=git_rev, runs=n_runs,
+                            **{k: settings[k] for k in growable}) as entry:
+                entry["finished_runs"] = 0
 
-            def on_done(task: Task, rows: list[dict[str, Any]]) -> None:
-                for row in rows:
-                    table.append(row)
+                def on_done(task: Task, rows: list[dict[str, Any]]) -> None:
+                    for row in rows:
+                        table.append(row)
+                    entry["finished_runs"] += len(rows)
 
-            run_tasks(tasks, run_task, on_done, jobs=jobs, weights=weights, label=self.label, scheduler=scheduler)
+                run_tasks(tasks, run_task, on_done, jobs=jobs, weights=weights, label=self.label,
+                          scheduler=scheduler)
         return table
 
 

@@ -44,24 +44,49 @@ def git_revision() -> str:
 
 
 @contextlib.contextmanager
-def provenance(folder: Path, argv: Sequence[str] | None = None, **extra: Any) -> Iterator[dict[str, Any]]:
+def provenance(folder: Path, argv: Sequence[str] | None = None, git_rev: str | None = None,
+               **extra: Any) -> Iterator[dict[str, Any]]:
     """Append this invocation (command line, git revision, start time, ``extra``) to ``folder/provenance.json``
-    at once, and its wall time on exit, also when interrupted. The yielded entry may be extended."""
+    at once, and its wall time on exit. An invocation ended by Ctrl-C, SIGTERM or an error is marked
+    ``"interrupted"`` (with the exception's name) and keeps ``"finished_runs"``, which the caller counts up in
+    the yielded entry as rows arrive. Enter it only when there is work: a run with nothing to do should
+    leave the folder untouched."""
     path = folder / "provenance.json"
-    entries = json.loads(path.read_text()) if path.exists() else []
-    entry = {"command": " ".join(["swirl", *(sys.argv[1:] if argv is None else argv)]), "git_rev": git_revision(),
-             "started": time.strftime("%F %T"), **extra}
+    entries = read_provenance(path)
+    entry = {"command": " ".join(["swirl", *(sys.argv[1:] if argv is None else argv)]),
+             "git_rev": git_revision() if git_rev is None else git_rev, "started": time.strftime("%F %T"), **extra}
     entries.append(entry)
     path.write_text(json.dumps(entries, indent=2) + "\n")
     t0 = time.perf_counter()
     try:
         yield entry
+    except BaseException as exc:
+        entry["interrupted"] = "KeyboardInterrupt (Ctrl-C or SIGTERM)" if isinstance(exc, KeyboardInterrupt) else \
+            f"{type(exc).__name__}: {' '.join(str(exc).split())[:200]}"
+        entry.setdefault("finished_runs", 0)
+        raise
     finally:
         entry["wall_s"] = round(time.perf_counter() - t0, 1)
         path.write_text(json.dumps(entries, indent=2) + "\n")
 
 
-def _fmt(value: Any) -> str:
+def read_provenance(path: Path) -> list[dict[str, Any]]:
+    """The entries of a ``provenance.json`` (none if it does not exist); a TableError naming the file if it
+    cannot be read or is not a JSON list."""
+    if not path.exists():
+        return []
+    try:
+        entries = json.loads(path.read_text())
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise TableError(f"{path}: unreadable provenance file ({' '.join(str(exc).split())}); move it away "
+                         "(it only records past invocations) to go on") from None
+    if not isinstance(entries, list):
+        raise TableError(f"{path}: not a provenance file (a JSON list of invocations); move it away to go on")
+    return entries
+
+
+def format_cell(value: Any) -> str:
+    """A value as this module writes it into a CSV cell (NaN and None empty, floats round-tripping)."""
     if value is None:
         return ""
     if isinstance(value, float):
@@ -69,6 +94,9 @@ def _fmt(value: Any) -> str:
     if isinstance(value, (dict, list, tuple)):
         return json.dumps(value, sort_keys=True)
     return str(value)
+
+
+_fmt = format_cell
 
 
 def _flatten(d: dict[str, Any], prefix: str = "") -> dict[str, Any]:
@@ -100,7 +128,8 @@ def _write_settings(path: Path, settings: dict[str, Any]) -> None:
 
 
 def check_settings(folder: Path, settings: dict[str, Any],
-                   upgrade: Callable[[dict[str, Any]], dict[str, Any]] | None = None) -> None:
+                   upgrade: Callable[[dict[str, Any]], dict[str, Any]] | None = None,
+                   tables: Sequence[str] = ("runs.csv",), defer: bool = False) -> Callable[[], None]:
     """Write ``settings.json`` in a new folder; in an existing one, refuse settings that differ.
 
     A setting that exists now but not in the stored file (a field added by a newer version of an engine
@@ -108,11 +137,18 @@ def check_settings(folder: Path, settings: dict[str, Any],
     is reported as a warning, not refused, and added to the stored file, so that it records every setting
     its rows were made with. An engine stored in the file but not run now (``--engines`` naming a subset) is
     no conflict. ``upgrade``, if given, reads the stored settings of an older version in today's shape
-    before comparing (the file is left in its old shape unless settings are added).
+    before comparing (the file is left in its old shape unless settings are added). A folder whose
+    ``tables`` hold rows but which has no settings file is refused: what made those rows is unknown.
+
+    Returns the function that writes the file (a no-op if nothing changes); with ``defer`` it is not called
+    here, so a caller that finds nothing to do writes nothing.
     """
-    folder.mkdir(parents=True, exist_ok=True)
     path = folder / "settings.json"
     clean = json.loads(json.dumps(settings, sort_keys=True, default=str))
+
+    def nothing() -> None:
+        return None
+
     if path.exists():
         try:
             raw = json.loads(path.read_text())
@@ -133,12 +169,36 @@ def check_settings(folder: Path, settings: dict[str, Any],
                 f"{folder} holds a sweep with other settings ({detail}). Rerun with the stored settings to "
                 "resume, or choose another --out folder."
             )
-        if added:
-            print(f"warning: {path} predates the settings {added}; resuming with their current values "
-                  f"{[now[k] for k in added]} (added to {path.name})", file=sys.stderr)
+        if not added:
+            return nothing
+        print(f"warning: {path} predates the settings {added}; resuming with their current values "
+              f"{[now[k] for k in added]} (added to {path.name} when a run is made)", file=sys.stderr)
+
+        def write() -> None:
             _write_settings(path, _merge(stored, clean))
-        return
-    _write_settings(path, clean)
+    else:
+        for name in tables:
+            rows = _data_lines(folder / name)
+            if rows:
+                raise TableError(f"{folder / name} holds {rows} row(s) but {folder} has no settings.json, so what "
+                                 "made them is unknown and the folder cannot be resumed: restore settings.json, or "
+                                 f"move {name} away, or choose another --out folder")
+
+        def write() -> None:
+            folder.mkdir(parents=True, exist_ok=True)
+            _write_settings(path, clean)
+    if not defer:
+        write()
+    return write
+
+
+def _data_lines(path: Path) -> int:
+    """The number of lines after the header of a table file (0 if it does not exist)."""
+    try:
+        with open(path, "rb") as fh:
+            return max(sum(1 for _ in fh) - 1, 0)
+    except FileNotFoundError:
+        return 0
 
 
 class ResultTable:
@@ -183,17 +243,28 @@ class ResultTable:
             print(f"warning: {self.path} predates the columns {missing}; its rows resume with them empty",
                   file=sys.stderr)
         good: list[dict[str, str]] = []
-        dropped = 0
+        seen: set[tuple[str, ...]] = set()
+        dropped = twice = 0
         for line in lines[1:]:
             fields = next(csv.reader([line]), [])
             if not line.endswith("\n") or len(fields) != len(header):
                 dropped += 1
                 continue
-            good.append({c: "" for c in missing} | dict(zip(header, fields, strict=True)))
+            row = {c: "" for c in missing} | dict(zip(header, fields, strict=True))
+            key = self.key_of(row)
+            if key in seen:  # e.g. two processes writing one folder (before folders had a lock)
+                twice += 1
+                continue
+            seen.add(key)
+            good.append(row)
         self._stale_header = header != self.columns
         if dropped:
             print(f"warning: {self.path}: dropped {dropped} incomplete row(s) left by an interrupted run",
                   file=sys.stderr)
+        if twice:
+            print(f"warning: {self.path}: dropped {twice} duplicated row(s) (same {', '.join(self.key)} as an "
+                  "earlier row, which is kept)", file=sys.stderr)
+        if dropped or twice:
             self._rewrite(good)
         self.rows = good
 

@@ -35,10 +35,11 @@ from reference_dem.placement import check_fits
 
 from .. import engines
 from ..executor import run_tasks
+from ..folder_lock import locked
 from ..options import SEEDS, out_folder, real
 from ..study_options import add_engine_options, add_run_options, engine_configs, int_list_option, run_length
 from ..sweep import BASE_COLUMNS
-from ..table import ResultTable, check_settings, provenance
+from ..table import ResultTable, check_settings, git_revision, provenance
 from .chains import chain_cost, plan_chains, plan_independent, state_path
 from .long import LONG_COLUMNS, LONG_KEY, LongRun
 from .worker import work
@@ -83,47 +84,57 @@ def cmd_dense(args: argparse.Namespace) -> int:
     out = Path(args.out)
     chosen = list(st["engines"])
     # Engines may be added to a folder later: only the chosen ones' configs are compared.
-    check_settings(out, st)
-    with provenance(out) as entry:
-        rev = entry["git_rev"]
-        table = ResultTable(out / "runs.csv", BASE_COLUMNS, KEY)
-        longs = ResultTable(out / "long.csv", LONG_COLUMNS, LONG_KEY)
-        phase1: list[Any] = []
-        weights: list[float] = []
-        for name in chosen:  # registry order; chains first in each engine (they are the long poles)
-            cfg = st["engines"][name]
-            for proto in st["starts"]:
-                if proto in starts.ENGINE_FREE:
-                    t, w = plan_independent(table, proto, name, cfg, st["n"], st["seeds"], st["periods"], st["settle"],
-                                            {}, rev, args.jobs, args.batch_disks)
-                    phase1 += t
-                    weights += w
-                else:
-                    c = plan_chains(out, table, proto, name, cfg, st["n"], st["seeds"], st["periods"], st["settle"],
-                                    {}, rev)
-                    if c is not None:
-                        phase1.insert(0, c)
-                        weights.insert(0, chain_cost(c))
-        n_runs = sum(len(getattr(t, "points", ())) for t in phase1) + sum(
-            sum(len(t.steps) - b for b in t.begin.values()) for t in phase1 if hasattr(t, "steps"))
-        print(f"dense study in {out}: {n_runs} runs to do (chain roots included), {len(table.done())} done; "
-              f"jobs = {args.jobs}", file=sys.stderr)
-        entry["runs"] = n_runs
+    with locked(out):
+        write_settings = check_settings(out, st, tables=("runs.csv", "long.csv"), defer=True)
+        _run(args, out, st, chosen, write_settings)
+    print(f"tables in {out}; draw the figures with: swirl plot dense {out}", file=sys.stderr)
+    return 0
+
+
+def _run(args: argparse.Namespace, out: Path, st: dict[str, Any], chosen: list[str], write_settings: Any) -> None:
+    """Plan and run the missing rows (the folder locked by the caller); nothing is written if none is missing."""
+    rev = git_revision()
+    table = ResultTable(out / "runs.csv", BASE_COLUMNS, KEY)
+    longs = ResultTable(out / "long.csv", LONG_COLUMNS, LONG_KEY)
+    phase1: list[Any] = []
+    weights: list[float] = []
+    for name in chosen:  # registry order; chains first in each engine (they are the long poles)
+        cfg = st["engines"][name]
+        for proto in st["starts"]:
+            if proto in starts.ENGINE_FREE:
+                t, w = plan_independent(table, proto, name, cfg, st["n"], st["seeds"], st["periods"], st["settle"],
+                                        {}, rev, args.jobs, args.batch_disks)
+                phase1 += t
+                weights += w
+            else:
+                c = plan_chains(out, table, proto, name, cfg, st["n"], st["seeds"], st["periods"], st["settle"],
+                                {}, rev)
+                if c is not None:
+                    phase1.insert(0, c)
+                    weights.insert(0, chain_cost(c))
+    n_runs = sum(len(getattr(t, "points", ())) for t in phase1) + sum(
+        sum(len(t.steps) - b for b in t.begin.values()) for t in phase1 if hasattr(t, "steps"))
+    print(f"dense study in {out}: {n_runs} runs to do (chain roots included), {len(table.done())} done; "
+          f"jobs = {args.jobs}", file=sys.stderr)
+    long_todo = _long_runs(out, longs, st, chosen, rev)
+    if not n_runs and not long_todo:
+        return
+    write_settings()
+    with provenance(out, git_rev=rev, runs=n_runs) as entry:
+        entry["finished_runs"] = 0
 
         def on_done(task: Any, rows: list[dict[str, Any]]) -> None:
             for row in rows:
                 (longs if "window" in row else table).append({c: row.get(c, "") for c in
                                                              (LONG_COLUMNS if "window" in row else BASE_COLUMNS)})
+            entry["finished_runs"] += sum("window" not in row for row in rows)
 
-        long_todo = _long_runs(out, longs, st, chosen, rev)
         ready = [r for r in long_todo if r.start in starts.ENGINE_FREE]
         run_tasks(phase1 + ready, work, on_done, jobs=args.jobs, label="dense",
                   weights=weights + [_long_cost(r) for r in ready], scheduler=args.scheduler)
         later = [r for r in long_todo if r.start not in starts.ENGINE_FREE and _source_ready(out, r)]
         run_tasks(later, work, on_done, jobs=args.jobs, label="dense long", weights=[_long_cost(r) for r in later],
                   scheduler=args.scheduler)
-    print(f"tables in {out}; draw the figures with: swirl plot dense {out}", file=sys.stderr)
-    return 0
 
 
 def _long_runs(out: Path, longs: ResultTable, st: dict[str, Any], chosen: list[str], rev: str) -> list[LongRun]:

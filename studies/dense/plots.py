@@ -64,7 +64,7 @@ def draw(folder: Path, out: Path | None = None) -> list[Path]:
     one curve per start protocol, error bars from the seeds, one column per engine), fig_dense_long.png (the
     long runs' f in windows) and FOLDER/summary.csv, FOLDER/nc.csv."""
     folder = Path(folder)
-    df = read_runs(folder)
+    df = read_runs(folder, study="dense")
     plt = use_agg()
     figs = figures_dir(folder, out)
     summary = summarise(df)

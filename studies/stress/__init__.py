@@ -48,8 +48,9 @@ from pathlib import Path
 
 from studies import engines
 from studies.executor import run_tasks
+from studies.folder_lock import locked
 from studies.options import JOBS, PERIODS, out_folder
-from studies.table import ResultTable, check_settings, provenance
+from studies.table import ResultTable, check_settings, git_revision, provenance
 
 from .classify import (
     ACCURACY_THRESHOLD,
@@ -106,29 +107,37 @@ def cmd_stress(args: argparse.Namespace) -> int:
         raise ValueError(f"--only: unknown section(s) {unknown}; choose from {list(SECTIONS)}")
     settings = build_settings(args)
     out = Path(args.out)
-    check_settings(out, settings)
-    tables = open_tables(out)
-    done = {name: t.done() for name, t in tables.items()}
-    names = list(args.engines)
-    # The engines are not a setting (an engine added later joins a finished folder, which resumes): they go
-    # to provenance.json, and only when they are not the default set.
-    extra = {} if names == list(engines.DEFAULT_STUDY_ENGINES) else {"engines": names}
-    with provenance(out, argv=args.argv, sections=sections, **extra) as entry:
-        tasks = build_tasks(settings, sections, done, entry["git_rev"], names)
+    with locked(out):
+        write_settings = check_settings(out, settings, tables=[f"{name}.csv" for name in TABLES], defer=True)
+        tables = open_tables(out)
+        done = {name: t.done() for name, t in tables.items()}
+        names = list(args.engines)
+        # The engines are not a setting (an engine added later joins a finished folder, which resumes): they go
+        # to provenance.json, and only when they are not the default set.
+        extra = {} if names == list(engines.DEFAULT_STUDY_ENGINES) else {"engines": names}
+        rev = git_revision()
+        tasks = build_tasks(settings, sections, done, rev, names)
         print(f"stress study in {out}: {len(tasks)} tasks to do; jobs = {args.jobs}", file=sys.stderr)
+        if tasks:  # a run with nothing to do writes nothing here
+            write_settings()
+            with provenance(out, argv=args.argv, git_rev=rev, sections=sections, **extra) as entry:
+                entry["finished_runs"] = 0
 
-        def on_done(task: dict, rows: list[dict]) -> None:
-            for row in rows:
-                row = dict(row)
-                name = row.pop("_table")
-                if tables[name].key_of(row) not in done[name]:
-                    tables[name].append(row)
-                    done[name].add(tables[name].key_of(row))
+                def on_done(task: dict, rows: list[dict]) -> None:
+                    for row in rows:
+                        row = dict(row)
+                        name = row.pop("_table")
+                        if tables[name].key_of(row) not in done[name]:
+                            tables[name].append(row)
+                            done[name].add(tables[name].key_of(row))
+                    entry["finished_runs"] += 1
 
-        run_tasks(tasks, run_task, on_done, jobs=args.jobs, weights=[t["weight"] for t in tasks], label="stress")
-    if (out / "dt.csv").exists():
+                run_tasks(tasks, run_task, on_done, jobs=args.jobs, weights=[t["weight"] for t in tasks],
+                          label="stress")
+    # The derived limits and maps are redrawn when rows were added (a run with nothing to do writes nothing).
+    if tasks and (out / "dt.csv").exists():
         write_limits(out)
-    if not args.no_plots:
+    if tasks and not args.no_plots:
         plot_maps(out)
     print(format_summary(out), flush=True)
     return 0
