@@ -26,8 +26,8 @@ Output folder (default studies/results/ablation):
 
 ``swirl plot ablation DIR`` writes ``DIR/figures/fig_ablation_f.png`` (f against N for every variant, one
 panel per group, every engine) and ``fig_ablation_nc.png`` (N_c per variant with 95 % bootstrap intervals).
-Error bars: with several seeds, the standard error of the seed mean; with one seed, the run's own
-block-average standard error (studies.critical.seed_means).
+Error bars: the error of the seed mean, max(seed spread, runs' block errors) / sqrt(seeds) (the error model
+of studies.critical).
 
 Units: angular velocities rad/s (positive counterclockwise), times s.
 """
@@ -216,7 +216,7 @@ def _plot_f(plt: Any, df: pd.DataFrame, order: list[str], path: Path) -> None:
         ax.set_ylabel("cluster angular velocity f [rad/s]")
     keys = [f"{LINESTYLES[k % len(LINESTYLES)]} " + ("filled" if k == 0 else f"open, +{SHIFT * k:g} in N") + " = "
             + engine_style(e)["label"] for k, e in enumerate(order)]
-    fig.suptitle("Ablations at the paper's set-up (error bars: standard error of the seed mean; dotted: the "
+    fig.suptitle("Ablations at the paper's set-up (error bars: max(seed spread, block error) / √seeds; dotted: the "
                  "paper's N_c = 32)\n" + "; ".join(keys), fontsize=10)
     fig.tight_layout()
     fig.savefig(path, dpi=130)

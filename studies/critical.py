@@ -20,8 +20,26 @@ The interval is taken over the bootstrap replicas whose curve does cross; the fr
 seed-mean curve itself does not cross (N_c "none"): the crossings of a few replicas are then not an interval
 around anything.
 
-Error bars of a seed mean: with several seeds, the standard error of the mean over seeds (the spread
-between seeds includes each run's own noise); with one seed, that run's block-average standard error.
+**The error model** (every error bar, z-value and N_c interval of the studies and the README uses it; the
+README's "Error bars" paragraph says the same): the error of a seed mean at one N over n runs is
+
+    err = max(s, b) / sqrt(n),    s = the standard deviation of the n runs' values (ddof = 1),
+                                  b = the root mean square of the n runs' block-average errors (column_err),
+
+i.e. the scatter of one run about the true mean is estimated by the seed spread s, but never below what
+each run's own noise already implies. A run's value scatters by sigma_seed^2 + sigma_block^2 (the
+preparation and chaos of each seed, plus the finite measuring time); s^2 estimates that sum without bias
+but with only n - 1 degrees of freedom (with 4 seeds, s itself scatters by ~40 %, and 4 seeds that agree
+by chance give an error bar far below one run's block error), while the block errors measure the
+sigma_block^2 part on their own, from many blocks. max(s^2, b^2) is the estimate of the sum that respects
+sigma_seed^2 >= 0. Consequences: err >= b / sqrt(n) >= (mean block error) / sqrt(n); with one seed
+err = that run's block error; without block errors (NaN) err = s / sqrt(n). :func:`seed_error` computes
+it, :func:`seed_means` reports it with its two parts (``err_seeds`` = s / sqrt(n), ``err_blocks`` =
+b / sqrt(n)). A difference of two independent seed means is quoted in units of hypot(err_a, err_b) (z).
+
+The N_c bootstrap draws, at every N independently, the seed mean plus a normal deviate of its ``err``
+(a parametric bootstrap of the same error model; runs at different N are independent), and applies the
+N_c definition to each replica: the interval is the 2.5 and 97.5 percentiles of the replicas' N_c.
 """
 
 from __future__ import annotations
@@ -49,13 +67,26 @@ def seed_groups(df: pd.DataFrame, column: str) -> list[tuple[Any, np.ndarray, np
     return out
 
 
+def seed_error(values: np.ndarray, errors: np.ndarray) -> tuple[float, float, float]:
+    """The error model (module docstring) for one N: ``values`` (runs,) of an observable and their block-average
+    errors ``errors`` (runs,; NaN where a run has none), in the observable's units. Returns
+    ``(err, err_seeds, err_blocks)``: the error of the mean, s / sqrt(n) and b / sqrt(n) (NaN where undefined)."""
+    n = values.size
+    spread = float(values.std(ddof=1)) / math.sqrt(n) if n > 1 else math.nan
+    finite = errors[np.isfinite(errors)]
+    blocks = float(np.sqrt(np.mean(finite**2))) / math.sqrt(n) if finite.size else math.nan
+    parts = [x for x in (spread, blocks) if np.isfinite(x)]
+    return (max(parts) if parts else math.nan), spread, blocks
+
+
 def seed_means(df: pd.DataFrame, column: str) -> pd.DataFrame:
-    """Per N: the mean over seeds of ``column`` and its error bar (see the module docstring); columns
-    n, mean, err, seeds."""
+    """Per N: the mean over seeds of ``column`` and its error bar (the error model, module docstring); columns
+    n, mean, err, seeds, err_seeds (the seed spread's part), err_blocks (the block errors' part)."""
     rows = []
     for n, vals, errs in seed_groups(df, column):
-        err = vals.std(ddof=1) / math.sqrt(vals.size) if vals.size > 1 else errs[0]
-        rows.append({"n": n, "mean": vals.mean(), "err": err, "seeds": vals.size})
+        err, err_seeds, err_blocks = seed_error(vals, errs)
+        rows.append({"n": n, "mean": vals.mean(), "err": err, "seeds": vals.size, "err_seeds": err_seeds,
+                     "err_blocks": err_blocks})
     return pd.DataFrame(rows)
 
 
@@ -100,9 +131,8 @@ def critical_n(df: pd.DataFrame, observable: str, n_boot: int = 2000, seed: int 
     """N_c (the first + to - crossing) from the seed-mean curve of ``observable`` (rows with status "ok"), a
     95 % bootstrap interval from the same definition, and the other crossings (module docstring).
 
-    Each bootstrap replica resamples the seeds at every N with replacement and adds to each run's value
-    a normal deviate of its block-average standard error, so both the seed-to-seed spread and the
-    within-run noise enter the interval.
+    Each bootstrap replica draws every N's seed mean plus a normal deviate of its error bar (the error model
+    of the module docstring, :func:`seed_error`), so the interval holds the same errors as the error bars.
     """
     df = df[(df["status"] == "ok") & np.isfinite(df[observable])]
     groups = seed_groups(df, observable)
@@ -114,17 +144,11 @@ def critical_n(df: pd.DataFrame, observable: str, n_boot: int = 2000, seed: int 
                 "ci_first_high": nan}
     ns = np.array([g[0] for g in groups], float)
     means = np.array([g[1].mean() for g in groups])
+    errs = np.nan_to_num(np.array([seed_error(vals, e)[0] for _, vals, e in groups]), nan=0.0)
     first, changes = crossing(ns, means)
     last = crossing(ns, means, "last")[0]
-    rng = np.random.default_rng(seed)
-    boots = np.empty((n_boot, 2))
-    for b in range(n_boot):
-        curve = []
-        for _, vals, errs in groups:
-            pick = rng.integers(0, vals.size, vals.size)
-            noise = rng.normal(size=vals.size) * np.nan_to_num(errs[pick], nan=0.0)
-            curve.append((vals[pick] + noise).mean())
-        boots[b] = crossing(ns, np.array(curve))[0], crossing(ns, np.array(curve), "last")[0]
+    curves = means + errs * np.random.default_rng(seed).normal(size=(n_boot, ns.size))
+    boots = np.array([(crossing(ns, c)[0], crossing(ns, c, "last")[0]) for c in curves]).reshape(n_boot, 2)
     lo, hi = _interval(boots[:, 0])
     lo_last, hi_last = _interval(boots[:, 1])
     return {

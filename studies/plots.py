@@ -8,8 +8,8 @@
    The paper's Figs. 1-2.
 3. ``anim_<engine>_N<n>.gif``: the same runs animated (the paper's WWW animations).
 
-Error bars: with several seeds, the standard error of the seed mean (the spread between seeds includes
-each run's own noise); with one seed, the run's block-average standard error.
+Error bars: the error of the seed mean, max(seed spread, runs' block errors) / sqrt(seeds) (the error model
+of studies.critical).
 """
 
 from __future__ import annotations
@@ -46,13 +46,13 @@ def _nc_table(folder: Path, engine: str):  # noqa: ANN202
     return pd.read_csv(path).set_index("observable") if path.exists() else None
 
 
-def _mark_paper(ax, with_labels: bool) -> None:  # noqa: ANN001
+def _mark_paper(ax, with_labels: bool, letters: bool = True) -> None:  # noqa: ANN001
     """The paper's N_c and its Figs. 1-2 (L, H) as vertical lines; the letters above the frame, off the data."""
     ax.axvline(PAPER_NC, color="0.45", ls=":", lw=1.2, label="paper's $N_c$ = 32" if with_labels else None)
     for n in (LOW_N, HIGH_N):
         ax.axvline(n, color="0.8", lw=0.9, zorder=0)
     lo, hi = ax.get_xlim()
-    for n, tag in ((LOW_N, "L"), (HIGH_N, "H")):
+    for n, tag in ((LOW_N, "L"), (HIGH_N, "H")) if letters else ():
         if lo <= n <= hi:
             ax.text(n, 1.01, tag, transform=ax.get_xaxis_transform(), ha="center", va="bottom", fontsize=9,
                     weight="bold", color="0.35")
@@ -61,8 +61,8 @@ def _mark_paper(ax, with_labels: bool) -> None:  # noqa: ANN001
 def plot_reversal(folder: Path, out: Path | None = None) -> list[Path]:
     """Fig. 3 of the paper from ``folder/runs.csv``; returns the files written.
 
-    Three panels: (a) f and Omega_L [rad/s] over every N run, (b) the same for N >= 25 on its own f scale,
-    with each engine's N_c and 95 % interval (from ``nc_<engine>.csv`` when present) at f = 0, (c) D
+    Three panels: (a) f and Omega_L [rad/s] over every N run, (b) the same for N >= 28 on its own f scale,
+    with each engine's N_c and 95 % interval (from ``nc_<engine>.csv`` when present) in a strip above it, (c) D
     [cm^2/s]. One colour and marker per engine (``studies.figures``), any number of engines.
     """
     plt = use_agg()
@@ -71,7 +71,14 @@ def plot_reversal(folder: Path, out: Path | None = None) -> list[Path]:
     out = figures_dir(folder, out)
     df = read_runs(folder)
     order = engine_order(df["engine"])
-    fig, (ax_f, ax_z, ax_d) = plt.subplots(3, 1, figsize=(8.6, 10.0), gridspec_kw={"height_ratios": [3, 2.4, 2.2]})
+    # (b) has a strip of its own above it for the N_c bars (one row per engine, N on the shared axis), so that
+    # no N_c marker sits at a height that reads as a value of f.
+    fig = plt.figure(figsize=(8.6, 10.8))
+    outer = fig.add_gridspec(3, 1, height_ratios=[3, 3.0, 2.2])
+    middle = outer[1].subgridspec(2, 1, height_ratios=[0.55, 2.4], hspace=0.06)
+    ax_f, ax_d = fig.add_subplot(outer[0]), fig.add_subplot(outer[2])
+    ax_n = fig.add_subplot(middle[0])
+    ax_z = fig.add_subplot(middle[1], sharex=ax_n)
     n_lo, n_hi = (float(df["n"].min()), float(df["n"].max())) if len(df) else (1.0, 42.0)
     # A study that stops short of the reptation branch gets the whole range in (b), on its own scale.
     zoom_lo = max(REPTATION_FROM, n_lo) if n_hi >= REPTATION_FROM + 2 else n_lo
@@ -92,31 +99,36 @@ def plot_reversal(folder: Path, out: Path | None = None) -> list[Path]:
                       capsize=2, label=st["label"])
         nc = _nc_table(folder, engine)
         if nc is not None and "f" in nc.index and np.isfinite(nc.loc["f", "N_c"]):
-            # Near the top of the panel (x in data, y in axes units), where no data lie, one row per engine.
-            r, y = nc.loc["f"], 0.93 - 0.08 * order.index(engine)
+            # In the N_c strip above (b), one row per engine (the row's height means nothing).
+            r, y = nc.loc["f"], -order.index(engine)
             c, lo, hi, note = r["N_c"], r["ci_low"], r["ci_high"], ""
             if int(r.get("sign_changes", 1)) > 1 and np.isfinite(r.get("N_c_last", np.nan)):
                 # Several crossings: N_c is the first (the reversal coming from rotation); name the last,
                 # which lies where f returns to ~0 in the jammed pack (critical.py).
                 note = f"; last crossing {r['N_c_last']:.1f}"
-            ax_z.errorbar([c], [y], xerr=[[c - lo], [hi - c]],
+            ax_n.errorbar([c], [y], xerr=[[c - lo], [hi - c]],
                           color=st["color"], marker=st["marker"], ms=5, capsize=3, lw=1.6,
-                          transform=ax_z.get_xaxis_transform(),
                           label=f"{st['label']}: $N_c$ = {c:.1f} [{lo:.1f}, {hi:.1f}]{note}")
     for ax in (ax_f, ax_z):
         ax.axhline(0.0, color="0.3", lw=0.8)
         ax.set_ylabel(r"cluster angular velocity $f$ [rad/s]")
     for ax in (ax_f, ax_z, ax_d):
-        _mark_paper(ax, with_labels=ax is ax_f)
+        _mark_paper(ax, with_labels=ax is ax_f, letters=ax is not ax_z)
         ax.set_xlabel("number of disks N")
+    _mark_paper(ax_n, with_labels=False)  # (b)'s L, H letters above its N_c strip
     ax_z.set_ylabel(r"$f$ [rad/s]")
     ax_d.set_ylabel(r"$D$ [cm$^2$/s]  (eq. diffusion, $R_U$ = 3 cm)")
     periods = df["periods"].iloc[0] if len(df) else float("nan")
     seeds = df.groupby(["engine", "n"]).size().max() if len(df) else 0
     ax_f.set_title(rf"(a) rotation to reptation: f and $\Omega_L$ (moment-weighted), {periods:g} measured periods, "
                    f"{seeds} seed(s) per point", fontsize=9, loc="left", pad=14)
-    ax_z.set_title(rf"(b) reptation branch, N $\geq$ {zoom_lo:g}, own f scale; top bars: each engine's $N_c$"
-                   "\n(first f = 0 coming from rotation) with its 95 % interval", fontsize=9, loc="left", pad=14)
+    ax_n.set_title(rf"(b) reptation branch, N $\geq$ {zoom_lo:g}, own f scale; above it each engine's $N_c$"
+                   "\n(first + to − crossing of f, coming from rotation) with its 95 % interval", fontsize=9,
+                   loc="left", pad=14)
+    ax_n.set_ylim(-len(order) + 0.5, 0.5)
+    ax_n.set_yticks([])
+    ax_n.set_ylabel("$N_c$", rotation=0, ha="right", va="center")
+    ax_n.tick_params(labelbottom=False)
     ax_d.set_title("(c) D, the paper's diffusion measure", fontsize=9, loc="left", pad=14)
     handles, labels = ax_f.get_legend_handles_labels()
     # f (points) first, then Omega_L (dashed), then the marks
@@ -126,12 +138,12 @@ def plot_reversal(folder: Path, out: Path | None = None) -> list[Path]:
     handles.append(Line2D([], [], color="0.8", lw=0.9))
     labels.append("L, H: N = 26, 37, the paper's\nFigs. 1 and 2 (our snapshots)")
     ax_f.legend(handles, labels, fontsize=7.5, loc="upper left", bbox_to_anchor=(1.01, 1.0), framealpha=0.9,
-                title="error bars: standard error\nof the seed mean", title_fontsize=7)
-    zh, zl = ax_z.get_legend_handles_labels()
-    keep = [i for i, lab in enumerate(zl) if "N_c" in lab]
-    if keep:
-        ax_z.legend([zh[i] for i in keep], [zl[i] for i in keep], fontsize=7.5, loc="upper left",
-                    bbox_to_anchor=(1.01, 1.0))
+                title="error bars: error of the seed mean,\nmax(seed spread, block error) / √seeds", title_fontsize=7)
+    zh, zl = ax_n.get_legend_handles_labels()
+    if zh:
+        ax_n.legend(zh, zl, fontsize=7.5, loc="upper left", bbox_to_anchor=(1.01, 1.0))
+    else:
+        ax_n.set_visible(False)
     ax_d.legend(fontsize=7.5, loc="upper left", bbox_to_anchor=(1.01, 1.0))
     fig.tight_layout()
     paths = [out / "fig_reversal.png", out / "fig_reversal.pdf"]

@@ -24,7 +24,7 @@ log2(k_t/Y) (disks per doubling of k_t).
 ``swirl plot stiffness DIR`` writes ``DIR/figures/fig_stiffness.png``: (a) N_c from f against k_t/Y with
 the 95 % intervals, beside the paper's viscous law (dem) and pymunk from the committed reversal study
 (studies/results/full/nc_dem.csv, nc_pymunk.csv) as labelled bands; (b) f(N) per k_t/Y (error bars:
-standard error of the seed mean) with the two reference laws' seed means.
+max(seed spread, block error) / sqrt(seeds), studies.critical) with the two reference laws' seed means.
 
 Units: angular velocities rad/s (positive counterclockwise), k_t / Y dimensionless.
 """
@@ -273,7 +273,7 @@ def _panel_f(plt: Any, ax: Any, df: pd.DataFrame, reference: Path) -> None:
     ax.axvline(PAPER_NC, color="0.5", ls=":", lw=1, label=f"paper: N_c = {PAPER_NC}")
     ax.set_xticks(ns)
     ax.set_xlabel("number of disks N  (the k_t curves' points shifted by up to ±0.12 in N)")
-    ax.set_ylabel("cluster angular velocity f [rad/s]  (seed mean ± standard error)")
+    ax.set_ylabel("cluster angular velocity f [rad/s]  (seed mean ± error, studies.critical)")
     ax.set_title("(b) f(N) per tangential stiffness", fontsize=10)
     ax.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.14), ncol=2, frameon=False)
 

@@ -90,7 +90,8 @@ def draw(folder: Path, out: Path | None = None) -> list[Path]:
             if i == len(rows) - 1:
                 ax.set_xlabel("N")
         axes[0, j].legend(fontsize=8)
-    fig.suptitle("Dense packs by start protocol (error bars: standard error over seeds)")
+    fig.suptitle("Dense packs by start protocol (error bars: error of the seed mean, "
+                 "max(seed spread, block error) / √seeds)")
     fig.tight_layout()
     paths = [figs / "fig_dense.png"]
     fig.savefig(paths[0], dpi=130)

@@ -34,21 +34,37 @@ def _dem_rerun() -> dict:
 
 def _spring() -> dict:
     d = pair_diff("f", "dem", "dem-spring")
-    plateau, rept = d.loc[8:22], d.loc[33:38]
-    dd = pair_diff("D", "dem", "dem-spring").loc[8:22]
+    plateau, rept = -d.loc[8:22], d.loc[33:38]
+    dd = -pair_diff("D", "dem", "dem-spring").loc[8:22]
     f40 = means("dem-spring", "f").loc[40]
+    # Each difference with the sigma of its own N (issue 19: the 112 cm^2/s and the 9.2 sigma were two N).
+    lo, hi, dx = plateau["diff"].idxmin(), plateau["diff"].idxmax(), dd["diff"].idxmax()
+    rlo, rhi = rept["sigma"].idxmin(), rept["sigma"].idxmax()
     return {"f32": num(at("dem-spring", "f", 32), "+.2f"), "f33": num(at("dem-spring", "f", 33), ".2f"),
             "nc": num(nc("dem-spring").loc["f", "N_c"], ".1f"),
-            "pm": num(-plateau["diff"].mean(), ".2f"), "pr": span(-plateau["diff"], ".2f"),
-            "ps": span(-plateau["sigma"], ".1f"), "dm": num(-dd["diff"].mean(), ".0f"),
-            "dx": num(-dd["diff"].min(), ".0f"), "ds": num(-dd["sigma"].min(), ".1f"),
-            "rm": num(rept["diff"].mean(), ".2f"), "rs": f"{num(rept['sigma'].min(), '.2f')} to "
-                                                          f"{num(rept['sigma'].max(), '.2f')}",
+            "pm": num(plateau["diff"].mean(), ".2f"),
+            "pr": f"{num(plateau.loc[lo, 'diff'], '.2f')} rad/s at N = {lo}, {num(plateau.loc[lo, 'sigma'], '.1f')} "
+                  f"σ, to {num(plateau.loc[hi, 'diff'], '.2f')} rad/s at N = {hi}, "
+                  f"{num(plateau.loc[hi, 'sigma'], '.1f')} σ",
+            "dm": num(dd["diff"].mean(), ".0f"), "dx": num(dd.loc[dx, "diff"], ".0f"), "dn": dx,
+            "ds": num(dd.loc[dx, "sigma"], ".1f"), "rm": num(rept["diff"].mean(), ".2f"),
+            "rs": f"{num(rept.loc[rlo, 'sigma'], '.2f')} σ at N = {rlo} to {num(rept.loc[rhi, 'sigma'], '.2f')} σ "
+                  f"at N = {rhi}",
             "nmin": int(means("dem-spring", "f")["mean"].idxmin()),
             "fmin": num(means("dem-spring", "f")["mean"].min(), ".2f"),
+            "omin": int(means("dem-spring", "omega_l")["mean"].idxmin()),
+            "ofmin": num(means("dem-spring", "omega_l")["mean"].min(), ".2f"),
             "f40": num(f40["mean"], "+.3f"), "e40": num(f40["err"], ".3f"),
             "last": num(nc("dem-spring").loc["f", "N_c_last"], ".1f")}
 
+
+
+def _error_example() -> dict:
+    """The error model's example (docs/results/reversal.md, "Error bars"): dem-spring's f at N = 35."""
+    m = means("dem-spring", "f").loc[35]
+    runs = csv("full/runs.csv").query("engine == 'dem-spring' and n == 35 and status == 'ok'")
+    assert m["err"] == m["err_blocks"] > 5 * m["err_seeds"]  # the example's point: the block floor decides
+    return {"s": num(m["err_seeds"], ".3f"), "b": span(runs["f_err"], ".3f"), "e": num(m["err"], ".3f")}
 
 
 def _oblique() -> dict:
@@ -97,10 +113,12 @@ CLAIMS: list[tuple[str, Callable[[], dict]]] = [
     ("`dem-spring` rows ({runs} runs, {wall} s with the numba backend) at revision {rev}", _spring_invocation),
     ("`dem` rows ({runs} runs, {wall} s with the numba backend) at revision {rev}", _dem_rerun),
     ("f(32) = {f32} and f(33) = {f33} rad/s: N_c = {nc}", _spring),
-    ("over the plateau N = 8–22 its f is {pm} rad/s below the paper's law on average ({pr} rad/s, {ps} σ) and its "
-     "D is {dm} cm²/s lower on average (at most {dx} cm²/s, {ds} σ)", _spring),
-    ("over N = 33–38 the spring's f is {rm} rad/s more positive on average ({rs} σ), and its fastest "
-     "counter-rotation is f({nmin}) = {fmin} rad/s", _spring),
+    ("over the plateau N = 8–22 its f is {pm} rad/s below the paper's law on average ({pr}) and its "
+     "D is {dm} cm²/s lower on average (at most {dx} cm²/s, at N = {dn}: {ds} σ)", _spring),
+    ("over N = 33–38 the spring's f is {rm} rad/s more positive on average ({rs}), and its f is most negative at "
+     "N = {nmin} ({fmin} rad/s), its Ω_L at N = {omin} ({ofmin} rad/s)", _spring),
+    ("dem-spring's f(35) has s/√4 = {s} rad/s, but its runs' block errors are {b} rad/s, so its error bar is {e} "
+     "rad/s", _error_example),
     ("(f(40) = {f40} ± {e40} rad/s", _spring),
     ("hence the \"last crossing\" {last}", _spring),
     ("N_c from f = {nc} (intervals about", _stiffness),

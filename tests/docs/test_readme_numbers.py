@@ -56,9 +56,10 @@ def readme() -> str:
 
 
 def _reptation() -> dict:
-    d = pair_diff("f").loc[33:37]
-    return {"mean": num(-d["diff"].mean(), ".2f"), "sig": span(-d["sigma"], ".1f"),
-            "d37": num(-d.loc[37, "diff"], ".2f")}
+    d = -pair_diff("f").loc[33:37]
+    lo, hi = d["sigma"].idxmin(), d["sigma"].idxmax()
+    return {"mean": num(d["diff"].mean(), ".2f"), "slo": num(d.loc[lo, "sigma"], ".1f"), "nlo": lo,
+            "shi": num(d.loc[hi, "sigma"], ".1f"), "nhi": hi, "dhi": num(d.loc[hi, "diff"], ".2f")}
 
 
 def _largest_f_difference() -> dict:
@@ -70,10 +71,17 @@ def _largest_f_difference() -> dict:
 
 
 def _fastest() -> dict:
+    # By f and by Omega_L separately: f's minimum is at 38 in the soft model, Omega_L's at 37 in every engine
+    # (issue 19); the phrase names one N for Omega_L, so all engines must share it.
     out = {}
     for e in ("dem", "pymunk"):
         m = means(e, "f")["mean"]
         out[f"n_{e}"], out[f"f_{e}"] = int(m.idxmin()), num(m.min(), ".2f")
+    engines = ("dem", "dem-spring", "pymunk")
+    lows = {e: means(e, "omega_l")["mean"] for e in engines}
+    out["n_ol"] = {int(m.idxmin()) for m in lows.values()}.pop() if len({m.idxmin() for m in lows.values()}) == 1 \
+        else "different N"
+    out["ol"] = " / ".join(num(lows[e].min(), ".2f") for e in engines)
     return out
 
 
@@ -247,15 +255,16 @@ CLAIMS: list[tuple[str, Callable[[], dict]]] = [
               "lower": span([nc(e).loc["f", "N_c"] - PAPER_NC for e in ("dem", "pymunk")], ".1f")}),
     ("f differs by at most {d} rad/s (at N = {n}, on a scale of {omega}), within 2 standard errors at {within} % "
      "of the N values", _largest_f_difference),
-    ("(N = 33–37) pymunk's f is on average {mean} rad/s more negative ({sig} σ; {d37} rad/s at N = 37)", _reptation),
+    ("(N = 33–37) pymunk's f is on average {mean} rad/s more negative ({slo} σ at N = {nlo} to {shi} σ at N = {nhi}, "
+     "where it is {dhi} rad/s)", _reptation),
     ("drifts by {drift} % per halving of dt", lambda: {"drift": num(halving_drift(), ".1f")}),
     ("at N = 6 (bistable: seed spread {sp} rad/s)",
      lambda: {"sp": span([spread(e, "f", 6) for e in ("dem", "pymunk")], ".1f")}),
     ("a plateau of {lo}–{hi} rad/s for N = 8–20",
      lambda: {"lo": num(min(means(e, "f").loc[8:20, "mean"].min() for e in ("dem", "pymunk")), ".1f"),
               "hi": num(max(means(e, "f").loc[8:20, "mean"].max() for e in ("dem", "pymunk")), ".1f")}),
-    ("fastest at N = {n_dem} in the soft model (f = {f_dem} rad/s) and at N = {n_pymunk} with pymunk ({f_pymunk})",
-     _fastest),
+    ("fastest at N = {n_dem} in the soft model by f (f = {f_dem} rad/s) and at N = {n_pymunk} with pymunk "
+     "({f_pymunk}), and at N = {n_ol} in every engine by Ω_L ({ol} rad/s in dem / dem-spring / pymunk)", _fastest),
     ("f(40) = {d40} / {p40}, f(41) = {d41} / {p41}, f(42) = {d42} / {p42} rad/s (dem / pymunk), while Ω_L(40) is "
      "{od} / {op}",
      lambda: {**{f"{e[0]}{n}": num(at(e, "f", n), ".3f" if n == 42 else ".2f") for e in ("dem", "pymunk")

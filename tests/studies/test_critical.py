@@ -92,3 +92,37 @@ def test_committed_nc_tables_hold_the_first_crossing():
         first = _first_down(g.groupby("n")["f"].mean())
         assert r["N_c"] == pytest.approx(first, abs=1e-9)
         assert r["ci_low"] <= first <= r["ci_high"] and r["ci_high"] - r["ci_low"] < 1.0
+
+
+def test_error_model_never_below_the_block_errors():
+    # Four seeds that agree by chance (spread 0.005) against block errors of 0.03-0.07 (dem-spring f(35) in the
+    # main study): the old error bar was the spread alone, 0.003 (issue 19).
+    vals, errs = np.array([-0.420, -0.432, -0.431, -0.429]), np.array([0.031, 0.050, 0.056, 0.067])
+    err, err_seeds, err_blocks = critical.seed_error(vals, errs)
+    assert err_seeds == pytest.approx(vals.std(ddof=1) / 2) and err_seeds < 0.004
+    assert err == err_blocks == pytest.approx(np.sqrt(np.mean(errs**2)) / 2) and err >= errs.mean() / 2
+    # The seed spread where it is larger; one seed: its block error; no block errors: the spread.
+    wide = np.array([-0.2, -0.6, -0.3, -0.5])
+    assert critical.seed_error(wide, errs)[0] == pytest.approx(wide.std(ddof=1) / 2)
+    assert critical.seed_error(vals[:1], errs[:1])[0] == pytest.approx(errs[0])
+    assert critical.seed_error(wide, np.full(4, np.nan))[0] == pytest.approx(wide.std(ddof=1) / 2)
+    m = critical.seed_means(_runs({35: list(vals)}, err=0.05), "f")
+    assert m["err"].iloc[0] == pytest.approx(0.025) and m["err_seeds"].iloc[0] < 0.004
+
+
+def test_bootstrap_interval_follows_the_error_bars():
+    # A straight line f = -0.5 (N - 31.5) whose seeds agree exactly but whose runs have block errors of 0.2:
+    # the error bars are 0.1, and the interval of N_c is +-1.96 * 0.1 / 0.5 * (a two-point crossing's factor)
+    # wide, not 0 (the old bootstrap drew only the block noise; here both agree with the error bars).
+    ns = range(28, 36)
+    df = _runs({n: [-0.5 * (n - 31.5)] * 4 for n in ns}, err=0.2)
+    m = critical.seed_means(df, "f")
+    assert np.allclose(m["err"], 0.1)
+    nc = critical.critical_n(df, "f", n_boot=4000)
+    # Between N = 31 and 32 the interpolated crossing is 31 + a / (a - b) with a, b ~ +-0.25 + N(0, 0.1):
+    # its spread, sampled directly, is the reference.
+    rng = np.random.default_rng(1)
+    a, b = 0.25 + 0.1 * rng.normal(size=200000), -0.25 + 0.1 * rng.normal(size=200000)
+    ok = (a > 0) & (b <= 0)
+    lo, hi = np.percentile(31 + a[ok] / (a[ok] - b[ok]), [2.5, 97.5])
+    assert nc["ci_low"] == pytest.approx(lo, abs=0.03) and nc["ci_high"] == pytest.approx(hi, abs=0.03)
