@@ -68,8 +68,8 @@ def plot_reversal(folder: Path, out: Path | None = None) -> list[Path]:
     plt = use_agg()
     from matplotlib.lines import Line2D
 
+    df = read_runs(folder, study="reversal")
     out = figures_dir(folder, out)
-    df = read_runs(folder)
     order = engine_order(df["engine"])
     # (b) has a strip of its own above it for the N_c bars (one row per engine, N on the shared axis), so that
     # no N_c marker sits at a height that reads as a value of f.
