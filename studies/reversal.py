@@ -31,12 +31,14 @@ from .options import SEEDS, out_folder
 from .study_options import (
     add_engine_options,
     add_run_options,
+    add_scene_option,
     engine_configs,
     int_list_option,
     parse_int_list,
     run_length,
+    scene_overrides,
 )
-from .sweep import BASE_COLUMNS, KEY, SNAPSHOT_PERIODS, Sweep
+from .sweep import BASE_COLUMNS, KEY, SNAPSHOT_PERIODS, Cell, Sweep
 
 #: The paper's Figs. 1 and 2 (L and H in its Fig. 3).
 SNAPSHOT_N = (26, 37)
@@ -80,34 +82,46 @@ def format_nc_table(table: pd.DataFrame) -> str:
 # ---- command -----------------------------------------------------------------------------------------
 
 
+#: Settings that only add rows to a finished study (widened in settings.json, never a conflict).
+GROWABLE = ("n", "seeds")
+
+
 def _settings_from_args(args: argparse.Namespace) -> dict[str, Any]:
     preset = PRESETS["full" if args.full else "quick"]
     ns = int_list_option("--n", args.n, low=1) if args.n else preset["n"]
     seeds = (int_list_option("--seed-list", args.seed_list, low=0) if args.seed_list
              else list(range(args.seeds if args.seeds is not None else preset["seeds"])))
     periods, settle = run_length(args, preset)
+    scene = scene_overrides(args.scene)
     for n in ns:  # fail before any work (and before settings.json) on an N that does not fit
         try:
-            check_fits(Scene(n=n))
+            check_fits(Scene(n=n, **scene))
         except ValueError as exc:
             raise ValueError(str(exc).replace("Scene.n=", "--n ", 1)) from None
     # The start protocol joins settings.json only when it is not today's (so the committed folders resume as
     # they are, and a folder of one protocol refuses another).
     start = {} if args.start == "crystal" else {"start": args.start}
+    # Likewise the Scene fields changed by --scene (the paper's scene records nothing).
+    changed = {"scene": scene} if scene else {}
     return {"study": "reversal", "n": ns, "seeds": seeds, "periods": periods, "settle": settle,
-            "engines": engine_configs(args, args.engines), **start}
+            "engines": engine_configs(args, args.engines), **start, **changed}
 
 
 def cmd_reversal(args: argparse.Namespace) -> int:
     settings = _settings_from_args(args)
     out = Path(args.out)
     chosen = tuple(settings["engines"])
+    scene = settings.get("scene", {})
+    # A changed Scene field is a column of every row (its value as run), not part of the row's key: a folder
+    # holds one scene, and settings.json refuses another.
     sweep = Sweep(
         "reversal", out, tuple(settings["n"]), {e: settings["seeds"] for e in chosen}, settings["periods"],
-        settings["settle"], settings["engines"], chosen, save=tuple((n, settings["seeds"][0]) for n in SNAPSHOT_N),
+        settings["settle"], settings["engines"], chosen, cells=(Cell(tags=scene, scene=scene),),
+        tag_columns=tuple(scene), save=tuple((n, settings["seeds"][0]) for n in SNAPSHOT_N),
         batch_disks=args.batch_disks, min_chunks=args.jobs, start=args.start,
     )  # fmt: skip
-    sweep.run(settings, jobs=args.jobs, scheduler=args.scheduler)
+    # More N or seeds extend a finished study (its settings.json then lists them all); anything else must match.
+    sweep.run(settings, growable=GROWABLE, jobs=args.jobs, scheduler=args.scheduler)
     summary = summarise(out, n_boot=args.n_boot)
     sys.stderr.flush()
     print(format_nc_table(summary), flush=True)
@@ -134,5 +148,6 @@ def register(sub: argparse._SubParsersAction, groups: dict[str, argparse._SubPar
     p.add_argument("--start", choices=ENGINE_FREE, default="crystal",
                    help="start protocol of every run (default crystal, today's placement; compress: random "
                    "positions, radii grown; swirl study dense compares all four)")
+    add_scene_option(p)
     add_engine_options(p, "engines to run")
     add_run_options(p, batch_disks=1000, n_boot=2000)

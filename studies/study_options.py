@@ -55,6 +55,46 @@ def parse_int_list(text: str) -> list[int]:
 
 
 
+def add_scene_option(p: argparse.ArgumentParser) -> None:
+    """``--scene KEY=VALUE``: a Scene field for every run of the study (repeatable)."""
+    from reference_dem.scene import SCENE_FIELDS
+
+    p.add_argument("--scene", action="append", default=[], metavar="KEY=VALUE",
+                   help="a Scene field for every run, repeatable, e.g. --scene dish_radius=5 --scene mu_wall=0.3 "
+                   "(CGS units; fields: " + ", ".join(f for f in SCENE_FIELDS if f != "n") + "; ranges in "
+                   "`swirl run --help`); recorded in settings.json and as a column of runs.csv")
+
+
+def scene_overrides(items: Sequence[str]) -> dict[str, Any]:
+    """The ``--scene KEY=VALUE`` options as Scene fields (typed, range-checked, the Scene they make valid);
+    a ValueError naming the option otherwise."""
+    from reference_dem import Scene
+    from reference_dem.scene import SCENE_FIELDS
+
+    from .cli import SCENE_RANGES
+
+    out: dict[str, Any] = {}
+    for item in items:
+        key, sep, raw = item.partition("=")
+        key = key.strip().replace("-", "_")
+        if not sep:
+            raise ValueError(f"--scene expects KEY=VALUE, got {item!r}")
+        if key == "n":
+            raise ValueError("--scene n=...: the number of disks is the study's --n")
+        if key not in SCENE_FIELDS:
+            raise ValueError(f"--scene {item}: the Scene has no field {key!r}; fields: "
+                             + ", ".join(f for f in SCENE_FIELDS if f != "n"))
+        try:
+            out[key] = SCENE_RANGES[key](raw.strip())
+        except argparse.ArgumentTypeError as exc:
+            raise ValueError(f"--scene {key}: {exc}") from None
+    try:
+        Scene(**out)
+    except (TypeError, ValueError) as exc:
+        raise ValueError("--scene: " + re.sub(r"Scene\.(\w+)", r"\1", first_line(exc))) from None
+    return out
+
+
 def dest(kind: str, engine: str) -> str:
     """The argparse attribute of a per-engine option, e.g. ``dest("dt", "dem-spring") == "dt_dem_spring"``."""
     return f"{kind}_{engine.replace('-', '_')}"

@@ -326,8 +326,8 @@ class Sweep:
 
             check_scheduler(scheduler)
         with locked(self.out):
-            write_settings = check_settings(self.out, {k: v for k, v in settings.items() if k not in growable},
-                                            upgrade=upgrade_cells, defer=True)
+            write_settings = check_settings(self.out, dict(settings), upgrade=upgrade_cells, defer=True,
+                                            grow=growable)
             table = self.table()
             foreign = self.foreign_rows(table)
             if foreign:

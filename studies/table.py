@@ -129,7 +129,8 @@ def _write_settings(path: Path, settings: dict[str, Any]) -> None:
 
 def check_settings(folder: Path, settings: dict[str, Any],
                    upgrade: Callable[[dict[str, Any]], dict[str, Any]] | None = None,
-                   tables: Sequence[str] = ("runs.csv",), defer: bool = False) -> Callable[[], None]:
+                   tables: Sequence[str] = ("runs.csv",), defer: bool = False,
+                   grow: Sequence[str] = ()) -> Callable[[], None]:
     """Write ``settings.json`` in a new folder; in an existing one, refuse settings that differ.
 
     A setting that exists now but not in the stored file (a field added by a newer version of an engine
@@ -139,6 +140,11 @@ def check_settings(folder: Path, settings: dict[str, Any],
     no conflict. ``upgrade``, if given, reads the stored settings of an older version in today's shape
     before comparing (the file is left in its old shape unless settings are added). A folder whose
     ``tables`` hold rows but which has no settings file is refused: what made those rows is unknown.
+
+    ``grow`` names settings that only add rows (the N values, the seeds): never a conflict. One the stored
+    file records as a list is widened to the union of both (more N or seeds extend a finished study, and the
+    file keeps naming every N and seed its rows have); one it does not record stays out of it (a grid's N
+    and seeds are recorded in provenance.json only).
 
     Returns the function that writes the file (a no-op if nothing changes); with ``defer`` it is not called
     here, so a caller that finds nothing to do writes nothing.
@@ -155,7 +161,19 @@ def check_settings(folder: Path, settings: dict[str, Any],
         except (json.JSONDecodeError, UnicodeDecodeError) as exc:
             raise TableError(f"{path}: corrupt settings file ({exc}); move it away to start afresh") from exc
         stored = upgrade(raw) if upgrade is not None and isinstance(raw, dict) else raw
-        old, now = _flatten(stored), _flatten(clean)
+        grown, unlisted = {}, set()
+        for k in grow:
+            if isinstance(stored.get(k), list) and isinstance(clean.get(k), list):
+                union = sorted(set(stored[k]) | set(clean[k]))
+                if union != stored[k]:
+                    grown[k] = union
+                clean[k] = union
+            else:
+                clean.pop(k, None)
+                unlisted.add(k)
+        stored = {**stored, **grown}
+        old = _flatten({k: v for k, v in stored.items() if k not in unlisted})
+        now = _flatten(clean)
         running = {k.split(".")[1] for k in now if k.startswith("engines.") and k.count(".") >= 2}
 
         def not_run(k: str) -> bool:
@@ -169,6 +187,15 @@ def check_settings(folder: Path, settings: dict[str, Any],
                 f"{folder} holds a sweep with other settings ({detail}). Rerun with the stored settings to "
                 "resume, or choose another --out folder."
             )
+        if grown and not added:
+            print(f"{path}: extended ({', '.join(f'{k} now {v}' for k, v in grown.items())})", file=sys.stderr)
+
+            def widen() -> None:
+                _write_settings(path, stored)
+
+            if not defer:
+                widen()
+            return widen
         if not added:
             return nothing
         print(f"warning: {path} predates the settings {added}; resuming with their current values "
@@ -177,6 +204,9 @@ def check_settings(folder: Path, settings: dict[str, Any],
         def write() -> None:
             _write_settings(path, _merge(stored, clean))
     else:
+        for k in grow:  # recorded as a list (the N values, a seed list), else in provenance.json only
+            if not isinstance(clean.get(k), list):
+                clean.pop(k, None)
         for name in tables:
             rows = _data_lines(folder / name)
             if rows:

@@ -1,10 +1,12 @@
+import json
 import math
 
 import numpy as np
 import pandas as pd
 import pytest
 
-from studies import reversal
+from reference_dem import Scene, observables
+from studies import engines, reversal
 from studies.cli import main
 from studies.table import TableError
 
@@ -84,3 +86,43 @@ def test_settings_added_by_a_newer_version_only_warn(tmp_path, capsys):
     assert "predates the settings ['engines.dem.max_overlap_fraction']" in capsys.readouterr().err
     with pytest.raises(TableError, match="engines.dem.dt: stored 5e-05, now 0.0001"):
         check_settings(tmp_path, {"engines": {"dem": {"dt": 1e-4, "max_overlap_fraction": 0.2}}})
+
+
+def test_scene_option_is_recorded_and_a_study_grows_with_more_n_and_seeds(tmp_path, capsys):
+    out = tmp_path / "big_dish"
+    base = ["study", "reversal", "--engines", "dem", "--periods", "1", "--settle", "0", "--jobs", "1",
+            "--n-boot", "20", "--out", str(out), "--scene", "dish_radius=5", "--scene", "mu_wall=0.3"]
+    assert main([*base, "--n", "5,6", "--seeds", "1"]) == 0
+    settings = json.loads((out / "settings.json").read_text())
+    assert settings["scene"] == {"dish_radius": 5.0, "mu_wall": 0.3}
+    df = pd.read_csv(out / "runs.csv")
+    assert (df["dish_radius"] == 5.0).all() and (df["mu_wall"] == 0.3).all() and len(df) == 2
+    # The rows are the scene's: a run of the same scene alone gives the same f.
+    traj = engines.get("dem").simulate_one(Scene(n=6, dish_radius=5.0, mu_wall=0.3),
+                                           engines.get("dem").default_config(), periods=1, settle=0, seed=0)
+    assert df.set_index("n").loc[6, "f"] == pytest.approx(observables.f(traj).value, rel=1e-12)
+    # More N and seeds extend the finished study: only the new rows are run, settings.json lists them all.
+    capsys.readouterr()
+    assert main([*base, "--n", "5-7", "--seeds", "2"]) == 0
+    assert "4 runs to do, 2 already done" in capsys.readouterr().err
+    settings = json.loads((out / "settings.json").read_text())
+    assert settings["n"] == [5, 6, 7] and settings["seeds"] == [0, 1]
+    assert len(pd.read_csv(out / "runs.csv")) == 6
+    # Another scene (or none) in the same folder is refused, naming the field.
+    assert main([*base[:-2], "--n", "5", "--seeds", "1"]) == 2
+    assert "scene.mu_wall" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("item, message", [
+    ("radius=3", "the Scene has no field 'radius'"),
+    ("n=3", "the number of disks is the study's --n"),
+    ("dish_radius=-1", "--scene dish_radius: must be"),
+    ("dish_radius", "--scene expects KEY=VALUE"),
+    ("disk_radius=3", "--scene: "),
+])
+def test_bad_scene_option_is_one_line_before_work(tmp_path, capsys, item, message):
+    out = tmp_path / "x"
+    assert main(["study", "reversal", "--n", "5", "--scene", item, "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert message in err and len(err.strip().splitlines()) == 1
+    assert not (out / "settings.json").exists()
