@@ -268,6 +268,13 @@ def cmd_config(args: argparse.Namespace) -> int:
     return 0
 
 
+def threading_is_main() -> bool:
+    """Signal handlers can only be set from the main thread (``main`` may be called from another, in tests)."""
+    import threading
+
+    return threading.current_thread() is threading.main_thread()
+
+
 def _version() -> str:
     try:
         from importlib.metadata import version
@@ -368,7 +375,28 @@ def _warning_line(set_option: str) -> Callable[..., None]:
     return show
 
 
+class Terminated(KeyboardInterrupt):
+    """SIGTERM, handled like Ctrl-C (finished rows are kept, running work is stopped, workers end)."""
+
+
+def _terminate(signum: int, frame: Any) -> None:
+    raise Terminated
+
+
 def main(argv: Sequence[str] | None = None) -> int:
+    """The ``swirl`` command: its exit status (0 ok, 1 a file error, 2 bad input, 130 Ctrl-C, 143 SIGTERM)."""
+    import signal
+
+    if not threading_is_main():
+        return _main(argv)
+    previous = signal.signal(signal.SIGTERM, _terminate)
+    try:
+        return _main(argv)
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
+def _main(argv: Sequence[str] | None) -> int:
     parser = build_parser()
     try:
         args = parser.parse_args(argv)
@@ -384,10 +412,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     except OSError as exc:
         print(f"swirl: error: {first_line(exc)}", file=sys.stderr)
         return 1
-    except KeyboardInterrupt:
+    except KeyboardInterrupt as exc:
         kept = "nothing written" if args.command in ("run", "config") else "finished results are kept"
-        print(f"swirl: interrupted; {kept}", file=sys.stderr)
-        return 130
+        how = "terminated (SIGTERM)" if isinstance(exc, Terminated) else "interrupted"
+        print(f"swirl: {how}; {kept}", file=sys.stderr)
+        return 143 if isinstance(exc, Terminated) else 130
 
 
 if __name__ == "__main__":

@@ -19,15 +19,9 @@ import uuid
 from collections.abc import Callable, Sequence
 from typing import Any
 
-from reference_dem import SimulationError
+from .executor import TasksLost, signals_deferred
 
-
-class TasksLost(SimulationError):
-    """Some tasks did not finish on the cluster; the finished ones are saved and a rerun redoes the rest."""
-
-    def __init__(self, message: str) -> None:
-        RuntimeError.__init__(self, message)
-        self.system, self.disk, self.time = 0, None, float("nan")
+__all__ = ["TasksLost", "check_scheduler", "run_on_dask"]
 
 
 def _quiet(_fraction: float) -> None:
@@ -109,7 +103,8 @@ def run_on_dask(
             k = futures[fut]
             if fut.status == "finished":
                 rows = fut.result()
-                on_done(tasks[k], rows)
+                with signals_deferred():
+                    on_done(tasks[k], rows)
                 done_weight += weights[k]
                 if bar is not None:
                     bar.update(done_weight)

@@ -4,32 +4,81 @@ A task is any picklable object (the studies' :class:`studies.sweep.Task`, or a d
 report)`` returns a list of result rows and calls ``report(fraction)`` now and then. Results reach
 ``on_done(task, rows)`` in the parent as each task finishes, so the caller can append them to its table at
 once: an interruption loses only running tasks.
+
+Pool workers die with the parent (Linux: ``PR_SET_PDEATHSIG``; elsewhere a thread watching the parent
+pid), so a SIGKILLed study leaves no worker behind. A worker that dies (killed, out of memory, a crash
+in compiled code) breaks the pool: the tasks that were running are named on stderr, the others go on on
+a new pool, and each of those runs again alone after them; one that kills its worker
+again there is lost, reported as :class:`TasksLost` (the others' rows are saved; rerunning the command
+redoes it).
 """
 
 from __future__ import annotations
 
 import concurrent.futures as cf
+import contextlib
 import multiprocessing as mp
+import os
 import signal
-from collections.abc import Callable, Sequence
+import sys
+import threading
+import time
+from collections.abc import Callable, Iterator, Sequence
+from concurrent.futures.process import BrokenProcessPool
 from typing import Any
+
+from reference_dem import SimulationError
 
 from .progress import Progress
 
 Worker = Callable[[Any, Callable[[float], None]], list[dict[str, Any]]]
 
-#: The shared array of running fractions, one slot per task (set in each forked worker by :func:`_init`).
+#: The shared arrays of running fractions and of the pid running each task (0: not started), one slot per
+#: task (set in each forked worker by :func:`_init`).
 _FRACTIONS: Any = None
+_PIDS: Any = None
 #: How often [s] the parent refreshes the bar while waiting for tasks.
 POLL_S = 0.5
 
 
-def _init(fractions: Any) -> None:
-    """Pool worker start-up: Ctrl-C goes to the parent only (which stops the workers), so a worker never
-    prints a KeyboardInterrupt traceback of its own."""
-    global _FRACTIONS
-    _FRACTIONS = fractions
+class TasksLost(SimulationError):
+    """Some tasks did not finish (their worker died, or they raised on a cluster); the finished ones are
+    saved and rerunning the same command redoes the rest."""
+
+    def __init__(self, message: str) -> None:
+        RuntimeError.__init__(self, message)
+        self.system, self.disk, self.time = 0, None, float("nan")
+
+
+def die_with_parent(parent: int) -> None:
+    """Make this (forked) process end when ``parent`` does: the kernel's parent-death signal on Linux, a
+    watching thread elsewhere; if the parent is already gone, end now."""
+    try:
+        import ctypes
+
+        libc = ctypes.CDLL(None, use_errno=True)
+        ok = libc.prctl(1, int(signal.SIGKILL), 0, 0, 0) == 0  # PR_SET_PDEATHSIG
+    except (OSError, AttributeError):
+        ok = False
+    if not ok:
+        def watch() -> None:
+            while os.getppid() == parent:
+                time.sleep(1.0)
+            os._exit(1)
+
+        threading.Thread(target=watch, daemon=True, name="swirl-parent-watch").start()
+    if os.getppid() != parent:  # the parent died before the signal was armed
+        os._exit(1)
+
+
+def _init(fractions: Any, pids: Any, parent: int) -> None:
+    """Pool worker start-up: Ctrl-C and SIGTERM go to the parent only (which stops the workers), so a worker
+    never prints a KeyboardInterrupt traceback of its own; the worker dies with the parent."""
+    global _FRACTIONS, _PIDS
+    _FRACTIONS, _PIDS = fractions, pids
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    die_with_parent(parent)
 
 
 def _report(key: int) -> Callable[[float], None]:
@@ -39,7 +88,31 @@ def _report(key: int) -> Callable[[float], None]:
     return report
 
 
+@contextlib.contextmanager
+def signals_deferred() -> Iterator[None]:
+    """Hold Ctrl-C and SIGTERM for the ``with`` block (a result row and its bookkeeping are recorded whole),
+    then act on them as their previous handlers would. Outside the main thread, a no-op."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    caught: list[tuple[int, Any]] = []
+    previous = {sig: signal.signal(sig, lambda signum, frame: caught.append((signum, frame)))
+                for sig in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        yield
+    finally:
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
+        for signum, frame in caught[:1]:
+            handler = previous[signum]
+            if callable(handler):
+                handler(signum, frame)
+            elif handler == signal.SIG_DFL:
+                os.kill(os.getpid(), signum)
+
+
 def _call(worker: Worker, task: Any, key: int) -> list[dict[str, Any]]:
+    _PIDS[key] = os.getpid()
     return worker(task, _report(key))
 
 
@@ -74,7 +147,8 @@ def run_tasks(
             done = 0.0
             for task, w in zip(tasks, weights, strict=True):
                 rows = worker(task, lambda x, base=done, w=w: bar.update(base + w * min(max(x, 0.0), 1.0)))
-                on_done(task, rows)
+                with signals_deferred():
+                    on_done(task, rows)
                 done += w
                 bar.update(done)
         else:
@@ -83,24 +157,78 @@ def run_tasks(
         bar.close()
 
 
+def _describe(task: Any, k: int) -> str:
+    points = task.get("points", []) if isinstance(task, dict) else getattr(task, "points", [])
+    what = getattr(task, "engine", None) or (task.get("engine") if isinstance(task, dict) else None)
+    return f"task {k}" + (f" ({what}, N = {', '.join(str(p[0]) for p in points)})" if what and points else "")
+
+
 def _run_pool(tasks: Sequence[Any], worker: Worker, on_done: Callable[[Any, list[dict[str, Any]]], None], jobs: int,
               weights: list[float], bar: Progress) -> None:
     ctx = mp.get_context("fork")
     fractions = ctx.Array("d", len(tasks), lock=False)  # inherited by the forked workers, no manager process
+    pids = ctx.Array("q", len(tasks), lock=False)
+    remaining = list(range(len(tasks)))
+    suspects: list[int] = []  # running when a worker died: each runs again, alone, after the others
+    lost: list[int] = []
+    done = [0.0]
+
+    def finished(k: int, rows: list[dict[str, Any]]) -> None:
+        with signals_deferred():
+            on_done(tasks[k], rows)
+        done[0] += weights[k]
+        remaining.remove(k)
+        if k in suspects:
+            suspects.remove(k)
+
+    while remaining:
+        alone = not [k for k in remaining if k not in suspects]
+        batch = [suspects[0]] if alone else [k for k in remaining if k not in suspects]
+        if not _pool_round(ctx, batch, 1 if alone else jobs, worker, tasks, weights, fractions, pids, finished, done,
+                           bar):
+            continue
+        hit = [k for k in batch if pids[k] and k in remaining]
+        for k in hit:
+            pids[k], fractions[k] = 0, 0.0
+        if alone:  # it killed its worker on its own: give it up
+            remaining.remove(batch[0])
+            suspects.remove(batch[0])
+            lost.append(batch[0])
+            print(f"warning: {_describe(tasks[batch[0]], batch[0])} killed its worker process again, running alone: "
+                  "given up", file=sys.stderr)
+        else:
+            suspects += hit
+            names = ", ".join(_describe(tasks[k], k) for k in hit) or "no task"
+            print(f"warning: a worker process died while running {names}; the other tasks go on, and "
+                  f"{'that one runs' if len(hit) == 1 else 'those run'} again, alone, after them", file=sys.stderr)
+    if lost:
+        raise TasksLost(f"{len(lost)} of {len(tasks)} task(s) did not finish: their worker process died "
+                        f"({', '.join(_describe(tasks[k], k) for k in lost)}); the finished runs are saved; rerun "
+                        "the same command to redo the lost ones")
+
+
+def _pool_round(ctx: Any, batch: list[int], jobs: int, worker: Worker, tasks: Sequence[Any], weights: list[float],
+                fractions: Any, pids: Any, finished: Callable[[int, list[dict[str, Any]]], None], done: list[float],
+                bar: Progress) -> bool:
+    """Run ``batch`` (task indices) on a new pool of ``jobs`` workers; True if a worker died (the pool broke)."""
     before = set(mp.active_children())
-    pool = cf.ProcessPoolExecutor(max_workers=jobs, mp_context=ctx, initializer=_init, initargs=(fractions,))
+    pool = cf.ProcessPoolExecutor(max_workers=jobs, mp_context=ctx, initializer=_init,
+                                  initargs=(fractions, pids, os.getpid()))
+    broken = False
     try:
-        futures = {pool.submit(_call, worker, task, k): k for k, task in enumerate(tasks)}
+        futures = {pool.submit(_call, worker, tasks[k], k): k for k in batch}
         pending = set(futures)
-        done = 0.0
-        while pending:
-            finished, pending = cf.wait(pending, timeout=POLL_S, return_when=cf.FIRST_COMPLETED)
-            for fut in finished:
-                k = futures[fut]
-                on_done(tasks[k], fut.result())
-                done += weights[k]
+        while pending and not broken:
+            ready, pending = cf.wait(pending, timeout=POLL_S, return_when=cf.FIRST_COMPLETED)
+            for fut in ready:
+                try:
+                    rows = fut.result()
+                except BrokenProcessPool:
+                    broken = True
+                    continue
+                finished(futures[fut], rows)
             running = sum(weights[futures[f]] * fractions[futures[f]] for f in pending)
-            bar.update(done + running)
+            bar.update(done[0] + running)
     except BaseException:
         # Interrupted (or a task raised): drop the queue and stop the running workers now rather than wait
         # for them; only children started for this pool are stopped.
@@ -109,6 +237,7 @@ def _run_pool(tasks: Sequence[Any], worker: Worker, on_done: Callable[[Any, list
             proc.terminate()
         raise
     pool.shutdown(wait=True)
+    return broken
 
 
 def balanced_chunks(items: Sequence[Any], costs: Sequence[float], n_chunks: int) -> list[list[Any]]:
