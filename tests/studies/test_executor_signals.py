@@ -117,7 +117,7 @@ def _kill_self(task, report):  # noqa: ANN001, ANN202
 
 
 def test_a_task_that_kills_its_worker_is_lost_alone(capsys):
-    """A task whose worker dies every time is given up once it has killed a worker running alone; the others all finish."""
+    """A task whose worker dies every time is given up once it kills a worker running alone; the rest finish."""
     got = []
     with pytest.raises(TasksLost, match=r"1 of 6 task\(s\) did not finish: their worker process died \(task 1\)"):
         run_tasks([{"k": k} for k in range(6)], _kill_self, lambda t, rows: got.extend(rows), jobs=2)
