@@ -1,0 +1,146 @@
+"""The MuJoCo engine's frozen configuration. CGS units (cm, g, s).
+
+Every field has a default chosen for the paper's scene (disk radius 0.6115 cm, dish radius 4.5 cm, A = 1.27 cm,
+2.5 Hz), documented with the reason; the measurements behind the measured ones are made by
+``swirl bench mujoco`` (``studies/bench/mujoco.py``) and stored in ``studies/results/bench_mujoco*.csv``.
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+from dataclasses import dataclass
+
+from reference_dem.errors import StabilityError
+from reference_dem.records import Record
+from reference_dem.scene import Scene
+
+CONES = ("elliptic", "pyramidal")
+SOLVERS = ("Newton", "CG", "PGS")
+#: Largest plausible disk speed relative to the wall, in units of the drive speed A*omega [-] (as pymunk's).
+PLAUSIBLE_SPEED_FACTOR = 3.0
+#: The explicit (semi-implicit Euler) contact spring is stable for omega_c dt < 2; the guard refuses
+#: omega_c dt above this fraction of 2, where the phase-averaged restitution is still fitted reliably
+#: (see MujocoConfig.dt) [-].
+STABILITY_FRACTION = 0.5
+
+
+@dataclass(frozen=True)
+class MujocoConfig(Record):
+    """Numerical set-up of the MuJoCo engine (``swirl_mujoco``).
+
+    Attributes:
+        dt: time step [s]. Default 2e-4 s (2000 steps a drive period, t_c/dt = 5.1 for the disk-disk
+            contact): the contact spring is integrated explicitly (semi-implicit Euler), stable up to
+            omega_c dt = 2 (dt = 6.4e-4 s for the disk-disk contact); :meth:`validate` refuses
+            omega_c dt > STABILITY_FRACTION * 2. Work-precision: studies/results/bench_mujoco_dt.md.
+        wall_segments: number M of capsules in the ring forming the dish wall [-]. Default 96 (as pymunk's
+            ring): the inner surface is within +-1.3e-3 cm of the circle.
+        wall_thickness: diameter of the wall capsules [cm]. Default 1.0 cm, thicker than any per-step travel.
+        impedance: MuJoCo's constraint impedance d (solimp = (d, d, ...), constant) [-]. Default 0.99: a
+            contact row reaches d of its reference acceleration and leaks 1 - d of the unconstrained one;
+            with a constant d the normal reference dynamics are the linear spring-dashpot
+            r'' = -k r - b r' (direct solref, k and b as given), so no depth-dependent stiffness enters.
+        damping_disk: normal damping b of a disk-disk contact, MuJoCo's direct solref[1] = -b [1/s]. Default
+            None: fitted at run time so that the head-on restitution averaged over the impact's phase
+            within a step equals Scene.restitution_disk (``swirl_mujoco.contact.fitted_damping``); the fitted
+            value is recorded in Trajectory.info.
+        damping_wall: the same for a disk-wall contact [1/s]; default None (fitted to Scene.restitution_wall).
+        cone: friction cone, "elliptic" (default; the friction rows are separate from the normal row, so
+            a sliding impact keeps the head-on normal rebound) or "pyramidal" (MuJoCo's default; its edge
+            rows mix normal and friction, and their damping acts on mu times the slip).
+        friction_damping: damping of the friction rows [1/s]: how fast MuJoCo's regularised friction
+            drives the slip to zero while inside the cone (a stuck contact's slip decays as
+            exp(-friction_damping t)). Default None: MuJoCo's geom contacts, whose friction rows take the
+            normal damping b; a number makes every disk-disk and disk-wall pair an explicit MuJoCo
+            <pair> with solreffriction = (0, -friction_damping) (the only way MuJoCo sets it), cone
+            elliptic only. The paper's viscous law has a slip rate of 3 gamma_T = 9000 1/s.
+        impratio: MuJoCo's ratio of friction to normal impedance [-]. Default 1 (MuJoCo's).
+        solver: MuJoCo's constraint solver, "Newton" (default), "CG" or "PGS".
+        iterations: solver iterations per step [-]. Default 100 (MuJoCo's); Newton converges in a few.
+        tolerance: solver tolerance [-]. Default 1e-8 (MuJoCo's).
+        max_overlap_fraction: stop with SimulationError when a contact's penetration exceeds this fraction of
+            the disk radius [-]. Default 0.2 (as pymunk's).
+        check_every: steps between safety checks (NaN, a disk outside the dish, deep penetration) [-].
+            Default 100; frames are always checked too.
+        force: turn :meth:`validate`'s refusal into a RuntimeWarning [-]. Default False.
+    """
+
+    dt: float = 2.0e-4
+    wall_segments: int = 96
+    wall_thickness: float = 1.0
+    impedance: float = 0.99
+    damping_disk: float | None = None
+    damping_wall: float | None = None
+    cone: str = "elliptic"
+    friction_damping: float | None = None
+    impratio: float = 1.0
+    solver: str = "Newton"
+    iterations: int = 100
+    tolerance: float = 1.0e-8
+    max_overlap_fraction: float = 0.2
+    check_every: int = 100
+    force: bool = False
+
+    def __post_init__(self) -> None:
+        for name in ("dt", "wall_thickness", "impedance", "impratio", "tolerance", "max_overlap_fraction"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+                raise ValueError(f"MujocoConfig.{name} must be a finite number, got {value!r}")
+            object.__setattr__(self, name, float(value))
+        for name in ("damping_disk", "damping_wall", "friction_damping"):
+            value = getattr(self, name)
+            if value is None:
+                continue
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) or value < 0:
+                raise ValueError(f"MujocoConfig.{name} must be None or a number >= 0 1/s, got {value!r}")
+            object.__setattr__(self, name, float(value))
+        for name in ("dt", "wall_thickness", "impratio", "tolerance"):
+            if getattr(self, name) <= 0:
+                raise ValueError(f"MujocoConfig.{name} must be > 0, got {getattr(self, name)!r}")
+        if not 0.0001 <= self.impedance <= 0.9999:
+            raise ValueError(f"MujocoConfig.impedance must be in [0.0001, 0.9999] (MuJoCo's range), got "
+                             f"{self.impedance!r}")
+        if not 0.0 < self.max_overlap_fraction <= 1.0:
+            raise ValueError(f"MujocoConfig.max_overlap_fraction must be in (0, 1], got {self.max_overlap_fraction!r}")
+        for name, low in (("wall_segments", 8), ("iterations", 1), ("check_every", 1)):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int) or value < low:
+                raise ValueError(f"MujocoConfig.{name} must be an integer >= {low}, got {value!r}")
+        if self.cone not in CONES:
+            raise ValueError(f"MujocoConfig.cone must be one of {CONES}, got {self.cone!r}")
+        if self.solver not in SOLVERS:
+            raise ValueError(f"MujocoConfig.solver must be one of {SOLVERS}, got {self.solver!r}")
+        if self.friction_damping is not None and self.cone != "elliptic":
+            raise ValueError("MujocoConfig.friction_damping needs cone='elliptic' (MuJoCo applies solreffriction "
+                             f"to elliptic cones only), got cone={self.cone!r}")
+        if not isinstance(self.force, bool):
+            raise ValueError(f"MujocoConfig.force must be a bool, got {self.force!r}")
+
+    def dt_limit(self, scene: Scene) -> float:
+        """Largest dt [s] :meth:`validate` accepts: omega_c dt <= 2 STABILITY_FRACTION for the stiffer
+        (disk-disk) contact, omega_c = sqrt(Y / m_eff), and a plausible closing travel inside the guard."""
+        omega_c = math.sqrt(scene.stiffness / scene.m_eff_disk)
+        closing = 2.0 * PLAUSIBLE_SPEED_FACTOR * scene.amplitude * scene.omega
+        guard = self.max_overlap_fraction * scene.disk_radius
+        travel = 0.25 * min(self.wall_thickness, 2.0 * scene.disk_radius)
+        limits = [2.0 * STABILITY_FRACTION / omega_c]
+        if closing > 0:
+            limits += [guard / closing, travel / (PLAUSIBLE_SPEED_FACTOR * scene.amplitude * scene.omega)]
+        return min(limits)
+
+    def validate(self, scene: Scene) -> None:
+        """Refuse a dt past :meth:`dt_limit` (StabilityError naming dt and the limit; with ``force``: warn) and a
+        wall too thick for the dish (ValueError)."""
+        if self.wall_thickness / 2.0 >= 0.5 * scene.dish_radius:
+            raise ValueError(f"MujocoConfig.wall_thickness={self.wall_thickness} cm is too thick for a dish of "
+                             f"radius {scene.dish_radius} cm (needs < {scene.dish_radius} cm)")
+        limit = self.dt_limit(scene)
+        if self.dt > limit * (1 + 1e-12):
+            omega_c = math.sqrt(scene.stiffness / scene.m_eff_disk)
+            msg = (f"MujocoConfig.dt={self.dt:.4g} s is past the stability guard: dt <= {limit:.4g} s "
+                   f"(omega_c dt = {omega_c * self.dt:.3g}, explicit contact spring stable below 2, guarded at "
+                   f"{2 * STABILITY_FRACTION:g}; per-step travel inside the overlap guard)")
+            if not self.force:
+                raise StabilityError(msg + "; use a smaller dt or force=True")
+            warnings.warn(msg + "; running anyway (force=True)", RuntimeWarning, stacklevel=2)

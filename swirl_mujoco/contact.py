@@ -1,0 +1,127 @@
+"""The contact mapping: MuJoCo's direct solref from the Scene's spring-dashpot law, damping fitted to restitution.
+
+MuJoCo's contact is a soft constraint. With constant impedance d (solimp = (d, d, ...)) and direct solref
+(-K0, -B0) the reference acceleration of the penetration r < 0 is a_ref = -B0/d r' - K0/d^2 d r, and the solver
+gives the contact row d of it (the rest, 1 - d, is the unconstrained acceleration, zero in an isolated impact):
+r'' = -K0 r - B0 r'. The row is in constraint space, i.e. per unit effective mass, so the soft law
+F = -Y xi - m_eff gamma_N xi' maps to K0 = Y / m_eff (2 Y / m disk-disk, Y / m disk-wall) and B0 = gamma_N.
+
+Why the damping is fitted rather than set to gamma_N: (1) a MuJoCo contact never pulls (the normal force is
+clamped at zero), so the impact ends when K0 r + B0 r' = 0, before r = 0, and the attractive tail of the
+paper's law that lowers e to exp(-gamma_N t_c / 2) is missing (the restitution is higher); (2) the spring is
+integrated explicitly with t_c/dt of only 5-7 steps, and a contact is found only at the first step that
+overlaps, so the outcome depends on the impact's phase within a step. The fit chooses b so that the head-on
+restitution averaged over ``PHASES`` impact phases equals the Scene's e (:func:`fitted_damping`); the spread
+over phases is what a single impact can deviate (:func:`head_on`).
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+
+import numpy as np
+
+from reference_dem.scene import Scene
+
+from .config import MujocoConfig
+
+#: Impact phases within a step averaged by the fit [-].
+PHASES = 16
+#: Impact speed of the fit's head-on impacts [cm/s] (the linear law's e does not depend on it).
+FIT_SPEED = 10.0
+
+
+def stiffness(scene: Scene, kind: str) -> float:
+    """Direct-solref stiffness K0 = Y / m_eff of a ``kind`` ("disk"/"wall") contact [1/s^2]."""
+    return scene.stiffness / scene.m_eff(kind)
+
+
+def _probe_xml(k: float, b: float, dt: float, impedance: float) -> str:
+    imp = f"{impedance:.17g}"
+    return f"""<mujoco>
+  <option timestep="{dt:.17g}" gravity="0 0 0" integrator="Euler" cone="elliptic"/>
+  <worldbody>
+    <geom type="sphere" size="0.5" pos="0 0 0" friction="0 0 0" solref="{-k:.17g} {-b:.17g}"
+          solimp="{imp} {imp} 0.001 0.5 2" condim="1"/>
+    <body pos="0 0 0">
+      <inertial pos="0 0 0" mass="1" diaginertia="1 1 1"/>
+      <joint type="slide" axis="1 0 0"/>
+      <geom type="sphere" size="0.5" friction="0 0 0" solref="{-k:.17g} {-b:.17g}"
+            solimp="{imp} {imp} 0.001 0.5 2" condim="1"/>
+    </body>
+  </worldbody>
+</mujoco>"""
+
+
+def head_on(k: float, b: float, dt: float, impedance: float, phases: int = PHASES) -> np.ndarray:
+    """Restitution of a head-on impact for each of ``phases`` impact phases within a step, shape (phases,).
+
+    One sphere on a slide joint hits a fixed one at FIT_SPEED; phase j starts it so that it first overlaps
+    (j + 0.5)/phases of a step after the step that brings it to touching. Constraint-space dynamics do not
+    depend on the masses, so this is any contact with stiffness ``k`` [1/s^2] and damping ``b`` [1/s].
+    All phases run in one batched MuJoCo call (mujoco.rollout).
+    """
+    import mujoco
+    from mujoco import rollout
+
+    model = mujoco.MjModel.from_xml_string(_probe_xml(k, b, dt, impedance))
+    model.opt.enableflags |= int(mujoco.mjtEnableBit.mjENBL_DIAGEXACT)
+    data = mujoco.MjData(model)
+    spec = int(mujoco.mjtState.mjSTATE_FULLPHYSICS)
+    v0 = FIT_SPEED
+    t_c = math.pi / math.sqrt(k)
+    nstep = 4 + int(math.ceil(4.0 * t_c / dt))
+    states = np.empty((phases, mujoco.mj_stateSize(model, spec)))
+    for j in range(phases):
+        frac = (j + 0.5) / phases
+        mujoco.mj_resetData(model, data)
+        # Touching at x = -1; after the first step the sphere has moved v0 dt: overlap by frac * v0 dt then.
+        data.qpos[0] = -1.0 - v0 * dt * (1.0 - frac)
+        data.qvel[0] = v0
+        mujoco.mj_getState(model, data, states[j], spec)
+    out, _ = rollout.rollout(model, data, states, nstep=nstep)
+    qvel_at = 1 + model.nq  # FULLPHYSICS: time, qpos, qvel, ...
+    return -out[:, -1, qvel_at] / v0
+
+
+def phase_average(k: float, b: float, dt: float, impedance: float) -> tuple[float, float]:
+    """(mean, standard deviation) over impact phases of the head-on restitution [-]."""
+    e = head_on(k, b, dt, impedance)
+    return float(e.mean()), float(e.std())
+
+
+@functools.lru_cache(maxsize=256)
+def fitted_damping(k: float, target: float, dt: float, impedance: float) -> float:
+    """Damping b [1/s] whose phase-averaged head-on restitution equals ``target`` (bisection to 1e-6 in e).
+
+    Raises ValueError when no b >= 0 reaches it (the undamped discrete contact already loses more).
+    """
+    if not 0.0 < target <= 1.0:
+        raise ValueError(f"restitution to fit must be in (0, 1], got {target!r}")
+    # Up to critical damping, and below the explicit-damping limit b dt < 2 (e(b) is not monotone past it).
+    lo, hi = 0.0, min(2.0 * math.sqrt(k), 1.0 / dt)
+    e_lo = phase_average(k, lo, dt, impedance)[0]
+    if e_lo < target:
+        raise ValueError(f"dt={dt:.4g} s: the undamped MuJoCo contact (K0 = {k:.4g} 1/s^2) already has a "
+                         f"phase-averaged restitution {e_lo:.4f} < {target:.4f}; use a smaller dt")
+    if phase_average(k, hi, dt, impedance)[0] > target:
+        raise ValueError(f"no damping up to {hi:.4g} 1/s brings the restitution down to {target:.4f}")
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        e = phase_average(k, mid, dt, impedance)[0]
+        if abs(e - target) < 1e-6:
+            return mid
+        lo, hi = (mid, hi) if e > target else (lo, mid)
+    return 0.5 * (lo + hi)
+
+
+def contact_params(scene: Scene, config: MujocoConfig) -> dict[str, tuple[float, float]]:
+    """{"disk": (K0, b), "wall": (K0, b)}: direct-solref stiffness [1/s^2] and damping [1/s] per contact kind,
+    the damping from the config or fitted to the Scene's restitution (:func:`fitted_damping`)."""
+    out = {}
+    for kind, given in (("disk", config.damping_disk), ("wall", config.damping_wall)):
+        k = stiffness(scene, kind)
+        b = given if given is not None else fitted_damping(k, scene.restitution(kind), config.dt, config.impedance)
+        out[kind] = (k, b)
+    return out
