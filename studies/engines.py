@@ -293,7 +293,47 @@ class DemSpringEngine(DemEngine):
         return [dataclasses.replace(r, engine=self.name) if isinstance(r, Trajectory) else r for r in out]
 
 
-ENGINES: dict[str, Engine] = {e.name: e for e in (DemEngine(), DemSpringEngine(), PymunkEngine())}
+class MujocoEngine(Engine):
+    """MuJoCo (``swirl_mujoco``, optional extra ``mujoco``): soft-constraint contacts solved by convex optimisation,
+    planar disks and a ring wall on a driven body. The registry loads without mujoco; running it then raises one
+    line saying how to install it."""
+
+    name = "mujoco"
+    label = "soft constraints (MuJoCo)"
+    contact_model = "soft constraints, regularised friction cone, no tangential spring (MuJoCo)"
+    batched = False
+    #: Measured at dt = 2e-4 s (studies/results/bench_mujoco.md): 150-650 us a step at N = 20-42 on the shared
+    #: machine, ~1.2e-5 s per disk-step (the elliptic-cone Newton solve dominates in dense packs).
+    cost_per_disk_step = 1.2e-5
+
+    @property
+    def config_class(self) -> type:  # type: ignore[override]
+        from swirl_mujoco.config import MujocoConfig
+
+        return MujocoConfig
+
+    def simulate(self, scenes, config, *, periods, settle=0.0, seeds, sample_every=None, fields=DEFAULT_FIELDS,
+                 initial=None, progress=None):
+        from swirl_mujoco import require, simulate
+
+        require()
+        scenes = list(scenes)
+        inits = [None] * len(scenes) if initial is None else list(initial)
+        kw = dict(periods=periods, settle=settle, sample_every=sample_every, fields=tuple(fields))
+        return one_by_one(lambda sc, **one: simulate(sc, config, **one, **kw), scenes, seeds, inits, progress)
+
+    def guard_limit(self, scene, config):
+        return float(config.dt_limit(scene))
+
+    def impacts(self, config, stiffness=None):
+        from swirl_mujoco import require
+        from swirl_mujoco.impacts import probe
+
+        require()
+        return probe(config, stiffness)
+
+
+ENGINES: dict[str, Engine] = {e.name: e for e in (DemEngine(), DemSpringEngine(), PymunkEngine(), MujocoEngine())}
 
 #: The engines a study runs when ``--engines`` is not given: the set behind the committed results (kept
 #: fixed for their reproducibility); an engine added to ``ENGINES`` later joins a study by ``--engines``.
@@ -338,4 +378,4 @@ def simulate(name: str, scenes: Sequence[Scene], config: Any, *, seeds: Sequence
 
 
 __all__ = ["DEFAULT_FIELDS", "DEFAULT_STUDY_ENGINES", "ENGINES", "DemEngine", "DemSpringEngine", "Engine",
-           "PymunkEngine", "get", "names"]
+           "MujocoEngine", "PymunkEngine", "get", "names"]
