@@ -1,0 +1,138 @@
+"""Contact physics of the MuJoCo engine: restitution by impact phase, Coulomb sliding, slip, rolling. CGS units.
+
+Tolerances come from the measured spread: the damping is fitted so that the *phase-averaged* head-on
+restitution is the Scene's (swirl_mujoco.contact), single impacts scatter around it by the spread printed by
+``head_on_phases`` (measured at the default dt: 0.047 disk-disk, 0.031 disk-wall).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+pytest.importorskip("mujoco", reason="engine 'mujoco' needs the optional package mujoco: pip install 'swirl[mujoco]'")
+
+from reference_dem import Scene  # noqa: E402
+from reference_dem import observables as obs  # noqa: E402
+from swirl_mujoco import MujocoConfig, simulate  # noqa: E402
+from swirl_mujoco.contact import fitted_damping, head_on, stiffness  # noqa: E402
+from swirl_mujoco.engine import MujocoSystem  # noqa: E402
+from swirl_mujoco.impacts import head_on_phases, oblique_wall  # noqa: E402
+from swirl_mujoco.model import ring_geometry  # noqa: E402
+
+CFG = MujocoConfig()
+
+
+@pytest.mark.parametrize("kind", ["disk", "wall"])
+def test_head_on_restitution_phase_average_is_the_scenes(kind):
+    """In the full model (two disks, or a disk and the capsule ring), 8 impact phases: the mean is the
+    Scene's e (the fit was made in a one-row probe with 16 phases, so this checks the mapping), single
+    impacts scatter by a few per cent, and the scatter is real (the reason the fit averages phases)."""
+    e = head_on_phases(CFG, kind)
+    ref = Scene().restitution(kind)
+    assert e.mean() == pytest.approx(ref, rel=0.01)
+    assert 0.005 < e.std() < 0.1 * ref
+
+
+def test_fit_is_needed_the_clamped_contact_restitutes_more_than_the_paper_law():
+    """With b = gamma_N the contact restitutes more than exp(-gamma_N t_c / 2): MuJoCo never pulls, so the
+    attractive tail of the paper's law is missing; the phase average then exceeds the Scene's e even at a
+    fine step (dt = 5e-5 s, t_c/dt = 20), and the fitted damping is larger than gamma_N."""
+    sc = Scene()
+    for kind in ("disk", "wall"):
+        k = stiffness(sc, kind)
+        e_fine = head_on(k, sc.gamma_n, 5e-5, CFG.impedance).mean()
+        assert e_fine > sc.restitution(kind) * 1.02
+        assert fitted_damping(k, sc.restitution(kind), CFG.dt, CFG.impedance) > sc.gamma_n
+
+
+def test_restitution_spread_shrinks_with_dt():
+    sc = Scene()
+    k = stiffness(sc, "disk")
+    spread = [head_on(k, sc.gamma_n, dt, CFG.impedance).std() for dt in (2e-4, 5e-5)]
+    assert spread[1] < 0.5 * spread[0]
+
+
+def _sliding_on_straight_wall(config: MujocoConfig, steps: int = 300):
+    """A disk pressed (100 m dyn) against the middle of a 13 cm capsule of a 200 cm dish, sliding at 20 cm/s:
+    (tangential velocities after the first 50 steps, their times, radial offsets from touching)."""
+    sc = Scene(n=1, amplitude=0.0, dish_radius=200.0)
+    system = MujocoSystem(sc, config)
+    phi = math.pi / config.wall_segments
+    u = np.array([math.cos(phi), math.sin(phi)])
+    t_hat = np.array([-u[1], u[0]])
+    touch = sc.dish_radius - ring_geometry(sc, config)[2] - sc.disk_radius
+    system.set((touch * u)[None], (20.0 * t_hat)[None])
+    system.data.qfrc_applied[2:4] = 100.0 * sc.mass * u
+    v, t, off = [], [], []
+    for k in range(steps):
+        system.step(1)
+        q, qd = system.disks()
+        if k >= 50:
+            v.append(qd[0, :2] @ t_hat)
+            t.append(k * config.dt)
+            off.append(q[0, :2] @ u - touch)
+    return np.array(v), np.array(t), np.array(off)
+
+
+def test_coulomb_sliding_at_the_wall():
+    """Sliding throughout (slip 20 cm/s, spin-up far from rolling): the disk decelerates at about mu F / m.
+    Measured 52.7 cm/s^2 against 50: the soft cone's tangential demand (b times the slip, far outside the
+    cone) adds ~5 % to the normal force; the contact stays at the wall."""
+    v, t, off = _sliding_on_straight_wall(CFG)
+    decel = -np.polyfit(t, v, 1)[0]
+    assert 1.0 <= decel / 50.0 < 1.1
+    assert np.abs(off).max() < 0.01
+
+
+def test_strong_friction_damping_pushes_a_sliding_disk_off_the_wall():
+    """Finding: with friction_damping = 9000 1/s (the paper's viscous slip rate) the same sliding contact
+    does not stay: the cone's middle zone turns the tangential demand into normal push, and the disk leaves
+    the wall by more than a millimetre although 100 m dyn press it on."""
+    _, _, off = _sliding_on_straight_wall(MujocoConfig(friction_damping=9000.0))
+    assert off.min() < -0.1
+
+
+def test_sliding_impact_rebounds_higher_than_head_on():
+    """A sliding oblique wall impact (v_t = 4 v_n): the friction impulse is mu times the normal one (Coulomb),
+    but the normal rebound exceeds the head-on e (measured 0.648 against 0.557 at the defaults) and grows
+    with friction_damping (1.25, more than elastic, at 9000 1/s)."""
+    e_head = head_on_phases(CFG, "wall").mean()
+    slide = oblique_wall(CFG, 10.0, 40.0)
+    assert slide["ratio"] == pytest.approx(0.5, rel=0.01)
+    assert slide["e_n"] > 1.1 * e_head
+    assert oblique_wall(MujocoConfig(friction_damping=9000.0), 10.0, 40.0)["e_n"] > 1.0
+
+
+def test_sticking_impact_leaves_slip_that_friction_damping_removes():
+    """A stuck impact (slip 1 cm/s, far inside the cone) keeps a fraction of its slip: MuJoCo's friction
+    decays it at the friction rows' damping rate b during the contact, exp(-b t_c) ~ 0.27 at the defaults
+    (measured 0.31); with friction_damping = 9000 1/s less slip is left."""
+    default = oblique_wall(CFG, 10.0, 1.0)["slip_out"]
+    assert 0.2 < default < 0.4
+    assert oblique_wall(MujocoConfig(friction_damping=9000.0), 10.0, 1.0)["slip_out"] < 0.7 * default
+
+
+def _locked_single_disk(scene):
+    rho = scene.dish_radius - scene.disk_radius - 1e-4
+    pos = scene.dish_position(0.0) + np.array([rho, 0.0])
+    vel = scene.dish_velocity(0.0) + np.array([0.0, scene.sense * scene.omega * rho])
+    spin = -scene.sense * scene.omega * rho / scene.disk_radius
+    return {"pos": pos[None], "vel": vel[None], "spin": np.array([spin])}, rho
+
+
+@pytest.mark.parametrize("sense", [1, -1])
+def test_single_disk_rolling_locked_to_the_drive_spins_at_its_rolling_rate(sense):
+    """The wall's contacts see its velocity: a disk rolling with the drive keeps the drive's angular velocity
+    and spins at -omega rho / r. (A wall whose contacts saw it at rest would brake the spin to the disk's
+    own sliding on a still wall.) Measured: omega within 0.1 %, spin within 0.6 %."""
+    scene = Scene(n=1, sense=sense)
+    init, rho = _locked_single_disk(scene)
+    tr = simulate(scene, CFG, periods=6, settle=1, initial=init)
+    w = obs.block_average(obs.omega_dish_series(tr, wall_only=False), tr.t, min_block_s=scene.period)
+    assert w.value == pytest.approx(sense * scene.omega, rel=3e-3)
+    rolling = -sense * scene.omega * rho / scene.disk_radius
+    np.testing.assert_allclose(np.median(tr.spin[:, 0]), rolling, rtol=0.01)
+    assert abs(obs.phase_lag(tr).value) < 0.08  # the faceted ring's trailing angle, ~4/M (pymunk's: 0.040)
