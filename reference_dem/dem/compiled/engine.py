@@ -1,16 +1,19 @@
 """Drivers of the numba kernels: the batched Verlet run behind ``simulate`` and a force object for tests. CGS.
 
 :func:`run` is what :func:`reference_dem.dem.engine.simulate` calls for ``backend="numba"``: it lays the
-batch out in flat arrays (:class:`Layout`), runs the kernel's Verlet loop in chunks (one chunk, or one
-per progress call) and raises :class:`SimulationError` with the numpy path's messages. :class:`CompiledForces`
+batch out in flat arrays (:class:`Layout`), runs the kernel's Verlet loop in chunks of about
+:data:`CHUNK_S` of work (and at the progress points), with the signals that have Python handlers held back
+while compiled code runs (:func:`signals_held`: a Ctrl-C is a KeyboardInterrupt between chunks), and raises :class:`SimulationError` with the numpy path's messages. :class:`CompiledForces`
 has :class:`..contact.ContactForces`' interface (``forces(t, q, v)``, ``commit()``, ``first_bad``) on the
 compiled force kernel, so the two-body checks of :mod:`..impacts` run on it unchanged.
 """
 
 from __future__ import annotations
 
+import contextlib
+import signal
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
 
 import numpy as np
 
@@ -19,6 +22,32 @@ from ..config import DemConfig
 from ..contact import impact_depth
 from ..laws import NORMAL_LAW, NORMAL_LAWS, TANGENTIAL_LAWS
 from . import kernels as K
+
+#: Wall time [s] the Verlet loop runs compiled between returns to Python (the Ctrl-C latency).
+CHUNK_S = 0.1
+
+
+@contextlib.contextmanager
+def signals_held() -> Iterator[None]:
+    """Hold back the signals that have a Python handler (SIGINT's KeyboardInterrupt, a SIGTERM handler) while
+    compiled code runs; they are delivered, and their handlers run, when the block ends.
+
+    Why: a signal's Python handler runs at the next Python bytecode, and a numba kernel runs Python while it
+    boxes its results (numba's ``_numba_unpickle``): a KeyboardInterrupt raised there crashed the process
+    (issue 20: rc -11 on Ctrl-C, or a SystemError). Held back, the signal is handled in this driver's Python
+    code between two chunks of steps, and the KeyboardInterrupt reaches the caller. Where the platform has
+    no ``pthread_sigmask`` nothing is held.
+    """
+    mask = getattr(signal, "pthread_sigmask", None)
+    held = {s for s in signal.valid_signals() if callable(signal.getsignal(s))} if mask else set()
+    if not held:
+        yield
+        return
+    old = mask(signal.SIG_BLOCK, held)
+    try:
+        yield
+    finally:
+        mask(signal.SIG_SETMASK, old)
 
 
 class Layout:
@@ -150,8 +179,9 @@ def run(scenes: Sequence, config: DemConfig, sched, states: Sequence[tuple], fie
         raise SimulationError(why, system=s, disk=disk - int(lay.offsets[s]), time=k * dt)
 
     wall0 = time.perf_counter()
-    a, lay.pstate = lay.accel(0.0, q, v, lay.pstate, lay.wstate, False)  # a trial: not committed
-    bad = lay.bad(0.0, q, v)
+    with signals_held():
+        a, lay.pstate = lay.accel(0.0, q, v, lay.pstate, lay.wstate, False)  # a trial: not committed
+        bad = lay.bad(0.0, q, v)
     if bad is not None:
         fail(0, *bad)
     total, every = sched.total_steps, sched.sample_every
@@ -167,15 +197,24 @@ def run(scenes: Sequence, config: DemConfig, sched, states: Sequence[tuple], fie
         frame, next_rec = 1, every
     pos_state = np.array([frame, next_rec], dtype=np.int64)
     prog_every = max(1, -(-total // progress_calls))
-    chunk = total if progress is None else prog_every
+    # Chunks of about CHUNK_S of work (the first guessed from a disk-step cost of 0.1 us, then measured),
+    # ending on the progress points: the state lives in the arrays, so chunking does not change a bit.
+    chunk = max(1, int(CHUNK_S / 1e-7 / max(m, 1)))
     k = 0
     while k < total:
         k1 = min(total, k + chunk)
-        k_done, code, disk, partner, value, lay.pi, lay.pj, lay.pstate, lay.fbuf = K.run_verlet(
-            k, k1, dt, q, v, a, lay.system, lay.offsets, lay.radius, lay.uniform_r, lay.inv_m, lay.inv_i, lay.inner,
-            lay.escape2, lay.max_depth, lay.drive, lay.omega, lay.ncode, lay.tcode, lay.cn, lay.ct, lay.skin,
-            lay.ref, lay.nl, lay.pi, lay.pj, lay.pstate, lay.wstate, lay.fbuf, lay.qc, lay.dc, config.check_every,
-            every, pos_state, rec_pos, rec_vel, rec_ang, rec_spin, ang0, spin0)
+        if progress is not None:
+            k1 = min(k1, (k // prog_every + 1) * prog_every)
+        t0 = time.perf_counter()
+        with signals_held():
+            k_done, code, disk, partner, value, lay.pi, lay.pj, lay.pstate, lay.fbuf = K.run_verlet(
+                k, k1, dt, q, v, a, lay.system, lay.offsets, lay.radius, lay.uniform_r, lay.inv_m, lay.inv_i,
+                lay.inner, lay.escape2, lay.max_depth, lay.drive, lay.omega, lay.ncode, lay.tcode, lay.cn, lay.ct,
+                lay.skin, lay.ref, lay.nl, lay.pi, lay.pj, lay.pstate, lay.wstate, lay.fbuf, lay.qc, lay.dc,
+                config.check_every, every, pos_state, rec_pos, rec_vel, rec_ang, rec_spin, ang0, spin0)
+        spent = time.perf_counter() - t0
+        if k1 - k == chunk:  # a full chunk: aim the next at CHUNK_S (at most 4x longer)
+            chunk = max(1, min(4 * chunk, int(chunk * CHUNK_S / max(spent, 1e-6))))
         if code:
             fail(int(k_done), int(disk), lay.message(int(code), int(disk), int(partner), float(value)))
         k = k1
