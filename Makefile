@@ -10,7 +10,7 @@ JOBS ?= 2
 $(STAMP): pyproject.toml
 	$(PY) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
-	$(BIN)/python -m pip install --quiet -e '.[test,dask,fast,box2d,docs]'
+	$(BIN)/python -m pip install --quiet -e '.[test,dask,fast,box2d,mujoco,docs]'
 	touch $(STAMP)
 
 install: $(STAMP)
@@ -45,7 +45,7 @@ bench: $(STAMP)
 
 ## make test: install, lint, run the tests
 test: $(STAMP)
-	$(BIN)/ruff check reference_dem swirl_pymunk swirl_box2d studies tests examples docs/conf.py
+	$(BIN)/ruff check reference_dem swirl_pymunk swirl_box2d swirl_mujoco studies tests examples docs/conf.py
 	$(BIN)/python -m pytest -q
 
 ## make docs: the documentation site in docs/_build/html (warnings are errors, as in the tests)
@@ -53,7 +53,7 @@ docs: $(STAMP)
 	$(BIN)/sphinx-build -W -q -b html docs docs/_build/html
 
 lint: $(STAMP)
-	$(BIN)/ruff check reference_dem swirl_pymunk swirl_box2d studies tests examples docs/conf.py
+	$(BIN)/ruff check reference_dem swirl_pymunk swirl_box2d swirl_mujoco studies tests examples docs/conf.py
 
 clean:
 	rm -rf $(VENV) build *.egg-info
