@@ -4,7 +4,8 @@
 batch out in flat arrays (:class:`Layout`), runs the kernel's Verlet loop in chunks of about
 :data:`CHUNK_S` of work (and at the progress points), with the signals that have Python handlers held back
 while compiled code runs (:func:`signals_held`: a Ctrl-C is a KeyboardInterrupt between chunks), and
-raises :class:`SimulationError` with the numpy path's messages. :class:`CompiledForces` has :class:`..contact.ContactForces`' interface (``forces(t, q, v)``, ``commit()``, ``first_bad``) on the
+raises :class:`SimulationError` with the numpy path's messages. :class:`CompiledForces` has
+:class:`..contact.ContactForces`' interface (``forces(t, q, v)``, ``commit()``, ``first_bad``) on the
 compiled force kernel, so the two-body checks of :mod:`..impacts` run on it unchanged.
 """
 
