@@ -24,7 +24,7 @@ log2(k_t/Y) (disks per doubling of k_t).
 ``swirl plot stiffness DIR`` writes ``DIR/figures/fig_stiffness.png``: (a) N_c from f against k_t/Y with
 the 95 % intervals, beside the paper's viscous law (dem) and pymunk from the committed reversal study
 (studies/results/full/nc_dem.csv, nc_pymunk.csv) as labelled bands; (b) f(N) per k_t/Y (error bars:
-standard error of the seed mean) with the two reference laws' seed means.
+max(seed spread, block error) / sqrt(seeds), studies.critical) with the two reference laws' seed means.
 
 Units: angular velocities rad/s (positive counterclockwise), k_t / Y dimensionless.
 """
@@ -96,7 +96,7 @@ def check_options(args: argparse.Namespace, settings: dict[str, Any]) -> None:
 
 def nc_line(out: Path, n_boot: int = 1000) -> pd.DataFrame:
     """Write and return ``nc_line.csv`` (see the module docstring)."""
-    df = read_runs(out, columns=tuple(STIFFNESS_TAGS))
+    df = read_runs(out, columns=tuple(STIFFNESS_TAGS), study="stiffness")
     rows = []
     for (ratio, engine), g in df.groupby(["kt_ratio", "engine"], sort=True):
         for observable in OBSERVABLES:
@@ -273,7 +273,7 @@ def _panel_f(plt: Any, ax: Any, df: pd.DataFrame, reference: Path) -> None:
     ax.axvline(PAPER_NC, color="0.5", ls=":", lw=1, label=f"paper: N_c = {PAPER_NC}")
     ax.set_xticks(ns)
     ax.set_xlabel("number of disks N  (the k_t curves' points shifted by up to ±0.12 in N)")
-    ax.set_ylabel("cluster angular velocity f [rad/s]  (seed mean ± standard error)")
+    ax.set_ylabel("cluster angular velocity f [rad/s]  (seed mean ± error, studies.critical)")
     ax.set_title("(b) f(N) per tangential stiffness", fontsize=10)
     ax.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.14), ncol=2, frameon=False)
 
@@ -281,7 +281,7 @@ def _panel_f(plt: Any, ax: Any, df: pd.DataFrame, reference: Path) -> None:
 def plot_stiffness(folder: Path, out: Path | None = None, reference: Path = REFERENCE) -> list[Path]:
     """``fig_stiffness.png`` (see the module docstring) from ``folder``; returns the files written."""
     plt = use_agg()
-    df = read_runs(folder, columns=tuple(STIFFNESS_TAGS))
+    df = read_runs(folder, columns=tuple(STIFFNESS_TAGS), study="stiffness")
     line = nc_line(folder)
     out = figures_dir(folder, out)
     fig, axes = plt.subplots(1, 2, figsize=(13, 6.6))
