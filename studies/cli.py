@@ -30,7 +30,7 @@ from .options import DT, PERIODS, SETTLE, Parser, cli_spelling, first_line, help
 #: Modules that add subcommands, each with ``register(subparsers, groups)``. A missing or mistyped name
 #: fails ``swirl`` at once (ModuleNotFoundError naming it): edit this one constant to add or move a study.
 SUBCOMMAND_MODULES = ("studies.reversal", "studies.plots", "studies.ablation", "studies.phase", "studies.bench",
-                      "studies.stress", "studies.dense", "studies.stiffness")
+                      "studies.stress", "studies.dense", "studies.stiffness", "studies.show")
 
 #: Keys of ``swirl run --json`` (a contract with scripts: extend, never rename): the run's identity, every
 #: observable of ``reference_dem.observables.SUMMARY_KEYS``, then how it ran.
