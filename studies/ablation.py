@@ -45,6 +45,7 @@ import pandas as pd
 
 from reference_dem import Scene
 
+from . import engines
 from .critical import PAPER_NC, curve_row, nc_text, seed_means, tag
 from .figures import LINESTYLES, engine_order, engine_style, figures_dir, read_runs, use_agg
 from .grid import add_grid_options, grid_settings, run_grid, select_cells
@@ -113,9 +114,10 @@ def ablation_cells() -> list[Cell]:
             continue
         cells.append(variant(f"e={e:g}", "restitution", e, {"gamma_n": round(gamma_for_restitution(e), 3)}))
     cells.append(variant("sphere_inertia", "inertia_factor", 0.4, {"inertia_factor": 0.4}))
-    # A setting of the soft-disk engine's config, so only that engine runs it.
-    cells.append(variant("clipped_force", "clip_attraction", 1.0, config={"dem": {"clip_attraction": True}},
-                         engines=("dem",)))
+    # A setting of the soft-disk engine's config, so only the default study engines that have it run it.
+    clipped = engines.with_setting("clip_attraction", among=list(engines.DEFAULT_STUDY_ENGINES))
+    cells.append(variant("clipped_force", "clip_attraction", 1.0,
+                         config={name: {"clip_attraction": True} for name in clipped}, engines=tuple(clipped)))
     return cells
 
 

@@ -1,5 +1,5 @@
 """What every figure of the studies shares: the headless matplotlib set-up, the figures folder, the
-results table, and one style per engine (from the registry ``studies.engines.ENGINES``)."""
+results table, and one style per engine (its entry's ``style`` in ``studies.engines.ENGINES``)."""
 
 from __future__ import annotations
 
@@ -10,12 +10,7 @@ import pandas as pd
 
 from . import engines
 
-#: Styles of the engines known when the committed figures were drawn; others take the next fallback.
-KNOWN_STYLES: dict[str, dict[str, str]] = {
-    "dem": {"color": "#1f4e9c", "marker": "o"},
-    "pymunk": {"color": "#c0392b", "marker": "s"},
-    "dem-spring": {"color": "#1e8449", "marker": "^"},
-}
+#: Styles of the engines whose entry gives none (``Engine.style``), in registry order.
 FALLBACK_STYLES = (
     {"color": "#8e44ad", "marker": "D"}, {"color": "#d35400", "marker": "v"}, {"color": "#7f8c8d", "marker": "P"},
 )  # fmt: skip
@@ -40,7 +35,7 @@ def engine_style(name: str) -> dict[str, str]:
         return {"color": "0.4", "marker": "x", "label": name}
     fallback = iter(FALLBACK_STYLES * len(engines.ENGINES))
     for known in engines.ENGINES:
-        style = KNOWN_STYLES.get(known) or next(fallback)
+        style = engines.get(known).style or next(fallback)
         if known == name:
             return {**style, "label": engines.get(name).label}
     raise AssertionError("unreachable")  # pragma: no cover

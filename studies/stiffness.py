@@ -47,15 +47,17 @@ from .figures import engine_style, figures_dir, read_runs, use_agg
 from .grid import add_grid_options, grid_settings, run_grid, select_cells
 from .sweep import Cell
 
-#: The engine whose tangential spring is varied, and its config field.
-ENGINE = "dem-spring"
+#: The engine whose tangential spring is varied (the entry naming this study in its ``studies``: the
+#: Cundall-Strack entry), and its config field.
+ENGINE = engines.with_role("stiffness")[0]
 FIELD = "tangential_stiffness_ratio"
 #: k_t / Y values (exact fractions, for the cell names and the axis labels).
 RATIOS = (Fraction(1, 7), Fraction(2, 7), Fraction(1, 2), Fraction(1))
 OBSERVABLES = ("f", "omega_l")
 #: The committed reversal study whose N_c are the reference bands of the figure.
 REFERENCE = Path(__file__).resolve().parent / "results" / "full"
-REFERENCE_ENGINES = ("dem", "pymunk")
+#: The engines of the reference study drawn beside it (the default study set behind the committed tables).
+REFERENCE_ENGINES = engines.DEFAULT_STUDY_ENGINES
 
 PRESETS: dict[str, dict[str, Any]] = {
     # The committed run (studies/results/stiffness/README.md): issue 12's grid, 8 seeds (>= 4 asked; a run

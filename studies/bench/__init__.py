@@ -10,16 +10,19 @@
     swirl bench pymunk-wall [--only facets,toi,f] [...] # pymunk: the faceted wall and the missing time of impact
     swirl bench backend [--quick] [--no-study] [...]    # soft disks: compiled (numba) backend against numpy
 
-Modules: ``families`` (per-engine settings families, as data keyed by engine name), ``workprecision``
+Modules: ``families`` (the vocabulary of the engines' settings families), ``workprecision``
 (cost and the three kinds of error of one setting), ``accuracy`` and ``accuracy_notes`` (the accuracy
 command, its CSVs, notes and figures), ``scaling``, ``profile``, ``dem``, ``pymunk``; ``common`` (the results
-folder, machine note, notes-keeping writer). Every run goes through ``studies.engines``. Timings are medians
-of repeats made one after the other in the same process.
+folder, machine note, notes-keeping writer). The engines' own benchmarks (``backend``, ``pymunk-wall``) live
+with their adapters (``studies/engines/dem_backend.py``, ``pymunk_wall.py``; listed by ``Engine.benches``).
+Every run goes through ``studies.engines``. Timings are medians of repeats made one after the other in the
+same process.
 """
 
 from __future__ import annotations
 
 import argparse
+import importlib
 from pathlib import Path
 
 from studies import engines
@@ -47,12 +50,6 @@ def _cmd_oblique(args: argparse.Namespace) -> int:
 
     run(Path(args.out))
     return 0
-
-
-def _cmd_backend(args: argparse.Namespace) -> int:
-    from .backend import cmd_backend
-
-    return cmd_backend(args)
 
 
 def register(sub: argparse._SubParsersAction, groups: dict[str, argparse._SubParsersAction]) -> None:
@@ -95,20 +92,13 @@ def register(sub: argparse._SubParsersAction, groups: dict[str, argparse._SubPar
                           description=pymunk.__doc__, formatter_class=raw)
     pymunk.add_arguments(pm)
     pm.set_defaults(func=_cmd_pymunk)
-    from . import pymunk_wall
-
-    pw = bench.add_parser("pymunk-wall", help="pymunk: oblique wall hits on the 96-segment ring, the disk-disk normal "
-                          "without a time of impact, f with a finer ring", description=pymunk_wall.__doc__,
-                          formatter_class=raw)
-    pymunk_wall.add_arguments(pw)
-    pw.set_defaults(func=pymunk_wall.run)
     ob = bench.add_parser("oblique", help="oblique-impact table: disk-wall and disk-disk, every engine beside the "
                           "rigid-body Coulomb limits", description=oblique.__doc__, formatter_class=raw)
     ob.add_argument("--out", type=out_folder, default=str(RESULTS), help="output folder (default studies/results)")
     ob.set_defaults(func=_cmd_oblique)
-    from . import backend
-
-    bk = bench.add_parser("backend", help="soft-disk engine: compiled (numba) backend against numpy (speed, compile "
-                          "time, cost split, study wall time)", description=backend.__doc__, formatter_class=raw)
-    backend.add_arguments(bk)
-    bk.set_defaults(func=_cmd_backend)
+    # The engines' own benchmarks (``Engine.benches``: modules with COMMAND, HELP, add_arguments, run).
+    for path in dict.fromkeys(m for e in engines.ENGINES.values() for m in e.benches):
+        mod = importlib.import_module(path)
+        bp = bench.add_parser(mod.COMMAND, help=mod.HELP, description=mod.__doc__, formatter_class=raw)
+        mod.add_arguments(bp)
+        bp.set_defaults(func=mod.run)

@@ -11,7 +11,7 @@ import pandas as pd
 from studies import engines as registry
 
 from .common import command, table, write_keeping_notes
-from .families import CROSS_CHECK, family
+from .families import family
 from .workprecision import PLOT_OBS_NS, obs_pass_table
 
 
@@ -128,8 +128,11 @@ def write_accuracy_md(path, args, kinds, verdicts, obs_err, comb, ratio, plan, p
     cols = ["engine", "label", "dt", "cost_n10", "cost_n37", "err_impact", "err_short", "period_rms_n10",
             "period_rms_n37", "err_obs"]
     L += ["## All settings (cost [CPU s / sim s], errors)\n", table(kinds[[c for c in cols if c in kinds]]), ""]
-    cand, ref = CROSS_CHECK  # the target: the candidate engine's default reproduces the reference's f
-    if len(comb) and {cand, ref} <= set(comb.engine):
+    # The cross-engine targets: an engine's default reproduces its reference engine's converged f.
+    checks = [(c, family(c).cross_check) for c in registry.names() if c in set(comb.engine)] if len(comb) else []
+    for cand, ref in checks:
+        if ref is None or ref not in set(comb.engine):
+            continue
         ref_conv = comb[(comb.engine == ref) & (comb.label == "reference")].set_index("n")
         cand_def = comb[(comb.engine == cand) & comb.label.isin(kinds[kinds.is_default & (kinds.engine == cand)]
                                                                  .label)].set_index("n")
@@ -145,7 +148,7 @@ def write_accuracy_md(path, args, kinds, verdicts, obs_err, comb, ratio, plan, p
         L += [f"## Target: {cand} default reproduces the reference engine's f (N = 10, 20, 32, 37)\n",
               table(pd.DataFrame(rows)), ""]
     if len(ratio):
-        base = ratio.attrs.get("engine", cand)
+        base = ratio.attrs.get("engine", "")
         pm = obs_err[(obs_err.engine == base)]
         pm_default = list(kinds[kinds.is_default & (kinds.engine == base)].label)
         within = pm[pm.label.isin(pm_default + ["straightforward"])][["label", "n", "f", "f_err", "f_ref", "d_f",

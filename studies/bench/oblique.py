@@ -35,12 +35,12 @@ import pandas as pd
 from reference_dem import Scene
 from studies import engines
 from studies.bench.common import RESULTS, table
+from studies.engines.base import WALL_ANGLE
 from studies.table import git_revision
 
 #: Normal approach speed [cm/s] and the tangential-to-normal ratios of the table.
 V_N = 20.0
 RATIOS = (0.0, 0.25, 0.5, 1.0, 2.0, 3.0, 5.0, 10.0)
-ENGINES = ("dem", "dem-spring", "pymunk")
 #: Dish radius [cm]: big, so the wall is flat over the contact (at R = 20 cm a disk sliding at 200 cm/s
 #: turns the soft wall's normal by 0.015 rad during the 1.5 ms contact, which raised e_n by 0.15), initial
 #: gap [cm] and run length [s] (the contact lasts ~1.5 ms).
@@ -62,18 +62,6 @@ def rigid_limits(kind: str, s: float, scene: Scene) -> tuple[str, float, float]:
     return "rolling", 1 / (1 + k), -half * s / (1 + k)
 
 
-def wall_face(scene: Scene, config) -> float:
-    """Distance [cm] from the dish centre to the wall's inner face where the disk strikes: the dish radius
-    for a round wall; for a config with ``wall_segments`` (a ring of M radius-ed segments, pymunk), the
-    face at a segment's middle, which lies R_v cos(pi/M) - r_s from the centre (2.7 cm inside R at 1e4 cm)."""
-    if getattr(config, "wall_segments", None) is None:
-        return scene.dish_radius
-    from swirl_pymunk.space import ring_geometry
-
-    r_v, r_s, _ = ring_geometry(scene, config)
-    return r_v * math.cos(math.pi / config.wall_segments) - r_s
-
-
 def impact(engine_name: str, kind: str, s: float) -> dict[str, float]:
     """One impact on ``engine_name``'s default config: e_n, vt_ratio, r W'/v_n."""
     engine = engines.get(engine_name)
@@ -84,11 +72,10 @@ def impact(engine_name: str, kind: str, s: float) -> dict[str, float]:
     # point aimed at (so the contact starts head-on in the normal direction whatever v_t).
     t_hit = GAP / V_N
     if kind == "wall":
-        segments = getattr(engines.get("pymunk").default_config(), "wall_segments", 96)
-        phi = math.pi / segments  # a segment's middle of pymunk's ring (any angle for the round soft wall)
+        phi = WALL_ANGLE  # where each engine's wall is struck (a faceted wall: a facet's middle)
         nrm = np.array([math.cos(phi), math.sin(phi)])
         tan = np.array([-nrm[1], nrm[0]])
-        pos = [(wall_face(scene, config) - r - GAP) * nrm - vt * t_hit * tan]
+        pos = [(engine.wall_face(scene, config, phi) - r - GAP) * nrm - vt * t_hit * tan]
         vel = [V_N * nrm + vt * tan]
     else:
         nrm, tan = np.array([1.0, 0.0]), np.array([0.0, 1.0])
@@ -112,7 +99,7 @@ def run(out_dir: str | Path = RESULTS, argv: Sequence[str] | None = None) -> pd.
     for kind in ("wall", "disk"):
         for s in RATIOS:
             regime, rigid_vt, rigid_w = rigid_limits(kind, s, scene)
-            for name in ENGINES:
+            for name in engines.names():
                 rows.append({"kind": kind, "vt_over_vn": s, "engine": name, **impact(name, kind, s),
                              "rigid_regime": regime, "rigid_vt_ratio": rigid_vt, "rigid_r_omega_over_vn": rigid_w})
     df = pd.DataFrame(rows, columns=COLUMNS)

@@ -38,7 +38,7 @@ PHI = 32 * (Scene().disk_radius / Scene().dish_radius) ** 2
 
 
 #: The engine whose batched throughput is measured (the reference engine; its target: <= 10 us/system-step).
-BATCHED_ENGINE = "dem"
+BATCHED_ENGINE = next(n for n in engines.DEFAULT_STUDY_ENGINES if engines.get(n).batched)
 
 
 def paper_cases() -> list[tuple[str, str, object]]:

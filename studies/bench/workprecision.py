@@ -33,17 +33,11 @@ from reference_dem import Scene
 from studies import engines
 
 from .families import (  # noqa: F401 - re-exported: the benchmark's vocabulary
-    FAMILIES,
     HORIZON,
     SHORT_RUN_TIMING_PERIODS,
-    STRAIGHTFORWARD,
     TC,
     Setting,
-    dem_impact_errors,
-    dem_settings,
     family,
-    pymunk_impact_errors,
-    pymunk_settings,
     snap,
 )
 

@@ -53,9 +53,9 @@ PRESETS: dict[str, dict[str, Any]] = {
     "full": {"n": list(range(30, 43)), "seeds": 4, "periods": 50.0, "settle": 15.0, "long_periods": 500.0,
              "window": 10.0},
 }  # fmt: skip
-#: Engines of the study when ``--engines`` is not given: the default study engines, and the Cundall-Strack
-#: engine if it is registered.
-DEFAULT_ENGINES = [e for e in engines.names() if e in (*engines.DEFAULT_STUDY_ENGINES, "dem-spring")]
+#: Engines of the study when ``--engines`` is not given: the default study engines, and the entries that
+#: join this study by default (their ``studies`` name it: the Cundall-Strack entry).
+DEFAULT_ENGINES = engines.for_study("dense")
 LONG_N = 40
 
 

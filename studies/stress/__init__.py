@@ -68,7 +68,7 @@ from .classify import (
     run_batch,
     stability_class,
 )
-from .limits import measured_limits, theory_limits, write_limits
+from .limits import measured_limits, write_limits
 from .long import LONG_SKIP
 from .plots import plot_maps
 from .report import format_report, format_summary
@@ -80,7 +80,7 @@ __all__ = [
     "OVERLAP_UNSTABLE", "PAPER_Y", "PRESETS", "SECTIONS", "TABLES", "WORKERS", "build_settings", "build_tasks",
     "cmd_stress", "drive_class", "dt_families", "format_report", "format_summary", "guard_verdict", "hard_cases",
     "kinetic", "make_config", "max_overlap", "measured_limits", "plot_maps", "random_velocities", "register",
-    "run_batch", "run_task", "spin_references", "stability_class", "theory_limits", "write_limits",
+    "run_batch", "run_task", "spin_references", "stability_class", "write_limits",
 ]  # fmt: skip
 
 

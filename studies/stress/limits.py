@@ -1,5 +1,5 @@
 """Stability limits: the measured "safe up to" per (engine, family, stiffness) and, where an engine has a
-theory of its limits (``THEORY``, keyed by engine name), the theoretical ones. dt in s."""
+theory of its limits (``Engine.stress_profile().theory``), the theoretical ones. dt in s."""
 
 from __future__ import annotations
 
@@ -8,31 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
-from reference_dem import Scene
-
-from .classify import PAPER_Y, make_config
-
-
-def theory_limits(integrator: str, factor: float) -> dict[str, float]:
-    """Theoretical dt limits [s] of one DEM contact at stiffness PAPER_Y * factor (paper's other values)."""
-    from reference_dem.dem.stability import dt_limit
-
-    sc = Scene(n=2, stiffness=PAPER_Y * factor)
-    rep = make_config("dem", False, integrator=integrator).stability(sc)
-    w0 = rep["contacts"]["disk"]["omega0"]
-    return {
-        "spring_2_over_w0": 2.0 / w0,
-        "spring_undamped": dt_limit(integrator, w0, 0.0),
-        "normal_damped_disk": rep["contacts"]["disk"]["dt_limit"],
-        "normal_damped_wall": rep["contacts"]["wall"]["dt_limit"],
-        "tangential_viscous": rep["tangential"]["dt_limit"],
-        "guard": rep["dt_limit"],
-        "contact_time": rep["contact_time"],
-    }
-
-
-#: Engines with theoretical dt limits: engine name -> (family label, stiffness factor) -> limits [s].
-THEORY = {"dem": theory_limits}
+from studies import engines
 
 
 def measured_limits(df) -> list[dict]:  # noqa: ANN001
@@ -58,8 +34,9 @@ def measured_limits(df) -> list[dict]:  # noqa: ANN001
             "scanned_min": dts[0],
             "scanned_max": dts[-1],
         }
-        if engine in THEORY:
-            row.update({f"theory_{k}": v for k, v in THEORY[engine](integ, f).items()})
+        theory = engines.get(engine).stress_profile().theory if engine in engines.ENGINES else None
+        if theory is not None:
+            row.update({f"theory_{k}": v for k, v in theory(integ, f).items()})
         rows.append(row)
     return rows
 

@@ -4,35 +4,21 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import numpy as np
-
 from reference_dem import Scene
 from studies import engines
 
 from .classify import CLASS_COLOURS
-from .limits import theory_limits
 from .workers import dt_families
 
 
-def _overlay_theory(ax, engine: str, integ: str, g) -> None:  # noqa: ANN001
-    fs = np.geomspace(g.stiffness_factor.min(), g.stiffness_factor.max(), 30)
-    lim = [theory_limits(integ, f) for f in fs]
-    ax.plot([x["normal_damped_disk"] for x in lim], fs, "b--", label="normal (spring-dashpot) limit")
-    ax.plot([x["spring_2_over_w0"] for x in lim], fs, "b:", label="2/omega0")
-    if integ != "verlet":
-        ax.plot([x["spring_undamped"] for x in lim], fs, "c-.", label=f"undamped spring limit ({integ})")
-    ax.axvline(lim[0]["tangential_viscous"], color="m", ls="--", label="viscous tangential limit")
-
-
 def _overlay_guard(ax, engine: str, integ: str, g) -> None:  # noqa: ANN001
+    # The lines over an engine's dt map: its profile's overlay, else the guard's limit at the paper's scene.
     e = engines.get(engine)
-    ax.axvline(e.guard_limit(Scene(), e.default_config()), color="k", ls="--", label="validate() limit")
-
-
-#: Lines drawn over an engine's dt map (default: the guard's limit at the paper's scene).
-OVERLAYS = {"dem": _overlay_theory}
-#: Extra words on the stiffness axis of an engine's dt map.
-STIFFNESS_NOTE = {"pymunk": " (pymunk: sets e)"}
+    overlay = e.stress_profile().overlay
+    if overlay is not None:
+        overlay(ax, integ, g)
+    else:
+        ax.axvline(e.guard_limit(Scene(), e.default_config()), color="k", ls="--", label="validate() limit")
 
 
 def _plot_dt(df, out: Path, plt, Patch) -> Path | None:  # noqa: ANN001
@@ -49,11 +35,11 @@ def _plot_dt(df, out: Path, plt, Patch) -> Path | None:  # noqa: ANN001
                 ax.scatter(h.dt, h.stiffness_factor, c=col, marker="s", s=90, edgecolors="k", linewidths=0.4)
         refused = g[g.guard == "refused"]
         ax.scatter(refused.dt, refused.stiffness_factor, marker="x", c="k", s=30)
-        OVERLAYS.get(engine, _overlay_guard)(ax, engine, integ, g)
+        _overlay_guard(ax, engine, integ, g)
         ax.set_xscale("log")
         ax.set_yscale("log")
         ax.set_xlabel("dt [s]")
-        ax.set_ylabel("stiffness / paper's Y" + STIFFNESS_NOTE.get(engine, ""))
+        ax.set_ylabel("stiffness / paper's Y" + engines.get(engine).stress_profile().stiffness_note)
         ax.set_ylim(0.5, 3000)
         ax.set_title(engine if integ == engine else f"{engine} {integ}")
         ax.legend(fontsize=7, loc="upper right")

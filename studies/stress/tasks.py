@@ -13,22 +13,34 @@ from .classify import ACCURACY_THRESHOLD, ENERGY_GROWTH, OVERLAP_INACCURATE, OVE
 from .long import LONG_COLUMNS
 from .workers import drive_scenes, dt_families, dt_ladder, hard_cases, spin_references
 
-PRESETS: dict[str, dict[str, Any]] = {
+#: The generic part of each preset; every engine adds its own keys (``StressProfile.presets``: e.g. its dt
+#: list, its long-run length ``long_<name>``), see :data:`PRESETS`.
+GENERIC_PRESETS: dict[str, dict[str, Any]] = {
     # The committed study (about 10-15 min CPU on this machine).
     "default": {
-        "n_stab": 37, "stab_s": 0.2, "stiffness": [1, 10, 100],
-        "ladder": {"verlet": [-6, 6], "gear5": [-4, 7]}, "pymunk_dt": [1.25e-4, 2.5e-4, 5e-4, 1e-3, 2e-3, 4e-3,
-                                                                        8e-3, 1.6e-2],
+        "n_stab": 37, "stab_s": 0.2, "stiffness": [1, 10, 100], "ladder": {"verlet": [-6, 6], "gear5": [-4, 7]},
         "amp": [0.1, 0.3, 1.0, 2.0, 5.0], "freq": [0.25, 0.5, 1.0, 2.0, 4.0, 8.0], "n_drive": 37,
-        "drive_periods": 1.5, "long_n": 37, "long_dem": 30.0, "long_pymunk": 1000.0,
+        "drive_periods": 1.5, "long_n": 37,
     },
     # A smoke test (seconds): tiny ladders, N = 6, short runs.
     "tiny": {
         "n_stab": 6, "stab_s": 0.02, "stiffness": [1, 100], "ladder": {"verlet": [-1, 1], "gear5": [-1, 1]},
-        "pymunk_dt": [1e-3, 8e-3], "amp": [1.0, 5.0], "freq": [1.0, 8.0], "n_drive": 6, "drive_periods": 0.5,
-        "long_n": 6, "long_dem": 3.0, "long_pymunk": 3.0,
+        "amp": [1.0, 5.0], "freq": [1.0, 8.0], "n_drive": 6, "drive_periods": 0.5, "long_n": 6,
     },
 }  # fmt: skip
+
+
+def _presets() -> dict[str, dict[str, Any]]:
+    out = {}
+    for preset, generic in GENERIC_PRESETS.items():
+        out[preset] = dict(generic)
+        for engine in engines.ENGINES.values():
+            out[preset].update(engine.stress_profile().presets.get(preset, {}))
+    return out
+
+
+#: The presets: the generic keys and every registered engine's own.
+PRESETS: dict[str, dict[str, Any]] = _presets()
 
 DT_COLUMNS = [
     "engine", "integrator", "stiffness_factor", "dt", "dt_over_limit", "guard", "cls", "reason",

@@ -1,8 +1,8 @@
 """The stress test's workers: one task of a section in, its result rows out (each row names its table).
 
-Per-engine setting families are data keyed by engine name (``DT_FAMILIES``, ``DT_LADDERS``,
-``SPIN_REFERENCE``); an engine not listed runs one family at its defaults. Every run goes through
-``studies.engines``. CGS units.
+Per-engine setting families, dt ladders and spin references come from the engine's entry
+(``Engine.stress_profile()``); an engine that gives none runs one family at its defaults, a dt ladder around
+its guard limit and no spin reference. Every run goes through ``studies.engines``. CGS units.
 """
 
 from __future__ import annotations
@@ -30,60 +30,37 @@ from .classify import (
 )
 from .long import work_long
 
-#: The dt section's families per engine: (label, config overrides). Others: one family, the engine's name.
-DT_FAMILIES: dict[str, tuple[tuple[str, dict[str, Any]], ...]] = {
-    "dem": (("verlet", {"integrator": "verlet"}), ("gear5", {"integrator": "gear5"})),
-}
-
 
 def dt_families(engine: str) -> tuple[tuple[str, dict[str, Any]], ...]:
-    return DT_FAMILIES.get(engine, ((engine, {}),))
-
-
-def _dem_ladder(settings: dict, engine: str, label: str, overrides: dict) -> list[float]:
-    # Steps of sqrt 2 around the viscous tangential limit of one contact at the paper's parameters.
-    base = make_config("dem", False, **overrides).stability(Scene(n=2))["tangential"]["dt_limit"]
-    lo, hi = settings["ladder"][label]
-    return [float(f"{base * 2 ** (k / 2):.4g}") for k in range(lo, hi + 1)]
+    """The dt section's families of ``engine``: (label, config overrides); default one, named after it."""
+    return engines.get(engine).stress_profile().families or ((engine, {}),)
 
 
 def _guard_ladder(settings: dict, engine: str, label: str, overrides: dict) -> list[float]:
     # An engine without its own ladder: steps of sqrt 2 from 1/4 to 2x its guard limit at N = 2.
     e = engines.get(engine)
     base = e.guard_limit(Scene(n=2), make_config(engine, False, **overrides))
-    lo, hi = settings["ladder"].get(label, [-4, 2])
+    lo, hi = settings.get("ladder", {}).get(label, [-4, 2])
     return [float(f"{base * 2 ** (k / 2):.4g}") for k in range(lo, hi + 1)]
 
 
-#: dt ladders [s] per engine: (settings, engine, family label, overrides) -> list of dt (default: around the
-#: engine's guard limit).
-DT_LADDERS = {
-    "dem": _dem_ladder,
-    "pymunk": lambda settings, engine, label, overrides: list(settings["pymunk_dt"]),
-}
-
-#: Converged oblique-impact spin per engine: (settings, scene) -> config overrides of the reference run
-#: (DEM: Gear-5 at t_c/dt = 400; pymunk: a quarter of the smallest dt of the scan).
-SPIN_REFERENCE = {
-    "dem": lambda settings, sc: {"integrator": "gear5", "dt": sc.contact_time("wall") / 400},
-    "pymunk": lambda settings, sc: {"dt": min(settings["pymunk_dt"]) / 4},
-}
-
-
 def dt_ladder(settings: dict, engine: str, label: str, overrides: dict) -> list[float]:
-    return DT_LADDERS.get(engine, _guard_ladder)(settings, engine, label, overrides)
+    """The dt values [s] scanned for ``engine``'s family ``label``."""
+    ladder = engines.get(engine).stress_profile().ladder
+    return _guard_ladder(settings, engine, label, overrides) if ladder is None else ladder(settings, label, overrides)
 
 
 def spin_references(settings: dict) -> dict[str, dict[str, float]]:
-    """Per engine (with a SPIN_REFERENCE) and stiffness factor (as str): the converged spin [rad/s]."""
+    """Per engine (with a spin reference) and stiffness factor (as str): the converged spin [rad/s]."""
     out: dict[str, dict[str, float]] = {}
     for name, engine in engines.ENGINES.items():
-        if name not in SPIN_REFERENCE:
+        reference = engine.stress_profile().spin_reference
+        if reference is None:
             continue
         out[name] = {}
         for f in settings["stiffness"]:
             sc = Scene(n=1, stiffness=PAPER_Y * f)
-            cfg = make_config(name, True, **SPIN_REFERENCE[name](settings, sc))
+            cfg = make_config(name, True, **reference(settings, sc))
             out[name][str(f)] = engine.impacts(cfg, PAPER_Y * f)["spin"]
     return out
 

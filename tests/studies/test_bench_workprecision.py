@@ -9,10 +9,12 @@ import pandas as pd
 import pytest
 
 from reference_dem import DemConfig
-from studies import bench
+from studies import bench, engines
 from studies.bench import accuracy, scaling
 from studies.bench import workprecision as wp
+from studies.engines import dem as dem_engine
 from swirl_pymunk import PymunkConfig
+from swirl_pymunk.config import STRAIGHTFORWARD
 
 
 def test_pareto_mask_and_distance():
@@ -26,20 +28,20 @@ def test_pareto_mask_and_distance():
 
 
 def test_settings_cover_the_defaults():
-    dem = wp.dem_settings()
-    pm = wp.pymunk_settings()
+    dem = engines.get("dem").bench_family().settings(False)
+    pm = engines.get("pymunk").bench_family().settings(False)
     assert sum(s.default for s in dem) == 1 and sum(s.default for s in pm) == 1
     lim = DemConfig(integrator="gear5").stability(wp.Scene())["dt_limit"]
     assert max(s.config.dt for s in dem if s.config.integrator == "gear5") <= lim
     assert min(s.config.dt for s in dem) == pytest.approx(wp.TC / 100, rel=1e-3)
     assert all(abs(wp.HORIZON / s.config.dt - round(wp.HORIZON / s.config.dt)) < 1e-6 for s in dem + pm)
-    assert any(s.config == wp.STRAIGHTFORWARD for s in pm)
+    assert any(s.config == STRAIGHTFORWARD for s in pm)
 
 
 def test_impact_errors_small_at_fine_dt():
-    e = wp.dem_impact_errors(DemConfig(dt=wp.TC / 200), phases=(0.37,))
+    e = dem_engine.impact_errors(DemConfig(dt=wp.TC / 200), phases=(0.37,))
     assert e["e_disk"] < 1e-3 and e["tc_disk"] < 1e-3 and e["spin_wall"] < 1e-3
-    p = wp.pymunk_impact_errors(PymunkConfig())
+    p = engines.get("pymunk").bench_family().impact_errors(PymunkConfig())
     assert p["e_disk"] < 0.02 and p["spin_wall"] < 0.03 and p["wall_kick"] < 0.05
 
 
@@ -91,7 +93,7 @@ def test_a_third_registered_engine_gets_a_generic_bench_family(monkeypatch):
     from studies import engines
     from studies.bench.families import family
 
-    class Third(engines.DemEngine):
+    class Third(engines.SoftDiskEngine):
         name = "third-engine"
 
     monkeypatch.setitem(engines.ENGINES, "third-engine", Third())

@@ -64,7 +64,9 @@ def test_measured_limits_from_a_ladder():
 
 
 def test_theory_limits_are_the_stability_module_s():
-    t = stress.theory_limits("verlet", 1)
+    from studies import engines
+
+    t = engines.get("dem").stress_profile().theory("verlet", 1)
     w0 = math.sqrt(Scene().stiffness / Scene().m_eff_disk)
     assert t["spring_2_over_w0"] == pytest.approx(2 / w0)
     assert t["spring_undamped"] == pytest.approx(2 / w0, rel=1e-6)  # Verlet's textbook limit
@@ -75,7 +77,7 @@ def test_a_third_registered_engine_is_stressed_with_generic_settings(monkeypatch
     """An engine with no per-engine data (ladder, spin reference, theory) still gets every section's tasks."""
     from studies import engines
 
-    class Third(engines.DemEngine):
+    class Third(engines.SoftDiskEngine):
         name = "third-engine"
         label = "a third engine"
 

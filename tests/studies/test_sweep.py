@@ -146,7 +146,7 @@ def test_failed_system_becomes_an_error_row_and_the_others_are_kept(monkeypatch)
 # ---- the registry drives options, choices and styles ------------------------------------------------------
 
 
-class _Third(engines.DemEngine):
+class _Third(engines.SoftDiskEngine):
     name = "third-engine"
     label = "a third engine"
 

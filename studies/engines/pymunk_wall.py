@@ -35,7 +35,7 @@ import numpy as np
 import pandas as pd
 
 from reference_dem import Scene
-from studies import engines
+from studies.bench.common import RESULTS, command, machine_note, table, write_keeping_notes
 from studies.executor import run_tasks
 from studies.options import JOBS, PERIODS, SEEDS, SETTLE, integer, out_folder_path
 from studies.sweep import Task, run_task
@@ -43,9 +43,12 @@ from swirl_pymunk import PymunkConfig
 from swirl_pymunk.engine import COLUMNS
 from swirl_pymunk.impacts import PROBE_DISH_RADIUS, two_body_rows
 
-from .common import RESULTS, command, machine_note, table, write_keeping_notes
+from .pymunk import PYMUNK
 
-PYMUNK = engines.get("pymunk")
+#: ``swirl bench pymunk-wall``
+COMMAND = "pymunk-wall"
+HELP = ("pymunk: oblique wall hits on the 96-segment ring, the disk-disk normal without a time of impact, f "
+        "with a finer ring")
 SECTIONS = ("facets", "toi", "f")
 #: The default ring and the nearly round control ring.
 FACET_SEGMENTS = (96, 3072)
@@ -212,7 +215,7 @@ def run(args: argparse.Namespace) -> int:
                   + (f" --seeds {args.seeds} --periods {args.periods:g} --settle {args.settle:g} --segments "
                      f"{args.segments}" if "f" in only else ""))
     parts = [f"# pymunk: the faceted wall and the missing time of impact\n\nMade by `{cmd}` ({machine_note()}); "
-             "see the module docstring of `studies/bench/pymunk_wall.py` for the set-ups.\n"]
+             "see the module docstring of `studies/engines/pymunk_wall.py` for the set-ups.\n"]
     if "facets" in only:
         df = facets(angles, hits=16, phases=4)
         df.to_csv(out / "bench_pymunk_wall_facets.csv", index=False)

@@ -39,11 +39,16 @@ import pandas as pd
 from reference_dem import Scene
 from reference_dem.placement import initial_state
 from studies import engines
+from studies.bench.common import RESULTS, machine_note, output, table, write_keeping_notes
 from studies.table import git_revision
 
-from .common import RESULTS, machine_note, output, table, write_keeping_notes
+from .dem import DEM as _ENTRY
 
-DEM = "dem"
+#: ``swirl bench backend``
+COMMAND = "backend"
+HELP = ("soft-disk engine: compiled (numba) backend against numpy (speed, compile time, cost split, study wall "
+        "time)")
+DEM = _ENTRY.name
 LAWS = ("viscous", "spring")
 
 
@@ -202,8 +207,8 @@ def _swirl() -> list[str]:
 
 def study_times() -> list[dict]:
     rows = []
-    cases = (("dem (auto: numba)", ["--engines", "dem"]),
-             ("dem (numpy)", ["--engines", "dem", "--set-dem", "backend=numpy"]),
+    cases = ((f"{DEM} (auto: numba)", ["--engines", DEM]),
+             (f"{DEM} (numpy)", ["--engines", DEM, f"--set-{DEM}", "backend=numpy"]),
              ("pymunk", ["--engines", "pymunk"]))
     with tempfile.TemporaryDirectory(prefix="swirl_bench_backend_") as tmp:
         for k, (case, extra) in enumerate(cases):
@@ -274,7 +279,7 @@ def write_md(path: Path, df: pd.DataFrame, argv: str, elapsed: float, load0: str
     write_keeping_notes(path, "\n".join(lines))
 
 
-def cmd_backend(args: argparse.Namespace) -> int:
+def run(args: argparse.Namespace) -> int:
     from reference_dem.dem.compiled import numba_available
 
     if not numba_available():

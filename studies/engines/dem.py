@@ -1,0 +1,225 @@
+"""The soft-disk engine (``reference_dem.dem``: numpy, or its numba kernel) and its two registry entries:
+``dem`` (the paper's viscous tangential law) and ``dem-spring`` (Cundall-Strack tangential spring). CGS units.
+
+Everything the studies know about these entries lives here: legend style, the stress test's dt families,
+ladders, theory limits and spin reference, the work-precision family and its Pareto default, the benchmarks
+of the engine itself (``dem_backend``: the compiled backend against numpy).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from reference_dem import Scene, SimulationError
+
+from .base import DEFAULT_FIELDS, Engine, StressProfile, one_by_one
+
+#: The paper's normal stiffness Y [dyn/cm]: the stress test scales it.
+PAPER_Y = Scene().stiffness
+
+
+class SoftDiskEngine(Engine):
+    """What both soft-disk entries share: the engine, its batching, its guard and its impact probe."""
+
+    batched = True
+    #: Measured on the numpy path: the batched N = 1..42 ensemble costs 3.8-5.8 us per system-step at ~21
+    #: disks a system (studies/results/bench_dem.md), ~2.5e-7 s per disk-step; lone systems pay more.
+    cost_per_disk_step = 4e-7
+    #: The same on the numba backend: 0.74 us per system-step of the ensemble (studies/results/
+    #: bench_backend.md), ~3.5e-8 s per disk-step; a study task also pays its observables (~2x here).
+    cost_per_disk_step_compiled = 7e-8
+
+    def disk_step_cost(self, config):
+        from reference_dem.dem.compiled import resolve
+
+        return self.cost_per_disk_step_compiled if resolve(config) == "numba" else self.cost_per_disk_step
+
+    @property
+    def config_class(self) -> type:  # type: ignore[override]
+        from reference_dem.dem import DemConfig
+
+        return DemConfig
+
+    def simulate(self, scenes, config, *, periods, settle=0.0, seeds, sample_every=None, fields=DEFAULT_FIELDS,
+                 initial=None, progress=None):
+        from reference_dem.dem import simulate
+
+        scenes = list(scenes)
+        seeds = [int(s) for s in seeds]
+        inits = [None] * len(scenes) if initial is None else list(initial)
+        kw = dict(periods=periods, settle=settle, sample_every=sample_every, fields=tuple(fields))
+        try:
+            return list(simulate(scenes, config, seed=seeds, initial=inits, progress=progress, **kw))
+        except SimulationError as exc:
+            if len(scenes) == 1:
+                return [exc]
+        # A batch failed: rerun its systems one by one, so only the failing one is lost.
+        return one_by_one(lambda sc, **one: simulate(sc, config, **one, **kw), scenes, seeds, inits, progress)
+
+    def guard_limit(self, scene, config):
+        return float(config.stability(scene)["dt_limit"])
+
+    def impacts(self, config, stiffness=None):
+        from reference_dem.dem.impacts import probe
+
+        return probe(config, stiffness)
+
+
+# ---- the stress test's knowledge of the viscous-law entry ---------------------------------------------------
+def _ladder(settings: dict, label: str, overrides: dict) -> list[float]:
+    # Steps of sqrt 2 around the viscous tangential limit of one contact at the paper's parameters.
+    base = DEM.make_config(force=False, **overrides).stability(Scene(n=2))["tangential"]["dt_limit"]
+    lo, hi = settings["ladder"][label]
+    return [float(f"{base * 2 ** (k / 2):.4g}") for k in range(lo, hi + 1)]
+
+
+def theory_limits(integrator: str, factor: float) -> dict[str, float]:
+    """Theoretical dt limits [s] of one DEM contact at stiffness PAPER_Y * factor (paper's other values)."""
+    from reference_dem.dem.stability import dt_limit
+
+    sc = Scene(n=2, stiffness=PAPER_Y * factor)
+    rep = DEM.make_config(force=False, integrator=integrator).stability(sc)
+    w0 = rep["contacts"]["disk"]["omega0"]
+    return {
+        "spring_2_over_w0": 2.0 / w0,
+        "spring_undamped": dt_limit(integrator, w0, 0.0),
+        "normal_damped_disk": rep["contacts"]["disk"]["dt_limit"],
+        "normal_damped_wall": rep["contacts"]["wall"]["dt_limit"],
+        "tangential_viscous": rep["tangential"]["dt_limit"],
+        "guard": rep["dt_limit"],
+        "contact_time": rep["contact_time"],
+    }
+
+
+def _overlay_theory(ax, integ: str, g) -> None:  # noqa: ANN001
+    fs = np.geomspace(g.stiffness_factor.min(), g.stiffness_factor.max(), 30)
+    lim = [theory_limits(integ, f) for f in fs]
+    ax.plot([x["normal_damped_disk"] for x in lim], fs, "b--", label="normal (spring-dashpot) limit")
+    ax.plot([x["spring_2_over_w0"] for x in lim], fs, "b:", label="2/omega0")
+    if integ != "verlet":
+        ax.plot([x["spring_undamped"] for x in lim], fs, "c-.", label=f"undamped spring limit ({integ})")
+    ax.axvline(lim[0]["tangential_viscous"], color="m", ls="--", label="viscous tangential limit")
+
+
+# ---- the work-precision family of the viscous-law entry -----------------------------------------------------
+def bench_settings(quick: bool = False) -> list:
+    """Verlet from t_c/100 to ~0.9 of its stability limit, Gear-5 from t_c/100 to its limit."""
+    from reference_dem import DemConfig
+    from studies.bench.families import TC, Setting, snap
+
+    lim_v = DemConfig(integrator="verlet").stability(Scene())["dt_limit"]
+    lim_g = DemConfig(integrator="gear5").stability(Scene())["dt_limit"]
+    default = DemConfig()
+    verlet = [TC / 100, TC / 50, TC / 35, 5e-5, 7.5e-5, 0.9 * lim_v]
+    gear = [TC / 100, TC / 70, 0.99 * lim_g]
+    if quick:
+        verlet, gear = [5e-5, 0.9 * lim_v], [0.99 * lim_g]
+    out = []
+    for dt in verlet:
+        cfg = default.replace(integrator="verlet", dt=snap(float(dt)))
+        out.append(Setting(DEM.name, "verlet", f"verlet dt={dt:.3g}", cfg, cfg == default))
+    for dt in gear:
+        cfg = default.replace(integrator="gear5", dt=snap(float(dt)))
+        out.append(Setting(DEM.name, "gear5", f"gear5 dt={dt:.3g}", cfg, cfg == default))
+    return out
+
+
+def impact_errors(cfg: Any, phases=(0.05, 0.2, 0.37, 0.5, 0.71, 0.95)) -> dict:
+    """Max over contact-onset phases of the relative errors against the closed forms."""
+    from reference_dem.dem.impacts import head_on, oblique_wall
+
+    sc = Scene()
+    out = {}
+    for kind in ("disk", "wall"):
+        res = [head_on(kind, cfg.integrator, sc.contact_time(kind) / cfg.dt, phase=p) for p in phases]
+        out[f"e_{kind}"] = max(r["e_rel_err"] for r in res)
+        out[f"tc_{kind}"] = max(r["tc_rel_err"] for r in res)
+    # Oblique wall impact in the rolling regime (slip/v_n = 0.5): the disk leaves rolling, with
+    # v_t1 = v_t0 / (1 + k) and spin v_t1 / r (reference_dem.dem.impacts.oblique_wall; clipped normal force).
+    wall_sc = Scene(n=1, amplitude=0.0, dish_radius=1e4, mu_disk=0.0, mu_wall=0.5)
+    tc_w = wall_sc.contact_time("wall")
+    vn, slip = 10.0, 5.0
+    r = oblique_wall(cfg.integrator, vn, slip, tc_over_dt=tc_w / cfg.dt, scene=wall_sc)
+    k = wall_sc.inertia_factor
+    vt1 = -slip / (1.0 + k)  # along t = (0, -1): v_t0 = -slip
+    spin_exact = vt1 / wall_sc.disk_radius
+    out["spin_wall"] = abs(r["dspin"] - spin_exact) / abs(spin_exact)
+    return out
+
+
+def _obs_subset(settings: list) -> set[str]:
+    # the observable level for a subset: reference-engine runs are the expensive ones
+    return {s.label for s in settings if s.default or s.config.dt >= 7.4e-5
+            or (s.config.integrator == "gear5" and s.config.dt > 1.7e-5)}  # fmt: skip
+
+
+class DemEngine(SoftDiskEngine):
+    """The soft-disk engine with the paper's viscous tangential law: the reference of every study."""
+
+    name = "dem"
+    label = "soft disks (paper's viscous law)"
+    contact_model = "soft spring-dashpot, viscous tangential (paper)"
+    in_default_studies = True
+    style = {"color": "#1f4e9c", "marker": "o"}
+    benches = ("studies.engines.dem_backend",)
+
+    def stress_profile(self) -> StressProfile:
+        return StressProfile(
+            families=(("verlet", {"integrator": "verlet"}), ("gear5", {"integrator": "gear5"})),
+            ladder=_ladder,
+            # The converged oblique-impact spin: Gear-5 at t_c/dt = 400.
+            spin_reference=lambda settings, sc: {"integrator": "gear5", "dt": sc.contact_time("wall") / 400},
+            theory=theory_limits,
+            overlay=_overlay_theory,
+            presets={"default": {"long_dem": 30.0}, "tiny": {"long_dem": 3.0}},
+        )
+
+    def bench_family(self):
+        from reference_dem import DemConfig
+        from studies.bench.families import TC, Family, snap
+
+        return Family(
+            settings=bench_settings,
+            columns=lambda c: {"integrator": c.integrator, "tc_over_dt": TC / c.dt},
+            impact_errors=impact_errors,
+            reference_config=lambda: DemConfig(integrator="gear5", dt=snap(TC / 200)),
+            obs_reference=lambda quick: DemConfig(dt=TC / 35) if quick else DemConfig(dt=TC / 50),
+            describe_reference=lambda c: f"verlet dt = {c.dt:.3g} s",
+            obs_subset=_obs_subset,
+            cost_factor=lambda label: 1.4 if "gear" in label else 1.0,
+        )
+
+
+class DemSpringEngine(SoftDiskEngine):
+    """The soft-disk engine with the Cundall-Strack tangential spring (``DemConfig.tangential="spring"``,
+    ``reference_dem.dem.laws.CundallStrack``): the same engine and normal law, a different tangential law."""
+
+    name = "dem-spring"
+    label = "soft disks, Cundall-Strack spring"
+    contact_model = "soft spring-dashpot, Cundall-Strack tangential spring with history (default k_t = 2/7 Y)"
+    config_defaults = {"tangential": "spring"}
+    #: It joins the dense study by default and is the entry whose spring the stiffness study varies.
+    studies = frozenset({"dense", "stiffness"})
+    style = {"color": "#1e8449", "marker": "^"}
+    #: Measured: the spring law costs 1.3x the viscous law per system-step in the batched N = 1..42 ensemble
+    #: (142 vs 109 us per batch step, same run; H1's report for issue 12).
+    cost_per_disk_step = 5.2e-7
+
+    def simulate(self, scenes, config, **kw):
+        out = super().simulate(scenes, config, **kw)
+        # The soft-disk engine labels its Trajectories "dem"; this entry's runs carry their own name.
+        return [_renamed(r, self.name) for r in out]
+
+
+def _renamed(result, name: str):
+    import dataclasses
+
+    from reference_dem import Trajectory
+
+    return dataclasses.replace(result, engine=name) if isinstance(result, Trajectory) else result
+
+
+DEM = DemEngine()
+DEM_SPRING = DemSpringEngine()
