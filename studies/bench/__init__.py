@@ -6,7 +6,7 @@
     swirl bench profile-check [--out studies/results]   # pymunk's overlap check: Gram matrix vs cell list
     swirl bench dem {speed,impacts,dt,all} [...]        # the reference engine's speed, impacts, dt choice
     swirl bench pymunk [--quick] [--only ...] [...]     # pymunk: speed, cost split, index x segments, dt, iterations
-    swirl bench oblique [--out studies/results]         # oblique-impact table of every engine
+    swirl bench oblique [--out studies/results]         # oblique-impact tables: every engine; the spring's rules
     swirl bench pymunk-wall [--only facets,toi,f] [...] # pymunk: the faceted wall and the missing time of impact
     swirl bench backend [--quick] [--no-study] [...]    # soft disks: compiled (numba) backend against numpy
 
@@ -23,7 +23,6 @@ from __future__ import annotations
 
 import argparse
 import importlib
-from pathlib import Path
 
 from studies import engines
 from studies.options import JOBS, REPEATS, out_folder
@@ -46,10 +45,9 @@ def _cmd_pymunk(args: argparse.Namespace) -> int:
 
 
 def _cmd_oblique(args: argparse.Namespace) -> int:
-    from .oblique import run
+    from .oblique import cmd
 
-    run(Path(args.out))
-    return 0
+    return cmd(args)
 
 
 def register(sub: argparse._SubParsersAction, groups: dict[str, argparse._SubParsersAction]) -> None:
@@ -95,6 +93,7 @@ def register(sub: argparse._SubParsersAction, groups: dict[str, argparse._SubPar
     ob = bench.add_parser("oblique", help="oblique-impact table: disk-wall and disk-disk, every engine beside the "
                           "rigid-body Coulomb limits", description=oblique.__doc__, formatter_class=raw)
     ob.add_argument("--out", type=out_folder, default=str(RESULTS), help="output folder (default studies/results)")
+    oblique.add_arguments(ob)
     ob.set_defaults(func=_cmd_oblique)
     # The engines' own benchmarks (``Engine.benches``: modules with COMMAND, HELP, add_arguments, run).
     for path in dict.fromkeys(m for e in engines.ENGINES.values() for m in e.benches):

@@ -38,7 +38,7 @@ def _spring() -> dict:
     dd = pair_diff("D", "dem", "dem-spring").loc[8:22]
     f40 = means("dem-spring", "f").loc[40]
     return {"f32": num(at("dem-spring", "f", 32), "+.2f"), "f33": num(at("dem-spring", "f", 33), ".2f"),
-            "nc": num(nc("dem-spring").loc["f", "N_c_first"], ".1f"),
+            "nc": num(nc("dem-spring").loc["f", "N_c"], ".1f"),
             "pm": num(-plateau["diff"].mean(), ".2f"), "pr": span(-plateau["diff"], ".2f"),
             "ps": span(-plateau["sigma"], ".1f"), "dm": num(-dd["diff"].mean(), ".0f"),
             "dx": num(-dd["diff"].min(), ".0f"), "ds": num(-dd["sigma"].min(), ".1f"),
@@ -47,7 +47,7 @@ def _spring() -> dict:
             "nmin": int(means("dem-spring", "f")["mean"].idxmin()),
             "fmin": num(means("dem-spring", "f")["mean"].min(), ".2f"),
             "f40": num(f40["mean"], "+.3f"), "e40": num(f40["err"], ".3f"),
-            "last": num(nc("dem-spring").loc["f", "N_c"], ".1f")}
+            "last": num(nc("dem-spring").loc["f", "N_c_last"], ".1f")}
 
 
 
@@ -57,6 +57,14 @@ def _oblique() -> dict:
     rigid = w["rigid_r_omega_over_vn"].iloc[0]
     same = [w.loc[e, "r_omega_over_vn"] for e in ("dem", "pymunk")] + [rigid]
     return {"spring": num(w.loc["dem-spring", "r_omega_over_vn"], ".3f"), "others": span(same, ".3f")}
+
+
+
+def _coulomb() -> dict:
+    t = csv("oblique_coulomb.csv")
+    w = t[(t["kind"] == "wall") & (t["vt_over_vn"] == 1)].set_index("rule")
+    return {"total": num(w.loc["total", "slip_ratio"], ".3f"), "only": num(w.loc["spring_only", "slip_ratio"], ".3f"),
+            "stick": num(w["sticking_slip_ratio"].iloc[0], ".3f")}
 
 
 
@@ -111,6 +119,8 @@ CLAIMS: list[tuple[str, Callable[[], dict]]] = [
     ("f below N_c does depend on k_t (f(26) = {f26} rad/s)", _stiffness),
     ("a wall hit at v_t = v_n leaves r W/v_n = {spring} against {others} for the viscous law, pymunk and the "
      "rigid-body limit", _oblique),
+    ("wall hit throws the slip back to u′/u₀ = {total} under `total` and {only} under `spring_only`, against\n  "
+     "{stick} for sticking", _coulomb),
     ("three contact models, {s} s measured on 2 cores", lambda: {"s": _quick_s()}),
     ("runs all three contact models in {s} s", lambda: {"s": _quick_s()}),
 ]
