@@ -15,10 +15,11 @@ from __future__ import annotations
 
 from .base import DEFAULT_FIELDS, Engine, Result, StressProfile, bisect_guard, one_by_one
 from .dem import DEM, DEM_SPRING, DemEngine, DemSpringEngine, SoftDiskEngine
+from .mujoco import MUJOCO, MujocoEngine
 from .pymunk import PYMUNK, PymunkEngine
 
 #: The entries, in the order CLIs list them (the first is ``swirl run``'s default).
-_ENTRIES: tuple[Engine, ...] = (DEM, DEM_SPRING, PYMUNK)
+_ENTRIES: tuple[Engine, ...] = (DEM, DEM_SPRING, PYMUNK, MUJOCO)
 
 ENGINES: dict[str, Engine] = {e.name: e for e in _ENTRIES}
 
@@ -59,5 +60,5 @@ def with_setting(field: str, among: list[str] | None = None) -> list[str]:
 
 
 __all__ = ["DEFAULT_FIELDS", "DEFAULT_STUDY_ENGINES", "ENGINES", "DemEngine", "DemSpringEngine", "Engine",
-           "PymunkEngine", "Result", "SoftDiskEngine", "StressProfile", "bisect_guard", "for_study", "get", "names",
-           "one_by_one", "with_role", "with_setting"]
+           "MujocoEngine", "PymunkEngine", "Result", "SoftDiskEngine", "StressProfile", "bisect_guard", "for_study",
+           "get", "names", "one_by_one", "with_role", "with_setting"]
