@@ -146,7 +146,7 @@ def test_failed_system_becomes_an_error_row_and_the_others_are_kept(monkeypatch)
 # ---- the registry drives options, choices and styles ------------------------------------------------------
 
 
-class _Third(engines.DemEngine):
+class _Third(engines.SoftDiskEngine):
     name = "third-engine"
     label = "a third engine"
 
@@ -204,5 +204,6 @@ def test_a_third_engine_runs_in_a_study_and_draws_its_own_curve(monkeypatch, tmp
     drawn = []
     monkeypatch.setattr(plt, "close", lambda fig: drawn.append(fig))
     plots.plot_reversal(out)
-    labels = [t.get_text() for t in drawn[0].axes[-1].get_legend().get_texts()]  # the D panel (last)
+    (ax_d,) = [ax for ax in drawn[0].axes if ax.get_ylabel().startswith("$D$")]  # the D panel
+    labels = [t.get_text() for t in ax_d.get_legend().get_texts()]
     assert labels == [engines.get("dem").label, "a third engine"]
