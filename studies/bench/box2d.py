@@ -1,6 +1,6 @@
 """Benchmark and default-choosing study of the Box2D engine (issue 21). CGS units.
 
-``python -m studies.bench.box2d [--only f,cost,wall,unit,stress] [--jobs 2] [--quick] [--out studies/results]``
+``swirl bench box2d [--only f,cost,wall,unit,stress] [--jobs 2] [--quick] [--out studies/results]``
 
 * f: work-precision of the paper's f at N = 26 and 37 against dt, velocity and position iterations (8 seeds,
   10 + 40 periods), with each setting's CPU cost per step from the same runs; pymunk's default at the same
@@ -36,6 +36,7 @@ from reference_dem import Scene, SimulationError, initial_state
 from reference_dem import observables as obs
 from studies import engines
 from studies.executor import run_tasks
+from studies.options import JOBS, out_folder_path
 from studies.table import git_revision
 
 from .common import RESULTS, machine_note, table
@@ -293,18 +294,29 @@ def run_stress(out: Path, jobs: int, quick: bool) -> str:
                       table(summ.reset_index()), ""])
 
 
-def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--only", default="f,cost,wall,unit,stress", help="comma list of f, cost, wall, unit, stress")
-    p.add_argument("--jobs", type=int, default=2, help="processes for the f and stress runs (default 2)")
+#: ``swirl bench box2d``
+COMMAND = "box2d"
+HELP = "Box2D: work-precision of f, cost beside pymunk, chain against edges, length unit, dt past the guard"
+SECTIONS = ("f", "cost", "wall", "unit", "stress")
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--only", default=",".join(SECTIONS), help=f"comma list of {', '.join(SECTIONS)} (default all)")
+    p.add_argument("--jobs", type=JOBS, default=2, help=f"processes for the f and stress runs, {JOBS.describe()} "
+                   "(default 2)")
     p.add_argument("--quick", action="store_true", help="tiny smoke run, writes bench_box2d_quick.md only")
-    p.add_argument("--out", type=Path, default=RESULTS, help="output folder (default studies/results)")
-    args = p.parse_args(argv)
+    p.add_argument("--out", type=out_folder_path, default=RESULTS, help="output folder (default studies/results)")
+
+
+def run(args: argparse.Namespace) -> int:
     only = set(args.only.split(","))
-    unknown = only - {"f", "cost", "wall", "unit", "stress"}
+    unknown = only - set(SECTIONS)
     if unknown:
-        p.error(f"--only: unknown section(s) {sorted(unknown)}; choose from f, cost, wall, unit, stress")
-    engines.get("box2d")  # refuses in one line if the engine is missing
+        raise ValueError(f"--only: unknown section(s) {sorted(unknown)}; choose from {', '.join(SECTIONS)}")
+    from swirl_box2d.world import box2d
+
+    box2d()  # one line saying how to install it, before any work
+    args.out = Path(args.out)
     args.out.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
     parts = []
@@ -316,13 +328,19 @@ def main(argv: list[str] | None = None) -> int:
             parts.append(fn())
             print(parts[-1])
     head = [f"# Box2D engine benchmark ({', '.join(sorted(only))})\n",
-            f"Command: `python -m studies.bench.box2d --only {args.only} --jobs {args.jobs}"
+            f"Command: `swirl bench box2d --only {args.only} --jobs {args.jobs}"
             f"{' --quick' if args.quick else ''}`; git revision {git_revision()}; {machine_note()}; "
             f"{time.perf_counter() - t0:.0f} s.\n"]
     stem = "bench_box2d_quick" if args.quick else "bench_box2d_" + "_".join(sorted(only))
     (args.out / f"{stem}.md").write_text("\n".join(head + parts) + "\n")
     print(f"wrote {args.out / (stem + '.md')}", file=sys.stderr)
     return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    add_arguments(p)
+    return run(p.parse_args(argv))
 
 
 if __name__ == "__main__":
