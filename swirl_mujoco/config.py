@@ -23,6 +23,10 @@ PLAUSIBLE_SPEED_FACTOR = 3.0
 #: omega_c dt above this fraction of 2, where the phase-averaged restitution is still fitted reliably
 #: (see MujocoConfig.dt) [-].
 STABILITY_FRACTION = 0.5
+#: Largest friction_damping * dt accepted [-]: the friction rows' damping is explicit too; past ~0.6 the slip of a
+#: stuck impact overshoots through zero within a step and the sliding rebound turns erratic
+#: (studies/results/bench_mujoco_friction*.md: e_n 0.76, 0.70, 0.92, 0.79 at 0.6, 0.8, 1.0, 1.4).
+FRICTION_DAMPING_DT_MAX = 0.6
 
 
 @dataclass(frozen=True)
@@ -54,7 +58,12 @@ class MujocoConfig(Record):
             exp(-friction_damping t)). Default None: MuJoCo's geom contacts, whose friction rows take the
             normal damping b; a number makes every disk-disk and disk-wall pair an explicit MuJoCo
             <pair> with solreffriction = (0, -friction_damping) (the only way MuJoCo sets it), cone
-            elliptic only. The paper's viscous law has a slip rate of 3 gamma_T = 9000 1/s.
+            elliptic only; :meth:`validate` refuses friction_damping * dt > FRICTION_DAMPING_DT_MAX (0.6: 3000
+            1/s at the default dt). Measured effect (oblique wall impacts, v_n = 10 cm/s): the slip a stuck
+            impact leaves falls from 0.69 (300 1/s) to 0.31 (default, b ~ 890) to 0.003 (3000) of the incoming
+            slip, and a sliding impact's normal rebound rises from 0.62 to 0.65 to 0.76 (head-on 0.557): the
+            soft cone turns tangential demand into normal push. The paper's viscous law has a slip rate of
+            3 gamma_T = 9000 1/s, which the explicit friction rows cannot take at this dt.
         impratio: MuJoCo's ratio of friction to normal impedance [-]. Default 1 (MuJoCo's).
         solver: MuJoCo's constraint solver, "Newton" (default), "CG" or "PGS".
         iterations: solver iterations per step [-]. Default 100 (MuJoCo's); Newton converges in a few.
@@ -135,6 +144,14 @@ class MujocoConfig(Record):
         if self.wall_thickness / 2.0 >= 0.5 * scene.dish_radius:
             raise ValueError(f"MujocoConfig.wall_thickness={self.wall_thickness} cm is too thick for a dish of "
                              f"radius {scene.dish_radius} cm (needs < {scene.dish_radius} cm)")
+        if self.friction_damping is not None and self.friction_damping * self.dt > FRICTION_DAMPING_DT_MAX:
+            msg = (f"MujocoConfig.friction_damping={self.friction_damping:g} 1/s with dt={self.dt:.4g} s: "
+                   f"friction_damping*dt = {self.friction_damping * self.dt:.3g} > {FRICTION_DAMPING_DT_MAX} (the "
+                   f"explicit friction rows overshoot); use friction_damping <= "
+                   f"{FRICTION_DAMPING_DT_MAX / self.dt:.4g} 1/s, a smaller dt, or force=True")
+            if not self.force:
+                raise StabilityError(msg)
+            warnings.warn(msg + "; running anyway (force=True)", RuntimeWarning, stacklevel=2)
         limit = self.dt_limit(scene)
         if self.dt > limit * (1 + 1e-12):
             omega_c = math.sqrt(scene.stiffness / scene.m_eff_disk)

@@ -9,6 +9,7 @@
     swirl bench oblique [--out studies/results]         # oblique-impact tables: every engine; the spring's rules
     swirl bench pymunk-wall [--only facets,toi,f] [...] # pymunk: the faceted wall and the missing time of impact
     swirl bench backend [--quick] [--no-study] [...]    # soft disks: compiled (numba) backend against numpy
+    swirl bench mujoco [--only impacts,friction,dt]     # MuJoCo: contact mapping, friction settings, work-precision
 
 Modules: ``families`` (per-engine settings families, as data keyed by engine name), ``workprecision``
 (cost and the three kinds of error of one setting), ``accuracy`` and ``accuracy_notes`` (the accuracy
@@ -37,6 +38,12 @@ def _cmd_dem(args: argparse.Namespace) -> int:
 
 def _cmd_pymunk(args: argparse.Namespace) -> int:
     from .pymunk import run
+
+    return run(args)
+
+
+def _cmd_mujoco(args: argparse.Namespace) -> int:
+    from .mujoco import run
 
     return run(args)
 
@@ -93,6 +100,14 @@ def register(sub: argparse._SubParsersAction, groups: dict[str, argparse._SubPar
                           description=pymunk.__doc__, formatter_class=raw)
     pymunk.add_arguments(pm)
     pm.set_defaults(func=_cmd_pymunk)
+    from . import mujoco as bench_mujoco  # imports numpy/pandas only; mujoco itself when it runs
+
+    mj = bench.add_parser("mujoco", help="MuJoCo engine: contact mapping against dt, friction settings, work-precision",
+                          description=bench_mujoco.__doc__, formatter_class=raw)
+    mj.add_argument("--only", default=None, help="comma list of impacts, friction, dt (default all)")
+    mj.add_argument("--jobs", type=JOBS, default=1, help=f"processes for the dt runs, {JOBS.describe()} (default 1)")
+    mj.add_argument("--out", type=out_folder, default=str(RESULTS), help="output folder (default studies/results)")
+    mj.set_defaults(func=_cmd_mujoco)
     from . import pymunk_wall
 
     pw = bench.add_parser("pymunk-wall", help="pymunk: oblique wall hits on the 96-segment ring, the disk-disk normal "

@@ -78,41 +78,52 @@ def _sliding_on_straight_wall(config: MujocoConfig, steps: int = 300):
 
 
 def test_coulomb_sliding_at_the_wall():
-    """Sliding throughout (slip 20 cm/s, spin-up far from rolling): the disk decelerates at about mu F / m.
-    Measured 52.7 cm/s^2 against 50: the soft cone's tangential demand (b times the slip, far outside the
-    cone) adds ~5 % to the normal force; the contact stays at the wall."""
-    v, t, off = _sliding_on_straight_wall(CFG)
-    decel = -np.polyfit(t, v, 1)[0]
-    assert 1.0 <= decel / 50.0 < 1.1
-    assert np.abs(off).max() < 0.01
+    """Sliding throughout (slip ~20 cm/s, far from rolling): the disk decelerates at mu F / m, plus an excess
+    that grows with the friction rows' damping: the soft cone turns the tangential demand (damping times
+    slip, far outside the cone) into extra normal force. Measured decel / (mu F / m): 1.006 at
+    friction_damping = 300 1/s, 1.055 at the default (b ~ 890), 1.26 at 1500; the contact stays at the wall."""
+    ratios = {}
+    for fd in (300.0, None):
+        v, t, off = _sliding_on_straight_wall(MujocoConfig(friction_damping=fd))
+        ratios[fd] = -np.polyfit(t, v, 1)[0] / 50.0
+        assert np.abs(off).max() < 0.01
+    assert ratios[300.0] == pytest.approx(1.0, abs=0.01)
+    assert ratios[300.0] < ratios[None] < 1.1
 
 
 def test_strong_friction_damping_pushes_a_sliding_disk_off_the_wall():
-    """Finding: with friction_damping = 9000 1/s (the paper's viscous slip rate) the same sliding contact
-    does not stay: the cone's middle zone turns the tangential demand into normal push, and the disk leaves
-    the wall by more than a millimetre although 100 m dyn press it on."""
-    _, _, off = _sliding_on_straight_wall(MujocoConfig(friction_damping=9000.0))
-    assert off.min() < -0.1
+    """Finding: at friction_damping = 3000 1/s (the most the guard allows at dt = 2e-4 s) the same sliding
+    contact does not stay: the cone's middle zone turns the tangential demand into normal push, and the disk
+    leaves the wall (by 0.26-0.59 mm measured) although 100 m dyn press it on."""
+    _, _, off = _sliding_on_straight_wall(MujocoConfig(friction_damping=3000.0))
+    assert off.max() < -0.01
 
 
-def test_sliding_impact_rebounds_higher_than_head_on():
-    """A sliding oblique wall impact (v_t = 4 v_n): the friction impulse is mu times the normal one (Coulomb),
-    but the normal rebound exceeds the head-on e (measured 0.648 against 0.557 at the defaults) and grows
-    with friction_damping (1.25, more than elastic, at 9000 1/s)."""
+def test_sliding_impact_rebounds_higher_than_head_on_and_more_with_friction_damping():
+    """A sliding oblique wall impact (v_t = 4 v_n): the friction impulse is mu times the normal one (Coulomb) once
+    the friction rows can saturate, but the normal rebound exceeds the head-on e and grows with friction_damping
+    (measured 0.622, 0.648, 0.762 at 300, default, 3000 1/s; head-on 0.557)."""
     e_head = head_on_phases(CFG, "wall").mean()
-    slide = oblique_wall(CFG, 10.0, 40.0)
-    assert slide["ratio"] == pytest.approx(0.5, rel=0.01)
-    assert slide["e_n"] > 1.1 * e_head
-    assert oblique_wall(MujocoConfig(friction_damping=9000.0), 10.0, 40.0)["e_n"] > 1.0
+    e_n = {fd: oblique_wall(MujocoConfig(friction_damping=fd), 10.0, 40.0) for fd in (300.0, None, 3000.0)}
+    assert e_n[None]["ratio"] == pytest.approx(0.5, rel=0.01)
+    assert e_head < e_n[300.0]["e_n"] < e_n[None]["e_n"] < e_n[3000.0]["e_n"]
+    assert e_n[None]["e_n"] > 1.1 * e_head
 
 
 def test_sticking_impact_leaves_slip_that_friction_damping_removes():
-    """A stuck impact (slip 1 cm/s, far inside the cone) keeps a fraction of its slip: MuJoCo's friction
-    decays it at the friction rows' damping rate b during the contact, exp(-b t_c) ~ 0.27 at the defaults
-    (measured 0.31); with friction_damping = 9000 1/s less slip is left."""
-    default = oblique_wall(CFG, 10.0, 1.0)["slip_out"]
-    assert 0.2 < default < 0.4
-    assert oblique_wall(MujocoConfig(friction_damping=9000.0), 10.0, 1.0)["slip_out"] < 0.7 * default
+    """A stuck impact (slip 1 cm/s, far inside the cone) keeps part of its slip: MuJoCo's friction decays it at
+    the friction rows' damping rate during the contact, exp(-b t_c) ~ 0.27 at the defaults (measured 0.31);
+    0.69 is left at 300 1/s, 0.003 at 3000."""
+    left = {fd: oblique_wall(MujocoConfig(friction_damping=fd), 10.0, 1.0)["slip_out"] for fd in (300.0, None, 3000.0)}
+    assert 0.2 < left[None] < 0.4
+    assert left[300.0] > 1.5 * left[None] and left[3000.0] < 0.05 * left[None]
+
+
+def test_guard_refuses_friction_damping_the_explicit_rows_cannot_take():
+    from reference_dem import StabilityError
+
+    with pytest.raises(StabilityError, match=r"friction_damping=9000 1/s.*<= 3000 1/s"):
+        MujocoConfig(friction_damping=9000.0).validate(Scene())
 
 
 def _locked_single_disk(scene):

@@ -1,0 +1,153 @@
+"""``swirl bench mujoco``: the MuJoCo engine's contact mapping and work-precision (issue 22). CGS units.
+
+Sections (``--only impacts,friction,dt``; all by default):
+
+* impacts: head-on restitution against dt for both contact kinds (phase average and spread over 16 impact
+  phases, at b = gamma_N and at the fitted damping), the fitted damping, and omega_c dt (stability: the
+  explicit contact spring is unstable past omega_c dt = 2, the fit fails past ~1.2);
+* friction: a sliding (v_t = 4 v_n) and a stuck (v_t = 0.1 v_n) oblique wall impact for the cones, impratio and
+  friction_damping: normal rebound, friction over normal impulse, slip left;
+* dt: f at N = 26 and 37 (4 seeds, 10 + 20 periods) against dt, with the seed-to-seed error, against the
+  finest dt as the reference, and the CPU cost per step (process time) of MuJoCo and pymunk at the same N.
+
+Writes studies/results/bench_mujoco_{impacts,friction,dt}.csv and bench_mujoco.md (command, git revision).
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import subprocess
+import time
+from pathlib import Path
+
+import pandas as pd
+
+from reference_dem import Scene
+from reference_dem import observables as obs
+from studies import engines
+from studies.executor import run_tasks
+
+from .common import machine_note, table, write_keeping_notes
+
+DTS = (5e-5, 1e-4, 1.5e-4, 2e-4, 2.5e-4, 3e-4)
+WP_N = (26, 37)
+WP_SEEDS = (0, 1, 2, 3)
+WP_SETTLE, WP_PERIODS = 10.0, 20.0
+
+
+def impacts_table() -> pd.DataFrame:
+    from swirl_mujoco.config import MujocoConfig
+    from swirl_mujoco.contact import fitted_damping, head_on, stiffness
+
+    sc = Scene()
+    imp = MujocoConfig().impedance
+    rows = []
+    for kind in ("disk", "wall"):
+        k = stiffness(sc, kind)
+        for dt in DTS + (4e-4,):
+            e0 = head_on(k, sc.gamma_n, dt, imp)
+            try:
+                b = fitted_damping(k, sc.restitution(kind), dt, imp)
+                e1 = head_on(k, b, dt, imp)
+                fit_mean, fit_std = float(e1.mean()), float(e1.std())
+            except ValueError:
+                b = fit_mean = fit_std = math.nan
+            rows.append({"kind": kind, "dt": dt, "omega_c_dt": math.sqrt(k) * dt, "e_scene": sc.restitution(kind),
+                         "e_gamma_n_mean": float(e0.mean()), "e_gamma_n_std": float(e0.std()),
+                         "damping_fitted": b, "e_fitted_mean": fit_mean, "e_fitted_std": fit_std,
+                         "e_fitted_min": float(e1.min()) if b == b else math.nan,
+                         "e_fitted_max": float(e1.max()) if b == b else math.nan})
+    return pd.DataFrame(rows)
+
+
+def friction_table() -> pd.DataFrame:
+    from swirl_mujoco.config import MujocoConfig
+    from swirl_mujoco.impacts import head_on_phases, oblique_wall
+
+    settings = [("elliptic", 1.0, None), ("pyramidal", 1.0, None), ("elliptic", 10.0, None),
+                ("pyramidal", 10.0, None), ("elliptic", 1.0, 300.0), ("elliptic", 1.0, 3000.0),
+                ("elliptic", 1.0, 9000.0)]
+    rows = []
+    for cone, impratio, fd in settings:
+        cfg = MujocoConfig(cone=cone, impratio=impratio, friction_damping=fd)
+        head = float(head_on_phases(cfg, "wall").mean())
+        slide = oblique_wall(cfg, 10.0, 40.0)
+        stick = oblique_wall(cfg, 10.0, 1.0)
+        rows.append({"cone": cone, "impratio": impratio, "friction_damping": "normal (b)" if fd is None else fd,
+                     "e_head_on": head, "slide_e_n": slide["e_n"], "slide_ratio": slide["ratio"],
+                     "slide_slip_out": slide["slip_out"], "stick_e_n": stick["e_n"],
+                     "stick_slip_left": stick["slip_out"] / stick["slip_in"]})
+    return pd.DataFrame(rows)
+
+
+def _wp_worker(task, progress):
+    engine, n, dt, seed = task
+    e = engines.get(engine)
+    cfg = e.make_config(dt=dt) if dt is not None else e.default_config()
+    c0 = time.process_time()
+    tr = e.simulate_one(Scene(n=n), cfg, periods=WP_PERIODS, settle=WP_SETTLE, seed=seed, fields=("vel",))
+    cpu = time.process_time() - c0
+    progress(1.0)
+    return [{"engine": engine, "n": n, "dt": cfg.dt, "seed": seed, "f": obs.f(tr).value,
+             "omega_l": obs.omega_l(tr).value, "cpu_s": cpu, "steps": tr.info["steps"],
+             "cpu_us_per_step": 1e6 * cpu / tr.info["steps"]}]
+
+
+def dt_table(jobs: int) -> tuple[pd.DataFrame, pd.DataFrame]:
+    tasks = [("mujoco", n, dt, s) for n in WP_N for dt in DTS for s in WP_SEEDS]
+    tasks += [("pymunk", n, None, s) for n in WP_N for s in WP_SEEDS]
+    rows: list[dict] = []
+    weights = [(1.0 / (t[2] or 5e-4)) * t[1] for t in tasks]
+    run_tasks(tasks, _wp_worker, lambda _t, r: rows.extend(r), jobs=jobs, weights=weights, label="bench mujoco")
+    runs = pd.DataFrame(rows).sort_values(["engine", "n", "dt", "seed"])
+    out = []
+    for (engine, n, dt), g in runs.groupby(["engine", "n", "dt"]):
+        ref = runs[(runs.engine == "mujoco") & (runs.n == n) & (runs.dt == min(DTS))]
+        sig = math.hypot(g.f.std(ddof=1) / math.sqrt(len(g)), ref.f.std(ddof=1) / math.sqrt(len(ref)))
+        out.append({"engine": engine, "n": n, "dt": dt, "seeds": len(g), "f": g.f.mean(),
+                    "f_err": g.f.std(ddof=1) / math.sqrt(len(g)), "f_minus_ref": g.f.mean() - ref.f.mean(),
+                    "z": (g.f.mean() - ref.f.mean()) / sig if sig > 0 else math.nan,
+                    "cpu_us_per_step": g.cpu_us_per_step.median(),
+                    "cpu_s_per_sim_s": g.cpu_s.median() / ((WP_SETTLE + WP_PERIODS) * Scene().period)})
+    return pd.DataFrame(out), runs
+
+
+def _revision() -> str:
+    try:
+        return subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True,
+                              cwd=Path(__file__).parent, check=True).stdout.strip()
+    except (OSError, subprocess.CalledProcessError):  # pragma: no cover
+        return "unknown"
+
+
+def run(args: argparse.Namespace) -> int:
+    from swirl_mujoco import require
+
+    require()
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    only = set(args.only.split(",")) if args.only else {"impacts", "friction", "dt"}
+    cmd = f"swirl bench mujoco --only {','.join(sorted(only))} --jobs {args.jobs}"
+    parts = [f"# swirl bench mujoco\n\nCommand: `{cmd}`; git revision {_revision()}; {machine_note()}.\n"]
+    if "impacts" in only:
+        df = impacts_table()
+        df.to_csv(out / "bench_mujoco_impacts.csv", index=False)
+        parts.append("## Head-on restitution against dt (16 impact phases)\n\n" + table(df, 4))
+        print(table(df, 4))
+    if "friction" in only:
+        df = friction_table()
+        df.to_csv(out / "bench_mujoco_friction.csv", index=False)
+        parts.append("## Oblique wall impacts against the friction settings (v_n = 10 cm/s; slip 40 or 1 cm/s)\n\n"
+                     + table(df, 4))
+        print(table(df, 4))
+    if "dt" in only:
+        df, runs = dt_table(args.jobs)
+        df.to_csv(out / "bench_mujoco_dt.csv", index=False)
+        runs.to_csv(out / "bench_mujoco_dt_runs.csv", index=False)
+        parts.append(f"## Work-precision: f against dt ({len(WP_SEEDS)} seeds, {WP_SETTLE:g} + {WP_PERIODS:g} periods; "
+                     f"reference dt = {min(DTS):g} s; CPU time of this process)\n\n" + table(df, 4))
+        print(table(df, 4))
+    write_keeping_notes(out / ("bench_mujoco.md" if only == {"impacts", "friction", "dt"}
+                               else f"bench_mujoco_{'_'.join(sorted(only))}.md"), "\n\n".join(parts))
+    return 0
