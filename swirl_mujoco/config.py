@@ -25,7 +25,7 @@ PLAUSIBLE_SPEED_FACTOR = 3.0
 STABILITY_FRACTION = 0.5
 #: Largest friction_damping * dt accepted [-]: the friction rows' damping is explicit too; past ~0.6 the slip of a
 #: stuck impact overshoots through zero within a step and the sliding rebound turns erratic
-#: (studies/results/bench_mujoco_friction*.md: e_n 0.76, 0.70, 0.92, 0.79 at 0.6, 0.8, 1.0, 1.4).
+#: (studies/results/bench_mujoco_friction.csv: sliding e_n 0.76, 0.92, 0.79, 1.25 at 0.6, 1.0, 1.4, 1.8).
 FRICTION_DAMPING_DT_MAX = 0.6
 
 

@@ -34,6 +34,8 @@ DTS = (5e-5, 1e-4, 1.5e-4, 2e-4, 2.5e-4, 3e-4)
 WP_N = (26, 37)
 WP_SEEDS = (0, 1, 2, 3)
 WP_SETTLE, WP_PERIODS = 10.0, 20.0
+#: friction_damping values [1/s] of the friction table (5000, 7000, 9000 past the guard at the default dt).
+FRICTION_DAMPINGS = (300.0, 1000.0, 1500.0, 2000.0, 3000.0, 5000.0, 7000.0, 9000.0)
 
 
 def impacts_table() -> pd.DataFrame:
@@ -62,19 +64,26 @@ def impacts_table() -> pd.DataFrame:
 
 
 def friction_table() -> pd.DataFrame:
-    from swirl_mujoco.config import MujocoConfig
+    import warnings
+
+    from swirl_mujoco.config import FRICTION_DAMPING_DT_MAX, MujocoConfig
     from swirl_mujoco.impacts import head_on_phases, oblique_wall
 
+    warnings.simplefilter("ignore", RuntimeWarning)  # the past-guard rows warn by design
+
     settings = [("elliptic", 1.0, None), ("pyramidal", 1.0, None), ("elliptic", 10.0, None),
-                ("pyramidal", 10.0, None), ("elliptic", 1.0, 300.0), ("elliptic", 1.0, 3000.0),
-                ("elliptic", 1.0, 9000.0)]
+                ("pyramidal", 10.0, None)] + [("elliptic", 1.0, fd) for fd in FRICTION_DAMPINGS]
     rows = []
     for cone, impratio, fd in settings:
         cfg = MujocoConfig(cone=cone, impratio=impratio, friction_damping=fd)
+        past = fd is not None and fd * cfg.dt > FRICTION_DAMPING_DT_MAX
+        if past:  # measured on purpose past the guard: why the guard is where it is
+            cfg = cfg.replace(force=True)
         head = float(head_on_phases(cfg, "wall").mean())
         slide = oblique_wall(cfg, 10.0, 40.0)
         stick = oblique_wall(cfg, 10.0, 1.0)
         rows.append({"cone": cone, "impratio": impratio, "friction_damping": "normal (b)" if fd is None else fd,
+                     "past_guard": past,
                      "e_head_on": head, "slide_e_n": slide["e_n"], "slide_ratio": slide["ratio"],
                      "slide_slip_out": slide["slip_out"], "stick_e_n": stick["e_n"],
                      "stick_slip_left": stick["slip_out"] / stick["slip_in"]})
