@@ -26,9 +26,12 @@ import pandas as pd
 from reference_dem import Scene
 from reference_dem import observables as obs
 from studies import engines
+from studies.bench.common import RESULTS, machine_note, table, write_keeping_notes
 from studies.executor import run_tasks
+from studies.options import JOBS, out_folder
 
-from .common import machine_note, table, write_keeping_notes
+COMMAND = "mujoco"
+HELP = "MuJoCo engine: contact mapping against dt, friction settings, work-precision against dt"
 
 DTS = (5e-5, 1e-4, 1.5e-4, 2e-4, 2.5e-4, 3e-4)
 WP_N = (26, 37)
@@ -128,6 +131,12 @@ def _revision() -> str:
                               cwd=Path(__file__).parent, check=True).stdout.strip()
     except (OSError, subprocess.CalledProcessError):  # pragma: no cover
         return "unknown"
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--only", default=None, help="comma list of impacts, friction, dt (default all)")
+    p.add_argument("--jobs", type=JOBS, default=1, help=f"processes for the dt runs, {JOBS.describe()} (default 1)")
+    p.add_argument("--out", type=out_folder, default=str(RESULTS), help="output folder (default studies/results)")
 
 
 def run(args: argparse.Namespace) -> int:

@@ -1,0 +1,64 @@
+"""MuJoCo (``swirl_mujoco``, optional extra ``mujoco``): soft-constraint contacts solved by convex optimisation,
+planar disks and a ring wall on a driven body. The registry loads without mujoco; running it then raises one
+line saying how to install it. CGS units."""
+
+from __future__ import annotations
+
+from .base import DEFAULT_FIELDS, Engine, one_by_one
+
+
+class MujocoEngine(Engine):
+    """MuJoCo (``swirl_mujoco``, optional extra ``mujoco``): soft-constraint contacts solved by convex optimisation,
+    planar disks and a ring wall on a driven body. The registry loads without mujoco; running it then raises one
+    line saying how to install it."""
+
+    name = "mujoco"
+    label = "soft constraints (MuJoCo)"
+    contact_model = "soft constraints, regularised friction cone, no tangential spring (MuJoCo)"
+    batched = False
+    style = {"color": "#8e44ad", "marker": "D"}
+    benches = ("studies.engines.mujoco_bench",)
+    #: Measured at dt = 2e-4 s (studies/results/bench_mujoco.md): 150-650 us a step at N = 20-42 on the shared
+    #: machine, ~1.2e-5 s per disk-step (the elliptic-cone Newton solve dominates in dense packs).
+    cost_per_disk_step = 1.2e-5
+
+    @property
+    def config_class(self) -> type:  # type: ignore[override]
+        from swirl_mujoco.config import MujocoConfig
+
+        return MujocoConfig
+
+    def simulate(self, scenes, config, *, periods, settle=0.0, seeds, sample_every=None, fields=DEFAULT_FIELDS,
+                 initial=None, progress=None):
+        from swirl_mujoco import require, simulate
+
+        require()
+        scenes = list(scenes)
+        inits = [None] * len(scenes) if initial is None else list(initial)
+        kw = dict(periods=periods, settle=settle, sample_every=sample_every, fields=tuple(fields))
+        return one_by_one(lambda sc, **one: simulate(sc, config, **one, **kw), scenes, seeds, inits, progress)
+
+    def guard_limit(self, scene, config):
+        return float(config.dt_limit(scene))
+
+    def impacts(self, config, stiffness=None):
+        from swirl_mujoco import require
+        from swirl_mujoco.impacts import probe
+
+        require()
+        return probe(config, stiffness)
+
+    def wall_face(self, scene, config, phi):
+        """The ring of M capsules along chords: the face at a capsule's middle (phi = pi / M) lies
+        R_v cos(pi / M) - r_s from the centre."""
+        import math
+
+        from swirl_mujoco.model import ring_geometry
+
+        r_v, r_s, _ = ring_geometry(scene, config)
+        half = math.pi / config.wall_segments
+        off = (phi % (2 * half)) - half
+        return r_v * math.cos(half) / math.cos(off) - r_s
+
+
+MUJOCO = MujocoEngine()
