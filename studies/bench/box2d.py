@@ -182,7 +182,7 @@ def _cost_at(n: int, repeats: int, steps: int) -> list[dict]:
 
 
 def run_cost(out: Path, quick: bool) -> str:
-    repeats, steps = (2, 100) if quick else (7, 1000)
+    repeats, steps = (2, 100) if quick else (5, 500)
     df = pd.DataFrame([row for n in (10, 37, 300) for row in _cost_at(n, repeats, steps)])
     df.to_csv(out / "bench_box2d_cost.csv", index=False)
     return "\n".join([f"## Cost per step (CPU us, medians of 3 x {repeats} repeats of {steps} steps, dt = 5e-4 s)\n",
