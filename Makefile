@@ -23,14 +23,14 @@ study: $(STAMP)
 ## make study-full: the committed --full study, three contact models (dem + pymunk 12.7 min measured on
 ## 2 cores with the numpy soft-disk path, dem-spring 129 s with numba; resumes: only missing runs are made)
 study-full: $(STAMP)
-	$(BIN)/swirl study reversal --full --engines dem pymunk dem-spring --jobs $(JOBS) --out studies/results/full
+	$(BIN)/swirl study reversal --full --engines dem pymunk dem-spring --jobs $(JOBS) --out studies/results/full --yes
 	$(BIN)/swirl plot reversal studies/results/full
 
 ## make beyond: resume/redo the committed ablation, phase and stiffness studies (settings pinned in their folders)
 beyond: $(STAMP)
-	$(BIN)/swirl study ablation --jobs $(JOBS) --seeds 2 --dt-pymunk 0.001 --set-pymunk check_every=25
-	$(BIN)/swirl study phase --jobs $(JOBS)
-	$(BIN)/swirl study stiffness --jobs $(JOBS)
+	$(BIN)/swirl study ablation --yes --jobs $(JOBS) --seeds 2 --dt-pymunk 0.001 --set-pymunk check_every=25
+	$(BIN)/swirl study phase --yes --jobs $(JOBS)
+	$(BIN)/swirl study stiffness --yes --jobs $(JOBS)
 	$(BIN)/swirl plot ablation studies/results/ablation
 	$(BIN)/swirl plot phase studies/results/phase
 	$(BIN)/swirl plot stiffness studies/results/stiffness

@@ -202,6 +202,13 @@ def cmd_run(args: argparse.Namespace) -> int:
     config = engine.make_config(parse_settings(args.settings), dt=args.dt)
     check_run(args, scene, config)
     from reference_dem.starts import initial_for
+    from studies.budget import PROCESS_BYTES, check_budget, run_bytes
+
+    cpu = engine.cost(scene, config, args.periods, args.settle)
+    check_budget(f"swirl run ({args.engine}, N = {scene.n})", cpu, cpu,
+                 PROCESS_BYTES + run_bytes(scene.n, scene.period, config.dt, args.periods, args.settle,
+                                           args.sample_every), 1, args.yes,
+                 "shorter --periods or --settle, a larger --sample-every, or a smaller --n")
 
     initial = initial_for(args.start, scene, args.seed, args.state, engine.name)
     bar = Progress(1.0, f"{args.engine} N={scene.n}") if args.progress else None
@@ -328,6 +335,9 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--state", default=None, metavar="FILE",
                      help="--start pour/remove: the trajectory (.npz, swirl run --out) of N-1 / N+1 disks to continue")
     run.add_argument("--progress", action="store_true", help="show a progress bar on stderr")
+    run.add_argument("--yes", action="store_true",
+                     help="start without asking even when the estimate (printed first) is above 15 min or 4 GB; "
+                     "without a terminal a run that large is refused unless --yes is given")
     add_scene_options(run)
     add_engine_options(run)
     run.set_defaults(func=cmd_run)

@@ -93,4 +93,5 @@ def run_grid(args: argparse.Namespace, settings: dict[str, Any], cells: Sequence
     sweep = Sweep(label, Path(args.out), tuple(settings["n"]), settings["seeds"], settings["periods"],
                   settings["settle"], settings["configs"], chosen, tuple(cells), tuple(tag_columns), tuple(key_tags),
                   batch_disks=args.batch_disks, start=args.start)
-    return sweep.run(settings, growable=GROWABLE, jobs=args.jobs, scheduler=args.scheduler)
+    return sweep.run(settings, growable=GROWABLE, jobs=args.jobs, scheduler=args.scheduler, yes=args.yes,
+                     lower="fewer --n, --seeds or cells (--only), shorter --periods, fewer --engines")

@@ -121,7 +121,8 @@ def cmd_reversal(args: argparse.Namespace) -> int:
         batch_disks=args.batch_disks, min_chunks=args.jobs, start=args.start,
     )  # fmt: skip
     # More N or seeds extend a finished study (its settings.json then lists them all); anything else must match.
-    sweep.run(settings, growable=GROWABLE, jobs=args.jobs, scheduler=args.scheduler)
+    sweep.run(settings, growable=GROWABLE, jobs=args.jobs, scheduler=args.scheduler, yes=args.yes,
+              lower="--quick, fewer --n or --seeds, shorter --periods, fewer --engines")
     summary = summarise(out, n_boot=args.n_boot)
     sys.stderr.flush()
     print(format_nc_table(summary), flush=True)

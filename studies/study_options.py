@@ -155,6 +155,9 @@ def add_run_options(p: argparse.ArgumentParser, batch_disks: int, n_boot: int) -
                    "batches run faster")
     p.add_argument("--n-boot", type=integer(1, 10**6), default=n_boot,
                    help=f"bootstrap replicas for the N_c intervals (default {n_boot})")
+    p.add_argument("--yes", action="store_true",
+                   help="start without asking even when the estimate (printed before the runs) is above "
+                   "15 min or 4 GB; without a terminal a study that large is refused unless --yes is given")
     p.add_argument("--scheduler", type=scheduler_address, default=None,
                    help="run on a Dask cluster at this address, tcp://host:port (needs the optional extra: "
                    "pip install -e '.[dask]')")

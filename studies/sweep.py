@@ -314,12 +314,24 @@ class Sweep:
                                f"{want[diff[0]]!r}")
         return bad
 
+    def memory(self, tasks: Sequence[Task], jobs: int) -> float:
+        """Estimated peak memory [bytes] of running ``tasks`` on ``jobs`` local workers: each worker's process
+        and the recorded frames of the dearest tasks running at once (``studies.budget``)."""
+        from .budget import PROCESS_BYTES, run_bytes
+
+        per_task = sorted((sum(run_bytes(sc.n, sc.period, float(t.config["dt"]), t.periods, t.settle)
+                               for sc in t.scenes()) for t in tasks), reverse=True)
+        return min(jobs, max(len(tasks), 1)) * PROCESS_BYTES + sum(per_task[:jobs])
+
     def run(self, settings: dict[str, Any], *, growable: Sequence[str] = (), jobs: int = 2,
-            scheduler: str | None = None) -> ResultTable:
+            scheduler: str | None = None, yes: bool = True,
+            lower: str = "--n, --seeds, --periods or --engines") -> ResultTable:
         """Check ``settings`` against ``out/settings.json`` (except the ``growable`` ones, which only add rows
         and are recorded in provenance.json) and every stored row against them, then run every missing row,
         appending rows as tasks finish. The folder is locked meanwhile (``studies.folder_lock``); a run with
-        nothing to do writes nothing."""
+        nothing to do writes nothing. Before it starts it prints its estimated time and memory; above the
+        thresholds of ``studies.budget`` it starts only with ``yes`` (the command line's ``--yes``) or a yes
+        at a terminal, and otherwise refuses naming ``lower``, the options that make it smaller."""
         self.validate()
         if isinstance(scheduler, str):
             from .dask_executor import check_scheduler
@@ -328,6 +340,7 @@ class Sweep:
         with locked(self.out):
             write_settings = check_settings(self.out, dict(settings), upgrade=upgrade_cells, defer=True,
                                             grow=growable)
+            fresh = not (self.out / "runs.csv").exists()
             table = self.table()
             foreign = self.foreign_rows(table)
             if foreign:
@@ -342,6 +355,15 @@ class Sweep:
                   f"tasks; jobs = {jobs}" + (f", scheduler {scheduler}" if scheduler else ""), file=sys.stderr)
             if not n_runs:
                 return table
+            from .budget import check_budget, wall_estimate
+
+            try:
+                check_budget(f"{self.label} study", sum(weights), wall_estimate(weights, jobs),
+                             self.memory(tasks, jobs), jobs, yes, lower)
+            except ValueError:
+                if fresh:  # not started: leave no empty table behind
+                    table.path.unlink(missing_ok=True)
+                raise
             warn_short(self.periods)
             write_settings()
             with provenance(self.out, git_rev=git_rev, runs=n_runs,

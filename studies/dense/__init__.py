@@ -119,6 +119,17 @@ def _run(args: argparse.Namespace, out: Path, st: dict[str, Any], chosen: list[s
     long_todo = _long_runs(out, longs, st, chosen, rev)
     if not n_runs and not long_todo:
         return
+    from ..budget import PROCESS_BYTES, check_budget, run_bytes, wall_estimate
+
+    costs = weights + [_long_cost(r) for r in long_todo]
+    # Memory: each worker's process and one task's frames (a batch of points, or a chain or long run of the
+    # largest N holding one run's frames at a time).
+    dt_max = {name: float(st["engines"][name]["dt"]) for name in chosen}
+    frames = max(run_bytes(max(st["n"]), Scene().period, min(dt_max.values()), st["periods"], st["settle"])
+                 * max((len(getattr(t, "points", (0,))) for t in phase1), default=1), 0)
+    check_budget("dense study", sum(costs), wall_estimate(costs, args.jobs),
+                 args.jobs * (PROCESS_BYTES + frames), args.jobs, args.yes,
+                 "fewer --n, --seeds, --starts or --engines, shorter --periods or --long-periods")
     write_settings()
     with provenance(out, git_rev=rev, runs=n_runs) as entry:
         entry["finished_runs"] = 0

@@ -1,0 +1,91 @@
+"""What a long command will cost, said before it starts: estimated time and memory, and a question above a
+threshold.
+
+Time comes from the engines' cost models (``Engine.cost``: CPU seconds of one core per run, calibrated by
+``swirl bench scaling``; an estimate, usually within a factor of a few on a shared machine). Memory is what the
+runs hold: the recorded frames of every system in the tasks that run at once (a frame of N disks is
+``frame_bytes(N)``), plus :data:`PROCESS_BYTES` per worker process for Python and the libraries.
+
+Above :data:`ASK_WALL_S` or :data:`ASK_MEMORY_BYTES` a command asks before it starts: ``--yes`` answers yes;
+at a terminal it asks; without one (a script, CI) it refuses in one line naming ``--yes`` and the options
+that make the work smaller.
+"""
+
+from __future__ import annotations
+
+import sys
+from collections.abc import Sequence
+
+#: Estimated wall time [s] above which a command asks before it starts.
+ASK_WALL_S = 15 * 60.0
+#: Estimated memory [bytes] above which a command asks before it starts.
+ASK_MEMORY_BYTES = 4 * 2**30
+#: Resident memory of one swirl process before its runs' frames [bytes]: Python, numpy, pandas, the engines'
+#: libraries and the compiled kernels (measured: `swirl run --n 37` peaks at 220-230 MB with either engine).
+PROCESS_BYTES = 250e6
+
+__all__ = ["ASK_MEMORY_BYTES", "ASK_WALL_S", "PROCESS_BYTES", "check_budget", "describe", "frame_bytes",
+           "run_bytes"]
+
+
+def frame_bytes(n: int) -> int:
+    """Bytes of one recorded frame of ``n`` disks: t, pos and vel (N, 2), angle and spin (N,), the dish's
+    position and velocity (2,), all float64."""
+    return 8 * (1 + 6 * n + 4)
+
+
+def run_bytes(n: int, period: float, dt: float, periods: float, settle: float = 0.0,
+              sample_every: int | None = None) -> int:
+    """Bytes of the frames one run of ``n`` disks records (the default ~50 frames a period)."""
+    from reference_dem.schedule import make_schedule
+
+    return make_schedule(period, dt, periods, settle, sample_every).n_frames * frame_bytes(n)
+
+
+def _time(s: float) -> str:
+    if s < 90:
+        return f"{s:.0f} s"
+    if s < 5400:
+        return f"{s / 60:.0f} min"
+    return f"{s / 3600:.1f} h"
+
+
+def _bytes(b: float) -> str:
+    return f"{b / 2**20:.0f} MB" if b < 2**30 else f"{b / 2**30:.1f} GB"
+
+
+def describe(cpu_s: float, wall_s: float, memory: float, jobs: int) -> str:
+    """One line: the estimate as a user reads it."""
+    return (f"estimated {_time(wall_s)} on {jobs} job(s) ({_time(cpu_s)} of CPU, the engines' cost models), "
+            f"memory about {_bytes(memory)}")
+
+
+def wall_estimate(task_costs: Sequence[float], jobs: int) -> float:
+    """Wall time [s] of tasks of these CPU costs on ``jobs`` workers: the total shared out, never less than the
+    dearest task."""
+    if not task_costs:
+        return 0.0
+    return max(sum(task_costs) / max(jobs, 1), max(task_costs))
+
+
+def check_budget(what: str, cpu_s: float, wall_s: float, memory: float, jobs: int, yes: bool, lower: str) -> None:
+    """Print the estimate of ``what`` on stderr; above the thresholds go on only with ``yes`` or a "y" at a
+    terminal, else raise a one-line ValueError naming ``--yes`` and ``lower`` (the options that shrink it)."""
+    line = describe(cpu_s, wall_s, memory, jobs)
+    print(f"{what}: {line}", file=sys.stderr, flush=True)
+    big = wall_s > ASK_WALL_S or memory > ASK_MEMORY_BYTES
+    if not big or yes:
+        return
+    why = (f"more than {_time(ASK_WALL_S)}" if wall_s > ASK_WALL_S else "") + (
+        " and " if wall_s > ASK_WALL_S and memory > ASK_MEMORY_BYTES else "") + (
+        f"more than {_bytes(ASK_MEMORY_BYTES)}" if memory > ASK_MEMORY_BYTES else "")
+    if sys.stdin is not None and sys.stdin.isatty() and sys.stderr.isatty():
+        print(f"{what} is {why}. Start it? [y/N] ", end="", file=sys.stderr, flush=True)
+        try:
+            answer = input()
+        except EOFError:
+            answer = ""
+        if answer.strip().lower() in ("y", "yes"):
+            return
+        raise ValueError(f"not started; to run it without this question pass --yes, or make it smaller ({lower})")
+    raise ValueError(f"{what} is {why} ({line}): pass --yes to start it, or make it smaller ({lower})")
