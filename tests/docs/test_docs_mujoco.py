@@ -1,0 +1,58 @@
+"""The documentation's numbers about the MuJoCo engine, recomputed from the committed tables
+(studies/results/bench_mujoco_*.csv, written by ``swirl bench mujoco``; the full study's mujoco rows)."""
+
+from __future__ import annotations
+
+import re
+
+import pytest
+
+from tests.docs.readme_tables import csv
+from tests.docs.test_readme_numbers import readme
+
+
+def _imp(kind: str, dt: float, col: str) -> float:
+    t = csv("bench_mujoco_impacts.csv")
+    return float(t[(t.kind == kind) & ((t.dt - dt).abs() < 1e-12)][col].iloc[0])
+
+
+def _fr(fd: str, col: str, cone: str = "elliptic", impratio: float = 1.0) -> float:
+    t = csv("bench_mujoco_friction.csv")
+    return float(t[(t.cone == cone) & (t.impratio == impratio) & (t.friction_damping.astype(str) == fd)][col].iloc[0])
+
+
+def _mapping() -> dict:
+    return {"disk": f"{_imp('disk', 2e-4, 'e_gamma_n_mean'):.3f}",
+            "wall": f"{_imp('wall', 2e-4, 'e_gamma_n_mean'):.3f}",
+            "bd": f"{_imp('disk', 2e-4, 'damping_fitted'):.0f}", "bw": f"{_imp('wall', 2e-4, 'damping_fitted'):.0f}",
+            "sd": f"{_imp('disk', 2e-4, 'e_fitted_std'):.3f}", "sw": f"{_imp('wall', 2e-4, 'e_fitted_std'):.3f}",
+            "lo": f"{_imp('disk', 2e-4, 'e_fitted_min'):.2f}", "hi": f"{_imp('disk', 2e-4, 'e_fitted_max'):.2f}",
+            "fail": f"{_imp('disk', 4e-4, 'omega_c_dt'):.2f}"}
+
+
+def _friction() -> dict:
+    b = "normal (b)"
+    return {"stick": f"{_fr(b, 'stick_slip_left'):.2f}", "slide": f"{_fr(b, 'slide_e_n'):.3f}",
+            "head": f"{_fr(b, 'e_head_on'):.3f}", "pyr": f"{_fr(b, 'slide_e_n', 'pyramidal'):.3f}",
+            "ir10": f"{_fr(b, 'slide_e_n', 'elliptic', 10.0):.3f}", "s300": f"{_fr('300.0', 'stick_slip_left'):.2f}",
+            "s3000": f"{_fr('3000.0', 'stick_slip_left'):.3f}", "e300": f"{_fr('300.0', 'slide_e_n'):.3f}",
+            "e3000": f"{_fr('3000.0', 'slide_e_n'):.3f}", "e9000": f"{_fr('9000.0', 'slide_e_n'):.2f}"}
+
+
+CLAIMS = [
+    ("with b = γ_N the phase-averaged restitution is {disk} (disk–disk) and {wall} (disk–wall)", _mapping),
+    ("The fitted b is {bd} and {bw} s⁻¹ at the default dt", _mapping),
+    ("scatter by ±{sd} (disk–disk, range {lo}–{hi}) and ±{sw} (disk–wall)", _mapping),
+    ("the fit fails at ω_c dt = {fail}", _mapping),
+    ("a stuck impact (slip 1 cm/s) leaves {stick} of its slip at the defaults", _friction),
+    ("rebounds at e_n = {slide} against {head} head-on", _friction),
+    ("(pyramidal {pyr}, impratio 10 {ir10})", _friction),
+    ("stuck slip left {s300} / {s3000} and sliding rebound {e300} / {e3000} at 300 / 3000 s⁻¹", _friction),
+    ("(sliding rebound {e9000}, more than elastic, at 9000 s⁻¹", _friction),
+]
+
+
+@pytest.mark.parametrize("phrase, compute", CLAIMS, ids=[re.sub(r"\W+", "_", p[:40]) for p, _ in CLAIMS])
+def test_docs_quote_the_mujoco_tables(phrase, compute):
+    expected = " ".join(phrase.format(**compute()).split())
+    assert expected in readme(), f"the docs should say: {expected!r}"
