@@ -1,11 +1,17 @@
 """Oblique-impact table: the three contact models on one disk-wall and one disk-disk impact. CGS units.
 
-``swirl bench oblique [--out studies/results]`` (or ``python -m studies.bench.oblique``) writes
-``oblique_impacts.csv`` and ``oblique_impacts.md``: for a disk hitting the wall and for two disks hitting
-each other, normal approach speed v_n = 20 cm/s, tangential-to-normal ratio v_t / v_n in
-{0, 0.25, 0.5, 1, 2, 3, 5, 10}, no initial spin, the paper's Scene (mu = 0.5, k = I/(m r^2) = 1/2) and each
-engine's default config (what the studies run: ``dem`` the paper's viscous law, ``dem-spring`` the
-Cundall-Strack spring, ``pymunk`` impulses), every engine reached through ``studies.engines``:
+``swirl bench oblique [--out studies/results] [--tables all|impacts|coulomb]`` (or ``python -m
+studies.bench.oblique``) writes ``oblique_impacts.csv`` / ``.md`` and its dt convergence
+``oblique_impacts_dt.csv``: for a disk hitting the wall and for two disks hitting each other, normal
+approach speed v_n = 20 cm/s, tangential-to-normal ratio v_t / v_n in {0, 0.25, 0.5, 1, 2, 3, 5, 10}, no
+initial spin, the paper's Scene (mu = 0.5, k = I/(m r^2) = 1/2) and each engine's default config (what the
+studies run: ``dem`` the paper's viscous law, ``dem-spring`` the Cundall-Strack spring, ``pymunk``
+impulses), every engine reached through ``studies.engines``, each entry the mean over 8 contact-onset
+phases within a step (an onset exactly on a step boundary is a round-off tie: e_n came out 0.538 or 0.560
+by the last bit), at the default dt and at dt/2, dt/4; and ``oblique_coulomb.csv`` / ``.md``, the spring's
+two Coulomb rules side by side (:func:`coulomb_rules`). After the impact the relative velocity is resolved
+along the normal and tangent at separation (the wall's; for a pair the line of centres where the outgoing
+free flights part):
 
 * ``e_n``: normal restitution, -(relative normal velocity after) / v_n;
 * ``vt_ratio``: relative tangential velocity of the centres after / before (NaN for v_t = 0);
@@ -47,7 +53,12 @@ ENGINES = ("dem", "dem-spring", "pymunk")
 DISH_RADIUS = 1e4
 GAP = 0.01
 DURATION = 0.01
-COLUMNS = ["kind", "vt_over_vn", "engine", "e_n", "vt_ratio", "r_omega_over_vn", "rigid_regime",
+#: Contact-onset phases (fractions of a step after a step boundary) that every table averages over.
+PHASES = tuple((np.arange(8) + 0.5) / 8)
+#: The dt ladder of the convergence table, in units of each engine's default dt.
+DT_FACTORS = (1.0, 0.5, 0.25)
+QUANTITIES = ["e_n", "vt_ratio", "r_omega_over_vn"]
+COLUMNS = ["kind", "vt_over_vn", "engine", "e_n", "e_n_phase_sd", "vt_ratio", "r_omega_over_vn", "rigid_regime",
            "rigid_vt_ratio", "rigid_r_omega_over_vn"]
 
 
@@ -74,12 +85,27 @@ def wall_face(scene: Scene, config) -> float:
     return r_v * math.cos(math.pi / config.wall_segments) - r_s
 
 
-def impact(engine_name: str, kind: str, s: float, phase: float | None = None, config=None) -> dict[str, float]:
+def separation_frame(d: np.ndarray, u: np.ndarray, reach: float) -> tuple[np.ndarray, np.ndarray]:
+    """(n, t) at the end of a disk-disk contact, from the state after it: the free flight (relative position
+    ``d`` = x_0 - x_1 [cm], velocity ``u`` [cm/s], constant once apart) traced back to |d| = ``reach`` = 2 r;
+    n = d / |d| there (from disk 1 to disk 0), t = z x n."""
+    du, uu = float(d @ u), float(u @ u)
+    tau = (du - math.sqrt(max(du * du - uu * (float(d @ d) - reach * reach), 0.0))) / uu  # time since it
+    n = (d - u * tau) / reach
+    n = n / math.hypot(*n)
+    return n, np.array([-n[1], n[0]])
+
+
+def impact(engine_name: str, kind: str, s: float, phase: float = 0.5, config=None) -> dict[str, float]:
     """One impact on ``engine_name``'s config (default its default config): e_n, vt_ratio, r W'/v_n and
     ``slip_ratio``, the contact point's relative surface velocity after / before (NaN for v_t = 0).
 
-    ``phase`` in [0, 1): the contact starts that fraction of a step after a step boundary (None: GAP / V_N
-    after the start, which is a whole number of steps at the default dt -- the round-off tie of issue 19).
+    The contact starts ``phase`` (in [0, 1)) of a step after a step boundary (a start on the boundary is a
+    round-off tie: which step first sees the overlap is decided by the last bit). Before the impact the
+    normal is n0 = +x (pair) or the wall's (the line of approach touches at the contact point aimed at);
+    after it the velocities are resolved along the normal and tangent *at separation*: the wall's for the
+    flat wall, for a pair the line of centres where the outgoing free flights part (:func:`separation_frame`;
+    it has turned during a grazing contact, by ~0.16 rad at v_t / v_n = 10).
     """
     engine = engines.get(engine_name)
     config = engine.default_config() if config is None else config
@@ -87,7 +113,7 @@ def impact(engine_name: str, kind: str, s: float, phase: float | None = None, co
     r, vt = scene.disk_radius, s * V_N
     # Start a time t_hit before touching, on the straight line that touches at the contact point aimed at
     # (so the contact starts head-on in the normal direction whatever v_t).
-    t_hit = GAP / V_N if phase is None else (math.floor(GAP / V_N / config.dt) + phase) * config.dt
+    t_hit = (math.floor(GAP / V_N / config.dt) + phase) * config.dt
     if kind == "wall":
         segments = getattr(engines.get("pymunk").default_config(), "wall_segments", 96)
         phi = math.pi / segments  # a segment's middle of pymunk's ring (any angle for the round soft wall)
@@ -100,9 +126,13 @@ def impact(engine_name: str, kind: str, s: float, phase: float | None = None, co
         pos = [[-(r + V_N * t_hit / 2), -vt * t_hit / 2], [r + V_N * t_hit / 2, vt * t_hit / 2]]
         vel = [[V_N / 2, vt / 2], [-V_N / 2, -vt / 2]]
     initial = {"pos": np.asarray(pos), "vel": np.asarray(vel), "spin": np.zeros(scene.n)}
-    tr = engine.simulate_one(scene, config, periods=DURATION / scene.period, initial=initial, sample_every=10)
-    v, w = tr.vel[-1], tr.spin[-1]
+    every = max(1, int(round(DURATION / config.dt)) // 20)
+    tr = engine.simulate_one(scene, config, periods=DURATION / scene.period, initial=initial, sample_every=every)
+    x, v, w = tr.pos[-1], tr.vel[-1], tr.spin[-1]
     rel = v[0] if kind == "wall" else v[0] - v[1]
+    if kind == "disk":  # n0 = (1, 0) points from disk 0 to disk 1 here; from 1 to 0 it is -n0
+        n_sep, t_sep = separation_frame(x[0] - x[1], rel, 2 * r)
+        nrm, tan = -n_sep, -t_sep
     # the contact point's relative surface velocity along tan: rel . tan + r (W_0 [+ W_1]); before: v_t
     surface = rel @ tan + r * float(np.sum(w))
     return {
@@ -113,8 +143,17 @@ def impact(engine_name: str, kind: str, s: float, phase: float | None = None, co
     }
 
 
-#: Contact-onset phases (fractions of a step) that the phase-averaged tables average over.
-PHASES = tuple((np.arange(8) + 0.5) / 8)
+def measure(engine_name: str, kind: str, s: float, config=None, phases: Sequence[float] | None = None
+            ) -> dict[str, float]:
+    """:func:`impact` averaged over contact-onset ``phases`` (default :data:`PHASES`), as a measurement over
+    uncontrolled onsets would; ``e_n_phase_sd`` is the spread of e_n over the phases."""
+    runs = pd.DataFrame([impact(engine_name, kind, s, phase=p, config=config) for p in (phases or PHASES)])
+    out = {c: float(runs[c].mean()) for c in runs.columns}
+    out["e_n_phase_sd"] = float(runs["e_n"].std(ddof=1))
+    out["slip_ratio_sd"] = float(runs["slip_ratio"].std(ddof=1))
+    return out
+
+
 COULOMB_COLUMNS = ["kind", "vt_over_vn", "rule", "slip_ratio", "slip_ratio_sd", "r_omega_over_vn", "e_n",
                    "sticking_slip_ratio"]
 
@@ -140,11 +179,9 @@ def coulomb_rules(phases: Sequence[float] = PHASES) -> pd.DataFrame:
                 continue
             for rule in COULOMB_RULES:
                 cfg = base.replace(tangential_coulomb=rule)
-                runs = pd.DataFrame([impact("dem-spring", kind, s, phase=p, config=cfg) for p in phases])
-                rows.append({"kind": kind, "vt_over_vn": s, "rule": rule, "slip_ratio": runs.slip_ratio.mean(),
-                             "slip_ratio_sd": runs.slip_ratio.std(ddof=1),
-                             "r_omega_over_vn": runs.r_omega_over_vn.mean(),
-                             "e_n": runs.e_n.mean(), "sticking_slip_ratio": sticking})
+                m = measure("dem-spring", kind, s, config=cfg, phases=phases)
+                rows.append({"kind": kind, "vt_over_vn": s, "rule": rule, **{c: m[c] for c in COULOMB_COLUMNS[3:7]},
+                             "sticking_slip_ratio": sticking})
     return pd.DataFrame(rows, columns=COULOMB_COLUMNS)
 
 
@@ -180,38 +217,84 @@ def write_coulomb(out_dir: str | Path, argv: Sequence[str] | None = None) -> pd.
     return df
 
 
+def convergence(rows: pd.DataFrame | None = None) -> pd.DataFrame:
+    """Every impact of the table at each engine's default dt times :data:`DT_FACTORS` (phase-averaged);
+    ``rows`` (the table at the default dt) is reused for the first rung."""
+    out = []
+    for name in ENGINES:
+        base = engines.get(name).default_config()
+        for factor in DT_FACTORS:
+            cfg = base.replace(dt=base.dt * factor)
+            for kind in ("wall", "disk"):
+                for s in RATIOS:
+                    if factor == 1.0 and rows is not None:
+                        hit = rows[(rows.engine == name) & (rows.kind == kind) & (rows.vt_over_vn == s)].iloc[0]
+                        m = {q: float(hit[q]) for q in QUANTITIES}
+                    else:
+                        m = measure(name, kind, s, config=cfg)
+                    out.append({"engine": name, "dt": cfg.dt, "dt_factor": factor, "kind": kind, "vt_over_vn": s,
+                                **{q: m[q] for q in QUANTITIES}})
+    return pd.DataFrame(out)
+
+
+def convergence_summary(conv: pd.DataFrame) -> pd.DataFrame:
+    """Per engine, kind and quantity: the largest change over the table between dt and dt/2 and between
+    dt/2 and dt/4 (absolute; NaN entries, v_t = 0's vt_ratio, skipped)."""
+    rows = []
+    for (name, kind), part in conv.groupby(["engine", "kind"], sort=False):
+        wide = {f: part[part.dt_factor == f].set_index("vt_over_vn") for f in DT_FACTORS}
+        for q in QUANTITIES:
+            pairs = zip(DT_FACTORS, DT_FACTORS[1:], strict=False)
+            steps = [float((wide[a][q] - wide[b][q]).abs().max()) for a, b in pairs]
+            rows.append({"engine": name, "kind": kind, "quantity": q, "max_change_dt_dt2": steps[0],
+                         "max_change_dt2_dt4": steps[1]})
+    return pd.DataFrame(rows)
+
+
 def run(out_dir: str | Path = RESULTS, argv: Sequence[str] | None = None) -> pd.DataFrame:
-    """Compute the table, write ``oblique_impacts.csv`` / ``.md`` into ``out_dir`` and return it."""
+    """Compute the table (and its dt convergence), write ``oblique_impacts.csv`` / ``.md`` and
+    ``oblique_impacts_dt.csv`` into ``out_dir`` and return the table."""
     rows = []
     scene = Scene()
     for kind in ("wall", "disk"):
         for s in RATIOS:
             regime, rigid_vt, rigid_w = rigid_limits(kind, s, scene)
             for name in ENGINES:
-                rows.append({"kind": kind, "vt_over_vn": s, "engine": name, **impact(name, kind, s),
+                rows.append({"kind": kind, "vt_over_vn": s, "engine": name, **measure(name, kind, s),
                              "rigid_regime": regime, "rigid_vt_ratio": rigid_vt, "rigid_r_omega_over_vn": rigid_w})
     df = pd.DataFrame(rows, columns=COLUMNS)
+    conv = convergence(df)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     df.to_csv(out / "oblique_impacts.csv", index=False, float_format="%.6g")
+    conv.to_csv(out / "oblique_impacts_dt.csv", index=False, float_format="%.6g")
     cmd = "swirl bench oblique" + (" " + " ".join(argv) if argv else "")
     lines = [
         "# Oblique impacts: paper's viscous law, Cundall-Strack spring, pymunk impulses",
         "",
         f"Command: `{cmd}` (studies/bench/oblique.py) at git revision `{git_revision()}`.",
         f"v_n = {V_N:g} cm/s, the paper's Scene (mu = 0.5, k = 1/2, e_wall = {scene.restitution_wall:.3f}, "
-        f"e_disk = {scene.restitution_disk:.3f}), each engine's default config; rigid-body Coulomb limits "
-        "with the Scene's e beside them (module docstring). `vt_ratio`: relative tangential velocity of the "
-        "centres after/before; `r_omega_over_vn`: r W'/v_n of the wall's disk or of disk 0 of the pair.",
+        f"e_disk = {scene.restitution_disk:.3f}), each engine's default config (dem-spring: the total-force "
+        f"Coulomb rule); every entry the mean over {len(PHASES)} contact-onset phases spread over a step "
+        "(`e_n_phase_sd` in the csv: their spread). After the impact the velocities are resolved along the "
+        "normal and tangent at separation (the wall's; for a pair the line of centres where the outgoing free "
+        "flights part, which has turned during a grazing contact). `e_n`: -(relative normal velocity after) / "
+        "v_n; `vt_ratio`: relative tangential velocity of the centres after/before; `r_omega_over_vn`: r W'/v_n "
+        "of the wall's disk or of disk 0 of the pair; rigid-body Coulomb limits with the Scene's e beside "
+        "them (module docstring).",
         "",
     ]
     for kind in ("wall", "disk"):
         part = df[df.kind == kind]
-        wide = part.pivot(index="vt_over_vn", columns="engine", values=["e_n", "vt_ratio", "r_omega_over_vn"])
+        wide = part.pivot(index="vt_over_vn", columns="engine", values=QUANTITIES)
         wide.columns = [f"{q}[{e}]" for q, e in wide.columns]
         rigid = part.groupby("vt_over_vn")[["rigid_regime", "rigid_vt_ratio", "rigid_r_omega_over_vn"]].first()
         wide = wide.join(rigid).reset_index()
         lines += [f"## disk-{kind}", "", table(wide, digits=3), ""]
+    lines += ["## Convergence in dt", "",
+              "Largest change over the table's v_t / v_n (phase-averaged, oblique_impacts_dt.csv) when each "
+              "engine's default dt is halved, and halved again:", "",
+              table(convergence_summary(conv), digits=2), ""]
     (out / "oblique_impacts.md").write_text("\n".join(lines))
     return df
 
