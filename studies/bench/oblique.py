@@ -187,6 +187,7 @@ def coulomb_rules(phases: Sequence[float] = PHASES) -> pd.DataFrame:
 
 def write_coulomb(out_dir: str | Path, argv: Sequence[str] | None = None) -> pd.DataFrame:
     """Write ``oblique_coulomb.csv`` / ``.md`` (:func:`coulomb_rules`) into ``out_dir`` and return it."""
+    rev = git_revision()  # before this run's files change the checkout
     df = coulomb_rules()
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
@@ -196,7 +197,7 @@ def write_coulomb(out_dir: str | Path, argv: Sequence[str] | None = None) -> pd.
     lines = [
         "# The Cundall-Strack spring's two Coulomb rules on one contact",
         "",
-        f"Command: `{cmd}` (studies/bench/oblique.py) at git revision `{git_revision()}`.",
+        f"Command: `{cmd}` (studies/bench/oblique.py) at git revision `{rev}`.",
         f"dem-spring's default config (k_t = 2/7 Y, gamma_t = gamma_N / 2, dt = 5e-5 s), v_n = {V_N:g} cm/s, "
         f"mu = {scene.mu_wall:g}, no initial spin; means over {len(PHASES)} contact-onset phases within a step. "
         "`total` (the default): the total trial force spring + dashpot is tested against mu |F_N| and the "
@@ -254,6 +255,7 @@ def convergence_summary(conv: pd.DataFrame) -> pd.DataFrame:
 def run(out_dir: str | Path = RESULTS, argv: Sequence[str] | None = None) -> pd.DataFrame:
     """Compute the table (and its dt convergence), write ``oblique_impacts.csv`` / ``.md`` and
     ``oblique_impacts_dt.csv`` into ``out_dir`` and return the table."""
+    rev = git_revision()  # before this run's files change the checkout
     rows = []
     scene = Scene()
     for kind in ("wall", "disk"):
@@ -272,7 +274,7 @@ def run(out_dir: str | Path = RESULTS, argv: Sequence[str] | None = None) -> pd.
     lines = [
         "# Oblique impacts: paper's viscous law, Cundall-Strack spring, pymunk impulses",
         "",
-        f"Command: `{cmd}` (studies/bench/oblique.py) at git revision `{git_revision()}`.",
+        f"Command: `{cmd}` (studies/bench/oblique.py) at git revision `{rev}`.",
         f"v_n = {V_N:g} cm/s, the paper's Scene (mu = 0.5, k = 1/2, e_wall = {scene.restitution_wall:.3f}, "
         f"e_disk = {scene.restitution_disk:.3f}), each engine's default config (dem-spring: the total-force "
         f"Coulomb rule); every entry the mean over {len(PHASES)} contact-onset phases spread over a step "

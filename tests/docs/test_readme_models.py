@@ -75,6 +75,18 @@ def _oblique() -> dict:
     return {"spring": num(w.loc["dem-spring", "r_omega_over_vn"], ".3f"), "others": span(same, ".3f")}
 
 
+def _oblique_e_n() -> dict:
+    t = csv("oblique_impacts.csv")
+    wall = t[(t["kind"] == "wall") & t["engine"].isin(["dem", "dem-spring"])]["e_n"]
+    assert wall.max() - wall.min() < 5e-4  # the same at every angle (off the step-boundary tie)
+    graze = t[(t["kind"] == "disk") & (t["vt_over_vn"] == 10)].set_index("engine")["e_n"]
+    assert abs(graze["dem"] - graze["dem-spring"]) < 5e-4
+    conv = csv("oblique_impacts_dt.csv")
+    pm = conv[(conv["engine"] == "pymunk") & (conv["kind"] == "disk") & (conv["vt_over_vn"] == 10)].set_index("dt_factor")
+    return {"wall": num(wall.mean(), ".3f"), "soft": num(graze["dem"], ".3f"), "pm": num(graze["pymunk"], ".3f"),
+            "moves": num(abs(pm.loc[1.0, "e_n"] - pm.loc[0.5, "e_n"]), ".3f")}
+
+
 
 def _coulomb() -> dict:
     t = csv("oblique_coulomb.csv")
@@ -139,6 +151,8 @@ CLAIMS: list[tuple[str, Callable[[], dict]]] = [
      "rigid-body limit", _oblique),
     ("wall hit throws the slip back to u′/u₀ = {total} under `total` and {only} under `spring_only`, against\n  "
      "{stick} for sticking", _coulomb),
+    ("The soft wall's e_n is the same at every angle ({wall} for both soft laws", _oblique_e_n),
+    ("({soft} soft, {pm} pymunk at\n  v_t = 10 v_n, where pymunk's value still moves by {moves}", _oblique_e_n),
     ("three contact models, {s} s measured on 2 cores", lambda: {"s": _quick_s()}),
     ("runs all three contact models in {s} s", lambda: {"s": _quick_s()}),
 ]
