@@ -82,7 +82,8 @@ def _oblique_e_n() -> dict:
     graze = t[(t["kind"] == "disk") & (t["vt_over_vn"] == 10)].set_index("engine")["e_n"]
     assert abs(graze["dem"] - graze["dem-spring"]) < 5e-4
     conv = csv("oblique_impacts_dt.csv")
-    pm = conv[(conv["engine"] == "pymunk") & (conv["kind"] == "disk") & (conv["vt_over_vn"] == 10)].set_index("dt_factor")
+    pm = conv[(conv["engine"] == "pymunk") & (conv["kind"] == "disk") & (conv["vt_over_vn"] == 10)]
+    pm = pm.set_index("dt_factor")
     return {"wall": num(wall.mean(), ".3f"), "soft": num(graze["dem"], ".3f"), "pm": num(graze["pymunk"], ".3f"),
             "moves": num(abs(pm.loc[1.0, "e_n"] - pm.loc[0.5, "e_n"]), ".3f")}
 
