@@ -205,11 +205,12 @@ def write_coulomb(out_dir: str | Path, argv: Sequence[str] | None = None) -> pd.
     return df
 
 
-def convergence(rows: pd.DataFrame | None = None) -> pd.DataFrame:
+def convergence(rows: pd.DataFrame | None = None, names: Sequence[str] | None = None) -> pd.DataFrame:
     """Every impact of the table at each engine's default dt times :data:`DT_FACTORS` (phase-averaged);
-    ``rows`` (the table at the default dt) is reused for the first rung."""
+    ``rows`` (the table at the default dt) is reused for the first rung; ``names``: the engines (default
+    every registered one)."""
     out = []
-    for name in engines.names():
+    for name in names or engines.names():
         base = engines.get(name).default_config()
         for factor in DT_FACTORS:
             cfg = base.replace(dt=base.dt * factor)
@@ -239,27 +240,29 @@ def convergence_summary(conv: pd.DataFrame) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
-def run(out_dir: str | Path = RESULTS, argv: Sequence[str] | None = None) -> pd.DataFrame:
+def run(out_dir: str | Path = RESULTS, argv: Sequence[str] | None = None, names: Sequence[str] | None = None
+        ) -> pd.DataFrame:
     """Compute the table (and its dt convergence), write ``oblique_impacts.csv`` / ``.md`` and
     ``oblique_impacts_dt.csv`` into ``out_dir`` and return the table."""
     rev = git_revision()  # before this run's files change the checkout
+    names = list(names or engines.names())
     rows = []
     scene = Scene()
     for kind in ("wall", "disk"):
         for s in RATIOS:
             regime, rigid_vt, rigid_w = rigid_limits(kind, s, scene)
-            for name in engines.names():
+            for name in names:
                 rows.append({"kind": kind, "vt_over_vn": s, "engine": name, **measure(name, kind, s),
                              "rigid_regime": regime, "rigid_vt_ratio": rigid_vt, "rigid_r_omega_over_vn": rigid_w})
     df = pd.DataFrame(rows, columns=COLUMNS)
-    conv = convergence(df)
+    conv = convergence(df, names)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     df.to_csv(out / "oblique_impacts.csv", index=False, float_format="%.6g")
     conv.to_csv(out / "oblique_impacts_dt.csv", index=False, float_format="%.6g")
     cmd = "swirl bench oblique" + (" " + " ".join(argv) if argv else "")
     lines = [
-        "# Oblique impacts: " + ", ".join(f"{engines.get(e).label} (`{e}`)" for e in engines.names()),
+        "# Oblique impacts: " + ", ".join(f"{engines.get(e).label} (`{e}`)" for e in names),
         "",
         f"Command: `{cmd}` (studies/bench/oblique.py) at git revision `{rev}`.",
         f"v_n = {V_N:g} cm/s, the paper's Scene (mu = 0.5, k = 1/2, e_wall = {scene.restitution_wall:.3f}, "
@@ -289,6 +292,9 @@ def run(out_dir: str | Path = RESULTS, argv: Sequence[str] | None = None) -> pd.
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--engines", nargs="+", choices=engines.names(), default=None, metavar="ENGINE",
+                        help=f"engines of the impacts table (default every registered one: "
+                             f"{', '.join(engines.names())})")
     parser.add_argument("--tables", choices=("all", "impacts", "coulomb"), default="all",
                         help="which tables to write: oblique_impacts (the three models), oblique_coulomb (the "
                              "spring's two Coulomb rules) or both (default)")
@@ -299,8 +305,10 @@ def cmd(args: argparse.Namespace) -> int:
     out = str(args.out)
     extra = [] if out == str(RESULTS) else ["--out", out]
     extra += [] if args.tables == "all" else ["--tables", args.tables]
+    names = getattr(args, "engines", None)
+    extra += ["--engines", *names] if names else []
     if args.tables in ("all", "impacts"):
-        df = run(out, argv=extra or None)
+        df = run(out, argv=extra or None, names=names)
         print(f"wrote {Path(out) / 'oblique_impacts.csv'} ({len(df)} rows)")
     if args.tables in ("all", "coulomb"):
         df = write_coulomb(out, argv=extra or None)
