@@ -296,7 +296,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help=f"engines of the impacts table (default every registered one: "
                              f"{', '.join(engines.names())})")
     parser.add_argument("--tables", choices=("all", "impacts", "coulomb"), default="all",
-                        help="which tables to write: oblique_impacts (the three models), oblique_coulomb (the "
+                        help="which tables to write: oblique_impacts (the engines), oblique_coulomb (the "
                              "spring's two Coulomb rules) or both (default)")
 
 
