@@ -16,6 +16,8 @@ class MujocoEngine(Engine):
     label = "soft constraints (MuJoCo)"
     contact_model = "soft constraints, regularised friction cone, no tangential spring (MuJoCo)"
     batched = False
+    style = {"color": "#8e44ad", "marker": "D"}
+    benches = ("studies.engines.mujoco_bench",)
     #: Measured at dt = 2e-4 s (studies/results/bench_mujoco.md): 150-650 us a step at N = 20-42 on the shared
     #: machine, ~1.2e-5 s per disk-step (the elliptic-cone Newton solve dominates in dense packs).
     cost_per_disk_step = 1.2e-5
@@ -45,6 +47,18 @@ class MujocoEngine(Engine):
 
         require()
         return probe(config, stiffness)
+
+    def wall_face(self, scene, config, phi):
+        """The ring of M capsules along chords: the face at a capsule's middle (phi = pi / M) lies
+        R_v cos(pi / M) - r_s from the centre."""
+        import math
+
+        from swirl_mujoco.model import ring_geometry
+
+        r_v, r_s, _ = ring_geometry(scene, config)
+        half = math.pi / config.wall_segments
+        off = (phi % (2 * half)) - half
+        return r_v * math.cos(half) / math.cos(off) - r_s
 
 
 MUJOCO = MujocoEngine()
