@@ -178,24 +178,43 @@ def cmd_ablation(args: argparse.Namespace) -> int:
 # ---- figures -----------------------------------------------------------------------------------------
 
 ABLATION_GROUPS = {
-    "friction on/off": ["baseline", "no_wall_friction", "no_disk_friction", "no_friction"],
-    "both frictions = mu": ["no_friction", "mu=0.1", "mu=0.25", "baseline", "mu=1"],
-    "restitution e (disk-disk)": ["e=0.1", "e=0.4", "baseline", "e=0.95"],
-    "inertia, clipped force": ["baseline", "sphere_inertia", "clipped_force"],
+    "friction switched off": ["baseline", "no_wall_friction", "no_disk_friction", "no_friction"],
+    "both friction coefficients varied together": ["no_friction", "mu=0.1", "mu=0.25", "baseline", "mu=1"],
+    "disk–disk restitution varied": ["e=0.1", "e=0.4", "baseline", "e=0.95"],
+    "disk inertia; normal force without attraction": ["baseline", "sphere_inertia", "clipped_force"],
 }
-LABELS = {"baseline": "paper (mu 0.5, e 0.66, I=mr²/2)", "mu=1": "mu=1.0"}
+#: What each variant changes, in the figures' legends (the variant names are the table's keys).
+LABELS = {
+    "baseline": "paper: μ = 0.5, e = 0.66, I = mr²/2",
+    "no_wall_friction": "no wall friction (μ_wall = 0)",
+    "no_disk_friction": "no disk–disk friction (μ_disk = 0)",
+    "no_friction": "no friction (μ_disk = μ_wall = 0)",
+    "mu=0.1": "μ_disk = μ_wall = 0.1",
+    "mu=0.25": "μ_disk = μ_wall = 0.25",
+    "mu=1": "μ_disk = μ_wall = 1",
+    "e=0.1": "disk–disk restitution e = 0.1",
+    "e=0.4": "disk–disk restitution e = 0.4",
+    "e=0.95": "disk–disk restitution e = 0.95",
+    "sphere_inertia": "sphere inertia I = 2mr²/5",
+    "clipped_force": "normal force ≥ 0 (no attraction)",
+}
+#: One colour per variant in every panel and figure (the paper's set-up black).
+COLORS = {
+    "baseline": "k", "no_wall_friction": "#1f77b4", "no_disk_friction": "#ff7f0e", "no_friction": "#7f7f7f",
+    "mu=0.1": "#9467bd", "mu=0.25": "#2ca02c", "mu=1": "#d62728", "e=0.1": "#17becf", "e=0.4": "#bcbd22",
+    "e=0.95": "#e377c2", "sphere_inertia": "#8c564b", "clipped_force": "#6b6ecf",
+}  # fmt: skip
 #: Shift in N of the k-th engine's points, so the engines' error bars do not hide each other.
 SHIFT = 0.25
 
 
 def _plot_f(plt: Any, df: pd.DataFrame, order: list[str], path: Path) -> None:
-    fig, axes = plt.subplots(2, 2, figsize=(14, 8.4), sharex=True, sharey=True)
+    fig, axes = plt.subplots(2, 2, figsize=(15.5, 8.4), sharex=True, sharey=True)
     cmap = plt.get_cmap("tab10")
     omega = Scene().omega
     for ax, (title, variants) in zip(axes.flat, ABLATION_GROUPS.items(), strict=True):
-        others = iter(range(10))
-        for variant in variants:
-            color = "k" if variant == "baseline" else cmap(next(others))
+        for j, variant in enumerate(variants):
+            color = COLORS.get(variant, cmap(j % 10))
             for k, engine in enumerate(order):
                 g = df[(df["variant"] == variant) & (df["engine"] == engine)]
                 if g.empty:
@@ -207,19 +226,24 @@ def _plot_f(plt: Any, df: pd.DataFrame, order: list[str], path: Path) -> None:
                             label=f"{LABELS.get(variant, variant)}" if k == 0 else None)
         ax.axhline(0, color="0.3", lw=0.8)
         ax.axhline(omega, color="0.6", ls="-.", lw=0.8)
-        ax.text(df["n"].min(), omega, "drive 2π·frequency", fontsize=7, color="0.4", va="bottom")
+        ax.text(df["n"].min(), omega, "locked to the drive: f = 2π × 2.5 Hz", fontsize=7, color="0.4",
+                va="bottom")
         ax.axvline(PAPER_NC, color="0.5", ls=":", lw=1)
         ax.set_title(title, fontsize=10)
         # Beside the panel, never over its points.
-        ax.legend(fontsize=7.5, loc="upper left", bbox_to_anchor=(1.01, 1.0), title="variant", title_fontsize=7.5)
+        ax.legend(fontsize=7.5, loc="upper left", bbox_to_anchor=(1.01, 1.0), title="what is changed",
+                  title_fontsize=7.5)
     for ax in axes[1]:
         ax.set_xlabel("number of disks N")
     for ax in axes[:, 0]:
         ax.set_ylabel("cluster angular velocity f [rad/s]")
-    keys = [f"{LINESTYLES[k % len(LINESTYLES)]} " + ("filled" if k == 0 else f"open, +{SHIFT * k:g} in N") + " = "
-            + engine_style(e)["label"] for k, e in enumerate(order)]
-    fig.suptitle("Ablations at the paper's set-up (error bars: max(seed spread, block error) / √seeds; dotted: the "
-                 "paper's N_c = 32)\n" + "; ".join(keys), fontsize=10)
+    style_names = {"-": "solid", "--": "dashed", ":": "dotted", "-.": "dash-dotted"}
+    keys = [f"{style_names[LINESTYLES[k % len(LINESTYLES)]]} lines, " + (
+        "filled markers" if k == 0 else f"open markers shifted by +{SHIFT * k:g} in N") + ": "
+        + engine_style(e)["label"] for k, e in enumerate(order)]
+    fig.suptitle("What the reversal needs: f against N with one physical ingredient changed at a time (error bars: "
+                 "max(seed spread, block error) / √seeds; vertical dotted line: the paper's N_c = 32)\n"
+                 + "; ".join(keys), fontsize=10)
     fig.tight_layout()
     fig.savefig(path, dpi=130)
     plt.close(fig)
@@ -254,7 +278,8 @@ def _plot_nc(plt: Any, df: pd.DataFrame, summary: pd.DataFrame, order: list[str]
     ax.set_yticklabels([LABELS.get(v, v) for v in variants], fontsize=8)
     ax.invert_yaxis()
     ax.set_xlim(lo_x - 0.5, hi_x + 0.5)
-    ax.set_xlabel("N_c (first + to - sign change of f; 95 % bootstrap interval)")
+    ax.set_xlabel("N_c (first + to − sign change of f; 95 % bootstrap interval)")
+    ax.set_title("Where the cluster reverses, with one ingredient changed at a time", fontsize=9)
     ax.legend(fontsize=7, loc="upper left", framealpha=0.9)
     fig.tight_layout()
     fig.savefig(path, dpi=130)

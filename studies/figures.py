@@ -90,6 +90,27 @@ def read_runs(folder: Path, ok_only: bool = True, columns: tuple[str, ...] = (),
     return ok if ok_only else df
 
 
+#: Units of the Scene fields, for figure notes.
+SCENE_UNITS = {"dish_radius": "cm", "amplitude": "cm", "frequency": "Hz", "disk_radius": "cm", "density": "g/cm³",
+               "stiffness": "g/s²", "gamma_n": "1/s", "gamma_t": "1/s"}
+
+
+def scene_note(folder: Path) -> str:
+    """"Scene: dish_radius = 5 cm, ... (other fields the paper's)" for a study run with ``--scene`` (from its
+    settings.json), else "" (the paper's scene needs no note)."""
+    import json
+
+    path = Path(folder) / "settings.json"
+    try:
+        scene = json.loads(path.read_text()).get("scene") if path.exists() else None
+    except (json.JSONDecodeError, UnicodeDecodeError, AttributeError):
+        scene = None
+    if not scene:
+        return ""
+    return "Scene: " + ", ".join(f"{k} = {v:g} {SCENE_UNITS.get(k, '')}".rstrip() for k, v in scene.items()) + (
+        " (other fields the paper's)")
+
+
 def check_study(folder: Path, study: str | None) -> None:
     """Refuse (ValueError) a folder whose ``settings.json`` names another study than ``study`` (a plot of one
     study drawn from another's table would average over its variants or protocols)."""

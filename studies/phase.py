@@ -34,7 +34,7 @@ import pandas as pd
 from reference_dem import Scene
 
 from .critical import NC_COLUMNS, PAPER_NC, curve_row, nc_text, reversed_branch, tag
-from .figures import engine_order, figures_dir, read_runs, use_agg
+from .figures import engine_order, engine_style, figures_dir, read_runs, use_agg
 from .grid import add_grid_options, grid_settings, run_grid, select_cells
 from .sweep import Cell
 
@@ -43,6 +43,12 @@ AXES: dict[str, dict[str, Any]] = {
     "frequency": {"values": (1.75, 2.5, 3.25, 4.0), "paper": 2.5, "unit": "1/s", "fields": ("frequency",)},
     "mu": {"values": (0.1, 0.25, 0.5, 1.0), "paper": 0.5, "unit": "", "fields": ("mu_disk", "mu_wall")},
 }
+
+#: Axis labels of the phase diagrams (descriptive, with units).
+AXIS_LABELS = {"amplitude": "drive amplitude A [cm]", "frequency": "drive frequency [Hz]",
+               "mu": "friction μ_disk = μ_wall"}
+#: |f| [rad/s] below which fig_phase's colour scale is linear (logarithmic above).
+LINTHRESH = 0.25
 
 PRESETS: dict[str, dict[str, Any]] = {
     # The committed run (reduced for a shared 2-core machine; see studies/results/phase/README.md).
@@ -129,8 +135,7 @@ def _edges(values: np.ndarray) -> np.ndarray:
 def plot_phase(folder: Path, out: Path | None = None) -> list[Path]:
     """``fig_phase.png`` (see the module docstring) from ``folder``; returns the files written."""
     plt = use_agg()
-    from matplotlib.colors import TwoSlopeNorm
-    from matplotlib.ticker import MaxNLocator
+    from matplotlib.colors import SymLogNorm
 
     df = load_runs(folder)
     out = figures_dir(folder, out)
@@ -138,11 +143,10 @@ def plot_phase(folder: Path, out: Path | None = None) -> list[Path]:
     engines = engine_order(df["engine"])
     axes_names = [a for a in AXES if a in set(df["axis"])]
     means = df.groupby(["axis", "value", "engine", "n"])["f"].mean().reset_index()
-    # Two slopes: the reversed (negative) side is ~10x weaker than the forward side and would vanish on
-    # a symmetric scale.
-    vmax = max(float(np.nanmax(means["f"])), 1e-3)
-    vmin = min(float(np.nanmin(means["f"])), -1e-3)
-    norm = TwoSlopeNorm(vmin=vmin, vcenter=0.0, vmax=vmax)
+    # One colour for one f on both sides of 0 (a symmetric scale), logarithmic in |f| beyond LINTHRESH: the
+    # reversed branch (|f| ~ 1 rad/s) stays visible next to the locked pack (15.7 rad/s) without two slopes.
+    vmax = max(float(np.nanmax(np.abs(means["f"]))), 1e-3)
+    norm = SymLogNorm(linthresh=LINTHRESH, linscale=0.6, vmin=-vmax, vmax=vmax, base=10)
     fig, axs = plt.subplots(len(engines), len(axes_names), figsize=(4.2 * len(axes_names), 3.4 * len(engines)),
                             squeeze=False, sharex=True)
     mesh = None
@@ -173,9 +177,9 @@ def plot_phase(folder: Path, out: Path | None = None) -> list[Path]:
                 ax.text(ns[-1] + 0.3, r["value"], "no N_c", fontsize=7, va="center", ha="right")
             paper = AXES[axis]["paper"]
             ax.plot([PAPER_NC], [paper], marker="*", color="gold", mec="k", ms=13, ls="", label="paper (N_c=32)")
-            unit = AXES[axis]["unit"]
-            ax.set_ylabel(f"{axis}" + (f" [{unit}]" if unit else " (mu_disk = mu_wall)"))
-            ax.set_title(f"{engine}: f over (N, {axis})", fontsize=10)
+            ax.set_ylabel(AXIS_LABELS.get(axis, axis))
+            what = AXIS_LABELS.get(axis, axis).split(" [")[0]
+            ax.set_title(f"{engine_style(engine)['label']}:\nf over N and {what}", fontsize=9.5)
             if i == len(engines) - 1:
                 ax.set_xlabel("number of disks N")
     handles, labels = {}, {}
@@ -187,12 +191,13 @@ def plot_phase(folder: Path, out: Path | None = None) -> list[Path]:
     fig.legend([handles[k] for k in labels], labels, loc="lower center", ncol=len(labels), fontsize=8,
                frameon=False)
     cax = fig.add_axes((0.915, 0.17, 0.015, 0.68))
-    # Ticks on both halves of the two-slope scale (the default locator puts them on the long half only).
-    ticks = np.unique(np.concatenate([MaxNLocator(4).tick_values(vmin, 0.0), MaxNLocator(7).tick_values(0.0, vmax)]))
-    ticks = ticks[(ticks >= vmin) & (ticks <= vmax)]
+    # Ticks at the same |f| on both sides, so the bar reads as symmetric.
+    mags = [m for m in (LINTHRESH, 1.0, 3.0, 10.0) if m <= vmax]
+    ticks = sorted({0.0, *mags, *(-m for m in mags)})
     cb = fig.colorbar(mesh, cax=cax, ticks=ticks)
-    cb.set_label("seed-mean f [rad/s]\n(red: with the swirl, blue: reversed;\nlinear on each side of 0, to "
-                 "different scales)", fontsize=8)
+    cb.ax.set_yticklabels([f"{t:+g}" if t else "0" for t in ticks])
+    cb.set_label(f"seed-mean f [rad/s]: red with the swirl, blue reversed;\nsame colour = same |f| on both sides "
+                 f"(linear within ±{LINTHRESH:g}, logarithmic beyond)", fontsize=8)
     path = out / "fig_phase.png"
     fig.savefig(path, dpi=130)
     plt.close(fig)

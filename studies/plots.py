@@ -15,6 +15,9 @@ of studies.critical).
 from __future__ import annotations
 
 import argparse
+import math
+import sys
+import time
 from pathlib import Path
 
 import numpy as np
@@ -22,7 +25,8 @@ import numpy as np
 from reference_dem import Trajectory
 
 from .critical import PAPER_NC, seed_means
-from .figures import ENGINE_STYLE, engine_order, engine_style, figures_dir, read_runs, use_agg
+from .figures import ENGINE_STYLE, engine_order, engine_style, figures_dir, read_runs, scene_note, use_agg
+from .sweep import SNAPSHOT_PERIODS
 
 LOW_N, HIGH_N = 26, 37
 
@@ -144,7 +148,15 @@ def plot_reversal(folder: Path, out: Path | None = None) -> list[Path]:
         ax_n.legend(zh, zl, fontsize=7.5, loc="upper left", bbox_to_anchor=(1.01, 1.0))
     else:
         ax_n.set_visible(False)
+    # (b)'s own key: which curve is f and which Omega_L (colours as in (a)).
+    ax_z.legend([Line2D([], [], color="0.3", marker="o", ms=4, lw=1.2), Line2D([], [], color="0.3", ls="--", lw=0.9)],
+                ["f (paper's eq. measure), seed mean ± error", r"$\Omega_L$ (moment-weighted), seed mean"],
+                fontsize=7.5, loc="upper left", bbox_to_anchor=(1.01, 1.0), title="colours: engines, as in (a)",
+                title_fontsize=7)
     ax_d.legend(fontsize=7.5, loc="upper left", bbox_to_anchor=(1.01, 1.0))
+    note = scene_note(folder)
+    if note:  # a study run with --scene: the figure says which scene it shows
+        fig.suptitle(note, fontsize=9, color="#c0392b")
     fig.tight_layout()
     paths = [out / "fig_reversal.png", out / "fig_reversal.pdf"]
     for p in paths:
@@ -190,8 +202,39 @@ def _snapshot_frames(traj: Trajectory, count: int = 6) -> list[int]:
     return [int(np.argmin(abs(traj.t - (start + j * T / 5)))) for j in range(count)]
 
 
+def turning(folder: Path, traj: Trajectory) -> str:
+    """Which way the run's cluster turns, for a snapshot row or a GIF title: its f [rad/s] from the study's
+    runs.csv (the whole measured run), else from the saved frames, and the sense relative to the swirl."""
+    from reference_dem import observables
+
+    value, what = math.nan, "measured run"
+    try:
+        runs = read_runs(folder)
+        row = runs[(runs["engine"] == traj.engine) & (runs["n"] == traj.n) & (runs["seed"] == traj.seed)]
+        if len(row):
+            value = float(row["f"].iloc[0])
+    except ValueError:
+        pass
+    if not math.isfinite(value):
+        value, what = observables.f(traj).value, "these frames"
+    if not math.isfinite(value):
+        return "f undefined"
+    sense = "turns with the swirl ↺" if value * traj.scene.sense > 0 else "turns against the swirl ↻"
+    return f"f = {value:+.2f} rad/s ({what}): {sense}"
+
+
+def snapshot_gap(folder: Path, n: int) -> str:
+    """Why ``fig_snapshots_N<n>`` cannot be drawn from ``folder`` ("" when it can)."""
+    if any((Path(folder) / "traj").glob(f"*_N{n}_seed*.npz")):
+        return ""
+    return (f"fig_snapshots_N{n} not drawn: {Path(folder) / 'traj'} holds no saved run with N = {n} (a reversal "
+            f"study saves the last {SNAPSHOT_PERIODS:g} periods of N = {LOW_N} and {HIGH_N}, first seed, when its "
+            "--n includes them)")
+
+
 def plot_snapshots(folder: Path, n: int, out: Path | None = None) -> list[Path]:
-    """The paper's Fig. 1 or 2: six frames of every saved run with ``n`` disks; returns the files written."""
+    """The paper's Fig. 1 or 2: six frames of every saved run with ``n`` disks; returns the files written
+    (none when no run with ``n`` disks was saved: :func:`snapshot_gap` says why)."""
     plt = use_agg()
     out = figures_dir(folder, out)
     files = sorted((folder / "traj").glob(f"*_N{n}_seed*.npz"))
@@ -200,7 +243,7 @@ def plot_snapshots(folder: Path, n: int, out: Path | None = None) -> list[Path]:
         return []
     rank = {e: k for k, e in enumerate(engine_order([t.engine for t in trajs]))}
     trajs.sort(key=lambda t: (rank[t.engine], t.seed))
-    fig, axes = plt.subplots(len(trajs), 6, figsize=(12, 2.2 * len(trajs) + 0.4), squeeze=False)
+    fig, axes = plt.subplots(len(trajs), 6, figsize=(13.5, 2.2 * len(trajs) + 0.4), squeeze=False)
     for row, traj in enumerate(trajs):
         marked = _highlight(traj)
         for col, k in enumerate(_snapshot_frames(traj)):
@@ -208,14 +251,20 @@ def plot_snapshots(folder: Path, n: int, out: Path | None = None) -> list[Path]:
             _draw_frame(ax, traj, k, marked)
             if row == 0:
                 ax.set_title(f"{'abcdef'[col]})  t = {col}T/5", fontsize=9)
-        # axis("off") hides y labels: name the row's engine in text at its left.
+        # axis("off") hides y labels: name the row's engine at its left, and which way its cluster turns at
+        # its right (f of the run and the sense, with a large arrow glyph).
         axes[row, 0].text(-0.06, 0.5, engine_style(traj.engine)["label"], transform=axes[row, 0].transAxes,
                           rotation=90, ha="right", va="center", fontsize=9)
+        value, sense = turning(folder, traj).split(": ") if ": " in turning(folder, traj) else ("", "")
+        axes[row, -1].text(1.08, 0.5, f"{value.replace(' (', chr(10) + '(')}\n{sense[:-2]}",
+                           transform=axes[row, -1].transAxes, ha="left", va="center", fontsize=8.5)
+        axes[row, -1].text(1.08, 0.93, sense[-1:], transform=axes[row, -1].transAxes, ha="left", va="top",
+                           fontsize=22, color="#c0392b" if "against" in sense else "#2471a3")
     tag = {LOW_N: " (L: rotation, the paper's Fig. 1)", HIGH_N: " (H: reptation, the paper's Fig. 2)"}.get(n, "")
     fig.suptitle(f"N = {n}{tag}: dish frame, counterclockwise swirl, frames T/5 apart over the last period\n"
                  "white: marked disks (the same ones in every frame); orange arrow: momentary inertial force",
                  fontsize=10)
-    fig.tight_layout(rect=(0.02, 0, 1, 1))
+    fig.tight_layout(rect=(0.02, 0, 0.87, 1))
     paths = [out / f"fig_snapshots_N{n}.png", out / f"fig_snapshots_N{n}.pdf"]
     for p in paths:
         fig.savefig(p, dpi=120, metadata=_STABLE.get(p.suffix))
@@ -223,28 +272,32 @@ def plot_snapshots(folder: Path, n: int, out: Path | None = None) -> list[Path]:
     return paths
 
 
-def animate(folder: Path, out: Path | None = None, fps: int = 20) -> list[Path]:
-    """One GIF per saved trajectory (25 frames a drive period); returns the files written."""
+def animate(folder: Path, out: Path | None = None, fps: int = 20, progress: bool = False) -> list[Path]:
+    """One GIF per saved trajectory (25 frames a drive period, 374 x 391 pixels); returns the files written."""
     plt = use_agg()
     from matplotlib.animation import FuncAnimation, PillowWriter
 
     out = figures_dir(folder, out)
-    paths = []
-    for file in sorted((folder / "traj").glob("*.npz")):
+    paths: list[Path] = []
+    files = sorted((folder / "traj").glob("*.npz"))
+    for file in files:
         traj = Trajectory.load(file)
         marked = _highlight(traj)
         step = max(1, int(round(traj.scene.period / 25 / np.median(np.diff(traj.t)))))  # 25 frames a period
         frames = list(range(0, traj.n_frames, step))
-        fig, ax = plt.subplots(figsize=(3.2, 3.2))
+        fig, ax = plt.subplots(figsize=(4.4, 4.6))
+        head = f"{engine_style(traj.engine)['label']}, N = {traj.n}\n{turning(folder, traj)}"
 
-        def draw(k: int, ax=ax, traj=traj, marked=marked) -> None:  # noqa: ANN001
+        def draw(k: int, ax=ax, traj=traj, marked=marked, head=head) -> None:  # noqa: ANN001
             ax.clear()
             _draw_frame(ax, traj, k, marked)
-            ax.set_title(f"{traj.engine}  N = {traj.n}  t = {traj.t[k]:.2f} s", fontsize=8)
+            ax.set_title(f"{head}\ndish frame, t = {traj.t[k]:.2f} s; orange: inertial force", fontsize=8.5)
 
         anim = FuncAnimation(fig, draw, frames=frames)
         path = out / f"anim_{traj.engine}_N{traj.n}.gif"
-        anim.save(path, writer=PillowWriter(fps=fps), dpi=70)
+        if progress:
+            print(f"  GIF {len(paths) + 1}/{len(files)}: {path.name}", file=sys.stderr, flush=True)
+        anim.save(path, writer=PillowWriter(fps=fps), dpi=85)
         plt.close(fig)
         paths.append(path)
     return paths
@@ -254,13 +307,27 @@ def cmd_plot_reversal(args: argparse.Namespace) -> int:
     folder = Path(args.folder)
     if not (folder / "runs.csv").exists():
         raise ValueError(f"{folder} has no runs.csv: run `swirl study reversal --out {folder}` first")
-    written = plot_reversal(folder)
+    t0 = time.perf_counter()
+
+    def done(paths: list[Path]) -> None:  # progress: each figure as it is written, with the time so far
+        for p in paths:
+            print(p, flush=True)
+        print(f"  ({time.perf_counter() - t0:.0f} s)", file=sys.stderr, flush=True)
+
+    print("fig_reversal: f, Omega_L and D against N ...", file=sys.stderr, flush=True)
+    done(plot_reversal(folder))
     for n in (LOW_N, HIGH_N):
-        written += plot_snapshots(folder, n)
-    if not args.no_gif:
-        written += animate(folder)
-    for p in written:
-        print(p)
+        why = snapshot_gap(folder, n)
+        if why:
+            print(why, file=sys.stderr)
+            continue
+        print(f"fig_snapshots_N{n} ...", file=sys.stderr, flush=True)
+        done(plot_snapshots(folder, n))
+    if args.no_gif:
+        print("GIFs skipped (--no-gif)", file=sys.stderr)
+    else:
+        print("GIFs (the slow part; --no-gif skips them) ...", file=sys.stderr, flush=True)
+        done(animate(folder, progress=True))
     return 0
 
 

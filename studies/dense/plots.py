@@ -7,10 +7,11 @@ from pathlib import Path
 
 import pandas as pd
 
+from reference_dem import Scene
 from reference_dem.starts import STARTS
 
 from ..critical import critical_n, seed_means
-from ..figures import engine_order, figures_dir, read_runs, use_agg
+from ..figures import engine_order, engine_style, figures_dir, read_runs, use_agg
 
 #: One colour and marker per start protocol.
 START_STYLE = {
@@ -18,6 +19,13 @@ START_STYLE = {
     "compress": {"color": "#c0392b", "marker": "s"},
     "pour": {"color": "#1e8449", "marker": "^"},
     "remove": {"color": "#8e44ad", "marker": "v"},
+}
+#: What each start protocol is, in the legends (reference_dem/starts.py).
+START_LABELS = {
+    "crystal": "crystal: one stored best packing",
+    "compress": "compress: random, radii grown",
+    "pour": "pour: N − 1 run + a disk dropped in (up-sweep)",
+    "remove": "remove: N + 1 run − a random disk (down-sweep)",
 }
 
 
@@ -73,7 +81,8 @@ def draw(folder: Path, out: Path | None = None) -> list[Path]:
     names = engine_order(df["engine"])
     fig, axes = plt.subplots(3, len(names), figsize=(4.2 * len(names), 8.6), sharex=True, squeeze=False)
     for j, engine in enumerate(names):
-        rows = (("f", "f [rad/s]"), ("omega_l", r"$\Omega_L$ [rad/s]"), ("omega_wall", "wall layer [rad/s]"))
+        rows = (("f", "f (paper's eq. measure) [rad/s]"), ("omega_l", r"$\Omega_L$ (moment-weighted) [rad/s]"),
+                ("omega_wall", "wall layer's angular velocity\nabout the dish centre [rad/s]"))
         for i, (col, label) in enumerate(rows):
             ax = axes[i, j]
             for start in STARTS:
@@ -82,17 +91,21 @@ def draw(folder: Path, out: Path | None = None) -> list[Path]:
                     continue
                 st = START_STYLE[start]
                 ax.errorbar(s["n"] + 0.08 * (STARTS.index(start) - 1.5), s[col], yerr=s[col + "_err"],
-                            color=st["color"], marker=st["marker"], ms=4, lw=1, capsize=2, label=start)
+                            color=st["color"], marker=st["marker"], ms=4, lw=1, capsize=2,
+                            label=START_LABELS.get(start, start))
             ax.axhline(0, color="0.6", lw=0.6)
             ax.set_ylabel(label)
             if i == 0:
-                ax.set_title(engine)
+                ax.set_title(engine_style(engine)["label"], fontsize=10)
             if i == len(rows) - 1:
-                ax.set_xlabel("N")
-        axes[0, j].legend(fontsize=8)
-    fig.suptitle("Dense packs by start protocol (error bars: error of the seed mean, "
-                 "max(seed spread, block error) / √seeds)")
-    fig.tight_layout()
+                ax.set_xlabel("number of disks N")
+    handles, labels = axes[0, 0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="lower center", ncol=len(labels), fontsize=8, frameon=False,
+               title="start protocol", title_fontsize=8)
+    fig.suptitle("Dense packs: does the preparation matter? f, Ω_L and the wall layer against N for four start "
+                 "protocols\n(error bars: error of the seed mean, max(seed spread, block error) / √seeds)",
+                 fontsize=10)
+    fig.tight_layout(rect=(0, 0.06, 1, 1))
     paths = [figs / "fig_dense.png"]
     fig.savefig(paths[0], dpi=130)
     plt.close(fig)
@@ -111,17 +124,20 @@ def draw(folder: Path, out: Path | None = None) -> list[Path]:
                         continue
                     mid = 0.5 * (s["t_start"] + s["t_end"])
                     ax.plot(mid, s["f"], color=START_STYLE[start]["color"], marker=START_STYLE[start]["marker"],
-                            ms=2.5, lw=0.8, label=start)
+                            ms=2.5, lw=0.8, label=START_LABELS.get(start, start))
                 ax.axhline(0, color="0.6", lw=0.6)
-                ax.set_title(f"{engine}, N = {int(lg['n'].iloc[0])}")
-                ax.set_xlabel("t [s]")
-                axes[0, 0].set_ylabel("f in windows [rad/s]")
-                ax.legend(fontsize=8)
-            fig.tight_layout()
+                ax.set_title(f"{engine_style(engine)['label']}, N = {int(lg['n'].iloc[0])}", fontsize=9.5)
+                ax.set_xlabel("time t [s]")
+                window = float((s["t_end"] - s["t_start"]).median()) / Scene().period
+                axes[0, 0].set_ylabel(f"f in {window:.3g}-period windows [rad/s]")
+            handles, labels = axes[0, 0].get_legend_handles_labels()
+            fig.legend(handles, labels, loc="lower center", ncol=len(labels), fontsize=8, frameon=False)
+            fig.suptitle("Long runs at the dense end: f in windows, seed 0, by start protocol", fontsize=10)
+            fig.tight_layout(rect=(0, 0.1, 1, 1))
             paths.append(figs / "fig_dense_long.png")
             fig.savefig(paths[-1], dpi=130)
             plt.close(fig)
     return paths
 
 
-__all__ = ["START_STYLE", "draw", "nc_table", "summarise"]
+__all__ = ["START_LABELS", "START_STYLE", "draw", "nc_table", "summarise"]
