@@ -109,3 +109,82 @@ def test_killed_worker_loses_only_its_task(tmp_path):
     assert killed and killed[0] < len(tasks)  # the worker died while tasks were still running
     assert sorted(r["seed"] for r in got) == list(range(6))
     assert all(r["status"] == "ok" for r in got)
+
+
+# ---- addresses that are not a Dask scheduler, and a cluster without workers ------------------------------
+
+
+def _server(reply: bytes):  # noqa: ANN202
+    """A TCP service on 127.0.0.1 that sends ``reply`` (or nothing) to each connection and keeps it open."""
+    import socket
+    import threading
+
+    srv = socket.socket()
+    srv.bind(("127.0.0.1", 0))
+    srv.listen()
+    conns = []
+
+    def serve() -> None:
+        while True:
+            try:
+                conn, _ = srv.accept()
+            except OSError:
+                return
+            conns.append(conn)
+            if reply:
+                conn.sendall(reply)
+
+    threading.Thread(target=serve, daemon=True).start()
+    return srv, f"tcp://127.0.0.1:{srv.getsockname()[1]}"
+
+
+@pytest.mark.parametrize("reply, expect", [
+    (b"SSH-2.0-OpenSSH_9.6\r\n", "is not a Dask scheduler (it sent b'SSH-2.0-'"),
+    (b"", "no Dask handshake within 2 s"),  # an HTTP server waits for a request: it sends nothing
+])  # fmt: skip
+def test_scheduler_that_is_not_dask_is_refused_in_one_line(reply, expect, tmp_path, capsys, monkeypatch):
+    import time
+
+    from studies import dask_executor
+
+    monkeypatch.setattr(dask_executor, "HANDSHAKE_S", 2.0)
+    srv, address = _server(reply)
+    try:
+        t0 = time.perf_counter()
+        with pytest.raises(ValueError, match=expect.replace("(", r"\(").replace("[", r"\[")):
+            run_on_dask([{"k": 1}], square_worker, lambda t, rows: None, scheduler=address)
+        assert time.perf_counter() - t0 < 30
+        code = cli.main(["study", "ablation", "--n", "2", "--periods", "1", "--settle", "0", "--seeds", "1",
+                         "--engines", "pymunk", "--only", "baseline", "--scheduler", address, "--out",
+                         str(tmp_path / "x")])
+    finally:
+        srv.close()
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2 and len(err) == 1 and err[0].startswith(f"swirl: error: --scheduler {address}:"), err
+    assert not (tmp_path / "x" / "settings.json").exists()
+
+
+def test_waiting_without_workers_is_said(capsys, monkeypatch):
+    """A cluster with no worker: the study says so while it waits, and goes on once a worker joins."""
+    import threading
+    import time
+
+    from studies import dask_executor
+
+    monkeypatch.setattr(dask_executor, "NO_WORKER_S", 0.5)
+    with distributed.LocalCluster(n_workers=0, processes=False, protocol="tcp", host="127.0.0.1",
+                                  dashboard_address=None) as c:
+        got = []
+        runner = threading.Thread(target=run_on_dask, args=([{"k": 2}], square_worker,
+                                                            lambda t, rows: got.extend(rows)),
+                                  kwargs={"scheduler": c.scheduler_address}, daemon=True)
+        runner.start()
+        deadline = time.time() + 30
+        seen = ""
+        while time.time() < deadline and "no Dask worker is connected" not in seen:
+            time.sleep(0.2)
+            seen += capsys.readouterr().err
+        assert f"waiting: no Dask worker is connected to {c.scheduler_address} (1 task(s) not finished)" in seen
+        c.scale(1)
+        runner.join(timeout=60)
+        assert not runner.is_alive() and got == [{"k": 2, "value": 4}]
