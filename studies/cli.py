@@ -132,6 +132,24 @@ def parse_settings(items: Sequence[str]) -> dict[str, str]:
     return out
 
 
+def engine_config(engine: Any, items: Sequence[str], dt: float | None, set_option: str = "--set",
+                  dt_option: str = "--dt") -> Any:
+    """``engine``'s config from ``--set KEY=VALUE`` items and ``--dt``; both setting dt is refused (one line)."""
+    settings = parse_settings(items)
+    if dt is not None and "dt" in settings:
+        raise ValueError(f"{set_option} dt={settings['dt']} and {dt_option} {dt:g} both set the time step; give one")
+    return engine.make_config(settings, dt=dt)
+
+
+def warn_unused(engine: Any, config: Any, fields: Sequence[str], spell: Callable[[str], str]) -> None:
+    """One warning per Scene field in ``fields`` (those the user set) that ``engine`` with ``config`` does not
+    read; ``spell`` names the field as the user gave it (an option, a cell)."""
+    for name in engine.scene_fields_unused(config):
+        if name in fields:
+            warnings.warn(f"{spell(name)} has no effect on engine {engine.name} with these settings: its contact "
+                          f"law does not read Scene.{name}", stacklevel=2)
+
+
 def _finite_or_none(value: Any) -> Any:
     if isinstance(value, float) and not math.isfinite(value):
         return None
@@ -199,8 +217,10 @@ def cmd_run(args: argparse.Namespace) -> int:
 
     scene = scene_from_args(args)
     engine = engines.get(args.engine)
-    config = engine.make_config(parse_settings(args.settings), dt=args.dt)
+    config = engine_config(engine, args.settings, args.dt)
     check_run(args, scene, config)
+    warn_unused(engine, config, [f for f in SCENE_FIELDS if getattr(args, f, None) is not None],
+                lambda name: "--" + name.replace("_", "-"))
     from reference_dem.starts import initial_for
 
     initial = initial_for(args.start, scene, args.seed, args.state, engine.name)
@@ -249,7 +269,7 @@ def cmd_config(args: argparse.Namespace) -> int:
     from studies import engines
 
     engine = engines.get(args.engine)
-    cfg = engine.make_config(parse_settings(args.settings), dt=args.dt)
+    cfg = engine_config(engine, args.settings, args.dt)
     changed = bool(args.settings) or args.dt is not None
     scene = scene_from_args(args)  # scene options are checked even when only listing
     if changed:

@@ -14,7 +14,7 @@ from collections.abc import Mapping, Sequence
 from typing import Any
 
 from . import engines
-from .cli import parse_settings
+from .cli import engine_config
 from .options import DT, JOBS, MAX_PERIODS, SEEDS, SETTLE, first_line, integer, real
 from .sweep import MAX_TASK_S
 
@@ -120,8 +120,8 @@ def engine_configs(args: argparse.Namespace, names: Sequence[str]) -> dict[str, 
     out = {}
     for name in names:
         try:
-            settings = parse_settings(getattr(args, dest("set", name)))
-            out[name] = engines.get(name).make_config(settings, dt=getattr(args, dest("dt", name))).to_dict()
+            items, dt = getattr(args, dest("set", name)), getattr(args, dest("dt", name))
+            out[name] = engine_config(engines.get(name), items, dt, "--set", f"--dt-{name}").to_dict()
         except (ValueError, TypeError) as exc:  # name the option as typed here (--set-E, not swirl run's --set)
             raise ValueError(re.sub(r"^--set\b", f"--set-{name}", first_line(exc))) from None
     return out

@@ -29,6 +29,7 @@ from reference_dem import Scene, StabilityError, Trajectory, observables, starts
 from reference_dem.placement import check_fits
 
 from . import engines
+from .cli import warn_unused
 from .executor import balanced_chunks, run_tasks
 from .folder_lock import locked
 from .options import cli_spelling, first_line
@@ -244,6 +245,8 @@ class Sweep:
                     continue
                 engine = engines.get(name)
                 where = ", ".join(f"{k} {v}" for k, v in c.tags.items()) or "the paper's scene"
+                warn_unused(engine, engine.config_from_dict({**self.configs[name], **c.config.get(name, {})}),
+                            list(c.scene), lambda field: f"Scene.{field} (set by cells of this study)")
                 for n in self.n:
                     try:
                         engine.config_from_dict({**self.configs[name], **c.config.get(name, {})}).validate(

@@ -47,7 +47,9 @@ class DemConfig(Record):
             the paper's runs reach about 0.015 r, so an overlap of a fifth of a radius means the step is
             too coarse, the pack blew up or the initial state is broken. In a soft, fast scene the limit is
             raised to the overlap a plausible impact reaches there (contact.impact_depth: 6 A w
-            sqrt(m / Y); 0.09 r for the paper's values), so physically valid soft runs are not stopped.
+            sqrt(m / Y); 0.09 r for the paper's values), so physically valid soft runs are not stopped, but
+            never past half a radius (``contact.MAX_IMPACT_FRACTION``): a scene whose plausible impact goes
+            deeper is refused by :meth:`validate`.
             Checked every ``check_every`` steps.
         check_every: steps between NaN / escape / deep-overlap checks (default 100; a check costs less
             than a step).
@@ -169,7 +171,19 @@ class DemConfig(Record):
         return stability_report(scene, self.integrator, self.dt, self)
 
     def validate(self, scene) -> dict[str, Any]:
-        """Raise :class:`StabilityError` if dt is past the integrator's limit (warn if ``force``)."""
+        """Raise :class:`StabilityError` if dt is past the integrator's limit, or if the scene's plausible impact
+        overlaps deeper than the deep-overlap guard can accept (``contact.MAX_IMPACT_FRACTION`` of the radius:
+        too fast a drive for the stiffness); warn instead if ``force``."""
+        from .contact import MAX_IMPACT_FRACTION, impact_depth
+
+        depth = impact_depth(scene) / scene.disk_radius
+        if depth > MAX_IMPACT_FRACTION:
+            msg = (f"a plausible impact in this scene overlaps {depth:.3g} disk radii (6 A w sqrt(m / Y); amplitude "
+                   f"{scene.amplitude:g} cm, frequency {scene.frequency:g} Hz, stiffness {scene.stiffness:g}), more "
+                   f"than the {MAX_IMPACT_FRACTION:g} r the soft-disk contact model and its deep-overlap guard hold")
+            if not self.force:
+                raise StabilityError(msg + "; use a smaller amplitude or frequency, a larger stiffness or force=True")
+            warnings.warn(msg + "; running anyway (force=True)", RuntimeWarning, stacklevel=2)
         rep = self.stability(scene)
         if not rep["stable"]:
             msg = (

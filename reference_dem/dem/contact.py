@@ -39,6 +39,12 @@ from .neighbours import NeighbourList
 PLAUSIBLE_CLOSING_FACTOR = 2 * 3.0
 
 
+#: Largest overlap [fraction of the disk radius] the deep-overlap guard accepts for a soft, fast scene's
+#: plausible impact: past half a radius linear springs no longer describe two disks (at 0.67 r and more they
+#: pass through each other), so DemConfig.validate refuses such a scene up front and the guard stops at it.
+MAX_IMPACT_FRACTION = 0.5
+
+
 def impact_depth(scene) -> float:
     """Overlap [cm] an undamped contact of ``scene`` reaches at the plausible closing speed: v sqrt(m / Y).
 
@@ -47,6 +53,14 @@ def impact_depth(scene) -> float:
     """
     speed = PLAUSIBLE_CLOSING_FACTOR * scene.amplitude * scene.omega
     return speed * math.sqrt(scene.mass / scene.stiffness)
+
+
+def guard_depth(scene, max_overlap_fraction: float) -> float:
+    """Deepest overlap [cm] the deep-overlap guard accepts in ``scene``: ``max_overlap_fraction`` of the disk
+    radius, or the plausible impact's depth (:func:`impact_depth`) if larger, but never more than
+    :data:`MAX_IMPACT_FRACTION` of the radius. One formula for the numpy and the compiled guard."""
+    r = scene.disk_radius
+    return max(max_overlap_fraction * r, min(impact_depth(scene), MAX_IMPACT_FRACTION * r))
 
 
 def _uniform(values: np.ndarray):
@@ -103,9 +117,7 @@ class ContactForces:
         #: Deepest overlap first_bad accepts [cm]: max_overlap_fraction * disk radius, or, if larger, the
         #: overlap a plausible impact reaches in a soft scene (:func:`impact_depth`).
         self.max_overlap_fraction = float(self.config.max_overlap_fraction)
-        self.max_depth = _uniform(
-            np.maximum(self.max_overlap_fraction * sysd(lambda s: s.disk_radius), sysd(impact_depth))
-        )
+        self.max_depth = _uniform(sysd(lambda s: guard_depth(s, self.max_overlap_fraction)))
         # ---- the laws and their per-disk coefficients, per contact kind ----
         self.normal = NORMAL_LAWS[NORMAL_LAW](self.config)
         self.tangential = TANGENTIAL_LAWS[self.config.tangential](self.config)

@@ -54,6 +54,9 @@ Optional (generic defaults)
 :meth:`wall_face`
     distance [cm] from the dish centre to the wall's inner face at polar angle ``phi`` (the oblique-impact
     table aims there); default: the dish radius (a round wall).
+``unused_scene_fields`` / :meth:`scene_fields_unused`
+    Scene fields the entry's physics does not read (with a given config): a value set for one is warned
+    about by ``swirl run`` and the studies; default: none.
 ``benches``
     modules of the entry's own benchmarks (``swirl bench <COMMAND>``): each defines ``COMMAND``, ``HELP``,
     ``add_arguments(parser)`` and ``run(args) -> int``; its docstring is the command's description.
@@ -138,6 +141,13 @@ class Engine:
     studies: ClassVar[frozenset[str]] = frozenset()
     style: ClassVar[dict[str, str] | None] = None
     benches: ClassVar[tuple[str, ...]] = ()
+    #: Scene fields the entry's physics never reads (e.g. the viscous tangential rate gamma_t in an engine
+    #: without that law): a value given for one has no effect, and ``swirl run`` and the studies warn once.
+    unused_scene_fields: ClassVar[tuple[str, ...]] = ()
+
+    def scene_fields_unused(self, config: Any) -> tuple[str, ...]:
+        """The Scene fields that a run with ``config`` does not read (default :attr:`unused_scene_fields`)."""
+        return self.unused_scene_fields
 
     # ---- configuration ---------------------------------------------------------------------------------
     def default_config(self) -> Any:

@@ -31,6 +31,11 @@ class SoftDiskEngine(Engine):
     #: bench_backend.md), ~3.5e-8 s per disk-step; a study task also pays its observables (~2x here).
     cost_per_disk_step_compiled = 7e-8
 
+    def scene_fields_unused(self, config):
+        # The Cundall-Strack law's dashpot is tangential_damping_ratio x gamma_n; the Scene's gamma_t is the
+        # viscous law's alone.
+        return ("gamma_t",) if getattr(config, "tangential", "viscous") == "spring" else ()
+
     def disk_step_cost(self, config):
         from reference_dem.dem.compiled import resolve
 

@@ -19,6 +19,8 @@ class MujocoEngine(Engine):
     #: Measured at dt = 2e-4 s (studies/results/bench_mujoco.md): 150-650 us a step at N = 20-42 on the shared
     #: machine, ~1.2e-5 s per disk-step (the elliptic-cone Newton solve dominates in dense packs).
     cost_per_disk_step = 1.2e-5
+    #: A regularised friction cone: no tangential viscous rate.
+    unused_scene_fields = ("gamma_t",)
 
     @property
     def config_class(self) -> type:  # type: ignore[override]

@@ -30,6 +30,8 @@ class PymunkEngine(Engine):
     #: Measured: 11.4 simulated s per CPU s at N = 42, dt = 5e-4 s (studies/results/bench_pymunk.md):
     #: 2000 steps/s * 42 disks -> ~1.0e-5 s per disk-step, wall ring included.
     cost_per_disk_step = 1.0e-5
+    #: Chipmunk has Coulomb friction but no tangential viscous force.
+    unused_scene_fields = ("gamma_t",)
 
     @property
     def config_class(self) -> type:  # type: ignore[override]

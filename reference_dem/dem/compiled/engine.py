@@ -20,7 +20,7 @@ import numpy as np
 
 from ...errors import SimulationError
 from ..config import DemConfig
-from ..contact import impact_depth
+from ..contact import guard_depth
 from ..laws import NORMAL_LAW, NORMAL_LAWS, TANGENTIAL_LAWS
 from . import kernels as K
 
@@ -73,7 +73,7 @@ class Layout:
         self.inner = per_disk(lambda s: s.dish_radius - s.disk_radius)
         self.escape2 = per_disk(lambda s: s.dish_radius) ** 2
         self.max_overlap_fraction = float(config.max_overlap_fraction)
-        self.max_depth = np.maximum(self.max_overlap_fraction * self.radius, per_disk(impact_depth))
+        self.max_depth = per_disk(lambda s: guard_depth(s, self.max_overlap_fraction))
         self.drive = np.array([[sc.amplitude, sc.sense * sc.amplitude, -(sc.amplitude * sc.omega),
                                 sc.sense * sc.amplitude * sc.omega] for sc in self.scenes])
         self.omega = np.array([float(sc.omega) for sc in self.scenes])
