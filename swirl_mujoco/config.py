@@ -68,6 +68,13 @@ class MujocoConfig(Record):
         solver: MuJoCo's constraint solver, "Newton" (default), "CG" or "PGS".
         iterations: solver iterations per step [-]. Default 100 (MuJoCo's); Newton converges in a few.
         tolerance: solver tolerance [-]. Default 1e-8 (MuJoCo's).
+        floor: put the disks on the dish's floor as 3-D spheres under gravity (981 cm/s^2, along -z) [-]. Default
+            False: the paper's 2-D model (disks on planar joints, no floor). With True each disk is a sphere on
+            slide x, y, z and a ball joint (moment of inertia Scene.inertia about every axis: use
+            Scene(inertia_factor=0.4) for solid spheres), the floor is a box on the dish body (so its
+            contacts see the dish's velocity) and the wall capsules sit at the spheres' height.
+        mu_floor: Coulomb friction between a sphere and the floor [-]. Default 0 (frictionless: the spheres
+            slide, and the model is the 2-D one with sphere inertia); used with floor=True only.
         max_overlap_fraction: stop with SimulationError when a contact's penetration exceeds this fraction of
             the disk radius [-]. Default 0.2 (as pymunk's).
         check_every: steps between safety checks (NaN, a disk outside the dish, deep penetration) [-].
@@ -83,6 +90,8 @@ class MujocoConfig(Record):
     damping_wall: float | None = None
     cone: str = "elliptic"
     friction_damping: float | None = None
+    floor: bool = False
+    mu_floor: float = 0.0
     impratio: float = 1.0
     solver: str = "Newton"
     iterations: int = 100
@@ -92,7 +101,7 @@ class MujocoConfig(Record):
     force: bool = False
 
     def __post_init__(self) -> None:
-        for name in ("dt", "wall_thickness", "impedance", "impratio", "tolerance", "max_overlap_fraction"):
+        for name in ("dt", "wall_thickness", "impedance", "impratio", "tolerance", "max_overlap_fraction", "mu_floor"):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
                 raise ValueError(f"MujocoConfig.{name} must be a finite number, got {value!r}")
@@ -123,6 +132,13 @@ class MujocoConfig(Record):
         if self.friction_damping is not None and self.cone != "elliptic":
             raise ValueError("MujocoConfig.friction_damping needs cone='elliptic' (MuJoCo applies solreffriction "
                              f"to elliptic cones only), got cone={self.cone!r}")
+        if self.mu_floor < 0:
+            raise ValueError(f"MujocoConfig.mu_floor must be >= 0, got {self.mu_floor!r}")
+        if not isinstance(self.floor, bool):
+            raise ValueError(f"MujocoConfig.floor must be a bool, got {self.floor!r}")
+        if self.floor and self.friction_damping is not None:
+            raise ValueError("MujocoConfig.friction_damping is not available with floor=True (explicit pairs with the "
+                             "floor are not built); leave friction_damping=None")
         if not isinstance(self.force, bool):
             raise ValueError(f"MujocoConfig.force must be a bool, got {self.force!r}")
 

@@ -23,7 +23,7 @@ from reference_dem.trajectory import OPTIONAL_FIELDS, Trajectory
 
 from .config import MujocoConfig
 from .contact import contact_params
-from .model import DISK0, build, pin_dish, ring_geometry, set_state
+from .model import DISK0, build, layout, pin_dish, ring_geometry, set_state
 
 ENGINE_NAME = "mujoco"
 
@@ -54,9 +54,23 @@ class MujocoSystem:
             mujoco.mj_step(self.model, self.data, nstep)
 
     def disks(self) -> tuple[np.ndarray, np.ndarray]:
-        """Views (N, 3) of the disks' (x, y, angle) and (vx, vy, spin)."""
+        """Views of the disks' qpos (N, 3 or 7) and qvel (N, 3 or 6) (:func:`swirl_mujoco.model.layout`)."""
         n = self.scene.n
-        return self.data.qpos[DISK0:].reshape(n, 3), self.data.qvel[DISK0:].reshape(n, 3)
+        nq, nv = layout(self.config)
+        return self.data.qpos[DISK0:].reshape(n, nq), self.data.qvel[DISK0:].reshape(n, nv)
+
+    def planar(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Lab-frame (x, y) (N, 2) [cm], (vx, vy) (N, 2) [cm/s], angle about z (N,) [rad] and spin about z (N,)
+        [rad/s]; on the floor the angle is the yaw of the body's x axis and the spin the lab-frame omega_z."""
+        q, v = self.disks()
+        if not self.config.floor:
+            return q[:, :2], v[:, :2], q[:, 2], v[:, 2]
+        w, x, y, z = q[:, 3], q[:, 4], q[:, 5], q[:, 6]
+        yaw = np.arctan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
+        # The ball joint's qvel is the angular velocity in the body frame: lab omega_z = (third row of R) . omega.
+        wb = v[:, 3:6]
+        spin = 2 * (x * z - w * y) * wb[:, 0] + 2 * (y * z + w * x) * wb[:, 1] + (1 - 2 * (x * x + y * y)) * wb[:, 2]
+        return q[:, :2], v[:, :2], yaw, spin
 
     def dish(self) -> np.ndarray:
         return self.data.qpos[:DISK0].copy()
@@ -68,6 +82,10 @@ class MujocoSystem:
         if not (np.isfinite(q).all() and np.isfinite(v).all()):
             bad = ~(np.isfinite(q).all(1) & np.isfinite(v).all(1))
             raise SimulationError("NaN or infinite disk state", disk=int(np.argmax(bad)), time=t)
+        if self.config.floor and (np.abs(q[:, 2] - scene.disk_radius) > scene.disk_radius).any():
+            i = int(np.argmax(np.abs(q[:, 2] - scene.disk_radius)))
+            raise SimulationError(f"sphere left the floor (centre height {q[i, 2]:.4g} cm, radius "
+                                  f"{scene.disk_radius} cm)", disk=i, time=t)
         rel = q[:, :2] - self.data.qpos[:DISK0]
         rad = np.sqrt((rel * rel).sum(1))
         i = int(np.argmax(rad))
@@ -178,16 +196,16 @@ def simulate(
         system.check(t)
         j = frame_of.get(k)
         if j is not None:
-            q, v = system.disks()
+            xy, vxy, ang, spn = system.planar()
             dish_pos[j] = data.qpos[:DISK0]
             dish_err = max(dish_err, float(np.hypot(*(dish_pos[j] - scene.dish_position(t)))))
-            out_pos[j] = q[:, :2]
+            out_pos[j] = xy
             if out_vel is not None:
-                out_vel[j] = v[:, :2]
+                out_vel[j] = vxy
             if out_angle is not None:
-                out_angle[j] = q[:, 2]
+                out_angle[j] = ang
             if out_spin is not None:
-                out_spin[j] = v[:, 2]
+                out_spin[j] = spn
         pin_dish(model, data, scene, t)  # the disks' recoil on the (heavy) dish cannot accumulate
         if progress is not None and (i_stop % every == 0 or i_stop == len(stops) - 1):
             progress(k / total if total else 1.0)
@@ -219,6 +237,7 @@ def simulate(
             "damping_disk": system.params["disk"][1],
             "damping_wall": system.params["wall"][1],
             "initial": "given" if initial is not None else "placement",
+            "floor": config.floor,
         },
     )
 

@@ -34,6 +34,14 @@ from .config import MujocoConfig
 DISH_MASS_RATIO = 1.0e8
 #: qpos/qvel index of the first disk (the dish's two slide joints come first).
 DISK0 = 2
+#: Gravity of the floor model [cm/s^2] (along -z).
+GRAVITY = 981.0
+
+
+def layout(config: MujocoConfig) -> tuple[int, int]:
+    """(qpos, qvel) entries per disk: 3, 3 on the planar joints; 7, 6 on the floor (x, y, z, quaternion;
+    vx, vy, vz, angular velocity in the body frame)."""
+    return (7, 6) if config.floor else (3, 3)
 
 
 def ring_geometry(scene: Scene, config: MujocoConfig) -> tuple[float, float, float]:
@@ -77,9 +85,11 @@ def mjcf(scene: Scene, config: MujocoConfig, params: dict[str, tuple[float, floa
     pairs = config.friction_damping is not None
     col = ' contype="0" conaffinity="0"' if pairs else ' contype="1" conaffinity="1"'
     k_dish = dish_stiffness(scene, config.dt)
+    z = r if config.floor else 0.0  # the spheres' centre height (and the wall's)
+    gravity = f"0 0 {-GRAVITY}" if config.floor else "0 0 0"
     lines = [
         '<mujoco model="swirl">',
-        f'  <option timestep="{config.dt:.17g}" gravity="0 0 0" integrator="Euler" cone="{config.cone}" '
+        f'  <option timestep="{config.dt:.17g}" gravity="{gravity}" integrator="Euler" cone="{config.cone}" '
         f'solver="{config.solver}" iterations="{config.iterations}" tolerance="{config.tolerance:.17g}" '
         f'impratio="{config.impratio:.17g}">',
         '    <flag energy="disable" frictionloss="disable" limit="disable" equality="disable" actuation="disable"/>',
@@ -93,11 +103,20 @@ def mjcf(scene: Scene, config: MujocoConfig, params: dict[str, tuple[float, floa
     k_w, b_w = params["wall"]
     for j in range(m):
         a0, a1 = 2 * math.pi * j / m, 2 * math.pi * (j + 1) / m
-        p = (r_v * math.cos(a0), r_v * math.sin(a0), 0.0, r_v * math.cos(a1), r_v * math.sin(a1), 0.0)
+        p = (r_v * math.cos(a0), r_v * math.sin(a0), z, r_v * math.cos(a1), r_v * math.sin(a1), z)
         lines.append(
             f'      <geom name="w{j}" type="capsule" fromto="{_fmt(p)}" size="{r_s:.17g}" priority="1" '
             f'friction="{scene.mu_wall:.17g} 0 0" solref="{-k_w:.17g} {-b_w:.17g}" solimp="{solimp}" '
             f'condim="3"{col}/>'
+        )
+    if config.floor:
+        # A box whose top face is the plane z = 0, on the dish body: its contacts see the dish's velocity.
+        half = r_v + r_s + 1.0
+        condim = 3 if config.mu_floor > 0 else 1
+        lines.append(
+            f'      <geom name="floor" type="box" pos="0 0 -0.5" size="{half:.17g} {half:.17g} 0.5" priority="2" '
+            f'friction="{config.mu_floor:.17g} 0 0" solref="{-k_w:.17g} {-b_w:.17g}" solimp="{solimp}" '
+            f'condim="{condim}"{col}/>'
         )
     lines.append("    </body>")
     k_d, b_d = params["disk"]
@@ -107,7 +126,8 @@ def mjcf(scene: Scene, config: MujocoConfig, params: dict[str, tuple[float, floa
             f'      <inertial pos="0 0 0" mass="{scene.mass:.17g}" diaginertia="{_fmt([scene.inertia] * 3)}"/>',
             f'      <joint name="x{i}" type="slide" axis="1 0 0"/>',
             f'      <joint name="y{i}" type="slide" axis="0 1 0"/>',
-            f'      <joint name="a{i}" type="hinge" axis="0 0 1"/>',
+            *([f'      <joint name="z{i}" type="slide" axis="0 0 1"/>', f'      <joint name="b{i}" type="ball"/>']
+              if config.floor else [f'      <joint name="a{i}" type="hinge" axis="0 0 1"/>']),
             f'      <geom name="g{i}" type="sphere" size="{r:.17g}" friction="{scene.mu_disk:.17g} 0 0" '
             f'solref="{-k_d:.17g} {-b_d:.17g}" solimp="{solimp}" condim="3"{col}/>',
             "    </body>",
@@ -148,12 +168,18 @@ def set_state(model, data, scene: Scene, pos: np.ndarray, vel: np.ndarray, angle
     import mujoco
 
     n = scene.n
-    q = data.qpos.reshape(-1)
-    v = data.qvel.reshape(-1)
-    disks_q = q[DISK0:].reshape(n, 3)
-    disks_v = v[DISK0:].reshape(n, 3)
-    disks_q[:, :2], disks_q[:, 2] = pos, angle
-    disks_v[:, :2], disks_v[:, 2] = vel, spin
+    nq, nv = (7, 6) if model.nq - DISK0 == 7 * n else (3, 3)
+    disks_q = data.qpos[DISK0:].reshape(n, nq)
+    disks_v = data.qvel[DISK0:].reshape(n, nv)
+    disks_q[:, :2] = pos
+    disks_v[:, :2] = vel
+    if nq == 3:
+        disks_q[:, 2], disks_v[:, 2] = angle, spin
+    else:  # on the floor: centre at z = r, turned by ``angle`` about z; spin about z (body frame = lab for a yaw)
+        disks_q[:, 2] = scene.disk_radius
+        disks_q[:, 3], disks_q[:, 4:6], disks_q[:, 6] = np.cos(angle / 2), 0.0, np.sin(angle / 2)
+        disks_v[:, 2:5] = 0.0
+        disks_v[:, 5] = spin
     data.time = t
     pin_dish(model, data, scene, t)
     mujoco.mj_forward(model, data)
