@@ -24,6 +24,7 @@ from typing import Any
 import numpy as np
 import pymunk
 
+from reference_dem.accumulate import Recorder, RunAccumulator, check_frames_fit
 from reference_dem.cells import cell_pairs
 from reference_dem.errors import SimulationError, StabilityError
 from reference_dem.placement import initial_state
@@ -165,6 +166,7 @@ def simulate(
     fields: Sequence[str] = OPTIONAL_FIELDS,
     initial: dict[str, Any] | None = None,
     progress: Callable[[float], None] | None = None,
+    keep_frames: int | None = None,
 ) -> Trajectory:
     """Run the swirled dish in pymunk and return the sampled frames.
 
@@ -178,6 +180,8 @@ def simulate(
         initial: optional lab-frame state at t = 0: dict with "pos" (N, 2), "vel" (N, 2) and optional
             "angle" (N,), "spin" (N,).
         progress: optional callable(fraction_done), called at most about 200 times.
+        keep_frames: None (default) keeps every frame; an integer k >= 1 keeps the last k and accumulates the
+            observables while the run goes (``info["summary"]``; memory independent of the run's length).
 
     Raises:
         SimulationError: NaN or infinite initial state; NaN, a disk outside the dish or a deep overlap
@@ -199,6 +203,8 @@ def simulate(
         raise ValueError(f"unknown field(s) {sorted(unknown)}; choose from {OPTIONAL_FIELDS}")
     config.validate(scene)
     sched = make_schedule(scene.period, config.dt, periods, settle, sample_every)
+    if keep_frames is None:
+        check_frames_fit(sched.n_frames, scene.n, fields)
     wall0 = time.perf_counter()
     if initial is None:
         pos, vel = initial_state(scene, seed)
@@ -220,11 +226,10 @@ def simulate(
     frame_steps = sched.settle_steps + sched.sample_every * np.arange(sched.n_frames)
     total = int(frame_steps[-1])
     n_t, n, dt = sched.n_frames, scene.n, config.dt
-    out_pos = np.empty((n_t, n, 2))
-    out_vel = np.empty((n_t, n, 2)) if "vel" in fields else None
-    out_angle = np.empty((n_t, n)) if "angle" in fields else None
-    out_spin = np.empty((n_t, n)) if "spin" in fields else None
-    dish_pos = np.empty((n_t, 2))
+    acc = None if keep_frames is None else RunAccumulator(scene, sched, keep_frames, engine=ENGINE_NAME,
+                                                          config=config.to_dict(), seed=int(seed), fields=fields)
+    rec = Recorder(n_t, np.array([0, n]), fields, None if acc is None else [acc], dish=True)
+    out_pos, out_vel, out_angle, out_spin, dish_pos = rec.pos, rec.vel, rec.angle, rec.spin, rec.dish
     dish_err = 0.0
 
     # Stops: every check, every frame. Progress at most ~200 times.
@@ -240,6 +245,7 @@ def simulate(
         check_state(system, rows, t)
         j = frame_of.get(k)
         if j is not None:
+            j = rec.row(j)
             dpos = rows[0, COLUMNS["pos"] : COLUMNS["pos"] + 2]
             dish_pos[j] = dpos
             dish_err = max(dish_err, float(np.hypot(*(dpos - scene.dish_position(t)))))
@@ -252,9 +258,24 @@ def simulate(
                 out_spin[j] = rows[1:, COLUMNS["spin"]]
         if progress is not None and (i_stop % every == 0 or i_stop == len(stops) - 1):
             progress(k / total if total else 1.0)
+    rec.flush(n_t - rec.base)
 
     t_frames = sched.frame_times()
     wall_s = time.perf_counter() - wall0
+    info = {
+        "wall_s": wall_s,
+        "steps": total,
+        "dt": dt,
+        "pymunk_version": pymunk.version,
+        "chipmunk_version": pymunk.chipmunk_version,
+        "wall_radius_error": system.wall_radius_error,
+        "dish_position_error": dish_err,
+        "dual_shapes": system.materials.dual,
+        "initial": "given" if initial is not None else "placement",
+    }
+    if acc is not None:
+        acc.meta["info"] = info
+        return acc.tail()
     return Trajectory(
         t=t_frames,
         pos=out_pos,
@@ -267,15 +288,5 @@ def simulate(
         engine=ENGINE_NAME,
         config=config.to_dict(),
         seed=int(seed),
-        info={
-            "wall_s": wall_s,
-            "steps": total,
-            "dt": dt,
-            "pymunk_version": pymunk.version,
-            "chipmunk_version": pymunk.chipmunk_version,
-            "wall_radius_error": system.wall_radius_error,
-            "dish_position_error": dish_err,
-            "dual_shapes": system.materials.dual,
-            "initial": "given" if initial is not None else "placement",
-        },
+        info=info,
     )

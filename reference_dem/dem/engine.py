@@ -16,6 +16,7 @@ from collections.abc import Callable, Sequence
 
 import numpy as np
 
+from ..accumulate import Recorder, RunAccumulator, check_frames_fit
 from ..errors import SimulationError
 from ..placement import initial_state
 from ..scene import Scene
@@ -54,6 +55,7 @@ def simulate(
     fields: Sequence[str] = ("vel", "angle", "spin"),
     initial: dict | Sequence[dict | None] | None = None,
     progress: Callable[[float], None] | None = None,
+    keep_frames: int | None = None,
 ) -> Trajectory | list[Trajectory]:
     """Integrate one Scene (returns a Trajectory) or a batch (a sequence; returns a list).
 
@@ -68,6 +70,9 @@ def simulate(
         initial: for tests, lab-frame state at t = 0: a dict with pos (N,2), vel (N,2) and optionally
             angle (N,), spin (N,) (a list of such dicts or None for a batch). Overrides ``seed`` placement.
         progress: optional callable(fraction_done), called at most ~200 times.
+        keep_frames: None (default) keeps every recorded frame. An integer k >= 1 keeps only the last k
+            frames and accumulates the observables while the run goes (:mod:`reference_dem.accumulate`:
+            memory independent of the run's length); they are in ``info["summary"]``.
 
     Raises:
         StabilityError: dt past the integrator's stability limit (unless config.force).
@@ -112,17 +117,23 @@ def simulate(
     dt = config.dt
     sched = make_schedule(scene_list[0].period, dt, periods, settle, sample_every)
 
+    offsets = np.concatenate([[0], np.cumsum([sc.n for sc in scene_list])])
+    if keep_frames is None:
+        check_frames_fit(sched.n_frames, int(offsets[-1]), fields)
     backend = resolve_backend(config)  # before any work: "numba" without numba fails here
     states = [_initial(sc, sd, ini) for sc, sd, ini in zip(scene_list, seeds, inits, strict=True)]
+    accs = None if keep_frames is None else [
+        RunAccumulator(sc, sched, keep_frames, engine="dem", config=config.to_dict(), seed=sd, fields=fields)
+        for sc, sd in zip(scene_list, seeds, strict=True)]
+    rec = Recorder(sched.n_frames, offsets, fields, accs)
     if backend == "numba":
         from .compiled.engine import run as run_compiled
 
-        rec, run_info = run_compiled(scene_list, config, sched, states, fields, progress, PROGRESS_CALLS)
+        run_info = run_compiled(scene_list, config, sched, states, rec, progress, PROGRESS_CALLS)
     else:
-        rec, run_info = _run_numpy(scene_list, config, sched, states, fields, progress)
-    offsets = np.concatenate([[0], np.cumsum([sc.n for sc in scene_list])])
+        run_info = _run_numpy(scene_list, config, sched, states, rec, progress)
     nf = sched.n_frames
-    rec_pos, rec_vel, rec_ang, rec_spin = rec["pos"], rec["vel"], rec["angle"], rec["spin"]
+    rec_pos, rec_vel, rec_ang, rec_spin = rec.pos, rec.vel, rec.angle, rec.spin
     info = {
         "wall_s": run_info["wall_s"],
         "steps": sched.total_steps,
@@ -133,6 +144,11 @@ def simulate(
         "spins_integrated": run_info["spins_integrated"],
         "backend": backend,
     }
+    if accs is not None:
+        for acc in accs:
+            acc.meta["info"] = dict(info)
+        out = [acc.tail() for acc in accs]
+        return out[0] if single else out
     t_frames = sched.frame_times()
     out = []
     for s, sc in enumerate(scene_list):
@@ -158,7 +174,7 @@ def simulate(
     return out[0] if single else out
 
 
-def _run_numpy(scene_list, config, sched, states, fields, progress) -> tuple[dict, dict]:
+def _run_numpy(scene_list, config, sched, states, rec: Recorder, progress) -> dict:
     """The numpy path: ContactForces and a registered integrator, stepped in Python (the reference)."""
     dt = config.dt
     forces = ContactForces(scene_list, config)
@@ -174,14 +190,7 @@ def _run_numpy(scene_list, config, sched, states, fields, progress) -> tuple[dic
         q0[:, 2], v0[:, 2] = ang0, spin0
 
     integ = make_integrator(config.integrator, forces, dt)
-    want_vel = "vel" in fields
-    want_ang = "angle" in fields
-    want_spin = "spin" in fields
-    nf = sched.n_frames
-    rec_pos = np.empty((nf, forces.m, 2))
-    rec_vel = np.empty((nf, forces.m, 2)) if want_vel else None
-    rec_ang = np.empty((nf, forces.m)) if want_ang else None
-    rec_spin = np.empty((nf, forces.m)) if want_spin else None
+    rec_pos, rec_vel, rec_ang, rec_spin = rec.pos, rec.vel, rec.angle, rec.spin
 
     def check(k: int) -> None:
         t = k * dt
@@ -193,14 +202,15 @@ def _run_numpy(scene_list, config, sched, states, fields, progress) -> tuple[dic
 
     def record(frame: int, k: int) -> None:
         q, v = integ.q, integ.v
-        rec_pos[frame] = q[:, :2]
-        if want_vel:
-            rec_vel[frame] = v[:, :2]
+        row = rec.row(frame)
+        rec_pos[row] = q[:, :2]
+        if rec_vel is not None:
+            rec_vel[row] = v[:, :2]
         t = k * dt
-        if want_ang:
-            rec_ang[frame] = q[:, 2] if dim == 3 else ang0 + spin0 * t
-        if want_spin:
-            rec_spin[frame] = v[:, 2] if dim == 3 else spin0
+        if rec_ang is not None:
+            rec_ang[row] = q[:, 2] if dim == 3 else ang0 + spin0 * t
+        if rec_spin is not None:
+            rec_spin[row] = v[:, 2] if dim == 3 else spin0
 
     commit = forces.commit
     wall0 = time.perf_counter()
@@ -228,8 +238,8 @@ def _run_numpy(scene_list, config, sched, states, fields, progress) -> tuple[dic
         if progress is not None and k % prog_every == 0:
             progress(k / total)
     wall = time.perf_counter() - wall0
+    rec.flush(frame - rec.base)
     if progress is not None and total % prog_every:
         progress(1.0)
-    rec = {"pos": rec_pos, "vel": rec_vel, "angle": rec_ang, "spin": rec_spin}
-    return rec, {"wall_s": wall, "neighbour_builds": forces.neighbours.builds, "spins_integrated": dim == 3}
+    return {"wall_s": wall, "neighbour_builds": forces.neighbours.builds, "spins_integrated": dim == 3}
 

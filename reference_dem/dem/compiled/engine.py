@@ -122,12 +122,12 @@ class Layout:
                 f"max_overlap_fraction*radius = {lim:.4g} cm (max_overlap_fraction={frac:g})")
 
 
-def run(scenes: Sequence, config: DemConfig, sched, states: Sequence[tuple], fields: Sequence[str],
-        progress: Callable[[float], None] | None, progress_calls: int) -> tuple[dict, dict]:
-    """Integrate a batch with the compiled Verlet loop; returns the recorded arrays and the run info.
+def run(scenes: Sequence, config: DemConfig, sched, states: Sequence[tuple], rec,
+        progress: Callable[[float], None] | None, progress_calls: int) -> dict:
+    """Integrate a batch with the compiled Verlet loop, recording into ``rec`` (an accumulate.Recorder: all
+    frames, or chunks handed on while the run goes); returns the run info.
 
-    ``states`` are per-scene (pos (N,2), vel (N,2), angle (N,), spin (N,)) at t = 0; the recorded dict has
-    ``pos`` (F, M, 2) and ``vel``, ``angle``, ``spin`` (or None when not in ``fields``).
+    ``states`` are per-scene (pos (N,2), vel (N,2), angle (N,), spin (N,)) at t = 0.
     """
     lay = Layout(scenes, config)
     m, dim, dt = lay.m, lay.dim, config.dt
@@ -139,11 +139,11 @@ def run(scenes: Sequence, config: DemConfig, sched, states: Sequence[tuple], fie
     v[:, :2] = np.concatenate([s[1] for s in states])
     if dim == 3:
         q[:, 2], v[:, 2] = ang0, spin0
-    nf = sched.n_frames
-    rec_pos = np.empty((nf, m, 2))
-    rec_vel = np.empty((nf if "vel" in fields else 0, m, 2))
-    rec_ang = np.empty((nf if "angle" in fields else 0, m))
-    rec_spin = np.empty((nf if "spin" in fields else 0, m))
+    # The kernel writes frame rows pos_state[0] = 0, 1, ... of the buffers; absent fields are empty arrays.
+    rec_pos = rec.pos
+    rec_vel = rec.vel if rec.vel is not None else np.empty((0, m, 2))
+    rec_ang = rec.angle if rec.angle is not None else np.empty((0, m))
+    rec_spin = rec.spin if rec.spin is not None else np.empty((0, m))
 
     def fail(k: int, disk: int, why: str) -> None:
         s = int(lay.system[disk])
@@ -171,6 +171,10 @@ def run(scenes: Sequence, config: DemConfig, sched, states: Sequence[tuple], fie
     k = 0
     while k < total:
         k1 = min(total, k + chunk)
+        if pos_state[0] == rec.size:  # the buffer is full: hand it on (streaming) and write from row 0
+            rec.flush(rec.size)
+            pos_state[0] = 0
+        k1 = min(k1, int(pos_state[1]) + (rec.size - 1 - int(pos_state[0])) * every)  # at most a buffer's frames
         k_done, code, disk, partner, value, lay.pi, lay.pj, lay.pstate, lay.fbuf = K.run_verlet(
             k, k1, dt, q, v, a, lay.system, lay.offsets, lay.radius, lay.uniform_r, lay.inv_m, lay.inv_i, lay.inner,
             lay.escape2, lay.max_depth, lay.drive, lay.omega, lay.ncode, lay.tcode, lay.cn, lay.ct, lay.skin,
@@ -182,12 +186,10 @@ def run(scenes: Sequence, config: DemConfig, sched, states: Sequence[tuple], fie
         if progress is not None and k % prog_every == 0:
             progress(k / total)
     wall = time.perf_counter() - wall0
+    rec.flush(int(pos_state[0]))
     if progress is not None and total % prog_every:
         progress(1.0)
-    recs = {"pos": rec_pos, "vel": rec_vel if "vel" in fields else None,
-            "angle": rec_ang if "angle" in fields else None, "spin": rec_spin if "spin" in fields else None}
-    info = {"wall_s": wall, "neighbour_builds": lay.builds, "spins_integrated": dim == 3}
-    return recs, info
+    return {"wall_s": wall, "neighbour_builds": lay.builds, "spins_integrated": dim == 3}
 
 
 class CompiledForces:
