@@ -357,3 +357,10 @@ def summary(traj: Trajectory) -> dict[str, Any]:
     out["contacts_per_disk"] = float(ov["contacts_per_disk"].mean())
     out["measured_s"] = float(traj.t[-1] - traj.t[0])
     return {key: out[key] for key in SUMMARY_KEYS}
+
+
+def run_summary(traj: Trajectory) -> dict[str, Any]:
+    """The run's :func:`summary`: accumulated while it ran (``info["summary"]``, when the engine kept only its
+    last frames: :mod:`reference_dem.accumulate`), else computed from the frames."""
+    stored = traj.info.get("summary")
+    return dict(stored) if stored is not None else summary(traj)

@@ -164,8 +164,10 @@ def check_out_file(text: str) -> Path:
 
 def check_run(args: argparse.Namespace, scene: Scene, config: Any) -> None:
     """Everything ``swirl run`` can check before its first step; ValueErrors name the options."""
+    from reference_dem.accumulate import check_frames_fit
     from reference_dem.placement import check_fits
     from reference_dem.schedule import make_schedule
+    from studies.engines import DEFAULT_FIELDS
 
     try:
         check_fits(scene, seed=args.seed if args.start == "crystal" else None)  # the run reuses this placement
@@ -180,16 +182,30 @@ def check_run(args: argparse.Namespace, scene: Scene, config: Any) -> None:
         raise ValueError(f"--periods {args.periods:g} and --settle {args.settle:g} at dt = {config.dt:g} s are "
                          f"{steps:.3g} steps (more than {MAX_STEPS:.0e}); use a larger --dt or a shorter run")
     try:
-        make_schedule(scene.period, config.dt, args.periods, args.settle, args.sample_every)
+        sched = make_schedule(scene.period, config.dt, args.periods, args.settle, args.sample_every)
     except ValueError as exc:
         msg = re.sub(r"\bperiods=", "--periods ", str(exc))
         msg = msg.replace("sample_every=", "--sample-every ").replace("increase periods", "increase --periods")
         raise ValueError(msg.replace("decrease sample_every", "decrease --sample-every")) from None
     if args.out is not None:
         check_out_file(args.out)
+    if keeps_frames(args):
+        try:
+            check_frames_fit(sched.n_frames, scene.n, DEFAULT_FIELDS, option="--periods")
+        except ValueError as exc:
+            msg = str(exc).replace("(keep_frames)", "(leave out --out)")
+            raise ValueError(msg.replace("larger sample_every", "larger --sample-every")) from None
     if args.periods < 2:
         print(f"note: --periods {args.periods:g} < 2: the +- errors will be nan, because each block average spans at "
               "least one drive period and an error needs >= 2 blocks", file=sys.stderr)
+
+
+def keeps_frames(args: argparse.Namespace) -> bool:
+    """Whether ``swirl run`` keeps every frame: to write them (``--out``), or where the engine cannot
+    accumulate the observables while it runs; otherwise memory does not grow with ``--periods``."""
+    from studies import engines
+
+    return args.out is not None or not engines.get(args.engine).streams
 
 
 def cmd_run(args: argparse.Namespace) -> int:
@@ -209,12 +225,12 @@ def cmd_run(args: argparse.Namespace) -> int:
     try:
         traj = engine.simulate_one(scene, config, periods=args.periods, settle=args.settle, seed=args.seed,
                                    sample_every=args.sample_every, progress=None if bar is None else bar.update,
-                                   initial=initial)
+                                   initial=initial, **({} if keeps_frames(args) else {"keep_frames": 1}))
     finally:
         if bar is not None:
             bar.close()
     wall = time.perf_counter() - t0
-    summary = observables.summary(traj)
+    summary = observables.run_summary(traj)
     values = {
         "engine": args.engine, "contact_model": engine.contact_model, "n": scene.n, "seed": args.seed, **summary,
         "wall_s": traj.info.get("wall_s", wall), "steps": traj.info.get("steps"),

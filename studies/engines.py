@@ -82,6 +82,10 @@ class Engine:
     cost_per_disk_step: ClassVar[float] = 1e-5
     #: Settings that :meth:`default_config` fixes for this engine (e.g. a contact law), as config fields.
     config_defaults: ClassVar[dict[str, Any]] = {}
+    #: True if :meth:`simulate` takes ``keep_frames=k``: keep the last k frames and accumulate the
+    #: observables while running (``reference_dem.accumulate``; ``info["summary"]``), so a run's memory
+    #: does not grow with its length. Callers use :func:`reference_dem.observables.run_summary` either way.
+    streams: ClassVar[bool] = False
 
     # ---- configuration ---------------------------------------------------------------------------------
     def default_config(self) -> Any:
@@ -185,6 +189,8 @@ def one_by_one(run: Callable[..., Trajectory], scenes: Sequence[Scene], seeds: S
 class DemEngine(Engine):
     """The soft-disk engine (``reference_dem.dem``; numpy, or its numba kernel) with the paper's viscous law."""
 
+    streams = True
+
     name = "dem"
     label = "soft disks (paper's viscous law)"
     contact_model = "soft spring-dashpot, viscous tangential (paper)"
@@ -208,13 +214,14 @@ class DemEngine(Engine):
         return DemConfig
 
     def simulate(self, scenes, config, *, periods, settle=0.0, seeds, sample_every=None, fields=DEFAULT_FIELDS,
-                 initial=None, progress=None):
+                 initial=None, progress=None, keep_frames=None):
         from reference_dem.dem import simulate
 
         scenes = list(scenes)
         seeds = [int(s) for s in seeds]
         inits = [None] * len(scenes) if initial is None else list(initial)
-        kw = dict(periods=periods, settle=settle, sample_every=sample_every, fields=tuple(fields))
+        kw = dict(periods=periods, settle=settle, sample_every=sample_every, fields=tuple(fields),
+                  keep_frames=keep_frames)
         try:
             return list(simulate(scenes, config, seed=seeds, initial=inits, progress=progress, **kw))
         except SimulationError as exc:
@@ -235,6 +242,8 @@ class DemEngine(Engine):
 class PymunkEngine(Engine):
     """Chipmunk2D through pymunk (``swirl_pymunk``): a kinematic ring wall and impulse contacts."""
 
+    streams = True
+
     name = "pymunk"
     label = "impulse contacts (pymunk)"
     contact_model = "rigid impulses, Coulomb friction (Chipmunk)"
@@ -250,12 +259,13 @@ class PymunkEngine(Engine):
         return PymunkConfig
 
     def simulate(self, scenes, config, *, periods, settle=0.0, seeds, sample_every=None, fields=DEFAULT_FIELDS,
-                 initial=None, progress=None):
+                 initial=None, progress=None, keep_frames=None):
         from swirl_pymunk import simulate
 
         scenes = list(scenes)
         inits = [None] * len(scenes) if initial is None else list(initial)
-        kw = dict(periods=periods, settle=settle, sample_every=sample_every, fields=tuple(fields))
+        kw = dict(periods=periods, settle=settle, sample_every=sample_every, fields=tuple(fields),
+                  keep_frames=keep_frames)
         return one_by_one(lambda sc, **one: simulate(sc, config, **one, **kw), scenes, seeds, inits, progress)
 
     def guard_limit(self, scene, config):

@@ -27,6 +27,7 @@ from typing import Any
 
 from reference_dem import Scene, StabilityError, Trajectory, observables, starts
 from reference_dem.placement import check_fits
+from reference_dem.schedule import make_schedule
 
 from . import engines
 from .executor import balanced_chunks, run_tasks
@@ -141,7 +142,7 @@ def _row(task: Task, point: Point, result: Trajectory | Exception, wall: float |
     ok = isinstance(result, Trajectory)
     info = dict(result.info) if ok else {}
     if ok:
-        row.update(observables.summary(result))
+        row.update(observables.run_summary(result))
     row.update(task.tags)
     row.update(
         engine=task.engine, contact_model=engines.get(task.engine).contact_model, n=point[0], seed=point[1],
@@ -161,9 +162,16 @@ def run_task(task: Task, report: Callable[[float], None] | None = None) -> list[
     scenes = task.scenes()
     inits = list(task.initial) or [starts.initial(task.start, sc, s)
                                    for sc, (_, s) in zip(scenes, task.points, strict=True)]
+    # Engines that can keep only the last frames do (the observables accumulate while they run): a row needs
+    # the summary, and a saved point its last SNAPSHOT_PERIODS periods.
+    stream = {}
+    if engine.streams:
+        sched = make_schedule(scenes[0].period, config.dt, task.periods, task.settle)
+        frame_s = sched.sample_every * config.dt
+        stream["keep_frames"] = int(math.ceil(SNAPSHOT_PERIODS * scenes[0].period / frame_s)) + 2
     results = engine.simulate(scenes, config, periods=task.periods, settle=task.settle,
                               seeds=[s for _, s in task.points], progress=report,
-                              initial=None if all(i is None for i in inits) else inits)
+                              initial=None if all(i is None for i in inits) else inits, **stream)
     wall = time.perf_counter() - t0
     disks = sum(n for n, _ in task.points)
     rows = []

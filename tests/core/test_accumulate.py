@@ -64,3 +64,24 @@ def test_pymunk_streamed_summary_equals_stored_frames(n, monkeypatch):
     streamed = swirl_pymunk.simulate(Scene(n=n), keep_frames=3, **kw)
     _compare(streamed.info["summary"], obs.summary(framed))
     assert np.array_equal(streamed.pos, framed.pos[-3:]) and np.array_equal(streamed.dish_pos, framed.dish_pos[-3:])
+
+
+def test_swirl_run_streams_unless_frames_are_asked_for(tmp_path, capsys, monkeypatch):
+    """`swirl run` without --out keeps no frames (a long run fits); with --out a run that cannot fit is
+    refused before work in one line naming --periods, with its estimate."""
+    import json
+
+    from studies import cli
+
+    monkeypatch.setattr(accumulate, "available_bytes", lambda: 200 << 20)
+    assert cli.main(["run", "--engine", "dem", "--n", "5", "--periods", "2", "--json"]) == 0
+    streamed = json.loads(capsys.readouterr().out)
+    out = tmp_path / "run.npz"
+    assert cli.main(["run", "--engine", "dem", "--n", "5", "--periods", "2", "--json", "--out", str(out)]) == 0
+    framed = json.loads(capsys.readouterr().out)
+    for key in obs.SUMMARY_KEYS:
+        if framed[key] is not None:
+            assert streamed[key] == pytest.approx(framed[key], rel=1e-11, abs=1e-12), key
+    assert cli.main(["run", "--engine", "dem", "--n", "42", "--periods", "1e5", "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("swirl: error: --periods: keeping 5000001 frames of 42 disks needs about") and "\n" not in err
