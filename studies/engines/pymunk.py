@@ -24,6 +24,7 @@ class PymunkEngine(Engine):
     label = "impulse contacts (pymunk)"
     contact_model = "rigid impulses, Coulomb friction (Chipmunk)"
     batched = False
+    streams = True
     in_default_studies = True
     style = {"color": "#c0392b", "marker": "s"}
     benches = ("studies.engines.pymunk_wall",)
@@ -38,12 +39,13 @@ class PymunkEngine(Engine):
         return PymunkConfig
 
     def simulate(self, scenes, config, *, periods, settle=0.0, seeds, sample_every=None, fields=DEFAULT_FIELDS,
-                 initial=None, progress=None):
+                 initial=None, progress=None, keep_frames=None):
         from swirl_pymunk import simulate
 
         scenes = list(scenes)
         inits = [None] * len(scenes) if initial is None else list(initial)
-        kw = dict(periods=periods, settle=settle, sample_every=sample_every, fields=tuple(fields))
+        kw = dict(periods=periods, settle=settle, sample_every=sample_every, fields=tuple(fields),
+                  keep_frames=keep_frames)
         return one_by_one(lambda sc, **one: simulate(sc, config, **one, **kw), scenes, seeds, inits, progress)
 
     def guard_limit(self, scene, config):
