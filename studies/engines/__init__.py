@@ -14,12 +14,13 @@ line in ``_ENTRIES`` below.
 from __future__ import annotations
 
 from .base import DEFAULT_FIELDS, Engine, Result, StressProfile, bisect_guard, one_by_one
+from .box2d import BOX2D, Box2DEngine
 from .dem import DEM, DEM_SPRING, DemEngine, DemSpringEngine, SoftDiskEngine
 from .mujoco import MUJOCO, MujocoEngine
 from .pymunk import PYMUNK, PymunkEngine
 
 #: The entries, in the order CLIs list them (the first is ``swirl run``'s default).
-_ENTRIES: tuple[Engine, ...] = (DEM, DEM_SPRING, PYMUNK, MUJOCO)
+_ENTRIES: tuple[Engine, ...] = (DEM, DEM_SPRING, PYMUNK, BOX2D, MUJOCO)
 
 ENGINES: dict[str, Engine] = {e.name: e for e in _ENTRIES}
 
@@ -59,6 +60,6 @@ def with_setting(field: str, among: list[str] | None = None) -> list[str]:
     return [e.name for e in _ENTRIES if e.has_setting(field) and (among is None or e.name in among)]
 
 
-__all__ = ["DEFAULT_FIELDS", "DEFAULT_STUDY_ENGINES", "ENGINES", "DemEngine", "DemSpringEngine", "Engine",
-           "MujocoEngine", "PymunkEngine", "Result", "SoftDiskEngine", "StressProfile", "bisect_guard", "for_study",
-           "get", "names", "one_by_one", "with_role", "with_setting"]
+__all__ = ["DEFAULT_FIELDS", "DEFAULT_STUDY_ENGINES", "ENGINES", "Box2DEngine", "DemEngine", "DemSpringEngine",
+           "Engine", "MujocoEngine", "PymunkEngine", "Result", "SoftDiskEngine", "StressProfile", "bisect_guard",
+           "for_study", "get", "names", "one_by_one", "with_role", "with_setting"]

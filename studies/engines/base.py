@@ -141,6 +141,10 @@ class Engine:
     studies: ClassVar[frozenset[str]] = frozenset()
     style: ClassVar[dict[str, str] | None] = None
     benches: ClassVar[tuple[str, ...]] = ()
+    #: True if :meth:`simulate` takes ``keep_frames=k``: keep the last k frames and accumulate the
+    #: observables while running (``reference_dem.accumulate``; ``info["summary"]``), so a run's memory
+    #: does not grow with its length. Callers use :func:`reference_dem.observables.run_summary` either way.
+    streams: ClassVar[bool] = False
     #: Scene fields the entry's physics never reads (e.g. the viscous tangential rate gamma_t in an engine
     #: without that law): a value given for one has no effect, and ``swirl run`` and the studies warn once.
     unused_scene_fields: ClassVar[tuple[str, ...]] = ()

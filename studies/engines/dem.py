@@ -24,6 +24,7 @@ class SoftDiskEngine(Engine):
     """What both soft-disk entries share: the engine, its batching, its guard and its impact probe."""
 
     batched = True
+    streams = True
     #: Measured on the numpy path: the batched N = 1..42 ensemble costs 3.8-5.8 us per system-step at ~21
     #: disks a system (studies/results/bench_dem.md), ~2.5e-7 s per disk-step; lone systems pay more.
     cost_per_disk_step = 4e-7
@@ -48,13 +49,14 @@ class SoftDiskEngine(Engine):
         return DemConfig
 
     def simulate(self, scenes, config, *, periods, settle=0.0, seeds, sample_every=None, fields=DEFAULT_FIELDS,
-                 initial=None, progress=None):
+                 initial=None, progress=None, keep_frames=None):
         from reference_dem.dem import simulate
 
         scenes = list(scenes)
         seeds = [int(s) for s in seeds]
         inits = [None] * len(scenes) if initial is None else list(initial)
-        kw = dict(periods=periods, settle=settle, sample_every=sample_every, fields=tuple(fields))
+        kw = dict(periods=periods, settle=settle, sample_every=sample_every, fields=tuple(fields),
+                  keep_frames=keep_frames)
         try:
             return list(simulate(scenes, config, seed=seeds, initial=inits, progress=progress, **kw))
         except SimulationError as exc:

@@ -1,0 +1,115 @@
+"""Box2D 2.3 through pybox2d (``swirl_box2d``, optional extra ``box2d``): a kinematic ring wall (one closed
+chain with ghost vertices) and sequential-impulse contacts. Everything the studies know about the engine:
+legend style, the stress test's dt list, the work-precision family, the faceted wall of the oblique-impact
+table, its own benchmark (``studies.bench.box2d``). The registry loads without the package; running says in
+one line how to install it. CGS units.
+"""
+
+from __future__ import annotations
+
+import math
+
+from .base import DEFAULT_FIELDS, Engine, StressProfile, bisect_guard, one_by_one, validates
+
+#: The stress test's dt lists [s] (the guard's limit at the paper's scene is ~1.02e-3 s).
+STRESS_DT = {
+    "default": [1.25e-4, 2.5e-4, 5e-4, 1e-3, 2e-3, 4e-3, 8e-3, 1.6e-2],
+    "tiny": [1e-3, 8e-3],
+}
+
+
+class Box2DEngine(Engine):
+    """Box2D (``swirl_box2d``): a kinematic ring wall and sequential-impulse contacts, float32."""
+
+    name = "box2d"
+    label = "impulse contacts (Box2D)"
+    contact_model = ("rigid impulses, Coulomb friction (Box2D: sequential impulses with warm starting, "
+                     "position correction, float32)")
+    batched = False
+    style = {"color": "#8e44ad", "marker": "D"}
+    benches = ("studies.bench.box2d",)
+    #: Measured: ~80 us a step at N = 37, dt = 5e-4 s, 1.7x pymunk's (studies/results/bench_box2d_cost.csv):
+    #: ~2.2e-6 s per disk-step.
+    cost_per_disk_step = 2.2e-6
+
+    @property
+    def config_class(self) -> type:  # type: ignore[override]
+        from swirl_box2d import Box2DConfig
+
+        return Box2DConfig
+
+    def simulate(self, scenes, config, *, periods, settle=0.0, seeds, sample_every=None, fields=DEFAULT_FIELDS,
+                 initial=None, progress=None):
+        from swirl_box2d import simulate
+        from swirl_box2d.world import box2d
+
+        box2d()  # one line saying how to install it, before any work
+        scenes = list(scenes)
+        inits = [None] * len(scenes) if initial is None else list(initial)
+        kw = dict(periods=periods, settle=settle, sample_every=sample_every, fields=tuple(fields))
+        return one_by_one(lambda sc, **one: simulate(sc, config, **one, **kw), scenes, seeds, inits, progress)
+
+    def guard_limit(self, scene, config):
+        return bisect_guard(lambda dt: validates(config.replace(dt=dt, force=False), scene))
+
+    def impacts(self, config, stiffness=None):
+        from swirl_box2d.impacts import probe
+
+        return probe(config, stiffness)
+
+    def stress_profile(self) -> StressProfile:
+        return StressProfile(
+            ladder=lambda settings, label, overrides: list(settings["box2d_dt"]),
+            spin_reference=lambda settings, sc: {"dt": min(settings["box2d_dt"]) / 4},
+            stiffness_note=" (box2d: sets e)",
+            presets={"default": {"box2d_dt": STRESS_DT["default"], "long_box2d": 1000.0},
+                     "tiny": {"box2d_dt": STRESS_DT["tiny"], "long_box2d": 3.0}},
+        )
+
+    def bench_family(self):
+        from studies.bench.families import Family, snap
+        from swirl_box2d import Box2DConfig
+        from swirl_box2d.impacts import errors
+
+        return Family(
+            settings=bench_settings,
+            columns=lambda c: {"iterations": c.velocity_iterations, "position_iterations": c.position_iterations,
+                               "wall_segments": c.wall_segments},
+            impact_errors=errors,
+            reference_config=lambda: Box2DConfig(dt=snap(3.125e-5), velocity_iterations=32),
+            obs_reference=lambda quick: Box2DConfig() if quick else Box2DConfig(dt=1.25e-4),
+            describe_reference=lambda c: f"dt = {c.dt:g} s, {c.velocity_iterations} velocity iterations",
+            short_runs=True,
+            anchor_at_default=True,
+            cross_check="pymunk",
+        )
+
+    def wall_face(self, scene, config, phi):
+        """The ring of M edges with Box2D's skin: the face at angle ``phi`` lies R_v cos(pi / M) / cos(off) -
+        skin from the centre, ``off`` the angle from the nearest facet middle."""
+        from swirl_box2d import ring_geometry
+
+        r_v, skin, _ = ring_geometry(scene, config)
+        half = math.pi / config.wall_segments
+        off = (phi % (2 * half)) - half
+        return r_v * math.cos(half) / math.cos(off) - skin
+
+
+def bench_settings(quick: bool = False) -> list:
+    from studies.bench.families import Setting, snap
+    from swirl_box2d import Box2DConfig
+
+    d = Box2DConfig()
+    name = BOX2D.name
+    dts = [1e-3, 7.5e-4, 5e-4, 2.5e-4] if not quick else [d.dt]
+    out = [Setting(name, f"dt (it={d.velocity_iterations})", f"dt={dt:g}", d.replace(dt=snap(dt)),
+                   d.replace(dt=snap(dt)) == d) for dt in dts]
+    if not quick:
+        out += [Setting(name, f"velocity iterations (dt={d.dt:g})", f"velocity_iterations={v}",
+                        d.replace(velocity_iterations=v)) for v in (4, 16, 32)]
+        out += [Setting(name, f"position iterations (dt={d.dt:g})", f"position_iterations={p}",
+                        d.replace(position_iterations=p)) for p in (1, 8)]
+    return out
+
+
+BOX2D = Box2DEngine()
