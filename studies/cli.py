@@ -132,6 +132,24 @@ def parse_settings(items: Sequence[str]) -> dict[str, str]:
     return out
 
 
+def engine_config(engine: Any, items: Sequence[str], dt: float | None, set_option: str = "--set",
+                  dt_option: str = "--dt") -> Any:
+    """``engine``'s config from ``--set KEY=VALUE`` items and ``--dt``; both setting dt is refused (one line)."""
+    settings = parse_settings(items)
+    if dt is not None and "dt" in settings:
+        raise ValueError(f"{set_option} dt={settings['dt']} and {dt_option} {dt:g} both set the time step; give one")
+    return engine.make_config(settings, dt=dt)
+
+
+def warn_unused(engine: Any, config: Any, fields: Sequence[str], spell: Callable[[str], str]) -> None:
+    """One warning per Scene field in ``fields`` (those the user set) that ``engine`` with ``config`` does not
+    read; ``spell`` names the field as the user gave it (an option, a cell)."""
+    for name in engine.scene_fields_unused(config):
+        if name in fields:
+            warnings.warn(f"{spell(name)} has no effect on engine {engine.name} with these settings: its contact "
+                          f"law does not read Scene.{name}", stacklevel=2)
+
+
 def _finite_or_none(value: Any) -> Any:
     if isinstance(value, float) and not math.isfinite(value):
         return None
@@ -164,8 +182,10 @@ def check_out_file(text: str) -> Path:
 
 def check_run(args: argparse.Namespace, scene: Scene, config: Any) -> None:
     """Everything ``swirl run`` can check before its first step; ValueErrors name the options."""
+    from reference_dem.accumulate import check_frames_fit
     from reference_dem.placement import check_fits
     from reference_dem.schedule import make_schedule
+    from studies.engines import DEFAULT_FIELDS
 
     try:
         check_fits(scene, seed=args.seed if args.start == "crystal" else None)  # the run reuses this placement
@@ -180,16 +200,30 @@ def check_run(args: argparse.Namespace, scene: Scene, config: Any) -> None:
         raise ValueError(f"--periods {args.periods:g} and --settle {args.settle:g} at dt = {config.dt:g} s are "
                          f"{steps:.3g} steps (more than {MAX_STEPS:.0e}); use a larger --dt or a shorter run")
     try:
-        make_schedule(scene.period, config.dt, args.periods, args.settle, args.sample_every)
+        sched = make_schedule(scene.period, config.dt, args.periods, args.settle, args.sample_every)
     except ValueError as exc:
         msg = re.sub(r"\bperiods=", "--periods ", str(exc))
         msg = msg.replace("sample_every=", "--sample-every ").replace("increase periods", "increase --periods")
         raise ValueError(msg.replace("decrease sample_every", "decrease --sample-every")) from None
     if args.out is not None:
         check_out_file(args.out)
+    if keeps_frames(args):
+        try:
+            check_frames_fit(sched.n_frames, scene.n, DEFAULT_FIELDS, option="--periods")
+        except ValueError as exc:
+            msg = str(exc).replace("(keep_frames)", "(leave out --out)")
+            raise ValueError(msg.replace("larger sample_every", "larger --sample-every")) from None
     if args.periods < 2:
         print(f"note: --periods {args.periods:g} < 2: the +- errors will be nan, because each block average spans at "
               "least one drive period and an error needs >= 2 blocks", file=sys.stderr)
+
+
+def keeps_frames(args: argparse.Namespace) -> bool:
+    """Whether ``swirl run`` keeps every frame: to write them (``--out``), or where the engine cannot
+    accumulate the observables while it runs; otherwise memory does not grow with ``--periods``."""
+    from studies import engines
+
+    return args.out is not None or not engines.get(args.engine).streams
 
 
 def cmd_run(args: argparse.Namespace) -> int:
@@ -199,8 +233,10 @@ def cmd_run(args: argparse.Namespace) -> int:
 
     scene = scene_from_args(args)
     engine = engines.get(args.engine)
-    config = engine.make_config(parse_settings(args.settings), dt=args.dt)
+    config = engine_config(engine, args.settings, args.dt)
     check_run(args, scene, config)
+    warn_unused(engine, config, [f for f in SCENE_FIELDS if getattr(args, f, None) is not None],
+                lambda name: "--" + name.replace("_", "-"))
     from reference_dem.starts import initial_for
     from studies.budget import PROCESS_BYTES, check_budget, run_bytes
 
@@ -216,12 +252,12 @@ def cmd_run(args: argparse.Namespace) -> int:
     try:
         traj = engine.simulate_one(scene, config, periods=args.periods, settle=args.settle, seed=args.seed,
                                    sample_every=args.sample_every, progress=None if bar is None else bar.update,
-                                   initial=initial)
+                                   initial=initial, **({} if keeps_frames(args) else {"keep_frames": 1}))
     finally:
         if bar is not None:
             bar.close()
     wall = time.perf_counter() - t0
-    summary = observables.summary(traj)
+    summary = observables.run_summary(traj)
     values = {
         "engine": args.engine, "contact_model": engine.contact_model, "n": scene.n, "seed": args.seed, **summary,
         "wall_s": traj.info.get("wall_s", wall), "steps": traj.info.get("steps"),
@@ -256,7 +292,7 @@ def cmd_config(args: argparse.Namespace) -> int:
     from studies import engines
 
     engine = engines.get(args.engine)
-    cfg = engine.make_config(parse_settings(args.settings), dt=args.dt)
+    cfg = engine_config(engine, args.settings, args.dt)
     changed = bool(args.settings) or args.dt is not None
     scene = scene_from_args(args)  # scene options are checked even when only listing
     if changed:
