@@ -14,7 +14,7 @@ from collections.abc import Mapping, Sequence
 from typing import Any
 
 from . import engines
-from .cli import parse_settings
+from .cli import engine_config
 from .options import DT, JOBS, MAX_PERIODS, SEEDS, SETTLE, first_line, integer, real
 from .sweep import MAX_TASK_S
 
@@ -120,8 +120,8 @@ def engine_configs(args: argparse.Namespace, names: Sequence[str]) -> dict[str, 
     out = {}
     for name in names:
         try:
-            settings = parse_settings(getattr(args, dest("set", name)))
-            out[name] = engines.get(name).make_config(settings, dt=getattr(args, dest("dt", name))).to_dict()
+            items, dt = getattr(args, dest("set", name)), getattr(args, dest("dt", name))
+            out[name] = engine_config(engines.get(name), items, dt, "--set", f"--dt-{name}").to_dict()
         except (ValueError, TypeError) as exc:  # name the option as typed here (--set-E, not swirl run's --set)
             raise ValueError(re.sub(r"^--set\b", f"--set-{name}", first_line(exc))) from None
     return out
@@ -155,6 +155,9 @@ def add_run_options(p: argparse.ArgumentParser, batch_disks: int, n_boot: int) -
                    "batches run faster")
     p.add_argument("--n-boot", type=integer(1, 10**6), default=n_boot,
                    help=f"bootstrap replicas for the N_c intervals (default {n_boot})")
+    p.add_argument("--yes", action="store_true",
+                   help="start without asking even when the estimate (printed before the runs) is above "
+                   "15 min or 4 GB; without a terminal a study that large is refused unless --yes is given")
     p.add_argument("--scheduler", type=scheduler_address, default=None,
                    help="run on a Dask cluster at this address, tcp://host:port (needs the optional extra: "
                    "pip install -e '.[dask]')")

@@ -24,12 +24,15 @@ class PymunkEngine(Engine):
     label = "impulse contacts (pymunk)"
     contact_model = "rigid impulses, Coulomb friction (Chipmunk)"
     batched = False
+    streams = True
     in_default_studies = True
     style = {"color": "#c0392b", "marker": "s"}
     benches = ("studies.engines.pymunk_wall",)
     #: Measured: 11.4 simulated s per CPU s at N = 42, dt = 5e-4 s (studies/results/bench_pymunk.md):
     #: 2000 steps/s * 42 disks -> ~1.0e-5 s per disk-step, wall ring included.
     cost_per_disk_step = 1.0e-5
+    #: Chipmunk has Coulomb friction but no tangential viscous force.
+    unused_scene_fields = ("gamma_t",)
 
     @property
     def config_class(self) -> type:  # type: ignore[override]
@@ -38,12 +41,13 @@ class PymunkEngine(Engine):
         return PymunkConfig
 
     def simulate(self, scenes, config, *, periods, settle=0.0, seeds, sample_every=None, fields=DEFAULT_FIELDS,
-                 initial=None, progress=None):
+                 initial=None, progress=None, keep_frames=None):
         from swirl_pymunk import simulate
 
         scenes = list(scenes)
         inits = [None] * len(scenes) if initial is None else list(initial)
-        kw = dict(periods=periods, settle=settle, sample_every=sample_every, fields=tuple(fields))
+        kw = dict(periods=periods, settle=settle, sample_every=sample_every, fields=tuple(fields),
+                  keep_frames=keep_frames)
         return one_by_one(lambda sc, **one: simulate(sc, config, **one, **kw), scenes, seeds, inits, progress)
 
     def guard_limit(self, scene, config):
