@@ -41,6 +41,21 @@ def _unit() -> dict:
     return {"e_err": f"{err:.0e}"}
 
 
+def _stress() -> dict:
+    from reference_dem import Scene
+    from studies import engines
+
+    d = csv("bench_box2d_stress.csv")
+    failed = d.assign(bad=d.status.ne("ok")).groupby("dt").bad.sum()
+    first = failed[failed > 0].index.min()
+    by_n = d.assign(bad=d.status.ne("ok")).groupby(["n", "dt"]).bad.sum()
+    e = engines.get("box2d")
+    return {"guard": f"{e.guard_limit(Scene(), e.default_config()):.3g}",
+            "dt_ok": f"{failed[failed.index < first].index.max():g}",
+            "dt_first": f"{first:g}", "n_first": int(failed[first]),
+            "dt42": f"{by_n.loc[42][by_n.loc[42] > 0].index.min():g}"}
+
+
 CLAIMS: list[tuple[str, object]] = [
     ("the largest sideways kick is {kick_chain} of the impact speed with the chain against {kick_edges} with edges "
      "at M = 96 (the facet tilt alone allows sin(π/M)(1 + e) = {kick_bound})", _wall),
@@ -51,6 +66,50 @@ CLAIMS: list[tuple[str, object]] = [
     ("relative error at most {e_err} in the unit table above the threshold", _unit),
     ("{r10}× pymunk's at N = 10, {r37}× at N = 37, {r300}× at N = 300", _cost),
     ("would add {cont} % at N = 37", _cost),
+    ("`validate()` refuses dt above {guard} s in one line naming dt", _stress),
+    ("every run survives up to dt = {dt_ok} s; the first fail at {dt_first} s ({n_first} of 12 runs: overlaps deeper "
+     "than the guard), the jammed N = 42 only at {dt42} s", _stress),
+]
+
+
+# ---- the main study's box2d rows (docs/results/reversal.md, "Box2D") ---------------------------------------
+def _box2d_invocation() -> dict:
+    """The invocation that made the box2d rows: found by their git revision in provenance.json."""
+    import json
+
+    from tests.docs.readme_tables import FULL, full_runs
+
+    revs = set(full_runs().query("engine == 'box2d'")["git_rev"])
+    (inv,) = [e for e in json.loads((FULL / "provenance.json").read_text())
+              if e.get("runs", 0) > 0 and e["git_rev"] in revs and "box2d" in str(e.get("argv", e))]
+    return {"runs": inv["runs"], "wall": num(inv["wall_s"] / 60, ".0f"), "rev": inv["git_rev"][:7]}
+
+
+def _box2d_curve() -> dict:
+    from tests.docs.readme_tables import at, nc, pair_diff
+
+    d = pair_diff("f", "pymunk", "box2d")
+    n = int(d["diff"].abs().idxmax())
+    rept = d.loc[33:37]
+    t = nc("box2d")
+    return {"nc": num(t.loc["f", "N_c"], ".1f"), "ncl": num(t.loc["omega_l", "N_c"], ".1f"),
+            "b32": num(at("box2d", "f", 32), "+.2f"), "b33": num(at("box2d", "f", 33), "+.2f"),
+            "p32": num(at("pymunk", "f", 32), "+.2f"), "p33": num(at("pymunk", "f", 33), "+.2f"),
+            "dmax": num(abs(d.loc[n, "diff"]), ".2f"), "nmax": n,
+            "within": num(100 * (d["sigma"].abs() < 2).mean(), ".0f"),
+            "rept": num(rept["diff"].mean(), "+.2f"), "rlo": num(rept["sigma"].min(), "+.1f"),
+            "rhi": num(rept["sigma"].max(), "+.1f"),
+            "apart": num(abs(t.loc["f", "N_c"] - nc("pymunk").loc["f", "N_c"]), ".1f")}
+
+
+CLAIMS += [
+    ("`swirl study reversal --full --engines box2d --out studies/results/full --jobs 2` ({runs} runs, {wall} min "
+     "on the shared 2-core machine, revision {rev})", _box2d_invocation),
+    ("N_c = {nc} from f and {ncl} from Ω_L, {apart} disks from pymunk's", _box2d_curve),
+    ("f(32) = {b32} and f(33) = {b33} rad/s against pymunk's {p32} and {p33}", _box2d_curve),
+    ("f differs from pymunk's by at most {dmax} rad/s (at N = {nmax}), within 2 standard errors at {within} % of the "
+     "N values", _box2d_curve),
+    ("over N = 33–37 Box2D's f minus pymunk's is {rept} rad/s on average ({rlo} to {rhi} σ)", _box2d_curve),
 ]
 
 
