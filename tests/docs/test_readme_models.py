@@ -15,21 +15,24 @@ from tests.docs.readme_tables import FULL, at, csv, means, nc, num, pair_diff, s
 from tests.docs.test_readme_numbers import readme
 
 
-def _invocations() -> list[dict]:
-    """The main study's invocations that ran something, after the first (two-engine) one."""
-    return [e for e in json.loads((FULL / "provenance.json").read_text())[1:] if e.get("runs", 0) > 0]
+def _invocation_of(engine: str) -> dict:
+    """The main study's invocation that made all of ``engine``'s rows (they carry its git revision), and only
+    that engine's rows."""
+    rows = csv("full/runs.csv")
+    revs = set(rows[rows["engine"] == engine]["git_rev"])
+    assert len(revs) == 1, f"{engine}'s rows come from several invocations: {revs}"
+    rev = revs.pop()
+    assert set(rows[rows["git_rev"] == rev]["engine"]) == {engine}
+    inv = [e for e in json.loads((FULL / "provenance.json").read_text()) if e["git_rev"] == rev][-1]
+    return {"runs": inv["runs"], "wall": num(inv["wall_s"], ".0f"), "rev": rev[:7]}
 
 
 def _spring_invocation() -> dict:
-    inv = _invocations()[0]
-    return {"runs": inv["runs"], "wall": num(inv["wall_s"], ".0f"), "rev": inv["git_rev"][:7]}
+    return _invocation_of("dem-spring")
 
 
 def _dem_rerun() -> dict:
-    inv = _invocations()[-1]
-    rows = csv("full/runs.csv")
-    assert set(rows[rows["git_rev"] == inv["git_rev"]]["engine"]) == {"dem"}
-    return {"runs": inv["runs"], "wall": num(inv["wall_s"], ".0f"), "rev": inv["git_rev"][:7]}
+    return _invocation_of("dem")
 
 
 def _spring() -> dict:
@@ -60,9 +63,9 @@ def _spring() -> dict:
 
 
 def _error_example() -> dict:
-    """The error model's example (docs/results/reversal.md, "Error bars"): dem-spring's f at N = 35."""
-    m = means("dem-spring", "f").loc[35]
-    runs = csv("full/runs.csv").query("engine == 'dem-spring' and n == 35 and status == 'ok'")
+    """The error model's example (docs/results/reversal.md, "Error bars"): pymunk's f at N = 34."""
+    m = means("pymunk", "f").loc[34]
+    runs = csv("full/runs.csv").query("engine == 'pymunk' and n == 34 and status == 'ok'")
     assert m["err"] == m["err_blocks"] > 5 * m["err_seeds"]  # the example's point: the block floor decides
     return {"s": num(m["err_seeds"], ".3f"), "b": span(runs["f_err"], ".3f"), "e": num(m["err"], ".3f")}
 
@@ -118,14 +121,15 @@ def _backend() -> dict:
 
 
 CLAIMS: list[tuple[str, Callable[[], dict]]] = [
-    ("`dem-spring` rows ({runs} runs, {wall} s with the numba backend) at revision {rev}", _spring_invocation),
+    ("`dem-spring` rows ({runs} runs, {wall} s with the numba backend on the shared machine) at revision {rev}",
+     _spring_invocation),
     ("`dem` rows ({runs} runs, {wall} s with the numba backend) at revision {rev}", _dem_rerun),
     ("f(32) = {f32} and f(33) = {f33} rad/s: N_c = {nc}", _spring),
     ("over the plateau N = 8–22 its f is {pm} rad/s below the paper's law on average ({pr}) and its "
      "D is {dm} cm²/s lower on average (at most {dx} cm²/s, at N = {dn}: {ds} σ)", _spring),
     ("over N = 33–38 the spring's f is {rm} rad/s more positive on average ({rs}), and its f is most negative at "
      "N = {nmin} ({fmin} rad/s), its Ω_L at N = {omin} ({ofmin} rad/s)", _spring),
-    ("dem-spring's f(35) has s/√4 = {s} rad/s, but its runs' block errors are {b} rad/s, so its error bar is {e} "
+    ("pymunk's f(34) has s/√4 = {s} rad/s, but its runs' block errors are {b} rad/s, so its error bar is {e} "
      "rad/s", _error_example),
     ("(f(40) = {f40} ± {e40} rad/s", _spring),
     ("hence the \"last crossing\" {last}", _spring),

@@ -64,10 +64,8 @@ def _copy(name: str, tmp_path: Path) -> Path:
 
 # The commands that wrote the committed folders (their provenance.json), run again on copies: nothing to do.
 RESUME = {
-    # Its dem-spring rows were made with the spring law's old Coulomb rule (issue 19): resuming them needs it
-    # by name (with the new default the resume is refused, not relabelled).
-    "full": ["study", "reversal", "--full", "--engines", "dem", "pymunk", "dem-spring", "--set-dem-spring",
-             "tangential_coulomb=spring_only"],
+    # Its dem-spring rows were rerun with the spring law's new default Coulomb rule (issue 19).
+    "full": ["study", "reversal", "--full", "--engines", "dem", "pymunk", "dem-spring"],
     # The first invocation's command (two engines): a subset of the folder's engines resumes too.
     "full-two-engines": ["study", "reversal", "--full"],
     "ablation": ["study", "ablation", "--seeds", "2", "--engines", "dem", "--dt-pymunk", "0.001", "--set-pymunk",
@@ -101,11 +99,11 @@ def test_committed_grid_folder_plots(name, tmp_path):
     assert figures and all(p.stat().st_size > 1000 for p in figures)
 
 
-def test_full_folder_refuses_a_resume_with_the_new_spring_rule(tmp_path, capsys):
-    """The committed dem-spring rows predate tangential_coulomb: they read back as the old rule, so a resume
-    with today's default ("total") is refused in one line naming the setting, not relabelled."""
+def test_full_folder_refuses_a_resume_with_the_old_spring_rule(tmp_path, capsys):
+    """The committed dem-spring rows were made with today's default Coulomb rule ("total"): a resume with the
+    old rule by name is refused in one line naming the setting, not relabelled."""
     out = _copy("full", tmp_path)
-    assert main(["study", "reversal", "--full", "--engines", "dem", "pymunk", "dem-spring", "--jobs", "1",
-                 "--out", str(out)]) == 2
+    assert main(["study", "reversal", "--full", "--engines", "dem", "pymunk", "dem-spring", "--set-dem-spring",
+                 "tangential_coulomb=spring_only", "--jobs", "1", "--out", str(out)]) == 2
     err = capsys.readouterr().err
-    assert "engines.dem-spring.tangential_coulomb: stored 'spring_only', now 'total'" in err
+    assert "engines.dem-spring.tangential_coulomb: stored 'total', now 'spring_only'" in err
