@@ -5,12 +5,12 @@ BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 JOBS ?= 2
 
-.PHONY: study study-full beyond stress bench test lint install clean
+.PHONY: study study-full beyond stress bench test lint docs install clean
 
 $(STAMP): pyproject.toml
 	$(PY) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
-	$(BIN)/python -m pip install --quiet -e '.[test,dask,fast,box2d]'
+	$(BIN)/python -m pip install --quiet -e '.[test,dask,fast,box2d,mujoco,docs]'
 	touch $(STAMP)
 
 install: $(STAMP)
@@ -23,14 +23,14 @@ study: $(STAMP)
 ## make study-full: the committed --full study, three contact models (dem + pymunk 12.7 min measured on
 ## 2 cores with the numpy soft-disk path, dem-spring 129 s with numba; resumes: only missing runs are made)
 study-full: $(STAMP)
-	$(BIN)/swirl study reversal --full --engines dem pymunk dem-spring --jobs $(JOBS) --out studies/results/full
+	$(BIN)/swirl study reversal --full --engines dem pymunk dem-spring --jobs $(JOBS) --out studies/results/full --yes
 	$(BIN)/swirl plot reversal studies/results/full
 
 ## make beyond: resume/redo the committed ablation, phase and stiffness studies (settings pinned in their folders)
 beyond: $(STAMP)
-	$(BIN)/swirl study ablation --jobs $(JOBS) --seeds 2 --dt-pymunk 0.001 --set-pymunk check_every=25
-	$(BIN)/swirl study phase --jobs $(JOBS)
-	$(BIN)/swirl study stiffness --jobs $(JOBS)
+	$(BIN)/swirl study ablation --yes --jobs $(JOBS) --seeds 2 --dt-pymunk 0.001 --set-pymunk check_every=25
+	$(BIN)/swirl study phase --yes --jobs $(JOBS)
+	$(BIN)/swirl study stiffness --yes --jobs $(JOBS)
 	$(BIN)/swirl plot ablation studies/results/ablation
 	$(BIN)/swirl plot phase studies/results/phase
 	$(BIN)/swirl plot stiffness studies/results/stiffness
@@ -45,11 +45,15 @@ bench: $(STAMP)
 
 ## make test: install, lint, run the tests
 test: $(STAMP)
-	$(BIN)/ruff check reference_dem swirl_pymunk swirl_box2d studies tests
+	$(BIN)/ruff check reference_dem swirl_pymunk swirl_box2d swirl_mujoco studies tests examples docs/conf.py
 	$(BIN)/python -m pytest -q
 
+## make docs: the documentation site in docs/_build/html (warnings are errors, as in the tests)
+docs: $(STAMP)
+	$(BIN)/sphinx-build -W -q -b html docs docs/_build/html
+
 lint: $(STAMP)
-	$(BIN)/ruff check reference_dem swirl_pymunk swirl_box2d studies tests
+	$(BIN)/ruff check reference_dem swirl_pymunk swirl_box2d swirl_mujoco studies tests examples docs/conf.py
 
 clean:
 	rm -rf $(VENV) build *.egg-info

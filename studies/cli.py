@@ -30,7 +30,7 @@ from .options import DT, PERIODS, SETTLE, Parser, cli_spelling, first_line, help
 #: Modules that add subcommands, each with ``register(subparsers, groups)``. A missing or mistyped name
 #: fails ``swirl`` at once (ModuleNotFoundError naming it): edit this one constant to add or move a study.
 SUBCOMMAND_MODULES = ("studies.reversal", "studies.plots", "studies.ablation", "studies.phase", "studies.bench",
-                      "studies.stress", "studies.dense", "studies.stiffness")
+                      "studies.stress", "studies.dense", "studies.stiffness", "studies.show")
 
 #: Keys of ``swirl run --json`` (a contract with scripts: extend, never rename): the run's identity, every
 #: observable of ``reference_dem.observables.SUMMARY_KEYS``, then how it ran.
@@ -164,8 +164,10 @@ def check_out_file(text: str) -> Path:
 
 def check_run(args: argparse.Namespace, scene: Scene, config: Any) -> None:
     """Everything ``swirl run`` can check before its first step; ValueErrors name the options."""
+    from reference_dem.accumulate import check_frames_fit
     from reference_dem.placement import check_fits
     from reference_dem.schedule import make_schedule
+    from studies.engines import DEFAULT_FIELDS
 
     try:
         check_fits(scene, seed=args.seed if args.start == "crystal" else None)  # the run reuses this placement
@@ -180,16 +182,30 @@ def check_run(args: argparse.Namespace, scene: Scene, config: Any) -> None:
         raise ValueError(f"--periods {args.periods:g} and --settle {args.settle:g} at dt = {config.dt:g} s are "
                          f"{steps:.3g} steps (more than {MAX_STEPS:.0e}); use a larger --dt or a shorter run")
     try:
-        make_schedule(scene.period, config.dt, args.periods, args.settle, args.sample_every)
+        sched = make_schedule(scene.period, config.dt, args.periods, args.settle, args.sample_every)
     except ValueError as exc:
         msg = re.sub(r"\bperiods=", "--periods ", str(exc))
         msg = msg.replace("sample_every=", "--sample-every ").replace("increase periods", "increase --periods")
         raise ValueError(msg.replace("decrease sample_every", "decrease --sample-every")) from None
     if args.out is not None:
         check_out_file(args.out)
+    if keeps_frames(args):
+        try:
+            check_frames_fit(sched.n_frames, scene.n, DEFAULT_FIELDS, option="--periods")
+        except ValueError as exc:
+            msg = str(exc).replace("(keep_frames)", "(leave out --out)")
+            raise ValueError(msg.replace("larger sample_every", "larger --sample-every")) from None
     if args.periods < 2:
         print(f"note: --periods {args.periods:g} < 2: the +- errors will be nan, because each block average spans at "
               "least one drive period and an error needs >= 2 blocks", file=sys.stderr)
+
+
+def keeps_frames(args: argparse.Namespace) -> bool:
+    """Whether ``swirl run`` keeps every frame: to write them (``--out``), or where the engine cannot
+    accumulate the observables while it runs; otherwise memory does not grow with ``--periods``."""
+    from studies import engines
+
+    return args.out is not None or not engines.get(args.engine).streams
 
 
 def cmd_run(args: argparse.Namespace) -> int:
@@ -202,6 +218,13 @@ def cmd_run(args: argparse.Namespace) -> int:
     config = engine.make_config(parse_settings(args.settings), dt=args.dt)
     check_run(args, scene, config)
     from reference_dem.starts import initial_for
+    from studies.budget import PROCESS_BYTES, check_budget, run_bytes
+
+    cpu = engine.cost(scene, config, args.periods, args.settle)
+    check_budget(f"swirl run ({args.engine}, N = {scene.n})", cpu, cpu,
+                 PROCESS_BYTES + run_bytes(scene.n, scene.period, config.dt, args.periods, args.settle,
+                                           args.sample_every), 1, args.yes,
+                 "shorter --periods or --settle, a larger --sample-every, or a smaller --n")
 
     initial = initial_for(args.start, scene, args.seed, args.state, engine.name)
     bar = Progress(1.0, f"{args.engine} N={scene.n}") if args.progress else None
@@ -209,12 +232,12 @@ def cmd_run(args: argparse.Namespace) -> int:
     try:
         traj = engine.simulate_one(scene, config, periods=args.periods, settle=args.settle, seed=args.seed,
                                    sample_every=args.sample_every, progress=None if bar is None else bar.update,
-                                   initial=initial)
+                                   initial=initial, **({} if keeps_frames(args) else {"keep_frames": 1}))
     finally:
         if bar is not None:
             bar.close()
     wall = time.perf_counter() - t0
-    summary = observables.summary(traj)
+    summary = observables.run_summary(traj)
     values = {
         "engine": args.engine, "contact_model": engine.contact_model, "n": scene.n, "seed": args.seed, **summary,
         "wall_s": traj.info.get("wall_s", wall), "steps": traj.info.get("steps"),
@@ -266,6 +289,13 @@ def cmd_config(args: argparse.Namespace) -> int:
         print()
         print(help_text(doc.strip()))
     return 0
+
+
+def threading_is_main() -> bool:
+    """Signal handlers can only be set from the main thread (``main`` may be called from another, in tests)."""
+    import threading
+
+    return threading.current_thread() is threading.main_thread()
 
 
 def _version() -> str:
@@ -321,6 +351,9 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--state", default=None, metavar="FILE",
                      help="--start pour/remove: the trajectory (.npz, swirl run --out) of N-1 / N+1 disks to continue")
     run.add_argument("--progress", action="store_true", help="show a progress bar on stderr")
+    run.add_argument("--yes", action="store_true",
+                     help="start without asking even when the estimate (printed first) is above 15 min or 4 GB; "
+                     "without a terminal a run that large is refused unless --yes is given")
     add_scene_options(run)
     add_engine_options(run)
     run.set_defaults(func=cmd_run)
@@ -368,7 +401,28 @@ def _warning_line(set_option: str) -> Callable[..., None]:
     return show
 
 
+class Terminated(KeyboardInterrupt):
+    """SIGTERM, handled like Ctrl-C (finished rows are kept, running work is stopped, workers end)."""
+
+
+def _terminate(signum: int, frame: Any) -> None:
+    raise Terminated
+
+
 def main(argv: Sequence[str] | None = None) -> int:
+    """The ``swirl`` command: its exit status (0 ok, 1 a file error, 2 bad input, 130 Ctrl-C, 143 SIGTERM)."""
+    import signal
+
+    if not threading_is_main():
+        return _main(argv)
+    previous = signal.signal(signal.SIGTERM, _terminate)
+    try:
+        return _main(argv)
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
+def _main(argv: Sequence[str] | None) -> int:
     parser = build_parser()
     try:
         args = parser.parse_args(argv)
@@ -384,10 +438,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     except OSError as exc:
         print(f"swirl: error: {first_line(exc)}", file=sys.stderr)
         return 1
-    except KeyboardInterrupt:
+    except KeyboardInterrupt as exc:
         kept = "nothing written" if args.command in ("run", "config") else "finished results are kept"
-        print(f"swirl: interrupted; {kept}", file=sys.stderr)
-        return 130
+        how = "terminated (SIGTERM)" if isinstance(exc, Terminated) else "interrupted"
+        print(f"swirl: {how}; {kept}", file=sys.stderr)
+        return 143 if isinstance(exc, Terminated) else 130
 
 
 if __name__ == "__main__":
