@@ -26,9 +26,11 @@ def _spring_invocation() -> dict:
 
 
 def _dem_rerun() -> dict:
-    inv = _invocations()[-1]
+    # The last invocation whose rows are all the dem engine's (engines added later append their own).
     rows = csv("full/runs.csv")
-    assert set(rows[rows["git_rev"] == inv["git_rev"]]["engine"]) == {"dem"}
+    reruns = [e for e in _invocations() if set(rows[rows["git_rev"] == e["git_rev"]]["engine"]) == {"dem"}]
+    assert reruns, "the main study's provenance names no invocation that made the dem rows"
+    inv = reruns[-1]
     return {"runs": inv["runs"], "wall": num(inv["wall_s"], ".0f"), "rev": inv["git_rev"][:7]}
 
 
