@@ -3,7 +3,9 @@
 A study's ``runs.csv`` holds one row per (engine, N, seed) and observable columns such as ``f`` [rad/s]
 with their block-average standard errors ``f_err``. Here the rows are combined over seeds at each N
 (:func:`seed_groups`, :func:`seed_means`), N_c is found on the seed-mean curve (:func:`crossing`) with a
-95 % bootstrap interval (:func:`critical_n`), and the N_c tables are printed (:func:`nc_text`).
+95 % bootstrap interval (:func:`critical_n`), and the N_c tables are printed (:func:`nc_text`). Two curves
+(two engines) are compared N by N in units of their combined error (:func:`compare_curves`) and by the
+difference of their N_c with its interval (:func:`nc_difference`).
 
 **One definition of N_c, everywhere** (tables, terminal, figures, README): the *first* + to - sign change
 of the seed-mean curve, coming from rotation at small N, linearly interpolated between the two N values
@@ -127,6 +129,16 @@ NC_COLUMNS = ("N_c", "ci_low", "ci_high", "sign_changes", "boot_no_crossing", "N
               "ci_last_high", "crossings")
 
 
+def _replica_curves(groups: list[tuple[Any, np.ndarray, np.ndarray]], n_boot: int,
+                    seed: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """N (K,), the seed means (K,) and ``n_boot`` bootstrap replicas of the curve (n_boot, K): each N's seed
+    mean plus a normal deviate of its error bar (the error model)."""
+    ns = np.array([g[0] for g in groups], float)
+    means = np.array([g[1].mean() for g in groups])
+    errs = np.nan_to_num(np.array([seed_error(vals, e)[0] for _, vals, e in groups]), nan=0.0)
+    return ns, means, means + errs * np.random.default_rng(seed).normal(size=(n_boot, ns.size))
+
+
 def critical_n(df: pd.DataFrame, observable: str, n_boot: int = 2000, seed: int = 0) -> dict[str, Any]:
     """N_c (the first + to - crossing) from the seed-mean curve of ``observable`` (rows with status "ok"), a
     95 % bootstrap interval from the same definition, and the other crossings (module docstring).
@@ -142,12 +154,9 @@ def critical_n(df: pd.DataFrame, observable: str, n_boot: int = 2000, seed: int 
                 "boot_no_crossing": nan, "N_c_last": nan, "ci_last_low": nan, "ci_last_high": nan, "crossings": "",
                 "n_values": len(groups), "runs": len(df), "N_c_first": nan, "ci_first_low": nan,
                 "ci_first_high": nan}
-    ns = np.array([g[0] for g in groups], float)
-    means = np.array([g[1].mean() for g in groups])
-    errs = np.nan_to_num(np.array([seed_error(vals, e)[0] for _, vals, e in groups]), nan=0.0)
+    ns, means, curves = _replica_curves(groups, n_boot, seed)
     first, changes = crossing(ns, means)
     last = crossing(ns, means, "last")[0]
-    curves = means + errs * np.random.default_rng(seed).normal(size=(n_boot, ns.size))
     boots = np.array([(crossing(ns, c)[0], crossing(ns, c, "last")[0]) for c in curves]).reshape(n_boot, 2)
     lo, hi = _interval(boots[:, 0])
     lo_last, hi_last = _interval(boots[:, 1])
@@ -158,6 +167,36 @@ def critical_n(df: pd.DataFrame, observable: str, n_boot: int = 2000, seed: int 
         "crossings": ";".join(f"{kind}{x:.2f}" for x, kind in crossings(ns, means)),
         "n_values": len(groups), "runs": len(df), "N_c_first": first, "ci_first_low": lo, "ci_first_high": hi,
     }  # fmt: skip
+
+
+def compare_curves(a: pd.DataFrame, b: pd.DataFrame, observable: str = "f") -> pd.DataFrame:
+    """Per N that both row sets ``a`` and ``b`` (status "ok") have: the two seed means and errors (the error
+    model), their difference b - a [the observable's units], its error hypot(err_a, err_b) and z = diff / err.
+    Columns n, mean_a, err_a, mean_b, err_b, diff, err, z."""
+    ma = seed_means(a[a["status"] == "ok"], observable).set_index("n")
+    mb = seed_means(b[b["status"] == "ok"], observable).set_index("n")
+    common = ma.index.intersection(mb.index)
+    ma, mb = ma.loc[common], mb.loc[common]
+    err = np.hypot(ma["err"], mb["err"])
+    out = pd.DataFrame({"mean_a": ma["mean"], "err_a": ma["err"], "mean_b": mb["mean"], "err_b": mb["err"],
+                        "diff": mb["mean"] - ma["mean"], "err": err, "z": (mb["mean"] - ma["mean"]) / err})
+    return out.rename_axis("n").reset_index()
+
+
+def nc_difference(a: pd.DataFrame, b: pd.DataFrame, observable: str = "f", n_boot: int = 4000,
+                  seed: int = 0) -> dict[str, float]:
+    """N_c(b) - N_c(a) [disks] with a 95 % interval: both curves' bootstrap replicas (independent streams, as
+    the runs are independent), the difference of their first crossings, percentiles over the replica pairs
+    where both cross."""
+    out = {}
+    boots = []
+    for key, rows, stream in (("a", a, seed), ("b", b, seed + 1)):
+        rows = rows[(rows["status"] == "ok") & np.isfinite(rows[observable])]
+        ns, means, curves = _replica_curves(seed_groups(rows, observable), n_boot, stream)
+        out[f"N_c_{key}"] = crossing(ns, means)[0]
+        boots.append(np.array([crossing(ns, c)[0] for c in curves]))
+    lo, hi = _interval(boots[1] - boots[0])
+    return {**out, "dN_c": out["N_c_b"] - out["N_c_a"], "ci_low": lo, "ci_high": hi}
 
 
 def curve_row(g: pd.DataFrame, column: str = "f", n_boot: int = 1000) -> dict[str, Any]:

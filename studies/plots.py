@@ -338,3 +338,51 @@ def register(sub: argparse._SubParsersAction, groups: dict[str, argparse._SubPar
                     "study folder", cmd_plot_reversal)
     p.add_argument("folder", help="a `swirl study reversal` output folder")
     p.add_argument("--no-gif", action="store_true", help="skip the animated GIFs")
+
+
+def plot_compare(folder: Path, a: str = "dem", b: str = "dem-spring", out: Path | None = None) -> list[Path]:
+    """``fig_compare.png``: two engines of one reversal study side by side, N by N. (a) f and Omega_L [rad/s]
+    of both with their error bars (the error model of studies.critical), (b) the difference b - a with its
+    error, hypot(err_a, err_b), for f and Omega_L, zero line, and each engine's N_c with its interval."""
+    plt = use_agg()
+    from .critical import compare_curves
+
+    out = figures_dir(folder, out)
+    df = read_runs(folder)
+    ga, gb = df[df["engine"] == a], df[df["engine"] == b]
+    fig, (ax_v, ax_d) = plt.subplots(2, 1, figsize=(8.6, 7.6), sharex=True, gridspec_kw={"height_ratios": [3, 2]})
+    for engine, g in ((a, ga), (b, gb)):
+        st = engine_style(engine)
+        for obs, ls, name in (("f", "-", "f"), ("omega_l", "--", r"$\Omega_L$")):
+            m = seed_means(g, obs)
+            ax_v.errorbar(m["n"], m["mean"], yerr=m["err"], color=st["color"], marker=st["marker"], ms=4, lw=1.1,
+                          ls=ls, capsize=2, mfc="white" if obs == "omega_l" else st["color"],
+                          label=f"{st['label']}: {name}")
+        nc = _nc_table(folder, engine)
+        if nc is not None and np.isfinite(nc.loc["f", "N_c"]):
+            r = nc.loc["f"]
+            ax_d.axvspan(r["ci_low"], r["ci_high"], color=st["color"], alpha=0.2, lw=0,
+                         label=f"{st['label']}: $N_c$ (f) = {r['N_c']:.2f} [{r['ci_low']:.2f}, {r['ci_high']:.2f}]")
+    for obs, marker, name in (("f", "o", "f"), ("omega_l", "s", r"$\Omega_L$")):
+        c = compare_curves(ga, gb, obs)
+        shift = -0.1 if obs == "f" else 0.1  # so the two error bars at one N do not hide each other
+        ax_d.errorbar(c["n"] + shift, c["diff"], yerr=c["err"], fmt=marker, ms=4, capsize=2, lw=1.1,
+                      color="0.15" if obs == "f" else "0.55", label=f"{name}: {b} − {a} (shifted ±0.1 in N)")
+    for ax in (ax_v, ax_d):
+        ax.axhline(0.0, color="0.3", lw=0.8)
+        ax.axvline(PAPER_NC, color="0.45", ls=":", lw=1.2)
+    seeds = int(df.groupby(["engine", "n"]).size().max()) if len(df) else 0
+    periods = df["periods"].iloc[0] if len(df) else float("nan")
+    ax_v.set_title(f"(a) {a} and {b}: {seeds} seeds per point, {periods:g} measured periods; error bars: "
+                   "max(seed spread, block error) / √seeds", fontsize=9, loc="left")
+    ax_v.set_ylabel("angular velocity [rad/s]")
+    ax_d.set_title(f"(b) difference {b} − {a} ± its error (dotted: paper's $N_c$ = 32)", fontsize=9, loc="left")
+    ax_d.set_ylabel("difference [rad/s]")
+    ax_d.set_xlabel("number of disks N")
+    ax_v.legend(fontsize=7.5, loc="upper right")
+    ax_d.legend(fontsize=7.5, loc="lower right")
+    fig.tight_layout()
+    paths = [out / "fig_compare.png"]
+    fig.savefig(paths[0], dpi=150)
+    plt.close(fig)
+    return paths

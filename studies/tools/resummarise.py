@@ -23,6 +23,25 @@ def _reversal(folder: Path) -> None:
     summarise(folder, n_boot=2000)
 
 
+def _near_nc(folder: Path) -> None:
+    """The reversal study's N_c tables, and the two soft laws compared (``compare.csv``: per observable and N,
+    dem and dem-spring with their errors, the difference dem-spring - dem, its error and z;
+    ``nc_difference.csv``: per observable, N_c of each and N_c(dem-spring) - N_c(dem) with a 95 % interval)."""
+    import pandas as pd
+
+    from studies.critical import compare_curves, nc_difference
+    from studies.figures import read_runs
+
+    _reversal(folder)
+    df = read_runs(folder)
+    a, b = df[df["engine"] == "dem"], df[df["engine"] == "dem-spring"]
+    obs = ("f", "omega_l")
+    pd.concat([compare_curves(a, b, o).assign(observable=o) for o in obs]).to_csv(folder / "compare.csv",
+                                                                                   index=False)
+    pd.DataFrame([{"observable": o, "engine_a": "dem", "engine_b": "dem-spring", **nc_difference(a, b, o)}
+                  for o in obs]).to_csv(folder / "nc_difference.csv", index=False)
+
+
 def _dense(folder: Path) -> None:
     from studies.dense.plots import nc_table, summarise
     from studies.figures import read_runs
@@ -52,7 +71,7 @@ def _stiffness(folder: Path) -> None:
 
 #: The committed folders and how each one's tables are written (the study's own summary function).
 FOLDERS: dict[str, Callable[[Path], None]] = {
-    "full": _reversal, "near_nc": _reversal, "dense": _dense, "dense_long_dem": _dense, "ablation": _ablation,
+    "full": _reversal, "near_nc": _near_nc, "dense": _dense, "dense_long_dem": _dense, "ablation": _ablation,
     "ablation_pymunk_default_dt": _ablation, "phase": _phase, "stiffness": _stiffness,
 }
 

@@ -133,6 +133,62 @@ def _backend() -> dict:
             "sd": num(s["dem (auto: numba)"], ".0f"), "sp": num(s["pymunk"], ".0f")}
 
 
+# ---- the near-N_c study (studies/results/near_nc) -------------------------------------------------------
+
+NEAR = FULL.parent / "near_nc"
+
+
+def _near() -> dict:
+    """The two soft laws near N_c from the committed compare.csv / nc_difference.csv, which must equal what
+    studies.critical computes from the folder's runs.csv."""
+    import numpy as np
+    import pandas as pd
+
+    from studies.critical import compare_curves
+
+    runs = pd.read_csv(NEAR / "runs.csv")
+    c = pd.read_csv(NEAR / "compare.csv")
+    f = c[c["observable"] == "f"].set_index("n")
+    again = compare_curves(runs[runs["engine"] == "dem"], runs[runs["engine"] == "dem-spring"], "f").set_index("n")
+    assert np.allclose(f[again.columns], again)
+    lo, mid, hi = f.loc[26:32], f.loc[33:34], f.loc[35:38]
+    assert (lo["diff"] < 0).all() and (hi["diff"] > 0).all() and (mid["z"].abs() < 2).all()
+    d = pd.read_csv(NEAR / "nc_difference.csv").set_index("observable")
+    nc_a = pd.read_csv(NEAR / "nc_dem.csv").set_index("observable").loc["f"]
+    nc_b = pd.read_csv(NEAR / "nc_dem-spring.csv").set_index("observable").loc["f"]
+
+    def iv(r, lo="ci_low", hi="ci_high", spec=".2f") -> str:
+        return f"[{num(r[lo], spec)}, {num(r[hi], spec)}]"
+
+    return {"d26": num(-lo.loc[26, "diff"], ".2f"), "z26": num(-lo.loc[26, "z"], ".1f"),
+            "d32": num(-lo.loc[32, "diff"], ".2f"), "z32": num(-lo.loc[32, "z"], ".1f"),
+            "z33": num(abs(mid.loc[33, "z"]), ".1f"), "z34": num(abs(mid.loc[34, "z"]), ".1f"),
+            "hlo": num(hi["diff"].min(), ".2f"), "hhi": num(hi["diff"].max(), ".2f"),
+            "zlo": num(hi["z"].min(), ".1f"), "zhi": num(hi["z"].max(), ".1f"),
+            "nca": num(nc_a["N_c"], ".2f"), "cia": iv(nc_a), "ncb": num(nc_b["N_c"], ".2f"), "cib": iv(nc_b),
+            "dnc": num(abs(d.loc["f", "dN_c"]), ".2f"), "dci": iv(d.loc["f"]),
+            "dol": num(d.loc["omega_l", "dN_c"], ".2f"), "dcol": iv(d.loc["omega_l"])}
+
+
+def _near_settings() -> dict:
+    s = json.loads((NEAR / "settings.json").read_text())
+    assert s["engines"]["dem-spring"]["tangential_coulomb"] == "total"
+    return {"n": f"{min(s['n'])}-{max(s['n'])}", "seeds": len(s["seeds"]), "p": f"{s['periods']:g}",
+            "s": f"{s['settle']:g}"}
+
+
+
+NEAR_CLAIMS: list[tuple[str, Callable[[], dict]]] = [
+    ("`swirl study reversal --n {n} --seeds {seeds} --periods {p} --settle {s} --engines dem dem-spring`",
+     _near_settings),
+    ("Below N_c the spring's f is lower, by {d26} rad/s at N = 26 ({z26} σ) down to {d32} rad/s at N = 32 ({z32} σ); "
+     "at N = 33 and 34 the two agree ({z33} and {z34} σ); above, the spring counter-rotates more slowly, by {hlo} to "
+     "{hhi} rad/s ({zlo} to {zhi} σ over N = 35–38)", _near),
+    ("N_c from f is {nca} {cia} (dem) and {ncb} {cib} (dem-spring): N_c(dem-spring) − N_c(dem) = {dnc} disks, 95 % "
+     "interval {dci}. From Ω_L the spring reverses slightly earlier, by {dol} {dcol} disks", _near),
+]
+
+
 CLAIMS: list[tuple[str, Callable[[], dict]]] = [
     ("`dem-spring` rows ({runs} runs, {wall} s with the numba backend on the shared machine) at revision {rev}",
      _spring_invocation),
@@ -160,6 +216,7 @@ CLAIMS: list[tuple[str, Callable[[], dict]]] = [
     ("({soft} soft, {pm} pymunk at\n  v_t = 10 v_n, where pymunk's value still moves by {moves}", _oblique_e_n),
     ("three contact models, {s} s measured on 2 cores", lambda: {"s": _quick_s()}),
     ("runs all three contact models in {s} s", lambda: {"s": _quick_s()}),
+    *NEAR_CLAIMS,
 ]
 
 
@@ -167,3 +224,4 @@ CLAIMS: list[tuple[str, Callable[[], dict]]] = [
 def test_readme_quotes_the_committed_tables(phrase, compute):
     expected = " ".join(phrase.format(**compute()).split())
     assert expected in readme(), f"README should say: {expected!r}"
+

@@ -126,3 +126,17 @@ def test_bootstrap_interval_follows_the_error_bars():
     ok = (a > 0) & (b <= 0)
     lo, hi = np.percentile(31 + a[ok] / (a[ok] - b[ok]), [2.5, 97.5])
     assert nc["ci_low"] == pytest.approx(lo, abs=0.03) and nc["ci_high"] == pytest.approx(hi, abs=0.03)
+
+
+def test_compare_curves_and_nc_difference():
+    # Two straight lines crossing zero at 31.5 and 32.0, seeds that agree, block errors 0.05 (error bars 0.025):
+    # the per-N difference and z by hand, and an N_c difference of 0.5 with an interval around it.
+    a = _runs({n: [-0.5 * (n - 31.5)] * 4 for n in range(28, 36)}, err=0.05)
+    b = _runs({n: [-0.5 * (n - 32.0)] * 4 for n in range(29, 37)}, err=0.05)
+    c = critical.compare_curves(a, b, "f").set_index("n")
+    assert list(c.index) == list(range(29, 36))
+    assert np.allclose(c["diff"], 0.25) and np.allclose(c["err"], np.hypot(0.025, 0.025))
+    assert np.allclose(c["z"], 0.25 / np.hypot(0.025, 0.025))
+    d = critical.nc_difference(a, b, "f", n_boot=2000)
+    assert d["N_c_a"] == pytest.approx(31.5) and d["N_c_b"] == pytest.approx(32.0)
+    assert d["dN_c"] == pytest.approx(0.5) and d["ci_low"] < 0.5 < d["ci_high"] and d["ci_high"] - d["ci_low"] < 0.5
