@@ -44,6 +44,7 @@ from . import placement
 from .cells import close_pairs
 from .placement import PlacementError
 from .scene import Scene
+from .state import State
 from .trajectory import Trajectory
 
 #: The protocols, in the order CLIs list them.
@@ -124,10 +125,10 @@ def compress_positions(n: int, dish_radius: float, disk_radius: float, seed: int
     return best, best_over
 
 
-def initial(start: str, scene: Scene, seed: int = 0) -> dict | None:
-    """The lab-frame initial state at t = 0 of an engine-free protocol, as an engine's ``initial`` dict
-    (pos (N, 2) [cm], vel (N, 2) [cm/s], at rest in the dish frame); None for ``crystal``, whose state the
-    engines place themselves (so today's runs stay bit-identical). StartError for a chained protocol."""
+def initial(start: str, scene: Scene, seed: int = 0) -> State | None:
+    """The lab-frame initial :class:`~reference_dem.state.State` at t = 0 of an engine-free protocol (at rest
+    in the dish frame); None for ``crystal``, whose state the engines place themselves (so today's runs stay
+    bit-identical). StartError for a chained protocol."""
     check_start(start)
     if start == "crystal":
         return None
@@ -137,10 +138,10 @@ def initial(start: str, scene: Scene, seed: int = 0) -> dict | None:
     return _at_rest(scene, rel)
 
 
-def _at_rest(scene: Scene, rel: np.ndarray) -> dict:
+def _at_rest(scene: Scene, rel: np.ndarray) -> State:
     pos = rel + scene.dish_position(0.0)[None, :]
     vel = np.repeat(scene.dish_velocity(0.0)[None, :], len(rel), axis=0)
-    return {"pos": pos, "vel": vel}
+    return State(pos=pos, vel=vel)
 
 
 # ---- continuing an engine run ------------------------------------------------------------------------
@@ -159,13 +160,13 @@ def _frame(traj: Trajectory, k: int) -> dict[str, np.ndarray]:
     return {"pos": rel, "vel": vel, "angle": angle, "spin": spin}
 
 
-def _lab(scene: Scene, st: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
-    return {"pos": st["pos"] + scene.dish_position(0.0)[None, :], "vel": st["vel"] + scene.dish_velocity(0.0)[None, :],
-            "angle": st["angle"], "spin": st["spin"]}  # fmt: skip
+def _lab(scene: Scene, st: dict[str, np.ndarray]) -> State:
+    return State(pos=st["pos"] + scene.dish_position(0.0)[None, :], vel=st["vel"] + scene.dish_velocity(0.0)[None, :],
+                 angle=st["angle"], spin=st["spin"])  # fmt: skip
 
 
-def continue_state(traj: Trajectory, k: int = -1) -> dict[str, np.ndarray]:
-    """Frame ``k`` of ``traj`` as the lab-frame ``initial`` dict of a run of the same Scene started at t = 0."""
+def continue_state(traj: Trajectory, k: int = -1) -> State:
+    """Frame ``k`` of ``traj`` as the lab-frame initial State of a run of the same Scene started at t = 0."""
     return _lab(traj.scene, _frame(traj, k))
 
 
@@ -199,8 +200,8 @@ def free_place(rel: np.ndarray, dish_radius: float, r: float, spacing: float = 0
     return best, best_c
 
 
-def drop_in(traj: Trajectory, seed: int = 0, option: str = "--state") -> tuple[Scene, dict[str, np.ndarray]]:
-    """``pour``: the Scene of N + 1 disks and its lab-frame ``initial`` dict at t = 0, from the frames of
+def drop_in(traj: Trajectory, seed: int = 0, option: str = "--state") -> tuple[Scene, State]:
+    """``pour``: the Scene of N + 1 disks and its lab-frame initial State at t = 0, from the frames of
     ``traj`` (N disks). See the module docstring; StartError (naming ``--start pour``) if it cannot."""
     sc = traj.scene
     new = sc.replace(n=sc.n + 1)
@@ -234,8 +235,8 @@ def drop_in(traj: Trajectory, seed: int = 0, option: str = "--state") -> tuple[S
     return new, _lab(new, out)
 
 
-def take_out(traj: Trajectory, seed: int = 0) -> tuple[Scene, dict[str, np.ndarray]]:
-    """``remove``: the Scene of N - 1 disks and its lab-frame ``initial`` dict at t = 0: the last frame of
+def take_out(traj: Trajectory, seed: int = 0) -> tuple[Scene, State]:
+    """``remove``: the Scene of N - 1 disks and its lab-frame initial State at t = 0: the last frame of
     ``traj`` (N disks) with one disk, chosen at random by ``seed`` and N, taken out."""
     sc = traj.scene
     if sc.n < 2:
@@ -276,8 +277,8 @@ def load_state(path: str, scene: Scene, start: str, option: str = "--state", eng
     return traj
 
 
-def chained_initial(start: str, scene: Scene, traj: Trajectory, seed: int = 0) -> dict[str, np.ndarray]:
-    """The initial dict of ``pour`` or ``remove`` into ``scene`` from the (checked) previous state ``traj``."""
+def chained_initial(start: str, scene: Scene, traj: Trajectory, seed: int = 0) -> State:
+    """The initial State of ``pour`` or ``remove`` into ``scene`` from the (checked) previous state ``traj``."""
     new, init = drop_in(traj, seed) if start == "pour" else take_out(traj, seed)
     assert new == scene, "check_state first"
     return init
@@ -298,8 +299,8 @@ def same_configuration(a: np.ndarray, b: np.ndarray, tol: float) -> bool:
 
 
 def initial_for(start: str, scene: Scene, seed: int = 0, state: str | None = None,
-                engine: str | None = None) -> dict | None:
-    """The ``initial`` dict of a run of ``scene`` prepared by ``start`` (``swirl run --start [--state FILE]``):
+                engine: str | None = None) -> State | None:
+    """The initial State of a run of ``scene`` prepared by ``start`` (``swirl run --start [--state FILE]``):
     None for ``crystal``; ``state`` (a trajectory file of the previous N, checked by :func:`load_state`) is
     required by ``pour``/``remove`` and refused by the others. One-line StartErrors name the option."""
     check_start(start)

@@ -3,7 +3,8 @@
 A :class:`State` is a frozen, validated snapshot at t = 0 in the lab frame: disk centres ``pos`` (N, 2) [cm],
 velocities ``vel`` (N, 2) [cm/s], orientations ``angle`` (N,) [rad] and angular velocities ``spin`` (N,)
 [rad/s], counterclockwise positive. Arrays are float64 copies made read-only, so a State can be shared between
-runs (a batch, a rerun) and never changes under an engine.
+runs (a batch, a rerun) and never changes under an engine. Values are not judged here: a non-finite start
+is the engine's SimulationError for that system (so one bad system in a batch costs only itself).
 
 Older call sites pass a plain dict with the same keys (``angle`` and ``spin`` optional); :func:`as_state`
 turns one into a State with a one-line error naming the key and the shape it needs.
@@ -30,8 +31,6 @@ def _array(name: str, value: Any, tail: tuple[int, ...], n: int | None, what: st
     if arr.ndim != 1 + len(tail) or arr.shape[1:] != tail or (n is not None and arr.shape[0] != n):
         want = "(" + ", ".join(["N" if n is None else str(n), *map(str, tail)]) + ("," if not tail else "") + ")"
         raise ValueError(f"{what}: {name} must have shape {want}, got {arr.shape}")
-    if not np.isfinite(arr).all():
-        raise ValueError(f"{what}: {name} holds non-finite values (NaN or inf)")
     arr.flags.writeable = False
     return arr
 

@@ -23,6 +23,16 @@ _ARRAYS = ("t", "pos", "vel", "angle", "spin", "dish_pos", "dish_vel")
 OPTIONAL_FIELDS = ("vel", "angle", "spin")
 
 
+#: The engine code of the models that existed before ``Trajectory.engine_code`` (files and tables written
+#: then name only the model); a model not listed gets "".
+LEGACY_ENGINE_CODES = {"dem": "reference_dem", "dem-spring": "reference_dem", "pymunk": "swirl_pymunk"}
+
+
+def legacy_engine_code(model: str) -> str:
+    """The engine code of a model named by a file or table written before engine codes were recorded."""
+    return LEGACY_ENGINE_CODES.get(model, "")
+
+
 class TrajectoryFileError(ValueError):
     """A trajectory file is truncated, corrupt, foreign or inconsistent."""
 
@@ -49,7 +59,10 @@ class Trajectory:
         dish_pos: dish centre (T, 2) [cm], lab frame.
         dish_vel: dish centre velocity (T, 2) [cm/s].
         scene: the :class:`Scene` simulated.
-        engine: engine name ("dem" or "pymunk").
+        engine: the model that ran, as the engine registry names it (``studies.engines``: "dem", "dem-spring",
+            "pymunk", ...); the soft-disk engine derives it from its config's contact law.
+        engine_code: the code that integrated it (its package: "reference_dem", "swirl_pymunk", ...); one
+            engine code runs several models. Files written before this field get it from ``engine``.
         config: the engine's config as a plain dict.
         seed: the seed of the initial condition.
         version: version of the package that wrote it.
@@ -69,8 +82,11 @@ class Trajectory:
     seed: int
     version: str = field(default_factory=package_version)
     info: dict[str, Any] = field(default_factory=dict)
+    engine_code: str = ""
 
     def __post_init__(self) -> None:
+        if not self.engine_code:
+            object.__setattr__(self, "engine_code", legacy_engine_code(self.engine))
         t = np.asarray(self.t, dtype=float)
         if t.ndim != 1 or t.size == 0:
             raise ValueError(f"Trajectory.t must have shape (T,) with T >= 1, got {t.shape}")
@@ -136,6 +152,7 @@ class Trajectory:
             dish_vel=self.dish_vel[s],
             scene=self.scene,
             engine=self.engine,
+            engine_code=self.engine_code,
             config=self.config,
             seed=self.seed,
             version=self.version,
@@ -157,6 +174,7 @@ class Trajectory:
             "format_version": FORMAT_VERSION,
             "scene": self.scene.to_dict(),
             "engine": self.engine,
+            "engine_code": self.engine_code,
             "config": self.config,
             "seed": int(self.seed),
             "version": self.version,
@@ -204,6 +222,7 @@ class Trajectory:
             return cls(
                 scene=Scene.from_dict(meta["scene"]),
                 engine=meta["engine"],
+                engine_code=meta.get("engine_code", ""),
                 config=meta["config"],
                 seed=meta["seed"],
                 version=meta["version"],

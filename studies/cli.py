@@ -36,6 +36,7 @@ SUBCOMMAND_MODULES = ("studies.reversal", "studies.plots", "studies.ablation", "
 #: observable of ``reference_dem.observables.SUMMARY_KEYS``, then how it ran.
 RUN_JSON_KEYS = (
     "engine", "contact_model", "n", "seed", *SUMMARY_KEYS, "wall_s", "steps", "dt", "periods", "settle", "start",
+    "engine_code",
 )  # fmt: skip
 #: Command-line ranges of the Scene options (CGS). Scene checks signs and the physics (overdamping, the disk
 #: fitting the dish); these bounds keep a typo from reaching the engines (a 1e300 cm dish overflows the cell
@@ -201,10 +202,17 @@ def cmd_run(args: argparse.Namespace) -> int:
     engine = engines.get(args.engine)
     config = engine.make_config(parse_settings(args.settings), dt=args.dt)
     check_run(args, scene, config)
+    # Labels follow the law that ran: a --set that selects another entry's contact law (--engine dem --set
+    # tangential=spring) runs, and is labelled as, that entry's model.
+    model = engine.model_name(config)
+    if model != engine.name and model in engines.ENGINES:
+        print(f"note: --engine {engine.name} with these --set values runs the {model} model "
+              f"({engines.get(model).contact_model}); the run is labelled {model}", file=sys.stderr)
+    labels = engines.get(model) if model in engines.ENGINES else engine
     from reference_dem.starts import initial_for
 
-    initial = initial_for(args.start, scene, args.seed, args.state, engine.name)
-    bar = Progress(1.0, f"{args.engine} N={scene.n}") if args.progress else None
+    initial = initial_for(args.start, scene, args.seed, args.state, model)
+    bar = Progress(1.0, f"{model} N={scene.n}") if args.progress else None
     t0 = time.perf_counter()
     try:
         traj = engine.simulate_one(scene, config, periods=args.periods, settle=args.settle, seed=args.seed,
@@ -216,7 +224,8 @@ def cmd_run(args: argparse.Namespace) -> int:
     wall = time.perf_counter() - t0
     summary = observables.summary(traj)
     values = {
-        "engine": args.engine, "contact_model": engine.contact_model, "n": scene.n, "seed": args.seed, **summary,
+        "engine": traj.engine, "engine_code": traj.engine_code, "contact_model": labels.contact_model, "n": scene.n,
+        "seed": args.seed, **summary,
         "wall_s": traj.info.get("wall_s", wall), "steps": traj.info.get("steps"),
         "dt": traj.info.get("dt", getattr(config, "dt", None)), "periods": args.periods, "settle": args.settle,
         "start": args.start,
@@ -232,7 +241,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     if args.json:
         print(json.dumps({k: _finite_or_none(v) for k, v in result.items()}, sort_keys=False))
         return 0
-    print(f"engine {args.engine} ({engine.contact_model})  N = {scene.n}  seed {args.seed}  dt = {result['dt']} s  "
+    print(f"engine {traj.engine} ({labels.contact_model})  N = {scene.n}  seed {args.seed}  dt = {result['dt']} s  "
           f"steps {result['steps']}")
     print(f"  measured {args.periods} periods after {args.settle} settling periods ({summary['measured_s']:.3g} s)")
     for key in SUMMARY_KEYS:

@@ -84,10 +84,23 @@ def read_runs(folder: Path, ok_only: bool = True, columns: tuple[str, ...] = (),
     if twice:
         raise ValueError(f"{path}: {twice} duplicated row(s) (same {', '.join(key)}); rerun the study command on "
                          "this folder once to drop them, then plot")
+    df = with_engine_code(df)
     ok = df[df["status"] == "ok"]
     if ok.empty:
         raise ValueError(f"{path}: no finished runs yet ({len(df)} rows, none with status ok)")
     return ok if ok_only else df
+
+
+def with_engine_code(df: pd.DataFrame) -> pd.DataFrame:
+    """``df`` with its ``engine_code`` column complete: rows of a table written before the column get their
+    entry's engine code (``engine`` has always named the registry entry, the model)."""
+    from reference_dem.trajectory import legacy_engine_code
+
+    filled = df["engine"].map(lambda e: engines.get(e).code if e in engines.ENGINES else legacy_engine_code(e))
+    if "engine_code" in df.columns:
+        given = df["engine_code"].fillna("").astype(str)
+        filled = given.where(given != "", filled)
+    return df.assign(engine_code=filled)
 
 
 def check_study(folder: Path, study: str | None) -> None:

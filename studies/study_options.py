@@ -121,9 +121,17 @@ def engine_configs(args: argparse.Namespace, names: Sequence[str]) -> dict[str, 
     for name in names:
         try:
             settings = parse_settings(getattr(args, dest("set", name)))
-            out[name] = engines.get(name).make_config(settings, dt=getattr(args, dest("dt", name))).to_dict()
+            config = engines.get(name).make_config(settings, dt=getattr(args, dest("dt", name)))
         except (ValueError, TypeError) as exc:  # name the option as typed here (--set-E, not swirl run's --set)
             raise ValueError(re.sub(r"^--set\b", f"--set-{name}", first_line(exc))) from None
+        # Every row is labelled with its entry: a --set that selects another entry's contact law would label
+        # that law's runs as this entry's, so it is refused (the other entry is a choice of --engines).
+        model = engines.get(name).model_name(config)
+        if model != name:
+            given = " ".join(getattr(args, dest("set", name)) or [])
+            raise ValueError(f"--set-{name} {given}: runs the {model} model, not {name}; choose it with "
+                             f"--engines {model}")
+        out[name] = config.to_dict()
     return out
 
 

@@ -27,6 +27,7 @@ from typing import Any
 
 from reference_dem import Scene, StabilityError, Trajectory, observables, starts
 from reference_dem.placement import check_fits
+from reference_dem.trajectory import legacy_engine_code
 
 from . import engines
 from .executor import balanced_chunks, run_tasks
@@ -37,7 +38,7 @@ from .table import ResultTable, TableError, check_settings, format_cell, git_rev
 #: Columns of every study table after the cell's tags (a contract: extend, never rename).
 BASE_COLUMNS = [
     "engine", "n", "seed", "status", *observables.SUMMARY_KEYS,
-    "periods", "settle", "dt", "wall_s", "steps", "config", "git_rev", "contact_model", "start",
+    "periods", "settle", "dt", "wall_s", "steps", "config", "git_rev", "contact_model", "start", "engine_code",
 ]  # fmt: skip
 #: Columns that identify a row after the cell's key tags.
 KEY = ["engine", "n", "seed"]
@@ -135,6 +136,15 @@ class Task:
         return [Scene(n=n, **self.scene) for n, _ in self.points]
 
 
+def fill_engine_code(rows: Sequence[dict[str, Any]]) -> None:
+    """Rows written before the ``engine_code`` column get their entry's engine code (``engine`` has always
+    named the registry entry, i.e. the model), so a resumed table is rewritten with the right values."""
+    for row in rows:
+        if not row.get("engine_code"):
+            name = row.get("engine", "")
+            row["engine_code"] = engines.get(name).code if name in engines.ENGINES else legacy_engine_code(name)
+
+
 def _row(task: Task, point: Point, result: Trajectory | Exception, wall: float | None) -> dict[str, Any]:
     """The table row of one system: its observables, or status "error: ..." and NaN observables."""
     row: dict[str, Any] = {c: math.nan for c in BASE_COLUMNS}
@@ -144,7 +154,8 @@ def _row(task: Task, point: Point, result: Trajectory | Exception, wall: float |
         row.update(observables.summary(result))
     row.update(task.tags)
     row.update(
-        engine=task.engine, contact_model=engines.get(task.engine).contact_model, n=point[0], seed=point[1],
+        engine=task.engine, engine_code=engines.get(task.engine).code,
+        contact_model=engines.get(task.engine).contact_model, n=point[0], seed=point[1],
         status="ok" if ok else f"error: {result}", periods=task.periods, settle=task.settle,
         dt=info.get("dt", task.config.get("dt")), wall_s=info.get("wall_s", math.nan) if wall is None else wall,
         steps=info.get("steps", ""), config=json.dumps(dict(task.config), sort_keys=True), git_rev=task.git_rev,
@@ -227,7 +238,9 @@ class Sweep:
         return [*self.tag_columns, *BASE_COLUMNS]
 
     def table(self) -> ResultTable:
-        return ResultTable(self.out / "runs.csv", self.columns, [*self.key_tags, *KEY])
+        table = ResultTable(self.out / "runs.csv", self.columns, [*self.key_tags, *KEY])
+        fill_engine_code(table.rows)
+        return table
 
     def validate(self) -> None:
         """Fail before any work (and before settings.json is written) on an N or cell that does not fit, or

@@ -29,6 +29,7 @@ from reference_dem.errors import SimulationError, StabilityError
 from reference_dem.placement import initial_state
 from reference_dem.scene import Scene
 from reference_dem.schedule import make_schedule
+from reference_dem.state import State, as_state
 from reference_dem.trajectory import OPTIONAL_FIELDS, Trajectory
 
 from .config import PymunkConfig
@@ -45,6 +46,8 @@ from .space import (  # noqa: F401 - re-exported: the space is part of the engin
 )
 
 ENGINE_NAME = "pymunk"
+#: The engine code written into every Trajectory (``Trajectory.engine_code``).
+ENGINE_CODE = "swirl_pymunk"
 #: Above this many disks the overlap check uses a cell list instead of the N x N Gram matrix.
 GRAM_MAX_N = 200
 
@@ -163,7 +166,7 @@ def simulate(
     sample_every: int | None = None,
     seed: int = 0,
     fields: Sequence[str] = OPTIONAL_FIELDS,
-    initial: dict[str, Any] | None = None,
+    initial: State | dict[str, Any] | None = None,
     progress: Callable[[float], None] | None = None,
 ) -> Trajectory:
     """Run the swirled dish in pymunk and return the sampled frames.
@@ -175,8 +178,8 @@ def simulate(
         sample_every: steps between frames (default about 50 frames a period).
         seed: seed of the initial placement (ignored for positions when ``initial`` is given).
         fields: optional Trajectory fields to record, any of "vel", "angle", "spin".
-        initial: optional lab-frame state at t = 0: dict with "pos" (N, 2), "vel" (N, 2) and optional
-            "angle" (N,), "spin" (N,).
+        initial: optional lab-frame state at t = 0: a :class:`~reference_dem.state.State` (or a dict with
+            "pos" (N, 2), "vel" (N, 2) and optional "angle" (N,), "spin" (N,)).
         progress: optional callable(fraction_done), called at most about 200 times.
 
     Raises:
@@ -200,20 +203,12 @@ def simulate(
     config.validate(scene)
     sched = make_schedule(scene.period, config.dt, periods, settle, sample_every)
     wall0 = time.perf_counter()
-    if initial is None:
+    state = as_state(initial, scene)
+    if state is None:
         pos, vel = initial_state(scene, seed)
         angle = spin = None
     else:
-        pos, vel = np.asarray(initial["pos"], dtype=float), np.asarray(initial["vel"], dtype=float)
-        angle, spin = initial.get("angle"), initial.get("spin")
-        for name, arr, shape in (
-            ("pos", pos, (scene.n, 2)),
-            ("vel", vel, (scene.n, 2)),
-            ("angle", angle, (scene.n,)),
-            ("spin", spin, (scene.n,)),
-        ):
-            if arr is not None and np.shape(arr) != shape:
-                raise ValueError(f"initial[{name!r}] must have shape {shape}, got {np.shape(arr)}")
+        pos, vel, angle, spin = state.pos, state.vel, state.angle, state.spin
         _check_initial_travel(scene, config, vel)
     system = build_space(scene, config, pos, vel, angle, spin, t0=0.0)
 
@@ -265,6 +260,7 @@ def simulate(
         dish_vel=scene.dish_velocity(t_frames),
         scene=scene,
         engine=ENGINE_NAME,
+        engine_code=ENGINE_CODE,
         config=config.to_dict(),
         seed=int(seed),
         info={

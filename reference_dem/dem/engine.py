@@ -20,6 +20,7 @@ from ..errors import SimulationError
 from ..placement import initial_state
 from ..scene import Scene
 from ..schedule import make_schedule
+from ..state import State, as_state
 from ..trajectory import OPTIONAL_FIELDS, Trajectory
 from .compiled import resolve as resolve_backend
 from .config import DemConfig
@@ -30,17 +31,23 @@ from .integrators import make_integrator
 PROGRESS_CALLS = 200
 
 
-def _initial(scene: Scene, seed: int, init: dict | None):
-    if init is None:
+#: The engine code written into every Trajectory (``Trajectory.engine_code``).
+ENGINE_CODE = "reference_dem"
+
+
+def model_name(config: DemConfig) -> str:
+    """The model a config runs, as the registry names it: ``dem`` with the paper's viscous tangential law,
+    ``dem-<law>`` with another (``dem-spring``: Cundall-Strack), so a Trajectory says which law made it."""
+    return "dem" if config.tangential == "viscous" else f"dem-{config.tangential}"
+
+
+def _initial(scene: Scene, seed: int, init: State | dict | None, what: str):
+    # Copies: the integrators update their state arrays in place; a State's arrays are read-only.
+    st = as_state(init, scene, what)
+    if st is None:
         pos, vel = initial_state(scene, seed)
-        ang = np.zeros(scene.n)
-        spin = np.zeros(scene.n)
-    else:
-        pos = np.asarray(init["pos"], dtype=float).reshape(scene.n, 2)
-        vel = np.asarray(init["vel"], dtype=float).reshape(scene.n, 2)
-        ang = np.asarray(init.get("angle", np.zeros(scene.n)), dtype=float).reshape(scene.n)
-        spin = np.asarray(init.get("spin", np.zeros(scene.n)), dtype=float).reshape(scene.n)
-    return pos, vel, ang, spin
+        return pos, vel, np.zeros(scene.n), np.zeros(scene.n)
+    return st.pos.copy(), st.vel.copy(), st.angle.copy(), st.spin.copy()
 
 
 def simulate(
@@ -65,8 +72,9 @@ def simulate(
             frames (see :func:`make_schedule`); the first frame is at t = settle_steps * dt.
         seed: int, or one per scene: seed of :func:`initial_state`.
         fields: optional Trajectory fields to record, a subset of ("vel", "angle", "spin").
-        initial: for tests, lab-frame state at t = 0: a dict with pos (N,2), vel (N,2) and optionally
-            angle (N,), spin (N,) (a list of such dicts or None for a batch). Overrides ``seed`` placement.
+        initial: lab-frame state at t = 0: a :class:`~reference_dem.state.State` (or a dict with pos (N,2),
+            vel (N,2) and optionally angle (N,), spin (N,)); a list of such or None for a batch. Overrides
+            ``seed`` placement.
         progress: optional callable(fraction_done), called at most ~200 times.
 
     Raises:
@@ -113,7 +121,8 @@ def simulate(
     sched = make_schedule(scene_list[0].period, dt, periods, settle, sample_every)
 
     backend = resolve_backend(config)  # before any work: "numba" without numba fails here
-    states = [_initial(sc, sd, ini) for sc, sd, ini in zip(scene_list, seeds, inits, strict=True)]
+    states = [_initial(sc, sd, ini, "initial" if single else f"initial[{k}]")
+              for k, (sc, sd, ini) in enumerate(zip(scene_list, seeds, inits, strict=True))]
     if backend == "numba":
         from .compiled.engine import run as run_compiled
 
@@ -149,7 +158,8 @@ def simulate(
                 dish_pos=dpos,
                 dish_vel=dvel,
                 scene=sc,
-                engine="dem",
+                engine=model_name(config),
+                engine_code=ENGINE_CODE,
                 config=config.to_dict(),
                 seed=seeds[s],
                 info=dict(info),

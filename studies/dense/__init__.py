@@ -38,7 +38,7 @@ from ..executor import run_tasks
 from ..folder_lock import locked
 from ..options import SEEDS, out_folder, real
 from ..study_options import add_engine_options, add_run_options, engine_configs, int_list_option, run_length
-from ..sweep import BASE_COLUMNS
+from ..sweep import BASE_COLUMNS, fill_engine_code
 from ..table import ResultTable, check_settings, git_revision, provenance
 from .chains import chain_cost, plan_chains, plan_independent, state_path
 from .long import LONG_COLUMNS, LONG_KEY, LongRun
@@ -95,6 +95,7 @@ def _run(args: argparse.Namespace, out: Path, st: dict[str, Any], chosen: list[s
     """Plan and run the missing rows (the folder locked by the caller); nothing is written if none is missing."""
     rev = git_revision()
     table = ResultTable(out / "runs.csv", BASE_COLUMNS, KEY)
+    fill_engine_code(table.rows)
     longs = ResultTable(out / "long.csv", LONG_COLUMNS, LONG_KEY)
     phase1: list[Any] = []
     weights: list[float] = []

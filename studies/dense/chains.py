@@ -154,7 +154,8 @@ def _error_row(task: Task, n: int, seed: int, exc: Exception) -> dict[str, Any]:
     from ..sweep import BASE_COLUMNS
 
     row: dict[str, Any] = {c: math.nan for c in BASE_COLUMNS}
-    row.update(engine=task.engine, contact_model=engines.get(task.engine).contact_model, n=n, seed=seed,
+    row.update(engine=task.engine, engine_code=engines.get(task.engine).code,
+               contact_model=engines.get(task.engine).contact_model, n=n, seed=seed,
                status=f"error: {exc}", periods=task.periods, settle=task.settle, dt=task.config.get("dt"),
                wall_s=0.0, steps="", config=json.dumps(dict(task.config), sort_keys=True), git_rev=task.git_rev,
                start=task.start)  # fmt: skip

@@ -13,7 +13,7 @@ line in ``_ENTRIES`` below.
 
 from __future__ import annotations
 
-from .base import DEFAULT_FIELDS, Engine, Result, StressProfile, bisect_guard, one_by_one
+from .base import DEFAULT_FIELDS, Engine, Result, StressProfile, bisect_guard
 from .dem import DEM, DEM_SPRING, DemEngine, DemSpringEngine, SoftDiskEngine
 from .mujoco import MUJOCO, MujocoEngine
 from .pymunk import PYMUNK, PymunkEngine
@@ -61,4 +61,4 @@ def with_setting(field: str, among: list[str] | None = None) -> list[str]:
 
 __all__ = ["DEFAULT_FIELDS", "DEFAULT_STUDY_ENGINES", "ENGINES", "DemEngine", "DemSpringEngine", "Engine",
            "MujocoEngine", "PymunkEngine", "Result", "SoftDiskEngine", "StressProfile", "bisect_guard", "for_study",
-           "get", "names", "one_by_one", "with_role", "with_setting"]
+           "get", "names", "with_role", "with_setting"]

@@ -63,11 +63,17 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import time
 import typing
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from typing import Any, ClassVar
 
-from reference_dem import Scene, SimulationError, StabilityError, Trajectory
+import numpy as np
+
+from reference_dem import Scene, SimulationError, StabilityError, Trajectory, make_schedule
+from reference_dem.placement import initial_state
+from reference_dem.state import State, as_state
+from reference_dem.trajectory import OPTIONAL_FIELDS
 
 #: Optional Trajectory fields recorded by default.
 DEFAULT_FIELDS = ("vel", "angle", "spin")
@@ -127,6 +133,9 @@ class Engine:
     """Base class of the entries in ``studies.engines.ENGINES``: see the module docstring for the contract."""
 
     name: ClassVar[str] = ""
+    #: The code that integrates the entry's runs (its package, e.g. ``reference_dem``): several entries (models)
+    #: may share one engine code. Recorded as ``engine_code`` in every Trajectory and results row.
+    code: ClassVar[str] = ""
     label: ClassVar[str] = ""
     contact_model: ClassVar[str] = ""
     config_class: ClassVar[type] = type(None)
@@ -169,32 +178,152 @@ class Engine:
         """Rebuild a config from its ``to_dict()`` (e.g. read back from a table or settings file)."""
         return self.config_class.from_dict(values)
 
+    def _config(self, config: Any) -> Any:
+        """``config``, or this entry's default for None; a one-line ValueError for another engine's config."""
+        if config is None:
+            return self.default_config()
+        if not isinstance(config, self.config_class):
+            raise ValueError(f"config: engine {self.name!r} takes a {self.config_class.__name__}, got "
+                             f"{type(config).__name__}")
+        return config
+
     def has_setting(self, field: str) -> bool:
         """True if the entry's config has the field ``field`` (a ``--set`` key)."""
         return field in {f.name for f in dataclasses.fields(self.config_class)}
 
     # ---- running ---------------------------------------------------------------------------------------
+    @typing.final
     def simulate(
         self,
-        scenes: Sequence[Scene],
-        config: Any,
+        scenes: Scene | Sequence[Scene],
+        config: Any = None,
         *,
         periods: float,
         settle: float = 0.0,
-        seeds: Sequence[int],
+        seeds: int | Sequence[int] | None = None,
         sample_every: int | None = None,
         fields: Sequence[str] = DEFAULT_FIELDS,
-        initial: Sequence[dict | None] | None = None,
+        initial: Sequence[State | dict | None] | None = None,
         progress: Progress = None,
+    ) -> list[Result]:
+        """Run each Scene for ``settle`` unrecorded then ``periods`` recorded drive periods; per system, in
+        order, its :class:`~reference_dem.Trajectory` or the :class:`~reference_dem.SimulationError` that
+        stopped it (one failing system never costs the others). Not to be overridden: engines implement
+        :meth:`_run`.
+
+        Args:
+            scenes: a Scene or a sequence of Scenes (N systems).
+            config: an instance of ``config_class``; None means this entry's :meth:`default_config`.
+            periods, settle: recorded and unrecorded drive periods (> 0, >= 0).
+            seeds: one int >= 0 per scene (or one int for all; default 0): the seed of the start.
+            sample_every: steps between recorded frames (default: about 50 frames a period).
+            fields: optional Trajectory fields to record, a subset of ("vel", "angle", "spin").
+            initial: one :class:`~reference_dem.state.State` (or dict of its arrays) or None per scene: the
+                lab-frame state at t = 0; None: the crystal start (``reference_dem.placement.initial_state``).
+            progress: optional callable(fraction done, 0..1).
+
+        Before any work, ValueError (or StabilityError) in one line naming the argument or field: a bad
+        scene, seed, initial state, field or run length, a config of another engine, a scene the config
+        cannot run (``config.validate(scene)``). Each Trajectory is stamped with ``engine`` = the model that
+        ran (:meth:`model_name` of the config), ``engine_code`` = :attr:`code` and ``info["wall_s"]``.
+        """
+        scenes = _scene_list(scenes)
+        config = self._config(config)
+        seeds = _seed_list(seeds, len(scenes))
+        states = _state_list(initial, scenes)
+        fields = _field_list(fields)
+        for k, sc in enumerate(scenes):
+            make_schedule(sc.period, config.dt, periods, settle, sample_every)
+            try:
+                config.validate(sc)
+            except (StabilityError, ValueError) as exc:
+                raise type(exc)(f"scenes[{k}]: {exc}" if len(scenes) > 1 else str(exc)) from None
+        starts = [self.start(sc, sd) if st is None else st for sc, sd, st in zip(scenes, seeds, states, strict=True)]
+        kw = dict(periods=periods, settle=settle, sample_every=sample_every, fields=fields)
+        t0 = time.perf_counter()
+        try:
+            out = list(self._run(scenes, config, seeds=seeds, states=starts, progress=progress, **kw))
+        except SimulationError as exc:
+            if len(scenes) == 1:
+                out = [exc]
+            else:
+                # A batch failed as a whole: rerun its systems one by one, so only the failing one is lost.
+                out = self.one_at_a_time(
+                    lambda sc, seed, state, progress: self._run([sc], config, seeds=[seed], states=[state],
+                                                                progress=progress, **kw)[0],
+                    scenes, seeds, starts, progress)
+        if len(out) != len(scenes):
+            raise RuntimeError(f"{type(self).__name__}._run returned {len(out)} results for {len(scenes)} scenes")
+        wall = (time.perf_counter() - t0) / len(scenes)
+        model = self.model_name(config)
+        return [self._stamp(r, model, config, wall) for r in out]
+
+    def _stamp(self, result: Result, model: str, config: Any, wall: float) -> Result:
+        if isinstance(result, SimulationError):
+            return result
+        if isinstance(result, BaseException):
+            raise result
+        info = dict(result.info)
+        info.setdefault("wall_s", wall)
+        info.setdefault("dt", config.dt)
+        return dataclasses.replace(result, engine=model, engine_code=self.code, info=info)
+
+    def _run(
+        self,
+        scenes: list[Scene],
+        config: Any,
+        *,
+        seeds: list[int],
+        states: list[State],
+        periods: float,
+        settle: float,
+        sample_every: int | None,
+        fields: tuple[str, ...],
+        progress: Progress,
     ) -> list[Result]:  # pragma: no cover - abstract
-        """Run each Scene (seed ``seeds[k]``, initial state ``initial[k]`` or the engine's start) for ``settle``
-        unrecorded then ``periods`` recorded drive periods, a frame every ``sample_every`` steps; per system,
-        in order, its Trajectory or the SimulationError that stopped it (one failing system never costs the
-        others). Configuration errors (StabilityError, ValueError) are raised before any work."""
+        """The engine's work, called by :meth:`simulate` with checked arguments: ``scenes`` (N Scenes, each
+        already accepted by ``config.validate``), ``config`` (an instance of ``config_class``), ``seeds`` (N
+        ints >= 0), ``states`` (N :class:`~reference_dem.state.State` s, the lab-frame start at t = 0: pos
+        (n, 2) [cm], vel (n, 2) [cm/s], angle (n,) [rad], spin (n,) [rad/s]; the crystal start already
+        placed), the run length (``settle`` unrecorded then ``periods`` recorded drive periods, a frame every
+        ``sample_every`` steps, see ``reference_dem.make_schedule``), ``fields`` (the optional Trajectory
+        fields to record) and ``progress`` (None or a callable taking the fraction done, 0..1).
+
+        Returns N results in order: a :class:`~reference_dem.Trajectory` (t (T,) [s], pos (T, n, 2) [cm],
+        vel (T, n, 2) [cm/s], angle and spin (T, n), dish_pos and dish_vel (T, 2); lab frame; the first frame
+        at t = settle steps x dt; ``info`` with at least ``dt`` and ``steps``) or the
+        :class:`~reference_dem.SimulationError` that stopped that system. It may instead raise one
+        SimulationError for a whole batch; :meth:`simulate` then reruns each system alone. Engines that run
+        systems one at a time implement it with :meth:`one_at_a_time`."""
         raise NotImplementedError
 
-    def simulate_one(self, scene: Scene, config: Any, *, seed: int = 0, initial: dict | None = None,
-                     **kw: Any) -> Trajectory:
+    def one_at_a_time(self, run_one: Callable[..., Trajectory], scenes: Sequence[Scene], seeds: Sequence[int],
+                      states: Sequence[State], progress: Progress) -> list[Result]:
+        """``run_one(scene, seed, state, progress)`` for each system in turn (progress scaled to the whole);
+        a system that raises its SimulationError gets it as its result, so one failure never costs the
+        others."""
+        out: list[Result] = []
+        for k, (sc, sd, st) in enumerate(zip(scenes, seeds, states, strict=True)):
+            sub = None if progress is None else (lambda x, k=k: progress((k + x) / len(scenes)))
+            try:
+                out.append(run_one(sc, int(sd), st, sub))
+            except SimulationError as exc:
+                out.append(exc)
+        return out
+
+    def start(self, scene: Scene, seed: int) -> State:
+        """The crystal start of ``scene`` (``reference_dem.placement.initial_state``): at rest in the dish
+        frame. An engine with its own placement overrides this."""
+        pos, vel = initial_state(scene, seed)
+        return State(pos=pos, vel=vel)
+
+    def model_name(self, config: Any) -> str:
+        """The registry name of the model ``config`` runs (default: this entry's ``name``). An engine whose
+        config can select another entry's contact law names that entry, so labels follow the law that ran."""
+        return self.name
+
+    def simulate_one(self, scene: Scene, config: Any = None, *, seed: int = 0,
+                     initial: State | dict | None = None, **kw: Any) -> Trajectory:
         """One system; raises its SimulationError instead of returning it."""
         (out,) = self.simulate([scene], config, seeds=[seed], initial=[initial], **kw)
         if isinstance(out, SimulationError):
@@ -257,15 +386,52 @@ def validates(config: Any, scene: Scene) -> bool:
     return True
 
 
-def one_by_one(run: Callable[..., Trajectory], scenes: Sequence[Scene], seeds: Sequence[int],
-               inits: Sequence[dict | None], progress: Progress) -> list[Result]:
-    """``run(scene, seed=, initial=, progress=)`` for each system in turn; a system that raises its
-    SimulationError gets it as its result, so one failure never costs the others."""
-    out: list[Result] = []
-    for k, (sc, sd, ini) in enumerate(zip(scenes, seeds, inits, strict=True)):
-        sub = None if progress is None else (lambda x, k=k: progress((k + x) / len(scenes)))
-        try:
-            out.append(run(sc, seed=int(sd), initial=ini, progress=sub))
-        except SimulationError as exc:
-            out.append(exc)
+def _scene_list(scenes: Any) -> list[Scene]:
+    if isinstance(scenes, Scene):
+        return [scenes]
+    if isinstance(scenes, (str, bytes)) or not isinstance(scenes, Sequence):
+        raise ValueError(f"scenes: expected a Scene or a sequence of Scenes, got {type(scenes).__name__}")
+    out = list(scenes)
+    if not out:
+        raise ValueError("scenes: empty (simulate needs at least one Scene)")
+    for k, sc in enumerate(out):
+        if not isinstance(sc, Scene):
+            raise ValueError(f"scenes[{k}]: expected a Scene, got {type(sc).__name__}")
+    return out
+
+
+def _seed_list(seeds: Any, count: int) -> list[int]:
+    if seeds is None:
+        seeds = 0
+    listed = [seeds] * count if isinstance(seeds, (int, np.integer)) and not isinstance(seeds, bool) else seeds
+    if isinstance(listed, (str, bytes)) or not isinstance(listed, Sequence | np.ndarray):
+        raise ValueError(f"seeds: expected an integer >= 0 or one per scene, got {type(seeds).__name__}")
+    listed = list(listed)
+    if len(listed) != count:
+        raise ValueError(f"seeds: {len(listed)} seeds for {count} scenes")
+    for k, sd in enumerate(listed):
+        if isinstance(sd, bool) or not isinstance(sd, (int, np.integer)) or sd < 0:
+            raise ValueError(f"seeds[{k}]: a seed is an integer >= 0, got {sd!r}")
+    return [int(sd) for sd in listed]
+
+
+def _state_list(initial: Any, scenes: list[Scene]) -> list[State | None]:
+    if initial is None:
+        return [None] * len(scenes)
+    if isinstance(initial, (State, Mapping)):
+        initial = [initial]
+    if isinstance(initial, (str, bytes)) or not isinstance(initial, Sequence):
+        raise ValueError(f"initial: expected one State (or None) per scene, got {type(initial).__name__}")
+    if len(initial) != len(scenes):
+        raise ValueError(f"initial: {len(initial)} states for {len(scenes)} scenes")
+    return [as_state(st, sc, f"initial[{k}]") for k, (st, sc) in enumerate(zip(initial, scenes, strict=True))]
+
+
+def _field_list(fields: Any) -> tuple[str, ...]:
+    if isinstance(fields, str):
+        fields = (fields,)
+    out = tuple(fields)
+    unknown = sorted(set(out) - set(OPTIONAL_FIELDS))
+    if unknown:
+        raise ValueError(f"fields: unknown {', '.join(map(repr, unknown))}; choose from {', '.join(OPTIONAL_FIELDS)}")
     return out

@@ -12,9 +12,9 @@ from typing import Any
 
 import numpy as np
 
-from reference_dem import Scene, SimulationError
+from reference_dem import Scene
 
-from .base import DEFAULT_FIELDS, Engine, StressProfile, one_by_one
+from .base import Engine, StressProfile
 
 #: The paper's normal stiffness Y [dyn/cm]: the stress test scales it.
 PAPER_Y = Scene().stiffness
@@ -23,6 +23,7 @@ PAPER_Y = Scene().stiffness
 class SoftDiskEngine(Engine):
     """What both soft-disk entries share: the engine, its batching, its guard and its impact probe."""
 
+    code = "reference_dem"
     batched = True
     #: Measured on the numpy path: the batched N = 1..42 ensemble costs 3.8-5.8 us per system-step at ~21
     #: disks a system (studies/results/bench_dem.md), ~2.5e-7 s per disk-step; lone systems pay more.
@@ -42,21 +43,20 @@ class SoftDiskEngine(Engine):
 
         return DemConfig
 
-    def simulate(self, scenes, config, *, periods, settle=0.0, seeds, sample_every=None, fields=DEFAULT_FIELDS,
-                 initial=None, progress=None):
+    def _run(self, scenes, config, *, seeds, states, periods, settle, sample_every, fields, progress):
         from reference_dem.dem import simulate
 
-        scenes = list(scenes)
-        seeds = [int(s) for s in seeds]
-        inits = [None] * len(scenes) if initial is None else list(initial)
-        kw = dict(periods=periods, settle=settle, sample_every=sample_every, fields=tuple(fields))
-        try:
-            return list(simulate(scenes, config, seed=seeds, initial=inits, progress=progress, **kw))
-        except SimulationError as exc:
-            if len(scenes) == 1:
-                return [exc]
-        # A batch failed: rerun its systems one by one, so only the failing one is lost.
-        return one_by_one(lambda sc, **one: simulate(sc, config, **one, **kw), scenes, seeds, inits, progress)
+        # One batch (the engine raises one SimulationError for it; simulate() then reruns each system alone).
+        return list(simulate(scenes, config, seed=seeds, initial=states, periods=periods, settle=settle,
+                             sample_every=sample_every, fields=fields, progress=progress))
+
+    def model_name(self, config):
+        """The soft-disk model ``config`` runs: this entry while its tangential law is the entry's own, else
+        the entry named after that law (``dem``: the paper's viscous law; ``dem-<law>`` another), so a run
+        labels itself with the law that ran."""
+        from reference_dem.dem.engine import model_name
+
+        return self.name if config.tangential == self.default_config().tangential else model_name(config)
 
     def guard_limit(self, scene, config):
         return float(config.stability(scene)["dt_limit"])
@@ -206,19 +206,6 @@ class DemSpringEngine(SoftDiskEngine):
     #: Measured: the spring law costs 1.3x the viscous law per system-step in the batched N = 1..42 ensemble
     #: (142 vs 109 us per batch step, same run; H1's report for issue 12).
     cost_per_disk_step = 5.2e-7
-
-    def simulate(self, scenes, config, **kw):
-        out = super().simulate(scenes, config, **kw)
-        # The soft-disk engine labels its Trajectories "dem"; this entry's runs carry their own name.
-        return [_renamed(r, self.name) for r in out]
-
-
-def _renamed(result, name: str):
-    import dataclasses
-
-    from reference_dem import Trajectory
-
-    return dataclasses.replace(result, engine=name) if isinstance(result, Trajectory) else result
 
 
 DEM = DemEngine()

@@ -4,7 +4,7 @@ line saying how to install it. CGS units."""
 
 from __future__ import annotations
 
-from .base import DEFAULT_FIELDS, Engine, one_by_one
+from .base import Engine
 
 
 class MujocoEngine(Engine):
@@ -15,6 +15,7 @@ class MujocoEngine(Engine):
     name = "mujoco"
     label = "soft constraints (MuJoCo)"
     contact_model = "soft constraints, regularised friction cone, no tangential spring (MuJoCo)"
+    code = "swirl_mujoco"
     batched = False
     #: Measured at dt = 2e-4 s (studies/results/bench_mujoco.md): 150-650 us a step at N = 20-42 on the shared
     #: machine, ~1.2e-5 s per disk-step (the elliptic-cone Newton solve dominates in dense packs).
@@ -26,15 +27,16 @@ class MujocoEngine(Engine):
 
         return MujocoConfig
 
-    def simulate(self, scenes, config, *, periods, settle=0.0, seeds, sample_every=None, fields=DEFAULT_FIELDS,
-                 initial=None, progress=None):
+    def _run(self, scenes, config, *, seeds, states, periods, settle, sample_every, fields, progress):
         from swirl_mujoco import require, simulate
 
         require()
-        scenes = list(scenes)
-        inits = [None] * len(scenes) if initial is None else list(initial)
-        kw = dict(periods=periods, settle=settle, sample_every=sample_every, fields=tuple(fields))
-        return one_by_one(lambda sc, **one: simulate(sc, config, **one, **kw), scenes, seeds, inits, progress)
+        kw = dict(periods=periods, settle=settle, sample_every=sample_every, fields=fields)
+        # swirl_mujoco reads its initial state as a dict of the State's arrays.
+        return self.one_at_a_time(lambda sc, seed, state, progress: simulate(sc, config, seed=seed,
+                                                                             initial=state.to_dict(),
+                                                                             progress=progress, **kw),
+                                  scenes, seeds, states, progress)
 
     def guard_limit(self, scene, config):
         return float(config.dt_limit(scene))

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import math
 
-from .base import DEFAULT_FIELDS, Engine, StressProfile, bisect_guard, one_by_one, validates
+from .base import Engine, StressProfile, bisect_guard, validates
 
 #: The stress test's dt lists [s] (the guard's limit at the paper's scene is ~1.02e-3 s).
 STRESS_DT = {
@@ -23,6 +23,7 @@ class PymunkEngine(Engine):
     name = "pymunk"
     label = "impulse contacts (pymunk)"
     contact_model = "rigid impulses, Coulomb friction (Chipmunk)"
+    code = "swirl_pymunk"
     batched = False
     in_default_studies = True
     style = {"color": "#c0392b", "marker": "s"}
@@ -37,14 +38,13 @@ class PymunkEngine(Engine):
 
         return PymunkConfig
 
-    def simulate(self, scenes, config, *, periods, settle=0.0, seeds, sample_every=None, fields=DEFAULT_FIELDS,
-                 initial=None, progress=None):
+    def _run(self, scenes, config, *, seeds, states, periods, settle, sample_every, fields, progress):
         from swirl_pymunk import simulate
 
-        scenes = list(scenes)
-        inits = [None] * len(scenes) if initial is None else list(initial)
-        kw = dict(periods=periods, settle=settle, sample_every=sample_every, fields=tuple(fields))
-        return one_by_one(lambda sc, **one: simulate(sc, config, **one, **kw), scenes, seeds, inits, progress)
+        kw = dict(periods=periods, settle=settle, sample_every=sample_every, fields=fields)
+        return self.one_at_a_time(lambda sc, seed, state, progress: simulate(sc, config, seed=seed, initial=state,
+                                                                             progress=progress, **kw),
+                                  scenes, seeds, states, progress)
 
     def guard_limit(self, scene, config):
         return bisect_guard(lambda dt: validates(config.replace(dt=dt, force=False), scene))

@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from reference_dem import Scene, placement, starts
+from reference_dem.state import State
 from studies import engines
 
 SCENE = Scene()
@@ -24,8 +25,8 @@ def all_different(packs: list[np.ndarray]) -> bool:
     return not any(starts.same_configuration(a, b, SAME_TOL) for a, b in itertools.combinations(packs, 2))
 
 
-def rel0(init: dict, scene: Scene = SCENE) -> np.ndarray:
-    return np.asarray(init["pos"]) - scene.dish_position(0.0)[None, :]
+def rel0(init: State, scene: Scene = SCENE) -> np.ndarray:
+    return init.pos - scene.dish_position(0.0)[None, :]
 
 
 def test_crystal_is_todays_start():
@@ -104,14 +105,14 @@ def test_pour_and_remove_bookkeeping():
     pym = engines.get("pymunk")
     traj = pym.simulate_one(Scene(n=30), pym.default_config(), periods=1.0, settle=0.0, seed=0)
     up, init = starts.drop_in(traj, seed=5)
-    assert up.n == 31 and init["pos"].shape == (31, 2) and init["spin"].shape == (31,)
+    assert up.n == 31 and init.pos.shape == (31, 2) and init.spin.shape == (31,)
     new, old = rel0(init, up)[-1], rel0(init, up)[:-1]
     assert np.hypot(*(old - new).T).min() >= 2 * r and np.hypot(*new) <= R - r  # dropped where it fits
     down, init2 = starts.take_out(traj, seed=5)
     last = rel0(starts.continue_state(traj))
     kept = rel0(init2, down)
     assert down.n == 29 and sum(np.isclose(kept[:, None], last[None]).all(-1).any(0)) == 29
-    assert starts.take_out(traj, seed=5)[1]["pos"].tolist() == init2["pos"].tolist()  # seeded
+    assert starts.take_out(traj, seed=5)[1].pos.tolist() == init2.pos.tolist()  # seeded
 
 
 def test_bad_input_names_the_option(tmp_path):

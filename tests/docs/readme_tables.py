@@ -258,7 +258,7 @@ def n40_signatures(engines: list[str], seeds: list[int]) -> pd.DataFrame:
     packs = {("crystal", "any"): [placement.place_disks(40, sc.dish_radius, sc.disk_radius, seed=s) for s in seeds],
              ("compress", "any"): [starts.compress_positions(40, sc.dish_radius, sc.disk_radius, s)[0] for s in seeds]}
     for e in engines:  # the pour runs' start packs: the drop-in into the N = 39 run's state, as the chain made it
-        packs[("pour", e)] = [starts.chained_initial("pour", sc, _state("pour", e, 39, s), s)["pos"]
+        packs[("pour", e)] = [starts.chained_initial("pour", sc, _state("pour", e, 39, s), s).pos
                               - sc.dish_position(0.0)[None, :] for s in seeds]
     rows = [{"start": st, "engine": e, "seed_a": a, "seed_b": b,
              "max_diff_cm": float(np.abs(starts.signature(p[a]) - starts.signature(p[b])).max())}

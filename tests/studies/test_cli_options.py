@@ -304,3 +304,30 @@ def test_warnings_are_one_line_in_cli_spelling(capsys):
     warns = [ln for ln in err.splitlines() if "warning" in ln.lower()]
     assert len(warns) == 1 and warns[0].startswith("swirl: warning:") and "(--set force=true)" in warns[0], err
     assert "RuntimeWarning" not in err and "config.validate" not in err
+
+
+def test_run_labels_follow_the_law_that_ran(capsys):
+    """Issue 20: ``swirl run --engine dem --set tangential=spring`` ran Cundall-Strack labelled as the paper's
+    viscous law; the reverse too. --json (and the printed line) name the model that ran."""
+    import json
+
+    from studies import engines
+
+    base = ["run", "--n", "2", "--periods", "0.2", "--settle", "0", "--json"]
+    for engine, law, model in (("dem", "spring", "dem-spring"), ("dem-spring", "viscous", "dem")):
+        assert cli.main([*base, "--engine", engine, "--set", f"tangential={law}"]) == 0
+        out = capsys.readouterr()
+        got = json.loads(out.out)
+        assert got["engine"] == model and got["contact_model"] == engines.get(model).contact_model, got
+        assert got["engine_code"] == engines.get(model).code
+        assert f"runs the {model} model" in out.err
+
+
+def test_study_refuses_a_setting_that_selects_another_entry_s_law(tmp_path, capsys, no_work):
+    """Issue 20: ``--set-dem tangential=spring`` in a study made every row say dem: refused in one line
+    naming the entry that has that law, before any work."""
+    _one_line(cli.main(["study", "reversal", "--engines", "dem", "--set-dem", "tangential=spring", "--out",
+                        str(tmp_path / "r")]), capsys, "--set-dem tangential=spring", "--engines dem-spring")
+    _one_line(cli.main(["study", "reversal", "--engines", "dem-spring", "--set-dem-spring", "tangential=viscous",
+                        "--out", str(tmp_path / "s")]), capsys, "--set-dem-spring", "--engines dem")
+    assert not (tmp_path / "r").exists() and not (tmp_path / "s").exists()

@@ -16,7 +16,7 @@ from studies.cli import main
 RESULTS = Path(__file__).resolve().parents[2] / "studies" / "results"
 FULL = RESULTS / "full"
 #: Columns added to the study tables after the committed folders were written.
-ADDED_SINCE = {"measured_s", "contact_model", "start"}
+ADDED_SINCE = {"measured_s", "contact_model", "start", "engine_code"}
 
 
 def test_full_study_table_is_complete():

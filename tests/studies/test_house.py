@@ -50,3 +50,53 @@ def test_no_private_names_across_packages():
     hits = [f"{p}:{k}" for p in _study_sources() for k, line in enumerate(p.read_text().splitlines(), 1)
             if pattern.search(line)]
     assert not hits, "private names imported across packages: " + ", ".join(hits)
+
+
+def engine_literals(root) -> list[str]:  # noqa: ANN001
+    """Places in ``root``/studies (outside studies/engines/) holding per-engine knowledge as literals: a
+    registered engine name as a dict key, a list/tuple/set element, a comparison operand or a subscript."""
+    import ast
+
+    from studies import engines
+
+    names = set(engines.names()) | {"dem", "pymunk", "dem-spring", "box2d", "mujoco"}
+    hits = []
+    for path in sorted((root / "studies").rglob("*.py")):
+        rel = path.relative_to(root).as_posix()
+        if rel.startswith("studies/engines/") or "results" in path.parts:
+            continue
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+            if isinstance(node, ast.Dict):
+                kids = [k for k in node.keys if k is not None]
+            elif isinstance(node, (ast.List, ast.Tuple, ast.Set)):
+                kids = node.elts
+            elif isinstance(node, ast.Compare):
+                kids = [node.left, *node.comparators]
+            elif isinstance(node, ast.Subscript):
+                kids = [node.slice]
+            else:
+                continue
+            hits += [f"{rel}:{k.lineno}:{k.value}" for k in kids
+                     if isinstance(k, ast.Constant) and isinstance(k.value, str) and k.value in names]
+    return hits
+
+
+def test_no_per_engine_literals_outside_the_adapters():
+    """What the studies know about an engine lives in its adapter (studies/engines/<engine>.py): a table keyed
+    by an engine's name elsewhere is a place a new engine would have to be added by hand."""
+    from pathlib import Path
+
+    hits = engine_literals(Path(__file__).resolve().parents[2])
+    assert not hits, "per-engine literals outside studies/engines/: " + ", ".join(hits)
+
+
+def test_the_literal_scan_finds_what_it_should(tmp_path):
+    """The scan above can fail: each kind of literal in a study module is reported."""
+    study = tmp_path / "studies"
+    study.mkdir()
+    (study / "x.py").write_text('A = {"dem": 1}\nB = ("pymunk",)\nC = e == "dem-spring"\nD = t["dem"]\n'
+                                'E = f("dem")\n')
+    (tmp_path / "studies" / "engines").mkdir()
+    (tmp_path / "studies" / "engines" / "dem.py").write_text('S = {"dem": 1}\n')
+    assert engine_literals(tmp_path) == ["studies/x.py:1:dem", "studies/x.py:2:pymunk", "studies/x.py:3:dem-spring",
+                                         "studies/x.py:4:dem"]
