@@ -33,7 +33,9 @@ def engine_style(name: str) -> dict[str, str]:
     the registry (a table from elsewhere) is drawn in grey crosses labelled with its name."""
     if name not in engines.ENGINES:
         return {"color": "0.4", "marker": "x", "label": name}
-    fallback = iter(FALLBACK_STYLES * len(engines.ENGINES))
+    # Fallbacks skip the styles an entry has taken, so every engine keeps a curve of its own.
+    taken = {(e.style["color"], e.style["marker"]) for e in engines.ENGINES.values() if e.style}
+    fallback = iter([f for f in FALLBACK_STYLES if (f["color"], f["marker"]) not in taken] * len(engines.ENGINES))
     for known in engines.ENGINES:
         style = engines.get(known).style or next(fallback)
         if known == name:

@@ -23,6 +23,10 @@ PLAUSIBLE_SPEED_FACTOR = 3.0
 #: omega_c dt above this fraction of 2, where the phase-averaged restitution is still fitted reliably
 #: (see MujocoConfig.dt) [-].
 STABILITY_FRACTION = 0.5
+#: Largest friction_damping * dt accepted [-]: the friction rows' damping is explicit too; past ~0.6 the slip of a
+#: stuck impact overshoots through zero within a step and the sliding rebound turns erratic
+#: (studies/results/bench_mujoco_friction.csv: sliding e_n 0.76, 0.92, 0.79, 1.25 at 0.6, 1.0, 1.4, 1.8).
+FRICTION_DAMPING_DT_MAX = 0.6
 
 
 @dataclass(frozen=True)
@@ -54,11 +58,23 @@ class MujocoConfig(Record):
             exp(-friction_damping t)). Default None: MuJoCo's geom contacts, whose friction rows take the
             normal damping b; a number makes every disk-disk and disk-wall pair an explicit MuJoCo
             <pair> with solreffriction = (0, -friction_damping) (the only way MuJoCo sets it), cone
-            elliptic only. The paper's viscous law has a slip rate of 3 gamma_T = 9000 1/s.
+            elliptic only; :meth:`validate` refuses friction_damping * dt > FRICTION_DAMPING_DT_MAX (0.6: 3000
+            1/s at the default dt). Measured effect (oblique wall impacts, v_n = 10 cm/s): the slip a stuck
+            impact leaves falls from 0.69 (300 1/s) to 0.31 (default, b ~ 890) to 0.003 (3000) of the incoming
+            slip, and a sliding impact's normal rebound rises from 0.62 to 0.65 to 0.76 (head-on 0.557): the
+            soft cone turns tangential demand into normal push. The paper's viscous law has a slip rate of
+            3 gamma_T = 9000 1/s, which the explicit friction rows cannot take at this dt.
         impratio: MuJoCo's ratio of friction to normal impedance [-]. Default 1 (MuJoCo's).
         solver: MuJoCo's constraint solver, "Newton" (default), "CG" or "PGS".
         iterations: solver iterations per step [-]. Default 100 (MuJoCo's); Newton converges in a few.
         tolerance: solver tolerance [-]. Default 1e-8 (MuJoCo's).
+        floor: put the disks on the dish's floor as 3-D spheres under gravity (981 cm/s^2, along -z) [-]. Default
+            False: the paper's 2-D model (disks on planar joints, no floor). With True each disk is a sphere on
+            slide x, y, z and a ball joint (moment of inertia Scene.inertia about every axis: use
+            Scene(inertia_factor=0.4) for solid spheres), the floor is a box on the dish body (so its
+            contacts see the dish's velocity) and the wall capsules sit at the spheres' height.
+        mu_floor: Coulomb friction between a sphere and the floor [-]. Default 0 (frictionless: the spheres
+            slide, and the model is the 2-D one with sphere inertia); used with floor=True only.
         max_overlap_fraction: stop with SimulationError when a contact's penetration exceeds this fraction of
             the disk radius [-]. Default 0.2 (as pymunk's).
         check_every: steps between safety checks (NaN, a disk outside the dish, deep penetration) [-].
@@ -74,6 +90,8 @@ class MujocoConfig(Record):
     damping_wall: float | None = None
     cone: str = "elliptic"
     friction_damping: float | None = None
+    floor: bool = False
+    mu_floor: float = 0.0
     impratio: float = 1.0
     solver: str = "Newton"
     iterations: int = 100
@@ -83,7 +101,7 @@ class MujocoConfig(Record):
     force: bool = False
 
     def __post_init__(self) -> None:
-        for name in ("dt", "wall_thickness", "impedance", "impratio", "tolerance", "max_overlap_fraction"):
+        for name in ("dt", "wall_thickness", "impedance", "impratio", "tolerance", "max_overlap_fraction", "mu_floor"):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
                 raise ValueError(f"MujocoConfig.{name} must be a finite number, got {value!r}")
@@ -114,6 +132,13 @@ class MujocoConfig(Record):
         if self.friction_damping is not None and self.cone != "elliptic":
             raise ValueError("MujocoConfig.friction_damping needs cone='elliptic' (MuJoCo applies solreffriction "
                              f"to elliptic cones only), got cone={self.cone!r}")
+        if self.mu_floor < 0:
+            raise ValueError(f"MujocoConfig.mu_floor must be >= 0, got {self.mu_floor!r}")
+        if not isinstance(self.floor, bool):
+            raise ValueError(f"MujocoConfig.floor must be a bool, got {self.floor!r}")
+        if self.floor and self.friction_damping is not None:
+            raise ValueError("MujocoConfig.friction_damping is not available with floor=True (explicit pairs with the "
+                             "floor are not built); leave friction_damping=None")
         if not isinstance(self.force, bool):
             raise ValueError(f"MujocoConfig.force must be a bool, got {self.force!r}")
 
@@ -135,6 +160,14 @@ class MujocoConfig(Record):
         if self.wall_thickness / 2.0 >= 0.5 * scene.dish_radius:
             raise ValueError(f"MujocoConfig.wall_thickness={self.wall_thickness} cm is too thick for a dish of "
                              f"radius {scene.dish_radius} cm (needs < {scene.dish_radius} cm)")
+        if self.friction_damping is not None and self.friction_damping * self.dt > FRICTION_DAMPING_DT_MAX:
+            msg = (f"MujocoConfig.friction_damping={self.friction_damping:g} 1/s with dt={self.dt:.4g} s: "
+                   f"friction_damping*dt = {self.friction_damping * self.dt:.3g} > {FRICTION_DAMPING_DT_MAX} (the "
+                   f"explicit friction rows overshoot); use friction_damping <= "
+                   f"{FRICTION_DAMPING_DT_MAX / self.dt:.4g} 1/s, a smaller dt, or force=True")
+            if not self.force:
+                raise StabilityError(msg)
+            warnings.warn(msg + "; running anyway (force=True)", RuntimeWarning, stacklevel=2)
         limit = self.dt_limit(scene)
         if self.dt > limit * (1 + 1e-12):
             omega_c = math.sqrt(scene.stiffness / scene.m_eff_disk)

@@ -147,6 +147,10 @@ class Engine:
     studies: ClassVar[frozenset[str]] = frozenset()
     style: ClassVar[dict[str, str] | None] = None
     benches: ClassVar[tuple[str, ...]] = ()
+    #: True if :meth:`simulate` takes ``keep_frames=k``: keep the last k frames and accumulate the
+    #: observables while running (``reference_dem.accumulate``; ``info["summary"]``), so a run's memory
+    #: does not grow with its length. Callers use :func:`reference_dem.observables.run_summary` either way.
+    streams: ClassVar[bool] = False
 
     # ---- configuration ---------------------------------------------------------------------------------
     def default_config(self) -> Any:
@@ -205,6 +209,7 @@ class Engine:
         fields: Sequence[str] = DEFAULT_FIELDS,
         initial: Sequence[State | dict | None] | None = None,
         progress: Progress = None,
+        keep_frames: int | None = None,
     ) -> list[Result]:
         """Run each Scene for ``settle`` unrecorded then ``periods`` recorded drive periods; per system, in
         order, its :class:`~reference_dem.Trajectory` or the :class:`~reference_dem.SimulationError` that
@@ -221,6 +226,8 @@ class Engine:
             initial: one :class:`~reference_dem.state.State` (or dict of its arrays) or None per scene: the
                 lab-frame state at t = 0; None: the crystal start (``reference_dem.placement.initial_state``).
             progress: optional callable(fraction done, 0..1).
+            keep_frames: None keeps every frame; k >= 1 (only where ``streams``) keeps the last k and
+                accumulates the observables while running (``info["summary"]``).
 
         Before any work, ValueError (or StabilityError) in one line naming the argument or field: a bad
         scene, seed, initial state, field or run length, a config of another engine, a scene the config
@@ -239,7 +246,14 @@ class Engine:
             except (StabilityError, ValueError) as exc:
                 raise type(exc)(f"scenes[{k}]: {exc}" if len(scenes) > 1 else str(exc)) from None
         starts = [self.start(sc, sd) if st is None else st for sc, sd, st in zip(scenes, seeds, states, strict=True)]
-        kw = dict(periods=periods, settle=settle, sample_every=sample_every, fields=fields)
+        kw: dict[str, Any] = dict(periods=periods, settle=settle, sample_every=sample_every, fields=fields)
+        if keep_frames is not None:
+            if not self.streams:
+                raise ValueError(f"keep_frames: engine {self.name!r} keeps every frame (streams = False); "
+                                 "leave keep_frames at None")
+            if isinstance(keep_frames, bool) or not isinstance(keep_frames, int) or keep_frames < 1:
+                raise ValueError(f"keep_frames: an integer >= 1, got {keep_frames!r}")
+            kw["keep_frames"] = keep_frames  # passed to _run only when given: engines without it never see it
         t0 = time.perf_counter()
         try:
             out = list(self._run(scenes, config, seeds=seeds, states=starts, progress=progress, **kw))
@@ -292,7 +306,8 @@ class Engine:
         Returns N results in order: a :class:`~reference_dem.Trajectory` (t (T,) [s], pos (T, n, 2) [cm],
         vel (T, n, 2) [cm/s], angle and spin (T, n), dish_pos and dish_vel (T, 2); lab frame; the first frame
         at t = settle steps x dt; ``info`` with at least ``dt`` and ``steps``) or the
-        :class:`~reference_dem.SimulationError` that stopped that system. It may instead raise one
+        :class:`~reference_dem.SimulationError` that stopped that system. An engine with ``streams`` also takes
+        ``keep_frames`` (an int >= 1, given only when the caller asks for it). It may instead raise one
         SimulationError for a whole batch; :meth:`simulate` then reruns each system alone. Engines that run
         systems one at a time implement it with :meth:`one_at_a_time`."""
         raise NotImplementedError

@@ -25,6 +25,7 @@ class SoftDiskEngine(Engine):
 
     code = "reference_dem"
     batched = True
+    streams = True
     #: Measured on the numpy path: the batched N = 1..42 ensemble costs 3.8-5.8 us per system-step at ~21
     #: disks a system (studies/results/bench_dem.md), ~2.5e-7 s per disk-step; lone systems pay more.
     cost_per_disk_step = 4e-7
@@ -43,12 +44,13 @@ class SoftDiskEngine(Engine):
 
         return DemConfig
 
-    def _run(self, scenes, config, *, seeds, states, periods, settle, sample_every, fields, progress):
+    def _run(self, scenes, config, *, seeds, states, periods, settle, sample_every, fields, progress,
+             keep_frames=None):
         from reference_dem.dem import simulate
 
         # One batch (the engine raises one SimulationError for it; simulate() then reruns each system alone).
         return list(simulate(scenes, config, seed=seeds, initial=states, periods=periods, settle=settle,
-                             sample_every=sample_every, fields=fields, progress=progress))
+                             sample_every=sample_every, fields=fields, progress=progress, keep_frames=keep_frames))
 
     def model_name(self, config):
         """The soft-disk model ``config`` runs: this entry while its tangential law is the entry's own, else

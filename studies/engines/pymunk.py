@@ -25,6 +25,7 @@ class PymunkEngine(Engine):
     contact_model = "rigid impulses, Coulomb friction (Chipmunk)"
     code = "swirl_pymunk"
     batched = False
+    streams = True
     in_default_studies = True
     style = {"color": "#c0392b", "marker": "s"}
     benches = ("studies.engines.pymunk_wall",)
@@ -38,10 +39,11 @@ class PymunkEngine(Engine):
 
         return PymunkConfig
 
-    def _run(self, scenes, config, *, seeds, states, periods, settle, sample_every, fields, progress):
+    def _run(self, scenes, config, *, seeds, states, periods, settle, sample_every, fields, progress,
+             keep_frames=None):
         from swirl_pymunk import simulate
 
-        kw = dict(periods=periods, settle=settle, sample_every=sample_every, fields=fields)
+        kw = dict(periods=periods, settle=settle, sample_every=sample_every, fields=fields, keep_frames=keep_frames)
         return self.one_at_a_time(lambda sc, seed, state, progress: simulate(sc, config, seed=seed, initial=state,
                                                                              progress=progress, **kw),
                                   scenes, seeds, states, progress)
