@@ -103,30 +103,15 @@ class DemConfig(Record):
         if self.backend not in BACKENDS:
             raise ValueError(f"DemConfig.backend must be one of {list(BACKENDS)}, got {self.backend!r}")
         from .integrators import INTEGRATORS
-        from .laws import TANGENTIAL_LAWS
+        from .laws import NORMAL_LAWS, TANGENTIAL_LAWS
 
         if not isinstance(self.tangential, str) or self.tangential not in TANGENTIAL_LAWS:
             raise ValueError(
                 f"DemConfig.tangential must be one of {sorted(TANGENTIAL_LAWS)}, got {self.tangential!r}"
             )
-        from .laws import COULOMB_RULES
-
-        if not isinstance(self.tangential_coulomb, str) or self.tangential_coulomb not in COULOMB_RULES:
-            raise ValueError(f"DemConfig.tangential_coulomb must be one of {sorted(COULOMB_RULES)}, got "
-                             f"{self.tangential_coulomb!r}")
-        for name, low in (("tangential_stiffness_ratio", "> 0"), ("tangential_damping_ratio", ">= 0")):
-            value = getattr(self, name)
-            ok = not isinstance(value, bool) and isinstance(value, (int, float)) and math.isfinite(value)
-            if not ok or not (value > 0 if low == "> 0" else value >= 0):
-                raise ValueError(f"DemConfig.{name} must be a finite number {low} [-], got {value!r}")
-            object.__setattr__(self, name, float(value))
-        if self.tangential == "spring" and self.integrator != "verlet":
-            raise ValueError(
-                f"DemConfig.tangential='spring' needs integrator='verlet', got {self.integrator!r}: the spring "
-                "elongation is a history variable advanced once per accepted step (by the contact point's "
-                "displacement, as Verlet moves positions), which Gear's predictor-corrector neither predicts "
-                "nor corrects, so its order would not hold"
-            )
+        # Each law validates the DemConfig fields it owns (laws.CundallStrack: the tangential_* fields).
+        for law in {**NORMAL_LAWS, **TANGENTIAL_LAWS}.values():
+            law.validate_config(self)
 
         if not isinstance(self.integrator, str) or self.integrator not in INTEGRATORS:
             raise ValueError(

@@ -98,6 +98,9 @@ class Law:
     name: ClassVar[str] = ""
     params: ClassVar[tuple[str, ...]] = ()
     stateful: ClassVar[bool] = False
+    #: A stateful law's per-contact state, in the order its pointwise function takes and returns it (the
+    #: compiled kernel keeps these columns, then "touching", per row).
+    state_names: ClassVar[tuple[str, ...]] = ()
     #: A tangential law that wants ``disp`` (the contact point's tangential displacement since the last
     #: accepted step [cm]) as a keyword of :meth:`force`.
     needs_displacement: ClassVar[bool] = False
@@ -108,6 +111,21 @@ class Law:
     @classmethod
     def coefficients(cls, scene: Any, config: Any, kind: str) -> dict[str, float]:  # pragma: no cover
         raise NotImplementedError
+
+    @classmethod
+    def active(cls, scene: Any, config: Any) -> bool:
+        """Tangential laws: whether a contact of ``scene`` can exert a tangential force (else spins are not
+        integrated). Default: some friction coefficient is > 0."""
+        return scene.mu_disk > 0 or scene.mu_wall > 0
+
+    @classmethod
+    def validate_config(cls, config: Any) -> None:
+        """Raise ValueError (one line naming the field) if the DemConfig fields this law owns are invalid."""
+
+    @classmethod
+    def stability(cls, scene: Any, config: Any, integrator: str, dt: float) -> tuple[dict, dict[str, float]]:
+        """The law's section of the stability report and its named dt limits [s] (default: none)."""
+        return {"law": cls.name}, {}
 
     # per-contact state (no-ops for stateless laws)
     def start(self, rows: int) -> None:
@@ -238,6 +256,7 @@ class CundallStrack(Law):
     name = "spring"
     params = ("k_t", "c_t", "mu", "dt")
     stateful = True
+    state_names = ("zeta",)
     #: The engine passes each touching row's tangential displacement since the last accepted step.
     needs_displacement = True
     pointwise = staticmethod(cundall_strack)
@@ -256,8 +275,26 @@ class CundallStrack(Law):
         }
 
     @classmethod
-    def active(cls, scene, config) -> bool:
-        return scene.mu_disk > 0 or scene.mu_wall > 0
+    def validate_config(cls, config) -> None:
+        """The spring's own DemConfig fields: tangential_stiffness_ratio > 0, tangential_damping_ratio >= 0,
+        tangential_coulomb one of COULOMB_RULES (checked whatever the chosen law: the fields exist in every
+        DemConfig and are recorded in every row)."""
+        if not isinstance(config.tangential_coulomb, str) or config.tangential_coulomb not in COULOMB_RULES:
+            raise ValueError(f"DemConfig.tangential_coulomb must be one of {sorted(COULOMB_RULES)}, got "
+                             f"{config.tangential_coulomb!r}")
+        for name, low in (("tangential_stiffness_ratio", "> 0"), ("tangential_damping_ratio", ">= 0")):
+            value = getattr(config, name)
+            ok = not isinstance(value, bool) and isinstance(value, (int, float)) and math.isfinite(value)
+            if not ok or not (value > 0 if low == "> 0" else value >= 0):
+                raise ValueError(f"DemConfig.{name} must be a finite number {low} [-], got {value!r}")
+            object.__setattr__(config, name, float(value))
+        if config.tangential == cls.name and config.integrator != "verlet":
+            raise ValueError(
+                f"DemConfig.tangential='spring' needs integrator='verlet', got {config.integrator!r}: the spring "
+                "elongation is a history variable advanced once per accepted step (by the contact point's "
+                "displacement, as Verlet moves positions), which Gear's predictor-corrector neither predicts "
+                "nor corrects, so its order would not hold"
+            )
 
     def start(self, rows: int) -> None:
         #: Committed state per row: columns zeta [cm], touching (1.0 / 0.0).

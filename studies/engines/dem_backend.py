@@ -140,9 +140,9 @@ def cost_split(repeats: int, quick: bool) -> list[dict]:
         out = np.empty_like(q)
 
         def forces(r, lay=lay, q=q, v=v, t=t, out=out):
-            K.repeat_accel(r, t, q, v, out, lay.system, lay.offsets, lay.radius, lay.uniform_r, lay.inv_m,
-                           lay.inv_i, lay.inner, lay.drive, lay.omega, lay.ncode, lay.tcode, lay.cn, lay.ct, lay.skin,
-                           lay.ref, lay.nl, lay.pi, lay.pj, lay.pstate, lay.wstate, lay.fbuf, lay.qc, lay.dc)
+            lay.kernels.repeat_accel(r, t, q, v, out, lay.system, lay.offsets, lay.radius, lay.uniform_r, lay.inv_m,
+                                     lay.inv_i, lay.inner, lay.drive, lay.omega, lay.cn, lay.ct, lay.skin, lay.ref,
+                                     lay.nl, lay.pi, lay.pj, lay.pstate, lay.wstate, lay.fbuf, lay.qc, lay.dc)
 
         def guard(r, lay=lay, q=q, v=v, t=t):
             K.repeat_guard(r, t, q, v, lay.system, lay.drive, lay.omega, lay.escape2, lay.inner, lay.max_depth,

@@ -19,7 +19,6 @@ from reference_dem import DemConfig, Scene, SimulationError, initial_state, simu
 from reference_dem.dem import compiled, impacts
 from reference_dem.dem import engine as engine_mod
 from reference_dem.dem.contact import ContactForces
-from reference_dem.dem.laws import TANGENTIAL_LAWS
 from reference_dem.dem.neighbours import NeighbourList
 
 from . import test_dem_contact, test_dem_engine, test_dem_integrators
@@ -32,7 +31,7 @@ needs_numba = pytest.mark.skipif(not compiled.numba_available(), reason="numba n
 RUN_WITHOUT_NUMBA = ("test_an_older_config_dict_without_backend_loads_as_auto",
                      "test_without_numba_a_clear_error_or_one_warning")
 
-LAWS = [t for t in compiled.COMPILED_TANGENTIAL if t in TANGENTIAL_LAWS]
+LAWS = [t for t in compiled.compiled_laws() if t in ("viscous", "spring")]
 REL = 1e-10
 
 
@@ -305,7 +304,7 @@ def test_without_numba_a_clear_error_or_one_warning(monkeypatch):
     assert len(record) == 1 and a.info["backend"] == b.info["backend"] == "numpy"
 
 
-@pytest.mark.skipif("spring" not in compiled.COMPILED_TANGENTIAL, reason="spring law not compiled")
+@pytest.mark.skipif("spring" not in compiled.compiled_laws(), reason="spring law not compiled")
 def test_compiled_spring_history_survives_a_rebuild_at_every_step():
     """skin = 0: the kernel rebuilds its list at every step (the listed pairs are the touching ones), so
     zeta is carried through a remap each step; the run equals the default-skin run."""

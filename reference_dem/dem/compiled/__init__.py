@@ -3,8 +3,9 @@
 ``DemConfig.backend`` selects it: ``"numba"`` (this package; an error naming the extra if numba is missing),
 ``"numpy"`` (the reference path, :mod:`..contact`) or ``"auto"`` (numba when it is importable and compiles
 the configuration, else numpy; a missing numba is said once per process). What is compiled:
-:data:`COMPILED_INTEGRATORS` x :data:`COMPILED_TANGENTIAL`; Gear-5 stays on numpy (``"auto"`` picks numpy
-for it, ``"numba"`` refuses it). Importing this package does not import numba; :mod:`.kernels` does.
+:data:`COMPILED_INTEGRATORS` x every registered law with a pointwise function (:func:`compiled_laws`; the
+row loop is built per law pair by :mod:`.build`); Gear-5 stays on numpy (``"auto"`` picks numpy for it,
+``"numba"`` refuses it). Importing this package does not import numba; :mod:`.kernels` does.
 """
 
 from __future__ import annotations
@@ -13,8 +14,6 @@ import warnings
 
 #: Integrators the kernel runs (Gear-5 stays on numpy: its start and predictor-corrector are not lifted).
 COMPILED_INTEGRATORS = ("verlet",)
-#: Tangential laws the kernel runs (their pointwise functions in laws.py, compiled).
-COMPILED_TANGENTIAL = ("viscous", "spring")
 #: The extra that installs numba.
 EXTRA = "pip install -e '.[fast]'"
 
@@ -35,12 +34,30 @@ def numba_available() -> bool:
     return _numba_ok
 
 
+def compiled_laws(config=None) -> list[str]:
+    """Names of the registered tangential laws that run compiled (those with a pointwise function)."""
+    from ..laws import TANGENTIAL_LAWS
+
+    return [name for name, law in TANGENTIAL_LAWS.items() if _pointwise(law, config) is not None]
+
+
+def _pointwise(law, config):
+    try:
+        return getattr(law(config), "pointwise", None)
+    except Exception:  # a law that cannot be built for this config is not compiled for it
+        return None
+
+
 def unsupported(config) -> str | None:
     """Why ``config`` cannot run compiled (a phrase), or None."""
+    from ..laws import NORMAL_LAW, NORMAL_LAWS, TANGENTIAL_LAWS
+
     if config.integrator not in COMPILED_INTEGRATORS:
         return f"integrator={config.integrator!r} (compiled: {', '.join(COMPILED_INTEGRATORS)})"
-    if config.tangential not in COMPILED_TANGENTIAL:
-        return f"tangential={config.tangential!r} (compiled: {', '.join(COMPILED_TANGENTIAL)})"
+    law = TANGENTIAL_LAWS.get(config.tangential)
+    if law is None or _pointwise(law, config) is None or _pointwise(NORMAL_LAWS[NORMAL_LAW], config) is None:
+        return (f"tangential={config.tangential!r} (compiled: {', '.join(compiled_laws(config))}: a law "
+                "runs compiled when it has a pointwise function)")
     return None
 
 

@@ -23,6 +23,7 @@ from ..config import DemConfig
 from ..contact import impact_depth
 from ..laws import NORMAL_LAW, NORMAL_LAWS, TANGENTIAL_LAWS
 from . import kernels as K
+from .build import kernels_for
 
 #: Wall time [s] the Verlet loop runs compiled between returns to Python (the Ctrl-C latency).
 CHUNK_S = 0.1
@@ -77,27 +78,23 @@ class Layout:
         self.drive = np.array([[sc.amplitude, sc.sense * sc.amplitude, -(sc.amplitude * sc.omega),
                                 sc.sense * sc.amplitude * sc.omega] for sc in self.scenes])
         self.omega = np.array([float(sc.omega) for sc in self.scenes])
-        normal = NORMAL_LAWS[NORMAL_LAW]
-        tangential = TANGENTIAL_LAWS[config.tangential]
-        t_params = K.TANGENTIAL_PARAMS[config.tangential]
-        if tuple(normal.params) != K.NORMAL_PARAMS or tuple(tangential.params) != t_params:
-            raise RuntimeError(f"the kernel reads {K.NORMAL_PARAMS} and {t_params}, the laws now have "
-                               f"{normal.params} and {tangential.params}: update compiled/kernels.py")
-        self.ncode = 1 if config.clip_attraction else 0
-        self.tcode = K.TANGENTIAL_CODES[config.tangential]
-        if config.tangential == "spring":
-            self.tcode = K.SPRING_RULE_CODES[config.tangential_coulomb]
+        # The laws as the numpy path builds them (their instances pick the pointwise variant by config), and
+        # the row loop compiled for this pair from their pointwise functions (build.kernels_for).
+        normal = NORMAL_LAWS[NORMAL_LAW](config)
+        tangential = TANGENTIAL_LAWS[config.tangential](config)
+        self.kernels = kernels_for(normal, tangential)
         self.stateful = bool(tangential.stateful)
-        self.cn = np.zeros((2, 2, m))
-        self.ct = np.zeros((2, 4, m))
+        #: Per kind (0 disk, 1 wall), each law's coefficients in its own ``params`` order, per disk.
+        self.cn = np.zeros((2, max(len(normal.params), 1), m))
+        self.ct = np.zeros((2, max(len(tangential.params), 1), m))
         for k, kind in enumerate(("disk", "wall")):
-            for p, name in enumerate(K.NORMAL_PARAMS):
-                self.cn[k, p] = per_disk(lambda s, name=name, kind=kind: normal.coefficients(s, config, kind)[name])
-            for p, name in enumerate(t_params):
-                self.ct[k, p] = per_disk(
-                    lambda s, name=name, kind=kind: tangential.coefficients(s, config, kind)[name])
+            for arr, law in ((self.cn, normal), (self.ct, tangential)):
+                for p, name in enumerate(law.params):
+                    arr[k, p] = per_disk(
+                        lambda s, law=law, name=name, kind=kind: law.coefficients(s, config, kind)[name])
+        n_state = len(getattr(tangential, "state_names", ())) + 1 if self.stateful else 1
         #: Spins are integrated only if some contact can exert a tangential force.
-        self.friction = any(tangential.active(sc, config) for sc in self.scenes)
+        self.friction = any(type(tangential).active(sc, config) for sc in self.scenes)
         self.dim = 3 if self.friction else 2
         self.skin = float(config.skin)
         # Neighbour list and law state (arrays replaced by the kernel after rebuilds).
@@ -106,8 +103,8 @@ class Layout:
         cap = max(16, min(sum(n * (n - 1) // 2 for n in ns), 8 * m))
         self.pi = np.zeros(cap, dtype=np.int64)
         self.pj = np.zeros(cap, dtype=np.int64)
-        self.pstate = np.zeros((cap, 2))
-        self.wstate = np.zeros((m, 2))
+        self.pstate = np.zeros((cap, n_state))
+        self.wstate = np.zeros((m, n_state))
         self.fbuf = np.zeros((cap, 4))
         # Positions (M, 3) and dish centres (S, 2) of the last accepted evaluation (the spring's displacement).
         self.qc = np.zeros((m, 3))
@@ -124,10 +121,10 @@ class Layout:
         out = np.empty_like(q)
         qc = self.qc if qc is None else qc
         dc = self.dc if dc is None else dc
-        self.pi, self.pj, pstate, self.fbuf = K.accel(
+        self.pi, self.pj, pstate, self.fbuf = self.kernels.accel(
             float(t), q, v, out, self.system, self.offsets, self.radius, self.uniform_r, self.inv_m, self.inv_i,
-            self.inner, self.drive, self.omega, self.ncode, self.tcode, self.cn, self.ct, self.skin, self.ref,
-            self.nl, self.pi, self.pj, pstate, wstate, self.fbuf, qc, dc, write_state)
+            self.inner, self.drive, self.omega, self.cn, self.ct, self.skin, self.ref, self.nl, self.pi, self.pj,
+            pstate, wstate, self.fbuf, qc, dc, write_state)
         return out, pstate
 
     def bad(self, t: float, q: np.ndarray, v: np.ndarray) -> tuple[int, str] | None:
@@ -208,10 +205,10 @@ def run(scenes: Sequence, config: DemConfig, sched, states: Sequence[tuple], fie
             k1 = min(k1, (k // prog_every + 1) * prog_every)
         t0 = time.perf_counter()
         with signals_held():
-            k_done, code, disk, partner, value, lay.pi, lay.pj, lay.pstate, lay.fbuf = K.run_verlet(
+            k_done, code, disk, partner, value, lay.pi, lay.pj, lay.pstate, lay.fbuf = lay.kernels.run_verlet(
                 k, k1, dt, q, v, a, lay.system, lay.offsets, lay.radius, lay.uniform_r, lay.inv_m, lay.inv_i,
-                lay.inner, lay.escape2, lay.max_depth, lay.drive, lay.omega, lay.ncode, lay.tcode, lay.cn, lay.ct,
-                lay.skin, lay.ref, lay.nl, lay.pi, lay.pj, lay.pstate, lay.wstate, lay.fbuf, lay.qc, lay.dc,
+                lay.inner, lay.escape2, lay.max_depth, lay.drive, lay.omega, lay.cn, lay.ct, lay.skin, lay.ref,
+                lay.nl, lay.pi, lay.pj, lay.pstate, lay.wstate, lay.fbuf, lay.qc, lay.dc,
                 config.check_every, every, pos_state, rec_pos, rec_vel, rec_ang, rec_spin, ang0, spin0)
         spent = time.perf_counter() - t0
         if k1 - k == chunk:  # a full chunk: aim the next at CHUNK_S (at most 4x longer)

@@ -1,0 +1,169 @@
+"""The compiled row loop of one (normal law, tangential law) pair, built from the laws themselves. CGS.
+
+HOOMD-blue's evaluator pattern on numba: :mod:`.rowloop` is the one loop over contact rows (pairs, then one
+wall row per disk) and the Verlet driver around it, written once; what a law contributes is its
+**pointwise function** (``law.pointwise``, plain float arithmetic, the same function the numpy path lifts
+over arrays) and its declared coefficient names (``law.params``, the layout of the coefficient array). For a
+pair of law instances :func:`kernels_for` writes a module made of the loop's text with two small evaluators
+generated from the pointwise functions' *signatures*:
+
+* each argument is looked up by name: a kernel input (normal law: ``xi`` overlap [cm], ``vn`` [cm/s];
+  tangential law: also ``vt`` v_rel [cm/s], ``fn`` F_N [dyn], ``disp`` the contact point's tangential
+  displacement since the last accepted step [cm], ``touch`` 1.0 if the row touched then), one of the law's
+  ``state_names`` (its per-row state, committed at the last accepted step), or one of its ``params``
+  (read from the coefficient array at the index the law's own ``params`` order gives) -- so there is no
+  second parameter order to keep in sync, no law code and no fixed parameter count;
+* a stateful law returns ``(F_T, *new_state)``, stored when the evaluation is the accepted step's.
+
+A law registered in ``laws.NORMAL_LAWS`` / ``laws.TANGENTIAL_LAWS`` therefore runs compiled with no edit
+here (tests/dem/test_compiled_laws.py registers a toy law). The module is compiled once per law pair and
+process (kept in :data:`_BUILT`) and cached on disk by numba: its file name carries a hash of the loop's,
+the shared kernels' and both pointwise functions' source, so a change to any of them compiles afresh
+(numba itself only checks the file that defines a function). The files go to ``$SWIRL_KERNEL_CACHE``, else
+``$XDG_CACHE_HOME/swirl/kernels`` (default ``~/.cache``), else a temporary folder.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import importlib.util
+import inspect
+import os
+import sys
+import tempfile
+from pathlib import Path
+from types import ModuleType
+from typing import Any
+
+import numba
+
+HERE = Path(__file__).resolve().parent
+#: Kernel inputs a pointwise function may ask for by name, with the evaluator's expression for each.
+NORMAL_INPUTS = {"xi": "xi", "vn": "vn"}
+TANGENTIAL_INPUTS = {"vt": "vt", "disp": "disp", "fn": "fn", "xi": "xi", "vn": "vn"}
+START, END = "# ---- laws (replaced per law pair by build.py) ----\n", "# ---- end laws ----\n"
+
+_BUILT: dict[tuple, ModuleType] = {}
+
+
+def law_layout(law: Any) -> dict[str, Any]:
+    """What the kernel needs of a law instance: its pointwise function, ``params``, ``state_names``, and
+    whether it wants ``disp``; raises TypeError naming the law if its pointwise signature does not fit."""
+    fn = getattr(law, "pointwise", None)
+    if fn is None:
+        raise TypeError(f"law {law.name!r} has no pointwise function, so it cannot run compiled")
+    params = tuple(law.params)
+    state = tuple(getattr(law, "state_names", ())) if law.stateful else ()
+    names = list(inspect.signature(fn).parameters)
+    return {"fn": fn, "params": params, "state": state, "names": names, "disp": "disp" in names}
+
+
+def _arguments(law: Any, layout: dict[str, Any], inputs: dict[str, str], coef: str) -> str:
+    params, state = layout["params"], layout["state"]
+    args = []
+    for name in layout["names"]:
+        if name in inputs:
+            args.append(inputs[name])
+        elif name in state:
+            args.append(f"st[r, {state.index(name)}]")
+        elif name == "touch" and law.stateful:
+            args.append(f"st[r, {len(state)}]")
+        elif name in params:
+            args.append(f"{coef}[k, {params.index(name)}, i]")
+        else:
+            raise TypeError(
+                f"law {law.name!r}: its pointwise function {layout['fn'].__name__}() takes {name!r}, which is "
+                f"neither a kernel input ({', '.join(inputs)}{', touch' if law.stateful else ''}), one of its "
+                f"state_names {state} nor one of its params {params}")
+    unused = [p for p in params if p not in layout["names"]]
+    if unused:
+        raise TypeError(f"law {law.name!r}: params {unused} are not arguments of {layout['fn'].__name__}()")
+    return ", ".join(args)
+
+
+def law_block(normal: Any, tangential: Any) -> str:
+    """The evaluators of a law pair, as Python source replacing :mod:`.rowloop`'s stubs."""
+    n, t = law_layout(normal), law_layout(tangential)
+    state = t["state"]
+    lines = [
+        START.rstrip("\n"),
+        f"NEEDS_DISP = {t['disp']}",
+        f"STATEFUL = {bool(tangential.stateful)}",
+        "jit = _JIT",
+        "NORMAL = _LAW_JIT(_NORMAL_PY)",
+        "TANGENTIAL = _LAW_JIT(_TANGENTIAL_PY)",
+        "",
+        "",
+        "@jit",
+        "def normal_row(xi, vn, cn, k, i):",
+        f"    return NORMAL({_arguments(normal, n, NORMAL_INPUTS, 'cn')})",
+        "",
+        "",
+        "@jit",
+        "def tangential_row(vt, disp, fn, xi, vn, st, r, ct, k, i, write):",
+    ]
+    call = f"TANGENTIAL({_arguments(tangential, t, TANGENTIAL_INPUTS, 'ct')})"
+    if tangential.stateful:
+        new = [f"s{j}" for j in range(len(state))]
+        lines += [f"    ft, {', '.join(new)} = {call}" if new else f"    ft = {call}",
+                  "    if write:"]
+        lines += [f"        st[r, {j}] = s{j}" for j in range(len(state))]
+        lines += [f"        st[r, {len(state)}] = 1.0", "    return ft"]
+    else:
+        lines += [f"    return {call}"]
+    return "\n".join(lines) + "\n" + END
+
+
+def _source(fn: Any) -> str | None:
+    try:
+        return inspect.getsource(fn)
+    except (OSError, TypeError):
+        return None
+
+
+def cache_dir() -> Path:
+    """Where the generated modules (and numba's cache of them) live; created if needed."""
+    env = os.environ.get("SWIRL_KERNEL_CACHE")
+    base = Path(env) if env else Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache")) / "swirl" / "kernels"
+    for folder in (base, Path(tempfile.gettempdir()) / f"swirl-kernels-{os.getuid() if hasattr(os, 'getuid') else 0}"):
+        try:
+            folder.mkdir(parents=True, exist_ok=True)
+            if os.access(folder, os.W_OK):
+                return folder
+        except OSError:
+            continue
+    raise OSError("no writable folder for the compiled kernels; set SWIRL_KERNEL_CACHE")
+
+
+def kernels_for(normal: Any, tangential: Any) -> ModuleType:
+    """The compiled row loop (``accel``, ``run_verlet``, ``repeat_accel``) of two law instances."""
+    key = (normal.pointwise, tangential.pointwise, normal.name, tangential.name, tuple(normal.params),
+           tuple(tangential.params), bool(tangential.stateful), tuple(getattr(tangential, "state_names", ())))
+    mod = _BUILT.get(key)
+    if mod is not None:
+        return mod
+    template = (HERE / "rowloop.py").read_text()
+    a, b = template.index(START), template.index(END) + len(END)
+    text = (f"# Generated by reference_dem/dem/compiled/build.py for the laws {normal.name!r} "
+            f"({normal.pointwise.__name__}) and {tangential.name!r} ({tangential.pointwise.__name__}); do not edit.\n"
+            + template[:a] + law_block(normal, tangential) + template[b:])
+    sources = [_source(normal.pointwise), _source(tangential.pointwise)]
+    cacheable = all(s is not None for s in sources)
+    digest = hashlib.sha256("\0".join([text, *(s or "" for s in sources), numba.__version__,
+                                       *((HERE / f).read_text() for f in ("kernels.py", "pairs.py"))]).encode())
+    stem = f"rowloop_{normal.pointwise.__name__}_{tangential.pointwise.__name__}_{digest.hexdigest()[:16]}"
+    path = cache_dir() / f"{stem}.py"
+    if not path.exists() or path.read_text() != text:
+        tmp = path.with_suffix(f".{os.getpid()}.tmp")
+        tmp.write_text(text)
+        os.replace(tmp, path)  # atomic: concurrent processes write the same text
+    spec = importlib.util.spec_from_file_location(f"swirl_kernel_{stem}", path)
+    mod = importlib.util.module_from_spec(spec)
+    # error_model="numpy": a division by zero gives inf/nan as in numpy (the laws' numpy path).
+    mod.__dict__.update(_NORMAL_PY=normal.pointwise, _TANGENTIAL_PY=tangential.pointwise,
+                        _JIT=numba.njit(cache=cacheable, error_model="numpy"),
+                        _LAW_JIT=numba.njit(error_model="numpy"))
+    sys.modules[spec.name] = mod
+    spec.loader.exec_module(mod)
+    _BUILT[key] = mod
+    return mod
