@@ -47,7 +47,9 @@ class DemConfig(Record):
             the paper's runs reach about 0.015 r, so an overlap of a fifth of a radius means the step is
             too coarse, the pack blew up or the initial state is broken. In a soft, fast scene the limit is
             raised to the overlap a plausible impact reaches there (contact.impact_depth: 6 A w
-            sqrt(m / Y); 0.09 r for the paper's values), so physically valid soft runs are not stopped.
+            sqrt(m / Y); 0.09 r for the paper's values), so physically valid soft runs are not stopped, but
+            never past half a radius (``contact.MAX_IMPACT_FRACTION``): a scene whose plausible impact goes
+            deeper is refused by :meth:`validate`.
             Checked every ``check_every`` steps.
         check_every: steps between NaN / escape / deep-overlap checks (default 100; a check costs less
             than a step).
@@ -103,30 +105,15 @@ class DemConfig(Record):
         if self.backend not in BACKENDS:
             raise ValueError(f"DemConfig.backend must be one of {list(BACKENDS)}, got {self.backend!r}")
         from .integrators import INTEGRATORS
-        from .laws import TANGENTIAL_LAWS
+        from .laws import NORMAL_LAWS, TANGENTIAL_LAWS
 
         if not isinstance(self.tangential, str) or self.tangential not in TANGENTIAL_LAWS:
             raise ValueError(
                 f"DemConfig.tangential must be one of {sorted(TANGENTIAL_LAWS)}, got {self.tangential!r}"
             )
-        from .laws import COULOMB_RULES
-
-        if not isinstance(self.tangential_coulomb, str) or self.tangential_coulomb not in COULOMB_RULES:
-            raise ValueError(f"DemConfig.tangential_coulomb must be one of {sorted(COULOMB_RULES)}, got "
-                             f"{self.tangential_coulomb!r}")
-        for name, low in (("tangential_stiffness_ratio", "> 0"), ("tangential_damping_ratio", ">= 0")):
-            value = getattr(self, name)
-            ok = not isinstance(value, bool) and isinstance(value, (int, float)) and math.isfinite(value)
-            if not ok or not (value > 0 if low == "> 0" else value >= 0):
-                raise ValueError(f"DemConfig.{name} must be a finite number {low} [-], got {value!r}")
-            object.__setattr__(self, name, float(value))
-        if self.tangential == "spring" and self.integrator != "verlet":
-            raise ValueError(
-                f"DemConfig.tangential='spring' needs integrator='verlet', got {self.integrator!r}: the spring "
-                "elongation is a history variable advanced once per accepted step (by the contact point's "
-                "displacement, as Verlet moves positions), which Gear's predictor-corrector neither predicts "
-                "nor corrects, so its order would not hold"
-            )
+        # Each law validates the DemConfig fields it owns (laws.CundallStrack: the tangential_* fields).
+        for law in {**NORMAL_LAWS, **TANGENTIAL_LAWS}.values():
+            law.validate_config(self)
 
         if not isinstance(self.integrator, str) or self.integrator not in INTEGRATORS:
             raise ValueError(
@@ -169,7 +156,19 @@ class DemConfig(Record):
         return stability_report(scene, self.integrator, self.dt, self)
 
     def validate(self, scene) -> dict[str, Any]:
-        """Raise :class:`StabilityError` if dt is past the integrator's limit (warn if ``force``)."""
+        """Raise :class:`StabilityError` if dt is past the integrator's limit, or if the scene's plausible impact
+        overlaps deeper than the deep-overlap guard can accept (``contact.MAX_IMPACT_FRACTION`` of the radius:
+        too fast a drive for the stiffness); warn instead if ``force``."""
+        from .contact import MAX_IMPACT_FRACTION, impact_depth
+
+        depth = impact_depth(scene) / scene.disk_radius
+        if depth > MAX_IMPACT_FRACTION:
+            msg = (f"a plausible impact in this scene overlaps {depth:.3g} disk radii (6 A w sqrt(m / Y); amplitude "
+                   f"{scene.amplitude:g} cm, frequency {scene.frequency:g} Hz, stiffness {scene.stiffness:g}), more "
+                   f"than the {MAX_IMPACT_FRACTION:g} r the soft-disk contact model and its deep-overlap guard hold")
+            if not self.force:
+                raise StabilityError(msg + "; use a smaller amplitude or frequency, a larger stiffness or force=True")
+            warnings.warn(msg + "; running anyway (force=True)", RuntimeWarning, stacklevel=2)
         rep = self.stability(scene)
         if not rep["stable"]:
             msg = (
