@@ -17,6 +17,9 @@ RESULTS = Path(__file__).resolve().parents[2] / "studies" / "results"
 FULL = RESULTS / "full"
 #: Columns added to the study tables after the committed folders were written.
 ADDED_SINCE = {"measured_s", "contact_model", "start"}
+#: Engines whose rows in the full study are still being added (issue 22: mujoco's N = 1..42 not all run yet):
+#: their rows must be planned points, every N present with all seeds; the others must be complete.
+PARTIAL = {"mujoco"}
 
 
 def test_full_study_table_is_complete():
@@ -25,11 +28,16 @@ def test_full_study_table_is_complete():
     df = pd.read_csv(FULL / "runs.csv")
     assert [c for c in reversal.COLUMNS if c in df.columns] == list(df.columns)
     assert set(reversal.COLUMNS) - set(df.columns) <= ADDED_SINCE
-    # The three contact models of the main study (dem-spring added by issue 12).
-    assert set(settings["engines"]) == {"dem", "pymunk", "dem-spring"}
-    expected = {(e, n, s) for e in settings["engines"] for n in settings["n"] for s in settings["seeds"]}
-    assert set(zip(df.engine, df.n, df.seed, strict=True)) == expected
-    assert len(df) == len(expected)
+    # The three contact models of the main study (dem-spring added by issue 12), and mujoco (issue 22).
+    assert set(settings["engines"]) == {"dem", "pymunk", "dem-spring", "mujoco"}
+    complete = set(settings["engines"]) - PARTIAL
+    expected = {(e, n, s) for e in complete for n in settings["n"] for s in settings["seeds"]}
+    got = set(zip(df.engine, df.n, df.seed, strict=True))
+    assert {k for k in got if k[0] in complete} == expected
+    for engine in PARTIAL:
+        ns = set(df[df.engine == engine].n)
+        assert {k for k in got if k[0] == engine} == {(engine, n, s) for n in ns for s in settings["seeds"]}
+    assert len(df) == len(got)
     assert (df.status == "ok").all()
     ok = df[df.n > 1]
     assert np.isfinite(ok[["f", "f_err", "omega_l", "omega_wall", "D", "phase_lag"]]).all().all()
@@ -39,7 +47,7 @@ def test_full_study_table_is_complete():
 
 def test_nc_tables_match_the_runs():
     df = pd.read_csv(FULL / "runs.csv")
-    for engine in ("dem", "pymunk", "dem-spring"):
+    for engine in ("dem", "pymunk", "dem-spring", "mujoco"):
         nc = pd.read_csv(FULL / f"nc_{engine}.csv").set_index("observable")
         point = reversal.critical_n(df[df.engine == engine], "f", n_boot=10)["N_c"]
         assert nc.loc["f", "N_c"] == point
