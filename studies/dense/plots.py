@@ -79,7 +79,8 @@ def draw(folder: Path, out: Path | None = None) -> list[Path]:
     summary.to_csv(folder / "summary.csv", index=False)
     nc_table(df).to_csv(folder / "nc.csv", index=False)
     names = engine_order(df["engine"])
-    fig, axes = plt.subplots(3, len(names), figsize=(4.2 * len(names), 8.6), sharex=True, squeeze=False)
+    # At least 9 in wide, so the title and the legend fit a one-engine folder too.
+    fig, axes = plt.subplots(3, len(names), figsize=(max(4.2 * len(names), 9.0), 8.6), sharex=True, squeeze=False)
     for j, engine in enumerate(names):
         rows = (("f", "f (paper's eq. measure) [rad/s]"), ("omega_l", r"$\Omega_L$ (moment-weighted) [rad/s]"),
                 ("omega_wall", "wall layer's angular velocity\nabout the dish centre [rad/s]"))
@@ -100,12 +101,12 @@ def draw(folder: Path, out: Path | None = None) -> list[Path]:
             if i == len(rows) - 1:
                 ax.set_xlabel("number of disks N")
     handles, labels = axes[0, 0].get_legend_handles_labels()
-    fig.legend(handles, labels, loc="lower center", ncol=len(labels), fontsize=8, frameon=False,
-               title="start protocol", title_fontsize=8)
+    fig.legend(handles, labels, loc="lower center", ncol=len(labels) if len(names) > 2 else 2, fontsize=8,
+               frameon=False, title="start protocol", title_fontsize=8)
     fig.suptitle("Dense packs: does the preparation matter? f, Ω_L and the wall layer against N for four start "
                  "protocols\n(error bars: error of the seed mean, max(seed spread, block error) / √seeds)",
                  fontsize=10)
-    fig.tight_layout(rect=(0, 0.06, 1, 1))
+    fig.tight_layout(rect=(0, 0.06 if len(names) > 2 else 0.09, 1, 1))
     paths = [figs / "fig_dense.png"]
     fig.savefig(paths[0], dpi=130)
     plt.close(fig)
@@ -115,7 +116,8 @@ def draw(folder: Path, out: Path | None = None) -> list[Path]:
         lg = lg[lg["status"] == "ok"]
         if not lg.empty:
             lnames = engine_order(lg["engine"])
-            fig, axes = plt.subplots(1, len(lnames), figsize=(4.2 * len(lnames), 3.4), squeeze=False, sharey=True)
+            fig, axes = plt.subplots(1, len(lnames), figsize=(max(4.2 * len(lnames), 9.0), 3.4 + (len(lnames) < 3)),
+                                     squeeze=False, sharey=True)
             for j, engine in enumerate(lnames):
                 ax = axes[0, j]
                 for start in STARTS:
@@ -131,9 +133,10 @@ def draw(folder: Path, out: Path | None = None) -> list[Path]:
                 window = float((s["t_end"] - s["t_start"]).median()) / Scene().period
                 axes[0, 0].set_ylabel(f"f in {window:.3g}-period windows [rad/s]")
             handles, labels = axes[0, 0].get_legend_handles_labels()
-            fig.legend(handles, labels, loc="lower center", ncol=len(labels), fontsize=8, frameon=False)
+            fig.legend(handles, labels, loc="lower center", ncol=len(labels) if len(lnames) > 2 else 2, fontsize=8,
+                       frameon=False)
             fig.suptitle("Long runs at the dense end: f in windows, seed 0, by start protocol", fontsize=10)
-            fig.tight_layout(rect=(0, 0.1, 1, 1))
+            fig.tight_layout(rect=(0, 0.1 if len(lnames) > 2 else 0.18, 1, 1))
             paths.append(figs / "fig_dense_long.png")
             fig.savefig(paths[-1], dpi=130)
             plt.close(fig)

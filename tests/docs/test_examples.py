@@ -28,3 +28,12 @@ def test_example_runs(script: Path, tmp_path: Path):
     if script.stem == "gsd_to_viewer":
         assert (tmp_path / "swirl_N37.gsd").stat().st_size > 0
         assert (tmp_path / "swirl_N37_last_frame.png").stat().st_size > 0
+
+
+def test_the_readme_python_example_runs(capsys):
+    text = (ROOT / "README.md").read_text()
+    blocks = text.split("```python\n")[1:]
+    assert blocks, "the README shows one Python example"
+    exec(compile(blocks[0].split("```")[0], "README.md", "exec"), {})
+    out = capsys.readouterr().out
+    assert out.startswith("f = ") and "rad/s, D = " in out

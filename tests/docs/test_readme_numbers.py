@@ -282,7 +282,7 @@ CLAIMS: list[tuple[str, Callable[[], dict]]] = [
     ("trails the inertial force by {l10} rad at N = 10 falling to {l37} rad at N = 37 and {l42} rad at N = 42",
      lambda: {f"l{n}": span([at(e, "phase_lag", n) for e in ("dem", "pymunk")], ".1f") for n in (10, 37, 42)}),
     # Engines and benchmarks
-    ("the batched N = 1…42 ensemble costs {us} µs per system-step (target ≤ 10), {x} cheaper per system than one "
+    ("the batched N = 1…42 ensemble costs {us} µs per system-step (aim: ≤ 10), {x} cheaper per system than one "
      "at a time; N = 42 alone {alone} µs per step",
      lambda: {"us": num(csv("bench_scaling_batch.csv").set_index("batch").loc[42, "us_per_system_step"], ".1f"),
               "x": num(csv("bench_scaling_ensemble.csv").set_index("case")["us_per_system_step"].pipe(
