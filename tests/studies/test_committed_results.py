@@ -17,6 +17,9 @@ RESULTS = Path(__file__).resolve().parents[2] / "studies" / "results"
 FULL = RESULTS / "full"
 #: Columns added to the study tables after the committed folders were written.
 ADDED_SINCE = {"measured_s", "contact_model", "start"}
+#: Engines whose rows in the full study are still being added (issue 22: mujoco's N = 1..42 not all run yet):
+#: their rows must be planned points, every N present with all seeds; the others must be complete.
+PARTIAL = {"mujoco"}
 
 
 def test_full_study_table_is_complete():
@@ -25,11 +28,16 @@ def test_full_study_table_is_complete():
     df = pd.read_csv(FULL / "runs.csv")
     assert [c for c in reversal.COLUMNS if c in df.columns] == list(df.columns)
     assert set(reversal.COLUMNS) - set(df.columns) <= ADDED_SINCE
-    # The three contact models of the main study (dem-spring added by issue 12).
-    assert set(settings["engines"]) == {"dem", "pymunk", "dem-spring"}
-    expected = {(e, n, s) for e in settings["engines"] for n in settings["n"] for s in settings["seeds"]}
-    assert set(zip(df.engine, df.n, df.seed, strict=True)) == expected
-    assert len(df) == len(expected)
+    # The three contact models of the main study (dem-spring added by issue 12), and mujoco (issue 22).
+    assert set(settings["engines"]) == {"dem", "pymunk", "dem-spring", "mujoco"}
+    complete = set(settings["engines"]) - PARTIAL
+    expected = {(e, n, s) for e in complete for n in settings["n"] for s in settings["seeds"]}
+    got = set(zip(df.engine, df.n, df.seed, strict=True))
+    assert {k for k in got if k[0] in complete} == expected
+    for engine in PARTIAL:
+        ns = set(df[df.engine == engine].n)
+        assert {k for k in got if k[0] == engine} == {(engine, n, s) for n in ns for s in settings["seeds"]}
+    assert len(df) == len(got)
     assert (df.status == "ok").all()
     ok = df[df.n > 1]
     assert np.isfinite(ok[["f", "f_err", "omega_l", "omega_wall", "D", "phase_lag"]]).all().all()
@@ -39,7 +47,7 @@ def test_full_study_table_is_complete():
 
 def test_nc_tables_match_the_runs():
     df = pd.read_csv(FULL / "runs.csv")
-    for engine in ("dem", "pymunk", "dem-spring"):
+    for engine in ("dem", "pymunk", "dem-spring", "mujoco"):
         nc = pd.read_csv(FULL / f"nc_{engine}.csv").set_index("observable")
         point = reversal.critical_n(df[df.engine == engine], "f", n_boot=10)["N_c"]
         assert nc.loc["f", "N_c"] == point
@@ -64,10 +72,8 @@ def _copy(name: str, tmp_path: Path) -> Path:
 
 # The commands that wrote the committed folders (their provenance.json), run again on copies: nothing to do.
 RESUME = {
-    # Its dem-spring rows were made with the spring law's old Coulomb rule (issue 19): resuming them needs it
-    # by name (with the new default the resume is refused, not relabelled).
-    "full": ["study", "reversal", "--full", "--engines", "dem", "pymunk", "dem-spring", "--set-dem-spring",
-             "tangential_coulomb=spring_only"],
+    # Its dem-spring rows were rerun with the spring law's new default Coulomb rule (issue 19).
+    "full": ["study", "reversal", "--full", "--engines", "dem", "pymunk", "dem-spring"],
     # The first invocation's command (two engines): a subset of the folder's engines resumes too.
     "full-two-engines": ["study", "reversal", "--full"],
     "ablation": ["study", "ablation", "--seeds", "2", "--engines", "dem", "--dt-pymunk", "0.001", "--set-pymunk",
@@ -101,11 +107,11 @@ def test_committed_grid_folder_plots(name, tmp_path):
     assert figures and all(p.stat().st_size > 1000 for p in figures)
 
 
-def test_full_folder_refuses_a_resume_with_the_new_spring_rule(tmp_path, capsys):
-    """The committed dem-spring rows predate tangential_coulomb: they read back as the old rule, so a resume
-    with today's default ("total") is refused in one line naming the setting, not relabelled."""
+def test_full_folder_refuses_a_resume_with_the_old_spring_rule(tmp_path, capsys):
+    """The committed dem-spring rows were made with today's default Coulomb rule ("total"): a resume with the
+    old rule by name is refused in one line naming the setting, not relabelled."""
     out = _copy("full", tmp_path)
-    assert main(["study", "reversal", "--full", "--engines", "dem", "pymunk", "dem-spring", "--jobs", "1",
-                 "--out", str(out)]) == 2
+    assert main(["study", "reversal", "--full", "--engines", "dem", "pymunk", "dem-spring", "--set-dem-spring",
+                 "tangential_coulomb=spring_only", "--jobs", "1", "--out", str(out)]) == 2
     err = capsys.readouterr().err
-    assert "engines.dem-spring.tangential_coulomb: stored 'spring_only', now 'total'" in err
+    assert "engines.dem-spring.tangential_coulomb: stored 'total', now 'spring_only'" in err
