@@ -21,10 +21,23 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[2]
 OUT = ROOT / "studies" / "results" / "quick"
 BIN = Path(sys.executable).parent
-#: The commands of the Makefile's ``study`` target (JOBS = 2).
-STUDY = [str(BIN / "swirl"), "study", "reversal", "--quick", "--engines", "dem", "pymunk", "dem-spring", "--jobs",
-         "2", "--out", str(OUT)]
-PLOT = [str(BIN / "swirl"), "plot", "reversal", str(OUT)]
+
+
+def _make_study_commands() -> list[list[str]]:
+    """The commands of the Makefile's ``study`` target, read from the Makefile (JOBS = 2), so the engines timed
+    are the ones ``make study`` runs."""
+    lines = (ROOT / "Makefile").read_text().splitlines()
+    start = lines.index(next(ln for ln in lines if ln.startswith("study:")))
+    cmds = []
+    for ln in lines[start + 1:]:
+        if not ln.startswith("\t"):
+            break
+        words = ln.strip().replace("$(BIN)/", str(BIN) + "/").replace("$(JOBS)", "2").split()
+        cmds.append([str(OUT) if w == "studies/results/quick" else w for w in words])
+    return cmds
+
+
+STUDY, PLOT = _make_study_commands()
 
 
 def _clear_kernels() -> int:
