@@ -28,9 +28,9 @@ study-full: $(STAMP)
 
 ## make beyond: resume/redo the committed ablation, phase and stiffness studies (settings pinned in their folders)
 beyond: $(STAMP)
-	$(BIN)/swirl study ablation --yes --jobs $(JOBS) --seeds 2 --dt-pymunk 0.001 --set-pymunk check_every=25
-	$(BIN)/swirl study phase --yes --jobs $(JOBS)
-	$(BIN)/swirl study stiffness --yes --jobs $(JOBS)
+	$(BIN)/swirl study ablation --yes --jobs $(JOBS) --seeds 2 --dt-pymunk 0.001 --set-pymunk check_every=25 --out studies/results/ablation
+	$(BIN)/swirl study phase --yes --jobs $(JOBS) --out studies/results/phase
+	$(BIN)/swirl study stiffness --yes --jobs $(JOBS) --out studies/results/stiffness
 	$(BIN)/swirl plot ablation studies/results/ablation
 	$(BIN)/swirl plot phase studies/results/phase
 	$(BIN)/swirl plot stiffness studies/results/stiffness
@@ -40,8 +40,8 @@ stress: $(STAMP)
 	$(BIN)/swirl stress --out studies/results/stress --jobs $(JOBS)
 
 bench: $(STAMP)
-	$(BIN)/swirl bench accuracy --jobs $(JOBS)
-	$(BIN)/swirl bench scaling
+	$(BIN)/swirl bench accuracy --jobs $(JOBS) --out studies/results
+	$(BIN)/swirl bench scaling --out studies/results
 
 ## make test: install, lint, run the tests
 test: $(STAMP)

@@ -44,12 +44,50 @@ def help_text(doc: str) -> str:
     return re.sub(r"\bstudies\.engines(?:\.ENGINES)?\b", "the engine registry (swirl run --help lists them)", doc)
 
 
+#: The committed results of this checkout: no command writes here unless ``--out`` names the folder.
+COMMITTED_RESULTS = Path(__file__).resolve().parent / "results"
+#: Where a command's output goes when ``--out`` is not given: a folder named for the command under this one,
+#: in the working directory (e.g. ``swirl-results/study-reversal``).
+FRESH_RESULTS = "swirl-results"
+
+
+def fresh_out(prog: str) -> str:
+    """The default ``--out`` of the command ``prog`` ("swirl study reversal" -> swirl-results/study-reversal)."""
+    return str(Path(FRESH_RESULTS) / "-".join(prog.split()[1:] or ["swirl"]))
+
+
+def is_committed(folder: str | Path) -> bool:
+    """Is ``folder`` the committed results folder or inside it (or spelled like it, relative to a checkout)?"""
+    path = Path(folder)
+    if path.parts[:2] == ("studies", "results"):
+        return True
+    resolved = path.resolve()
+    return resolved == COMMITTED_RESULTS or COMMITTED_RESULTS in resolved.parents
+
+
 class Parser(argparse.ArgumentParser):
     """``ArgumentParser`` whose errors are one line: ``swirl: error: <option> <problem> (see: <prog> --help)``.
 
     Plain ``type=int`` / ``type=float`` options get the checks of :func:`integer` / :func:`real` (a finite
-    number, said in one line), and descriptions (often module docstrings) lose their reST markup.
+    number, said in one line), and descriptions (often module docstrings) lose their reST markup. An
+    ``--out`` whose default lies in the committed results (``studies/results``) defaults instead to a new
+    folder named for the command (:func:`fresh_out`): committed results are written only when ``--out``
+    names them.
     """
+
+    def parse_known_args(self, args=None, namespace=None):  # noqa: ANN001, ANN201 - argparse's own signature
+        self._fresh_out_defaults()
+        return super().parse_known_args(args, namespace)
+
+    def _fresh_out_defaults(self) -> None:
+        for action in self._actions:
+            if action.dest != "out" or action.default is None or not is_committed(action.default):
+                continue
+            new = fresh_out(self.prog)
+            action.default = Path(new) if isinstance(action.default, Path) else new
+            if action.help:
+                action.help = re.sub(r"default studies/results[^\s);,]*", f"default {new}, a new folder; the committed "
+                                     "results are written only when --out names them", action.help)
 
     def __init__(self, *args, **kwargs) -> None:  # noqa: ANN002, ANN003 - argparse's own signature
         if isinstance(kwargs.get("description"), str):
@@ -59,6 +97,7 @@ class Parser(argparse.ArgumentParser):
         self.register("type", float, real())
 
     def format_help(self) -> str:
+        self._fresh_out_defaults()
         # Every numeric option's help states its allowed range (once, whatever its help text already says).
         for action in self._actions:
             kind = self._registry_get("type", action.type, action.type)

@@ -73,3 +73,43 @@ def test_the_soft_disk_guard_stops_a_forced_run_at_half_a_radius():
     with pytest.warns(RuntimeWarning, match="overlaps .* disk radii"):
         with pytest.raises(SimulationError, match="deeper than max_overlap_fraction"):
             simulate(Scene(n=26, amplitude=1000.0), DemConfig(force=True), periods=1.0)
+
+
+# ---- default output folders ------------------------------------------------------------------------------
+
+
+def _out_defaults():  # noqa: ANN202
+    """(command, --out default) of every swirl subcommand with an --out option."""
+    import argparse
+
+    from studies.cli import build_parser
+
+    found = []
+
+    def walk(parser: argparse.ArgumentParser) -> None:
+        parser._fresh_out_defaults()
+        for action in parser._actions:
+            if isinstance(action, argparse._SubParsersAction):
+                for sub in action.choices.values():
+                    walk(sub)
+            elif action.dest == "out":
+                found.append((parser.prog, action.default))
+
+    walk(build_parser())
+    return found
+
+
+def test_no_command_defaults_to_the_committed_results():
+    from studies.options import is_committed
+
+    defaults = _out_defaults()
+    assert len(defaults) >= 10  # the studies, stress and the benchmarks
+    assert [(prog, d) for prog, d in defaults if d is not None and is_committed(d)] == []
+    assert ("swirl study reversal", "swirl-results/study-reversal") in defaults
+
+
+def test_a_study_without_out_writes_a_new_folder_in_the_working_directory(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    assert main(["study", "reversal", "--engines", "dem", "--n", "2", "--seeds", "1", "--periods", "1", "--settle",
+                 "0", "--jobs", "1", "--n-boot", "10"]) == 0
+    assert (tmp_path / "swirl-results" / "study-reversal" / "runs.csv").exists()
