@@ -24,21 +24,24 @@ def _reversal(folder: Path) -> None:
 
 
 def _near_nc(folder: Path) -> None:
-    """The reversal study's N_c tables, and the two soft laws compared (``compare.csv``: per observable and N,
-    dem and dem-spring with their errors, the difference dem-spring - dem, its error and z;
-    ``nc_difference.csv``: per observable, N_c of each and N_c(dem-spring) - N_c(dem) with a 95 % interval)."""
+    """The reversal study's N_c tables, and its two engines compared (``compare.csv``: per observable and N,
+    both engines' seed means with their errors, the difference second - first (registry order), its error and
+    z; ``nc_difference.csv``: per observable, N_c of each and their difference with a 95 % interval)."""
     import pandas as pd
 
     from studies.critical import compare_curves, nc_difference
-    from studies.figures import read_runs
+    from studies.figures import engine_order, read_runs
 
     _reversal(folder)
     df = read_runs(folder)
-    a, b = df[df["engine"] == "dem"], df[df["engine"] == "dem-spring"]
+    names = engine_order(df["engine"])
+    if len(names) != 2:
+        raise SystemExit(f"resummarise: {folder} holds {len(names)} engines; the comparison needs two")
+    a, b = (df[df["engine"] == e] for e in names)
     obs = ("f", "omega_l")
     pd.concat([compare_curves(a, b, o).assign(observable=o) for o in obs]).to_csv(folder / "compare.csv",
                                                                                    index=False)
-    pd.DataFrame([{"observable": o, "engine_a": "dem", "engine_b": "dem-spring", **nc_difference(a, b, o)}
+    pd.DataFrame([{"observable": o, "engine_a": names[0], "engine_b": names[1], **nc_difference(a, b, o)}
                   for o in obs]).to_csv(folder / "nc_difference.csv", index=False)
 
 
