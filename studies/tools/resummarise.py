@@ -45,6 +45,23 @@ def _near_nc(folder: Path) -> None:
                   for o in obs]).to_csv(folder / "nc_difference.csv", index=False)
 
 
+def _dt(folder: Path) -> None:
+    """``dt_convergence.csv`` of a dt check: two reversal studies of one engine at the same N and seeds,
+    ``dt_default/`` and ``dt_over_2.5/``; per observable and N, the seed means and errors at dt/2.5 (a) and at
+    the default dt (b), diff = f(dt) - f(dt/2.5) [rad/s], its error and z (studies.critical.compare_curves)."""
+    import pandas as pd
+
+    from studies.critical import compare_curves
+    from studies.figures import read_runs
+
+    for sub in ("dt_default", "dt_over_2.5"):
+        _reversal(folder / sub)
+    fine, default = read_runs(folder / "dt_over_2.5"), read_runs(folder / "dt_default")
+    dts = {name: sorted(set(g["dt"])) for name, g in (("fine", fine), ("default", default))}
+    pd.concat([compare_curves(fine, default, o).assign(observable=o, dt_a=dts["fine"][0], dt_b=dts["default"][0])
+               for o in ("f", "omega_l")]).to_csv(folder / "dt_convergence.csv", index=False)
+
+
 def _dense(folder: Path) -> None:
     from studies.dense.plots import nc_table, summarise
     from studies.figures import read_runs
@@ -74,8 +91,8 @@ def _stiffness(folder: Path) -> None:
 
 #: The committed folders and how each one's tables are written (the study's own summary function).
 FOLDERS: dict[str, Callable[[Path], None]] = {
-    "full": _reversal, "near_nc": _near_nc, "dense": _dense, "dense_long_dem": _dense, "ablation": _ablation,
-    "ablation_pymunk_default_dt": _ablation, "phase": _phase, "stiffness": _stiffness,
+    "full": _reversal, "near_nc": _near_nc, "spring_dt": _dt, "dense": _dense, "dense_long_dem": _dense,
+    "ablation": _ablation, "ablation_pymunk_default_dt": _ablation, "phase": _phase, "stiffness": _stiffness,
 }
 
 
@@ -85,7 +102,7 @@ def main(names: list[str]) -> int:
             print(f"resummarise: unknown folder {name!r} (one of {', '.join(FOLDERS)})", file=sys.stderr)
             return 2
         folder = RESULTS / name
-        if not (folder / "runs.csv").exists():
+        if not (folder / "runs.csv").exists() and not (folder / "dt_default" / "runs.csv").exists():
             continue
         FOLDERS[name](folder)
         print(f"rewrote the tables of {folder.relative_to(RESULTS.parents[1])}")

@@ -178,7 +178,27 @@ def _near_settings() -> dict:
 
 
 
+def _spring_dt() -> dict:
+    """dem-spring's f at its default dt minus f at dt/2.5 (studies/results/spring_dt/dt_convergence.csv, which
+    must equal what studies.critical computes from the two folders' runs.csv)."""
+    import numpy as np
+    import pandas as pd
+
+    from studies.critical import compare_curves
+
+    root = FULL.parent / "spring_dt"
+    t = pd.read_csv(root / "dt_convergence.csv").query("observable == 'f'").set_index("n")
+    again = compare_curves(pd.read_csv(root / "dt_over_2.5" / "runs.csv"),
+                           pd.read_csv(root / "dt_default" / "runs.csv"), "f").set_index("n")
+    assert np.allclose(t[again.columns], again) and list(t.index) == [20, 33, 37]
+    assert set(t["dt_b"]) == {5e-5} and set(t["dt_a"]) == {2e-5}
+    return {"diffs": ", ".join(f"{num(r['diff'], '+.3f')} ± {num(r['err'], '.3f')}" for _, r in t.iloc[:2].iterrows())
+            + f" and {num(t.iloc[2]['diff'], '+.3f')} ± {num(t.iloc[2]['err'], '.3f')}",
+            "z": ", ".join(num(abs(z), ".1f") for z in t["z"].iloc[:2]) + f" and {num(abs(t['z'].iloc[2]), '.1f')}"}
+
+
 NEAR_CLAIMS: list[tuple[str, Callable[[], dict]]] = [
+    ("f(5e-5 s) − f(2e-5 s) = {diffs} rad/s ({z} σ)", _spring_dt),
     ("`swirl study reversal --n {n} --seeds {seeds} --periods {p} --settle {s} --engines dem dem-spring`",
      _near_settings),
     ("Below N_c the spring's f is lower, by {d26} rad/s at N = 26 ({z26} σ) down to {d32} rad/s at N = 32 ({z32} σ); "
