@@ -39,14 +39,17 @@ suppress_warnings = ["myst.header"]
 def _plain_text_docstring(app, what, name, obj, options, lines) -> None:  # noqa: ANN001
     """The docstrings are written to be read in a terminal: |r*|^2 is a norm, not a reST substitution, and a
     heading's underline need not match its length. Escape the bars and fit the underlines here, so the
-    source stays readable in ``help()``."""
+    source stays readable in ``help()``; a role followed by "()" becomes code."""
     import re
 
     for k, line in enumerate(lines):
         if re.fullmatch(r"\s*([-=~^])\1{2,}\s*", line) and k > 0 and lines[k - 1].strip():
             lines[k] = line.strip()[0] * max(len(lines[k - 1].rstrip()), len(line.strip()))
-        elif "|" in line:
-            lines[k] = re.sub(r"(?<!\\)\|", r"\\|", line)
+        else:
+            if "|" in line:
+                line = re.sub(r"(?<!\\)\|", r"\\|", line)
+            # ":class:`Config`()" (a call of the class) is not valid reST: show it as code.
+            lines[k] = re.sub(r":\w+:`~?([\w.]+)`\(\)", r"``\1()``", line)
 
 
 def setup(app) -> None:  # noqa: ANN001

@@ -151,7 +151,7 @@ def plot_reversal(folder: Path, out: Path | None = None) -> list[Path]:
     # (b)'s own key: which curve is f and which Omega_L (colours as in (a)).
     ax_z.legend([Line2D([], [], color="0.3", marker="o", ms=4, lw=1.2), Line2D([], [], color="0.3", ls="--", lw=0.9)],
                 ["f (paper's eq. measure), seed mean ± error", r"$\Omega_L$ (moment-weighted), seed mean"],
-                fontsize=7.5, loc="upper left", bbox_to_anchor=(1.01, 1.0), title="colours: engines, as in (a)",
+                fontsize=7.5, loc="lower left", bbox_to_anchor=(1.01, 0.0), title="colours: engines, as in (a)",
                 title_fontsize=7)
     ax_d.legend(fontsize=7.5, loc="upper left", bbox_to_anchor=(1.01, 1.0))
     note = scene_note(folder)

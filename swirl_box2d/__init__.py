@@ -5,8 +5,10 @@ Usage: ``swirl_box2d.simulate(scene, Box2DConfig(), periods=..., settle=..., see
 does not import Box2D (the optional ``box2d`` extra); running does, and says how to install it if missing.
 """
 
+from reference_dem import __version__
+
 from .config import Box2DConfig
 from .engine import simulate
 from .world import INSTALL_HINT, Box2DSystem, build_world, ring_geometry
 
-__all__ = ["INSTALL_HINT", "Box2DConfig", "Box2DSystem", "build_world", "ring_geometry", "simulate"]
+__all__ = ["INSTALL_HINT", "Box2DConfig", "Box2DSystem", "__version__", "build_world", "ring_geometry", "simulate"]

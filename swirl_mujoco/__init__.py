@@ -6,6 +6,8 @@ extra: ``pip install 'swirl[mujoco]'`` (``make install`` does it). Importing thi
 mujoco; building a model does (:func:`require` says in one line what to install when it is missing).
 """
 
+from reference_dem import __version__
+
 from .config import MujocoConfig
 from .engine import MujocoSystem, simulate
 
@@ -22,4 +24,4 @@ def require() -> None:
         raise ValueError(INSTALL_HINT) from None
 
 
-__all__ = ["INSTALL_HINT", "MujocoConfig", "MujocoSystem", "require", "simulate"]
+__all__ = ["INSTALL_HINT", "MujocoConfig", "MujocoSystem", "__version__", "require", "simulate"]

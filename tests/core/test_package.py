@@ -20,7 +20,11 @@ ROOT = Path(__file__).resolve().parents[2]
 
 
 def test_one_version_in_every_package():
+    import swirl_box2d
+    import swirl_mujoco
+
     assert rd.__version__ == swirl_pymunk.__version__ == studies.__version__ == swirl.__version__ == version("swirl")
+    assert swirl_box2d.__version__ == swirl_mujoco.__version__ == rd.__version__
 
 
 def test_python_m_swirl_is_the_command():
@@ -30,7 +34,7 @@ def test_python_m_swirl_is_the_command():
 
 
 def test_packages_are_typed_and_licensed():
-    for pkg in ("reference_dem", "swirl_pymunk", "studies", "swirl"):
+    for pkg in ("reference_dem", "swirl_pymunk", "swirl_box2d", "swirl_mujoco", "studies", "swirl"):
         assert (ROOT / pkg / "py.typed").exists(), pkg
     assert "MIT" in (ROOT / "LICENSE").read_text()
     assert "Scherer" in (ROOT / "CITATION.cff").read_text()
