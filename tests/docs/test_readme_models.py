@@ -214,6 +214,9 @@ CLAIMS: list[tuple[str, Callable[[], dict]]] = [
      _spring_invocation),
     ("`dem` rows ({runs} runs, {wall} s with the numba backend) at revision {rev}", _dem_rerun),
     ("f(32) = {f32} and f(33) = {f33} rad/s: N_c = {nc}", _spring),
+    ("N_c = {nc}, {where} the other two models'", lambda: {"nc": num(nc("dem-spring").loc["f", "N_c"], ".1f"),
+     "where": "between" if min(nc(e).loc["f", "N_c"] for e in ("dem", "pymunk")) < nc("dem-spring").loc["f", "N_c"]
+     < max(nc(e).loc["f", "N_c"] for e in ("dem", "pymunk")) else "outside"}),
     ("over the plateau N = 8–22 its f is {pm} rad/s below the paper's law on average ({pr}) and its "
      "D is {dm} cm²/s lower on average (at most {dx} cm²/s, at N = {dn}: {ds} σ)", _spring),
     ("over N = 33–38 the spring's f is {rm} rad/s more positive on average ({rs}), and its f is most negative at "
