@@ -34,6 +34,7 @@ from importlib import resources
 
 import numpy as np
 
+from .arguments import check_seed
 from .cells import close_pairs
 from .relax import fire as _fire
 from .scene import HEXAGONAL_PACKING, Scene
@@ -236,6 +237,7 @@ def initial_state(scene: Scene, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
     Raises :class:`PlacementError` (a ValueError) naming ``Scene.n`` and its allowed range if the disks do
     not fit (:func:`check_fits`); engines call this before any step.
     """
+    seed = check_seed(seed)
     try:  # placing the run's own seed first: when it succeeds the disks fit, and nothing is placed twice
         rel = place_disks(scene.n, scene.dish_radius, scene.disk_radius, seed=seed)
     except PlacementError:

@@ -28,6 +28,15 @@ def _check_finite(name: str, value: Any) -> float:
     return value
 
 
+#: Upper bounds of the Scene fields (CGS), and the smallest disk radius: many decades around the paper's values
+#: (tests model a far wall with a 1e4 cm dish, a sticking contact with mu = 1e6); past them a value is a typo,
+#: not an experiment (a 1e300 cm dish overflows the cell list, a 1e-300 cm disk divides by zero). ``swirl``'s
+#: options are narrower (studies.cli.SCENE_RANGES: a few decades on both sides).
+SCENE_MAX = {"dish_radius": 1e6, "amplitude": 1e6, "frequency": 1e6, "disk_radius": 1e6, "density": 1e6,
+             "stiffness": 1e20, "gamma_n": 1e12, "gamma_t": 1e12, "mu_disk": 1e9, "mu_wall": 1e9}
+MIN_DISK_RADIUS = 1e-4
+
+
 def _check_positive(name: str, value: Any) -> float:
     value = _check_finite(name, value)
     if value <= 0.0:
@@ -96,6 +105,11 @@ class Scene(Record):
             object.__setattr__(self, name, _check_positive(name, getattr(self, name)))
         for name in ("amplitude", "gamma_n", "gamma_t", "mu_disk", "mu_wall"):
             object.__setattr__(self, name, _check_non_negative(name, getattr(self, name)))
+        for name, high in SCENE_MAX.items():
+            if getattr(self, name) > high:
+                raise ValueError(f"Scene.{name} must be <= {high:g}, got {getattr(self, name)!r}")
+        if self.disk_radius < MIN_DISK_RADIUS:
+            raise ValueError(f"Scene.disk_radius must be >= {MIN_DISK_RADIUS:g} cm, got {self.disk_radius!r}")
         factor = _check_positive("inertia_factor", self.inertia_factor)
         if factor > 1.0:
             raise ValueError(f"Scene.inertia_factor must be in (0, 1] (1/2 disk, 2/5 sphere), got {factor!r}")

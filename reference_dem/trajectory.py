@@ -23,6 +23,33 @@ _ARRAYS = ("t", "pos", "vel", "angle", "spin", "dish_pos", "dish_vel")
 OPTIONAL_FIELDS = ("vel", "angle", "spin")
 
 
+
+#: The first bytes of a GSD file (gsd's magic number, little-endian 0x65DF65DF65DF65DF).
+_GSD_MAGIC = bytes.fromhex("df65df65df65df65")
+
+
+def _sniff(path: Path) -> str | None:
+    """What ``path`` is if it is plainly not an .npz archive (a GSD file, a .npy array, text), else None."""
+    try:
+        with open(path, "rb") as fh:
+            head = fh.read(4096)
+    except OSError as exc:
+        return f"cannot be read ({exc.strerror or exc})"
+    if head.startswith(b"PK"):
+        return None
+    if head.startswith(_GSD_MAGIC):
+        return "a GSD file (HOOMD-blue, OVITO; swirl writes them for those tools but reads only its own .npz)"
+    if head.startswith(b"\x93NUMPY"):
+        return "a single numpy array (.npy)"
+    if not head:
+        return "an empty file"
+    try:
+        text = head.decode("utf-8")
+    except UnicodeDecodeError:
+        return "not a zip archive (an .npz is one)"
+    first = " ".join(text.split())[:40]
+    return f"a text file (it starts {first!r})"
+
 class TrajectoryFileError(ValueError):
     """A trajectory file is truncated, corrupt, foreign or inconsistent."""
 
@@ -180,6 +207,10 @@ class Trajectory:
         path = Path(path)
         if not path.is_file():
             raise TrajectoryFileError(f"{path}: no such trajectory file")
+        what = _sniff(path)
+        if what:
+            raise TrajectoryFileError(f"{path}: {what}, not a swirl trajectory (an .npz written by swirl run --out "
+                                      "or Trajectory.save)")
         try:
             with np.load(path, allow_pickle=False) as data:
                 if "meta" not in data.files:

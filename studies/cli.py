@@ -23,7 +23,7 @@ from typing import Any
 
 from reference_dem import Scene, SimulationError, StabilityError
 from reference_dem.observables import SUMMARY_KEYS
-from reference_dem.scene import SCENE_FIELDS
+from reference_dem.scene import MIN_DISK_RADIUS, SCENE_FIELDS
 
 from .options import DT, PERIODS, SETTLE, Parser, cli_spelling, first_line, help_text, integer, real
 
@@ -42,7 +42,7 @@ RUN_JSON_KEYS = (
 #: list, a 1e-300 cm disk divides by zero): a few decades around the paper's values on both sides.
 SCENE_RANGES = {
     "n": integer(1, 10_000), "dish_radius": real(0, 1e3, low_open=True), "amplitude": real(0, 1e3),
-    "frequency": real(0, 1e3, low_open=True), "sense": integer(-1, 1), "disk_radius": real(1e-4, 1e3),
+    "frequency": real(0, 1e3, low_open=True), "sense": integer(-1, 1), "disk_radius": real(MIN_DISK_RADIUS, 1e3),
     "density": real(0, 1e3, low_open=True), "inertia_factor": real(0, 1, low_open=True),
     "stiffness": real(0, 1e15, low_open=True), "gamma_n": real(0, 1e9), "gamma_t": real(0, 1e9),
     "mu_disk": real(0, 100), "mu_wall": real(0, 100),

@@ -95,11 +95,15 @@ def _take_over(folder: Path, path: Path, info: dict[str, Any]) -> None:
 
 def acquire(folder: Path) -> Path:
     """Take ``folder``'s lock (making the folder) and return its path; :class:`FolderLocked` if it is held."""
-    folder.mkdir(parents=True, exist_ok=True)
     path = folder / LOCK_NAME
     me = _owner()
     tmp = folder / f"{LOCK_NAME}.{me['pid']}.{time.monotonic_ns()}"
-    tmp.write_text(json.dumps(me) + "\n")
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        tmp.write_text(json.dumps(me) + "\n")
+    except OSError as exc:  # the first write of every study: name the option and the folder
+        raise ValueError(f"--out {folder}: cannot write there ({exc.strerror or exc}); choose another --out "
+                         "folder") from None
     try:
         for _ in range(5):
             try:

@@ -249,6 +249,9 @@ class ResultTable:
     def _load(self) -> None:
         try:
             text = self.path.read_text()
+        except OSError as exc:
+            raise TableError(f"{self.path}: cannot be read ({exc.strerror or exc}); check its permissions, or choose "
+                             "another --out folder") from None
         except UnicodeDecodeError as exc:
             raise TableError(
                 f"{self.path}: not a text CSV table ({exc}); move it away to start afresh, "

@@ -25,6 +25,7 @@ import numpy as np
 import pymunk
 
 from reference_dem.accumulate import Recorder, RunAccumulator, check_frames_fit
+from reference_dem.arguments import check_seed
 from reference_dem.cells import cell_pairs
 from reference_dem.errors import SimulationError, StabilityError
 from reference_dem.placement import initial_state
@@ -205,6 +206,7 @@ def simulate(
     sched = make_schedule(scene.period, config.dt, periods, settle, sample_every)
     if keep_frames is None:
         check_frames_fit(sched.n_frames, scene.n, fields)
+    seed = check_seed(seed)
     wall0 = time.perf_counter()
     if initial is None:
         pos, vel = initial_state(scene, seed)

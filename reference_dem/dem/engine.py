@@ -17,6 +17,7 @@ from collections.abc import Callable, Sequence
 import numpy as np
 
 from ..accumulate import Recorder, RunAccumulator, check_frames_fit
+from ..arguments import check_initial, check_seeds
 from ..errors import SimulationError
 from ..placement import initial_state
 from ..scene import Scene
@@ -37,10 +38,10 @@ def _initial(scene: Scene, seed: int, init: dict | None):
         ang = np.zeros(scene.n)
         spin = np.zeros(scene.n)
     else:
-        pos = np.asarray(init["pos"], dtype=float).reshape(scene.n, 2)
-        vel = np.asarray(init["vel"], dtype=float).reshape(scene.n, 2)
-        ang = np.asarray(init.get("angle", np.zeros(scene.n)), dtype=float).reshape(scene.n)
-        spin = np.asarray(init.get("spin", np.zeros(scene.n)), dtype=float).reshape(scene.n)
+        arrays = check_initial(init, scene.n)
+        pos, vel = arrays["pos"], arrays["vel"]
+        ang = arrays.get("angle", np.zeros(scene.n))
+        spin = arrays.get("spin", np.zeros(scene.n))
     return pos, vel, ang, spin
 
 
@@ -94,9 +95,7 @@ def simulate(
     if bad:
         raise TypeError(f"scenes must be Scenes, got {', '.join(sorted(set(bad)))}")
     s_count = len(scene_list)
-    seeds = [int(seed)] * s_count if isinstance(seed, (int, np.integer)) else [int(x) for x in seed]
-    if len(seeds) != s_count:
-        raise ValueError(f"got {len(seeds)} seeds for {s_count} scenes")
+    seeds = check_seeds(seed, s_count)
     if single:
         inits = [initial]
     elif initial is None:

@@ -253,3 +253,31 @@ def test_plot_dense_refuses_a_reversal_folder_and_writes_nothing(finished, tmp_p
     assert main(["plot", "dense", str(out)]) == 2
     assert "not a dense one; draw it with: swirl plot reversal" in capsys.readouterr().err
     assert snapshot(out) == before and not (out / "figures").exists()
+
+
+def test_an_out_folder_that_cannot_be_written_names_the_option(tmp_path, monkeypatch, capsys):
+    import pathlib
+
+    def refuse(self, *a, **k):  # noqa: ANN001, ANN002, ANN003, ANN202 - as a read-only disk would (root ignores modes)
+        raise PermissionError(13, "Permission denied", str(self))
+
+    monkeypatch.setattr(pathlib.Path, "write_text", refuse)
+    out = tmp_path / "ro"
+    assert main(sweep_args(out)) == 2
+    assert f"swirl: error: --out {out}: cannot write there (Permission denied)" in capsys.readouterr().err
+
+
+def test_an_unreadable_table_names_the_file(finished, tmp_path, monkeypatch, capsys):
+    import pathlib
+
+    out = copy_of(finished, tmp_path)
+    real = pathlib.Path.read_text
+
+    def refuse(self, *a, **k):  # noqa: ANN001, ANN002, ANN003, ANN202
+        if self.name == "runs.csv":
+            raise PermissionError(13, "Permission denied", str(self))
+        return real(self, *a, **k)
+
+    monkeypatch.setattr(pathlib.Path, "read_text", refuse)
+    assert main(sweep_args(out)) == 2
+    assert f"{out / 'runs.csv'}: cannot be read (Permission denied)" in capsys.readouterr().err

@@ -1,0 +1,83 @@
+"""The engines' Python API names a bad argument (reference_dem.arguments), Scene refuses absurd fields at
+construction as the command line does, and a file that is not a swirl trajectory says what it is (issue 20)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import reference_dem
+import swirl_pymunk
+from reference_dem import Scene, Trajectory, TrajectoryFileError
+
+ENGINES = [reference_dem.simulate, swirl_pymunk.simulate]
+
+
+@pytest.mark.parametrize("simulate", ENGINES, ids=["dem", "pymunk"])
+@pytest.mark.parametrize("seed, kind", [(1.5, TypeError), (-1, ValueError), ("0", TypeError)])
+def test_bad_seed_is_named(simulate, seed, kind):
+    with pytest.raises(kind, match=r"^seed must be an integer >= 0, got"):
+        simulate(Scene(n=3), periods=1.0, seed=seed)
+
+
+def test_batch_seeds_are_checked_one_by_one():
+    with pytest.raises(TypeError, match=r"seed\[1\] must be an integer >= 0, got 1.5"):
+        reference_dem.simulate([Scene(n=3), Scene(n=4)], periods=1.0, seed=[0, 1.5])
+
+
+@pytest.mark.parametrize("simulate", ENGINES, ids=["dem", "pymunk"])
+def test_wrongly_shaped_initial_is_named(simulate):
+    with pytest.raises(ValueError, match=r"initial\['pos'\] must have shape \(3, 2\).*got \(2, 2\)"):
+        simulate(Scene(n=3), periods=1.0, initial={"pos": np.zeros((2, 2)), "vel": np.zeros((3, 2))})
+
+
+def test_initial_without_velocities_is_named():
+    with pytest.raises(ValueError, match=r"initial lacks 'vel'"):
+        reference_dem.simulate(Scene(n=3), periods=1.0, initial={"pos": np.zeros((3, 2))})
+
+
+@pytest.mark.parametrize("field, value", [("dish_radius", 1e300), ("stiffness", 1e30), ("mu_wall", 1e12),
+                                          ("gamma_n", 1e300),
+                                          ("disk_radius", 1e-300)])
+def test_scene_refuses_absurd_fields_at_construction(field, value):
+    with pytest.raises(ValueError, match=rf"^Scene\.{field} must be"):
+        Scene(**{field: value})
+
+
+def test_cli_accepts_no_scene_the_api_refuses():
+    from reference_dem.scene import SCENE_MAX
+    from studies.cli import SCENE_RANGES
+
+    assert all(SCENE_RANGES[k].high <= high for k, high in SCENE_MAX.items())
+
+
+@pytest.fixture(scope="module")
+def gsd_file(tmp_path_factory):
+    from reference_dem.gsd_export import write_gsd
+
+    path = tmp_path_factory.mktemp("gsd") / "run.gsd"
+    write_gsd(reference_dem.simulate(Scene(n=3), periods=1.0), path)
+    return path
+
+
+@pytest.mark.parametrize("make, says", [
+    (lambda p, g: p.write_text("step,x,y\n0,1,2\n"), "a text file (it starts 'step,x,y 0,1,2')"),
+    (lambda p, g: p.write_bytes(g.read_bytes()), "a GSD file (HOOMD-blue, OVITO"),
+    (lambda p, g: np.save(p.with_suffix(".npy"), np.zeros(3)) or p.with_suffix(".npy").rename(p),
+     "a single numpy array (.npy)"),
+    (lambda p, g: p.write_bytes(b""), "an empty file"),
+])  # fmt: skip
+def test_a_file_that_is_not_a_trajectory_says_what_it_is(make, says, gsd_file, tmp_path):
+    path = tmp_path / "state.npz"
+    make(path, gsd_file)
+    with pytest.raises(TrajectoryFileError) as info:
+        Trajectory.load(path)
+    assert says in str(info.value) and "allow_pickle" not in str(info.value)
+
+
+def test_cli_state_names_the_option_and_what_the_file_is(gsd_file, capsys):
+    from studies.cli import main
+
+    assert main(["run", "--start", "pour", "--state", str(gsd_file), "--n", "4", "--periods", "1"]) == 2
+    err = capsys.readouterr().err
+    assert f"--state: {gsd_file}: a GSD file" in err
