@@ -89,6 +89,11 @@ def _convert(value: str, annotation: Any, default: Any) -> Any:
         kind = {"int": int, "float": float, "bool": bool, "str": str}.get(annotation.split("|")[0].strip(), kind)
     elif annotation in (int, float, bool, str):
         kind = annotation
+    else:  # an optional setting (float | None, default None): its first non-None type
+        kinds = [a for a in typing.get_args(annotation) if a in (int, float, bool, str)]
+        kind = kinds[0] if kinds else kind
+    if kind is not str and value.strip().lower() == "none" and type(None) in typing.get_args(annotation):
+        return None
     if kind is bool:
         low = value.strip().lower()
         if low in ("1", "true", "yes", "on"):

@@ -128,3 +128,12 @@ def test_registry_runs_it_like_the_other_engines():
     assert [t.scene.n for t in out] == [3, 4] and all(t.engine == "mujoco" for t in out)
     probe = eng.impacts(eng.default_config())
     assert probe["e_disk_err"] < 0.01 and probe["e_wall_err"] < 0.01 and probe["spin"] < 0
+
+
+def test_optional_settings_convert_from_the_command_line():
+    """--set-mujoco friction_damping=300 (a float | None setting whose default is None) is a float; 'none' resets."""
+    eng = engines.get("mujoco")
+    assert eng.make_config({"friction_damping": "300"}).friction_damping == 300.0
+    assert eng.make_config({"friction_damping": "none"}).friction_damping is None
+    with pytest.raises(ValueError, match="friction_damping"):
+        eng.make_config({"friction_damping": "lots"})
