@@ -142,10 +142,15 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     from swirl_mujoco import require
 
-    require()
     out = Path(args.out)
+    sections = ("impacts", "friction", "dt")
+    only = {x.strip() for x in args.only.split(",") if x.strip()} if args.only is not None else set(sections)
+    if not only:
+        raise ValueError(f"--only: no section names in {args.only!r}; choose from {','.join(sections)}")
+    if only - set(sections):
+        raise ValueError(f"--only: unknown section(s) {sorted(only - set(sections))}; choose from {','.join(sections)}")
+    require()
     out.mkdir(parents=True, exist_ok=True)
-    only = set(args.only.split(",")) if args.only else {"impacts", "friction", "dt"}
     cmd = f"swirl bench mujoco --only {','.join(sorted(only))} --jobs {args.jobs}"
     parts = [f"# swirl bench mujoco\n\nCommand: `{cmd}`; git revision {_revision()}; {machine_note()}.\n"]
     if "impacts" in only:
