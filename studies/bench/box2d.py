@@ -35,6 +35,7 @@ import pandas as pd
 from reference_dem import Scene, SimulationError, initial_state
 from reference_dem import observables as obs
 from studies import engines
+from studies.engines.box2d import BOX2D
 from studies.executor import run_tasks
 from studies.options import JOBS, out_folder_path
 from studies.table import git_revision
@@ -101,7 +102,7 @@ def run_f(out: Path, jobs: int, quick: bool) -> str:
     fails = runs[~runs.status.eq("ok")].groupby(key, dropna=False).size().rename("failed").reset_index()
     comb = comb.merge(fails, on=key, how="left").fillna({"failed": 0})
     # Finest Box2D setting per N: the smallest dt of the ladder.
-    ref = comb[(comb.engine == "box2d") & (comb.family == "dt")].sort_values("dt").groupby("n").head(1)
+    ref = comb[(comb.engine == BOX2D.name) & (comb.family == "dt")].sort_values("dt").groupby("n").head(1)
     ref = ref.set_index("n")
     comb["diff_vs_finest"] = comb.f - comb.n.map(ref.f)
     comb["sigma"] = np.hypot(comb.f_sem, comb.n.map(ref.f_sem))
@@ -289,7 +290,7 @@ def run_stress(out: Path, jobs: int, quick: bool) -> str:
     df = pd.DataFrame(rows).sort_values(["n", "dt", "seed"])
     df.to_csv(out / "bench_box2d_stress.csv", index=False)
     summ = df.groupby(["n", "dt"]).agg(runs=("seed", "size"), failed=("status", lambda s: (s != "ok").sum()))
-    guard = engines.get("box2d").guard_limit(Scene(n=37), box_cfg())
+    guard = BOX2D.guard_limit(Scene(n=37), box_cfg())
     return "\n".join([f"## Stress: forced runs past the guard (20 periods; guard refuses dt > {guard:.4g} s)\n",
                       table(summ.reset_index()), ""])
 

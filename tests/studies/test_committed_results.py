@@ -16,7 +16,7 @@ from studies.cli import main
 RESULTS = Path(__file__).resolve().parents[2] / "studies" / "results"
 FULL = RESULTS / "full"
 #: Columns added to the study tables after the committed folders were written.
-ADDED_SINCE = {"measured_s", "contact_model", "start"}
+ADDED_SINCE = {"measured_s", "contact_model", "start", "engine_code"}
 #: Engines whose rows in the full study are still being added (issue 22: mujoco's N = 1..42 not all run yet):
 #: their rows must be planned points, every N present with all seeds; the others must be complete.
 PARTIAL = {"mujoco"}
