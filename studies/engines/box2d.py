@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import math
 
-from .base import DEFAULT_FIELDS, Engine, StressProfile, bisect_guard, one_by_one, validates
+from .base import Engine, StressProfile, bisect_guard, validates
 
 #: The stress test's dt lists [s] (the guard's limit at the paper's scene is ~1.02e-3 s).
 STRESS_DT = {
@@ -25,6 +25,7 @@ class Box2DEngine(Engine):
     label = "impulse contacts (Box2D)"
     contact_model = ("rigid impulses, Coulomb friction (Box2D: sequential impulses with warm starting, "
                      "position correction, float32)")
+    code = "swirl_box2d"
     batched = False
     style = {"color": "#8e44ad", "marker": "D"}
     benches = ("studies.bench.box2d",)
@@ -38,16 +39,17 @@ class Box2DEngine(Engine):
 
         return Box2DConfig
 
-    def simulate(self, scenes, config, *, periods, settle=0.0, seeds, sample_every=None, fields=DEFAULT_FIELDS,
-                 initial=None, progress=None):
+    def _run(self, scenes, config, *, seeds, states, periods, settle, sample_every, fields, progress):
         from swirl_box2d import simulate
         from swirl_box2d.world import box2d
 
         box2d()  # one line saying how to install it, before any work
-        scenes = list(scenes)
-        inits = [None] * len(scenes) if initial is None else list(initial)
-        kw = dict(periods=periods, settle=settle, sample_every=sample_every, fields=tuple(fields))
-        return one_by_one(lambda sc, **one: simulate(sc, config, **one, **kw), scenes, seeds, inits, progress)
+        kw = dict(periods=periods, settle=settle, sample_every=sample_every, fields=fields)
+        # swirl_box2d reads its initial state as a dict of the State's arrays.
+        return self.one_at_a_time(lambda sc, seed, state, progress: simulate(sc, config, seed=seed,
+                                                                             initial=state.to_dict(),
+                                                                             progress=progress, **kw),
+                                  scenes, seeds, states, progress)
 
     def guard_limit(self, scene, config):
         return bisect_guard(lambda dt: validates(config.replace(dt=dt, force=False), scene))

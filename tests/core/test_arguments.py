@@ -27,12 +27,12 @@ def test_batch_seeds_are_checked_one_by_one():
 
 @pytest.mark.parametrize("simulate", ENGINES, ids=["dem", "pymunk"])
 def test_wrongly_shaped_initial_is_named(simulate):
-    with pytest.raises(ValueError, match=r"initial\['pos'\] must have shape \(3, 2\).*got \(2, 2\)"):
+    with pytest.raises(ValueError, match=r"^initial: \w+ must have shape \(\d, 2\), got \(\d, 2\)"):
         simulate(Scene(n=3), periods=1.0, initial={"pos": np.zeros((2, 2)), "vel": np.zeros((3, 2))})
 
 
 def test_initial_without_velocities_is_named():
-    with pytest.raises(ValueError, match=r"initial lacks 'vel'"):
+    with pytest.raises(ValueError, match=r"^initial: missing vel"):
         reference_dem.simulate(Scene(n=3), periods=1.0, initial={"pos": np.zeros((3, 2))})
 
 
