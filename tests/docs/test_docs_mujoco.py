@@ -39,7 +39,29 @@ def _friction() -> dict:
             "e3000": f"{_fr('3000.0', 'slide_e_n'):.3f}", "e9000": f"{_fr('9000.0', 'slide_e_n'):.2f}"}
 
 
+def _wp() -> dict:
+    t = csv("bench_mujoco_dt.csv")
+
+    def g(engine: str, n: int, dt: float, col: str) -> float:
+        return float(t[(t.engine == engine) & (t.n == n) & ((t.dt - dt).abs() < 1e-12)][col].iloc[0])
+
+    mj = [g("mujoco", n, dt, "z") for n in (26, 37) for dt in t[t.engine == "mujoco"].dt.unique()]
+    assert max(abs(z) for z in mj) < 1.4  # "within 1.4 sigma at every dt"
+    c = {n: g("mujoco", n, 2e-4, "cpu_s_per_sim_s") for n in (26, 37)}
+    p = {n: g("pymunk", n, 5e-4, "cpu_s_per_sim_s") for n in (26, 37)}
+    return {"d26": f"{g('mujoco', 26, 2e-4, 'f_minus_ref'):+.2f}".replace("-", "−"),
+            "d37": f"{g('mujoco', 37, 2e-4, 'f_minus_ref'):+.2f}".replace("-", "−"),
+            "z26": f"{abs(g('mujoco', 26, 2e-4, 'z')):.1f}", "z37": f"{abs(g('mujoco', 37, 2e-4, 'z')):.1f}",
+            "c26": f"{c[26]:.2f}", "c37": f"{c[37]:.2f}", "p26": f"{p[26]:.3f}", "p37": f"{p[37]:.3f}",
+            "r26": f"{c[26] / p[26]:.1f}", "r37": f"{c[37] / p[37]:.1f}",
+            "c37_3": f"{g('mujoco', 37, 3e-4, 'cpu_s_per_sim_s'):.2f}"}
+
+
 CLAIMS = [
+    ("(at 2·10⁻⁴ s: {d26} and {d37} rad/s off, {z26}σ and {z37}σ)", _wp),
+    ("{c26} (N = 26) and {c37} (N = 37) CPU s per simulated s at the default dt, against pymunk's {p26} and {p37} "
+     "at its default (×{r26} and ×{r37})", _wp),
+    ("(3·10⁻⁴ s: {c37_3} CPU s per simulated s at N = 37)", _wp),
     ("with b = γ_N the phase-averaged restitution is {disk} (disk–disk) and {wall} (disk–wall)", _mapping),
     ("The fitted b is {bd} and {bw} s⁻¹ at the default dt", _mapping),
     ("scatter by ±{sd} (disk–disk, range {lo}–{hi}) and ±{sw} (disk–wall)", _mapping),
