@@ -110,7 +110,8 @@ def plot_reversal(folder: Path, out: Path | None = None) -> list[Path]:
                 # Several crossings: N_c is the first (the reversal coming from rotation); name the last,
                 # which lies where f returns to ~0 in the jammed pack (critical.py).
                 note = f"; last crossing {r['N_c_last']:.1f}"
-            ax_n.errorbar([c], [y], xerr=[[c - lo], [hi - c]],
+            # (a percentile interval of a few-point curve can miss its own point: the bar then ends there)
+            ax_n.errorbar([c], [y], xerr=[[max(c - lo, 0.0)], [max(hi - c, 0.0)]],
                           color=st["color"], marker=st["marker"], ms=5, capsize=3, lw=1.6,
                           label=f"{st['label']}: $N_c$ = {c:.1f} [{lo:.1f}, {hi:.1f}]{note}")
     for ax in (ax_f, ax_z):

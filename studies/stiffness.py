@@ -223,15 +223,16 @@ def _panel_nc(ax: Any, line: pd.DataFrame, reference: Path) -> None:
         if not t.empty and np.isfinite(t["N_c"].iloc[0]):
             r = t.iloc[0]
             ax.errorbar([float(Fraction(2, 7)) * 1.06], [r["N_c"]], fmt="*", ms=10, color="0.35", capsize=2,
-                        yerr=[[r["N_c"] - r["ci_low"]], [r["ci_high"] - r["N_c"]]],
+                        yerr=[[max(r["N_c"] - r["ci_low"], 0.0)], [max(r["ci_high"] - r["N_c"], 0.0)]],
                         label=f"{ENGINE}, k_t/Y = 2/7, reversal study{_reference_runs(reference)}: N_c "
                         "(drawn right of 2/7)")
     g = line[line["observable"] == "f"].sort_values("kt_ratio")
     st = engine_style(ENGINE)
     ok = np.isfinite(g["N_c"]).to_numpy()
     has_ci = ok & np.isfinite(g["ci_low"]).to_numpy()
-    lo = np.where(has_ci, g["N_c"] - g["ci_low"], 0.0)
-    hi = np.where(has_ci, g["ci_high"] - g["N_c"], 0.0)
+    # A percentile interval of a few-point curve can miss its own point estimate: the bar then ends at the point.
+    lo = np.where(has_ci, np.maximum(g["N_c"] - g["ci_low"], 0.0), 0.0)
+    hi = np.where(has_ci, np.maximum(g["ci_high"] - g["N_c"], 0.0), 0.0)
     ax.errorbar(g["kt_ratio"][ok], g["N_c"][ok], yerr=[lo[ok], hi[ok]], color=st["color"], marker=st["marker"],
                 ms=7, capsize=3, lw=1.4,
                 label=f"{_named(ENGINE)}, this study: N_c with its 95 % bootstrap interval")
