@@ -56,6 +56,8 @@ def _bytes(b: float) -> str:
 
 def describe(cpu_s: float, wall_s: float, memory: float, jobs: int) -> str:
     """One line: the estimate as a user reads it."""
+    if jobs <= 1:
+        return f"estimated {_time(wall_s)} (the engine's cost model), memory about {_bytes(memory)}"
     return (f"estimated {_time(wall_s)} on {jobs} job(s) ({_time(cpu_s)} of CPU, the engines' cost models), "
             f"memory about {_bytes(memory)}")
 
