@@ -67,14 +67,17 @@ def main() -> None:
         plot = _timed(PLOT)
         rows.append({"case": case, "study_s": round(study, 1), "plot_s": round(plot, 1),
                      "total_s": round(study + plot, 1), "load_1min": round(load, 1), "git_rev": rev,
-                     "started": time.strftime("%Y-%m-%d %H:%M:%S", time.gmtime())})
+                     "finished": time.strftime("%Y-%m-%d %H:%M:%S", time.gmtime())})
         print(rows[-1], flush=True)
-    path = ROOT / "studies" / "results" / "make_study_timing.csv"
-    with open(path, "w", newline="") as fh:
+        _write(rows)  # after each case, so an interrupted measurement keeps the finished ones
+    print(ROOT / "studies" / "results" / "make_study_timing.csv")
+
+
+def _write(rows: list[dict]) -> None:
+    with open(ROOT / "studies" / "results" / "make_study_timing.csv", "w", newline="") as fh:
         w = csv.DictWriter(fh, fieldnames=list(rows[0]))
         w.writeheader()
         w.writerows(rows)
-    print(path)
 
 
 if __name__ == "__main__":
