@@ -94,12 +94,12 @@ def law_block(normal: Any, tangential: Any) -> str:
         "TANGENTIAL = _LAW_JIT(_TANGENTIAL_PY)",
         "",
         "",
-        "@jit",
+        "@_INLINE",
         "def normal_row(xi, vn, cn, k, i):",
         f"    return NORMAL({_arguments(normal, n, NORMAL_INPUTS, 'cn')})",
         "",
         "",
-        "@jit",
+        "@_INLINE",
         "def tangential_row(vt, disp, fn, xi, vn, st, r, ct, k, i, write):",
     ]
     call = f"TANGENTIAL({_arguments(tangential, t, TANGENTIAL_INPUTS, 'ct')})"
@@ -162,7 +162,8 @@ def kernels_for(normal: Any, tangential: Any) -> ModuleType:
     # error_model="numpy": a division by zero gives inf/nan as in numpy (the laws' numpy path).
     mod.__dict__.update(_NORMAL_PY=normal.pointwise, _TANGENTIAL_PY=tangential.pointwise,
                         _JIT=numba.njit(cache=cacheable, error_model="numpy"),
-                        _LAW_JIT=numba.njit(error_model="numpy"))
+                        _LAW_JIT=numba.njit(error_model="numpy"),
+                        _INLINE=numba.njit(cache=cacheable, error_model="numpy", inline="always"))
     sys.modules[spec.name] = mod
     spec.loader.exec_module(mod)
     _BUILT[key] = mod
