@@ -199,10 +199,12 @@ def test_spring_law_few_disks_co_rotate_slower():
 
 
 def test_spring_law_reptation_counter_rotates_alike():
-    # N = 37, four seeds, 8 measured periods: both laws counter-rotate (seed means below zero by more than
-    # 4 standard errors), and their seed means agree in a 4-sigma z-test (measured: 1.3, 2.1, 0.9 sigma for
-    # Omega_L, wall layer, f).
-    v = _seed_values(37, periods=8, settle=4, seeds=list(range(4)))
+    # N = 37, four seeds, 16 measured periods: both laws counter-rotate (seed means below zero by more than
+    # 4 standard errors), and their seed means agree in a 4-sigma z-test. (8 periods were enough with the
+    # spring's old Coulomb rule; with the total-force rule (issue 19) seed 2's wall layer is still at
+    # +0.004 rad/s after 8 periods (Omega_L -0.37) and at -0.106 after 16: a slow start, not co-rotation;
+    # measured at 16 periods: mean + 4 s.e. = -0.27, -0.06, -0.51 rad/s for Omega_L, wall layer, f.)
+    v = _seed_values(37, periods=16, settle=4, seeds=list(range(4)))
     for key, _ in OBSERVABLES:
         a, b = v["dem"][key], v["dem-spring"][key]
         for law in (a, b):
