@@ -304,6 +304,8 @@ def available_bytes() -> int | None:
 def check_frames_fit(n_frames: int, n_disks: int, fields: tuple[str, ...], option: str = "periods") -> None:
     """Refuse (ValueError, one line naming ``option`` and the estimate) recording that cannot fit in memory."""
     need = frames_bytes(n_frames, n_disks, fields)
+    if need < 256 << 20:
+        return  # fits anywhere this runs; do not read /proc for it
     have = available_bytes()
     if have is not None and need > 0.8 * have:
         raise ValueError(f"{option}: keeping {n_frames} frames of {n_disks} disks needs about {need / 2**30:.3g} GiB "

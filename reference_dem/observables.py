@@ -226,7 +226,12 @@ def overlap_series(traj: Trajectory) -> dict[str, np.ndarray]:
                 f = todo[k]
                 d = traj.pos[f, i] - traj.pos[f, j]
                 pair = 2 * s.disk_radius - np.sqrt((d * d).sum(-1))
-                np.maximum.at(max_pair, f, pair)
+                if f.size:  # per-frame maximum: sort by frame, reduce each run (np.maximum.at is ~10x slower)
+                    order = np.argsort(f, kind="stable")
+                    fs = f[order]
+                    first = np.flatnonzero(np.r_[True, fs[1:] != fs[:-1]])
+                    frames = fs[first]
+                    max_pair[frames] = np.maximum(max_pair[frames], np.maximum.reduceat(pair[order], first))
                 if cutoff == 2 * s.disk_radius:
                     pair_contacts += np.bincount(f[pair > 0], minlength=t)
             # A frame whose closest pair is farther than the search radius is searched again, wider: the

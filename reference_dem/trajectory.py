@@ -6,6 +6,7 @@ comoving (dish) frame view used by the paper's snapshots and by the wall-layer o
 
 from __future__ import annotations
 
+import functools
 import json
 import zipfile
 from dataclasses import dataclass, field
@@ -27,6 +28,7 @@ class TrajectoryFileError(ValueError):
     """A trajectory file is truncated, corrupt, foreign or inconsistent."""
 
 
+@functools.cache  # importlib.metadata parses the package's metadata: ~20 ms, once per process is enough
 def package_version() -> str:
     try:
         from importlib.metadata import version

@@ -15,6 +15,7 @@ Design (issue 4):
 
 from __future__ import annotations
 
+import functools
 import math
 import time
 import warnings
@@ -25,7 +26,7 @@ import numpy as np
 import pymunk
 
 from reference_dem.accumulate import Recorder, RunAccumulator, check_frames_fit
-from reference_dem.cells import cell_pairs
+from reference_dem.cells import close_pairs
 from reference_dem.errors import SimulationError, StabilityError
 from reference_dem.placement import initial_state
 from reference_dem.scene import Scene
@@ -46,16 +47,25 @@ from .space import (  # noqa: F401 - re-exported: the space is part of the engin
 )
 
 ENGINE_NAME = "pymunk"
-#: Above this many disks the overlap check uses a cell list instead of the N x N Gram matrix.
-GRAM_MAX_N = 200
+#: Up to this many disks the overlap check compares all pairs (numpy, no BLAS); above, a cell list (compiled
+#: when numba is importable): the same crossover as the soft-disk kernel's brute-force pair search.
+BRUTE_MAX_N = 48
 
-def check_state(system: PymunkSystem, rows: np.ndarray, t: float, gram_max_n: int | None = None) -> None:
+
+@functools.lru_cache(maxsize=8)
+def _all_pairs(n: int) -> tuple[np.ndarray, np.ndarray]:
+    """np.triu_indices(n, 1), made once per n (it costs more than the check itself at N = 42)."""
+    return np.triu_indices(n, 1)
+
+
+def check_state(system: PymunkSystem, rows: np.ndarray, t: float, brute_max_n: int | None = None) -> None:
     """Raise SimulationError on NaN, a disk outside the dish or an overlap deeper than configured.
 
     ``rows``: :meth:`PymunkSystem.read` (N+1, 6); ``t`` [s] names the time in the error. The fast path
-    (no problem) costs a few numpy calls: squared distances from the Gram matrix for up to ``gram_max_n``
-    disks (default ``GRAM_MAX_N``), candidate pairs from a cell list above (``studies/bench/profile.py``
-    times both paths by passing 0 or a huge value).
+    (no problem) is O(N): all pair distances for up to ``brute_max_n`` disks (default ``BRUTE_MAX_N``),
+    above that only the pairs closer than the overlap limit, from the core's cell list
+    (:func:`reference_dem.cells.close_pairs`; usually none). It once used the N x N Gram matrix up to
+    N = 200, whose tiny matrix product cost ~0.8 ms a check at N = 42 on a busy machine (BLAS threads).
     """
     scene, cfg = system.scene, system.config
     r, big_r = scene.disk_radius, scene.dish_radius
@@ -83,35 +93,27 @@ def check_state(system: PymunkSystem, rows: np.ndarray, t: float, gram_max_n: in
             time=t,
         )
     n = len(p)
-    if n > (GRAM_MAX_N if gram_max_n is None else gram_max_n):
-        # Big dishes: candidate pairs from the reference engine's cell list, O(N) instead of the N x N Gram
-        # matrix (which cost 20 ms a check at N = 1000, 50 Chipmunk steps; studies/results/bench_scaling.md).
-        ci, cj = cell_pairs(p, np.zeros(n, dtype=np.int64), 1, big_r + r, 2 * r)
-        d = p[ci] - p[cj]
-        pair_d2 = np.einsum("ij,ij->i", d, d)
-        if pair_d2.size and pair_d2.min() < (2 * r - limit) ** 2:
-            k = int(np.argmin(pair_d2))
-            i, j = int(ci[k]), int(cj[k])
-            depth = 2 * r - math.sqrt(max(pair_d2[k], 0.0))
-            raise SimulationError(
-                f"disk-disk overlap {depth:.4g} cm between disks {i} and {j} deeper than "
-                f"max_overlap_fraction*radius = {limit:.4g} cm",
-                disk=i,
-                time=t,
-            )
-    elif n > 1:
-        gram = p @ p.T
-        d2 = sq[:, None] + sq[None, :] - 2.0 * gram
-        d2.flat[:: n + 1] = np.inf
-        if d2.min() < (2 * r - limit) ** 2:
-            i, j = np.unravel_index(int(np.argmin(d2)), d2.shape)
-            depth = 2 * r - math.sqrt(max(d2[i, j], 0.0))
-            raise SimulationError(
-                f"disk-disk overlap {depth:.4g} cm between disks {i} and {j} deeper than "
-                f"max_overlap_fraction*radius = {limit:.4g} cm",
-                disk=int(i),
-                time=t,
-            )
+    if n < 2:
+        return
+    closest = 2 * r - limit  # a pair closer than this overlaps too deeply
+    if n <= (BRUTE_MAX_N if brute_max_n is None else brute_max_n):
+        ci, cj = _all_pairs(n)
+    else:
+        ci, cj = close_pairs(p, closest * (1 + 1e-12))  # candidates; the exact test follows
+        if not ci.size:
+            return
+    d = p[ci] - p[cj]
+    pair_d2 = np.einsum("ij,ij->i", d, d)
+    k = int(np.argmin(pair_d2))
+    if pair_d2[k] < closest**2:
+        i, j = int(ci[k]), int(cj[k])
+        depth = 2 * r - math.sqrt(max(pair_d2[k], 0.0))
+        raise SimulationError(
+            f"disk-disk overlap {depth:.4g} cm between disks {i} and {j} deeper than "
+            f"max_overlap_fraction*radius = {limit:.4g} cm",
+            disk=i,
+            time=t,
+        )
 
 
 def dish_schedule(scene: Scene, dt: float, k0: int, k1: int) -> tuple[list, list]:
@@ -132,10 +134,28 @@ def run_steps(system: PymunkSystem, k0: int, k1: int) -> None:
     ps, us = dish_schedule(system.scene, dt, k0, k1)
     dish = system.dish
     step = system.space.step
+    # The properties' setters called directly: ``dish.position = p`` goes through pymunk's generic
+    # __setattr__ first (a Python frame per set, ~5 % of a step at N = 42); the same cffi calls either way.
+    set_position, set_velocity = type(dish).position.fset, type(dish).velocity.fset
     for p, u in zip(ps, us, strict=True):
-        dish.position = p
-        dish.velocity = u
+        set_position(dish, p)
+        set_velocity(dish, u)
         step(dt)
+
+
+def plain_loop(scene: Scene, config: PymunkConfig, pos: np.ndarray, vel: np.ndarray, steps: int) -> float:
+    """Wall seconds of ``steps`` steps of a plain pymunk script on the space :func:`simulate` builds (same
+    scene, dt, iterations, wall): ``dish.velocity = u; space.step(dt)`` with the velocities computed before,
+    no checks, no recording, no reads -- the cost floor the engine is benchmarked against
+    (``swirl bench scaling``). The space is dropped after the timing, outside it."""
+    system = build_space(scene, config, pos, vel)
+    _, us = dish_schedule(scene, config.dt, 0, steps)
+    dish, space, dt = system.dish, system.space, config.dt
+    t0 = time.perf_counter()
+    for u in us:
+        dish.velocity = u
+        space.step(dt)
+    return time.perf_counter() - t0
 
 
 def _check_initial_travel(scene: Scene, config: PymunkConfig, vel: np.ndarray) -> None:
@@ -205,7 +225,7 @@ def simulate(
     sched = make_schedule(scene.period, config.dt, periods, settle, sample_every)
     if keep_frames is None:
         check_frames_fit(sched.n_frames, scene.n, fields)
-    wall0 = time.perf_counter()
+    setup0 = time.perf_counter()
     if initial is None:
         pos, vel = initial_state(scene, seed)
         angle = spin = None
@@ -222,6 +242,9 @@ def simulate(
                 raise ValueError(f"initial[{name!r}] must have shape {shape}, got {np.shape(arr)}")
         _check_initial_travel(scene, config, vel)
     system = build_space(scene, config, pos, vel, angle, spin, t0=0.0)
+    # wall_s times the stepping loop (checks and recording included), as every engine reports it; the
+    # placement and the space's construction are setup_s.
+    wall0 = time.perf_counter()
 
     frame_steps = sched.settle_steps + sched.sample_every * np.arange(sched.n_frames)
     total = int(frame_steps[-1])
@@ -264,6 +287,7 @@ def simulate(
     wall_s = time.perf_counter() - wall0
     info = {
         "wall_s": wall_s,
+        "setup_s": wall0 - setup0,
         "steps": total,
         "dt": dt,
         "pymunk_version": pymunk.version,

@@ -121,6 +121,7 @@ def simulate(
     if keep_frames is None:
         check_frames_fit(sched.n_frames, int(offsets[-1]), fields)
     backend = resolve_backend(config)  # before any work: "numba" without numba fails here
+    setup0 = time.perf_counter()
     states = [_initial(sc, sd, ini) for sc, sd, ini in zip(scene_list, seeds, inits, strict=True)]
     accs = None if keep_frames is None else [
         RunAccumulator(sc, sched, keep_frames, engine="dem", config=config.to_dict(), seed=sd, fields=fields)
@@ -135,7 +136,8 @@ def simulate(
     nf = sched.n_frames
     rec_pos, rec_vel, rec_ang, rec_spin = rec.pos, rec.vel, rec.angle, rec.spin
     info = {
-        "wall_s": run_info["wall_s"],
+        "wall_s": run_info["wall_s"],  # the stepping loop (checks, recording); placement etc. is setup_s
+        "setup_s": run_info["wall0"] - setup0,
         "steps": sched.total_steps,
         "dt": dt,
         "integrator": config.integrator,
@@ -241,5 +243,6 @@ def _run_numpy(scene_list, config, sched, states, rec: Recorder, progress) -> di
     rec.flush(frame - rec.base)
     if progress is not None and total % prog_every:
         progress(1.0)
-    return {"wall_s": wall, "neighbour_builds": forces.neighbours.builds, "spins_integrated": dim == 3}
+    return {"wall_s": wall, "wall0": wall0, "neighbour_builds": forces.neighbours.builds,
+            "spins_integrated": dim == 3}
 

@@ -2,9 +2,10 @@
 the one optimisation made after profiling: pymunk's overlap check in big dishes). CGS units.
 
 ``bench scaling`` found pymunk's cost growing as N^1.5 in big dishes because ``check_state`` built the N x N
-Gram matrix of disk positions. Above ``GRAM_MAX_N`` disks it now takes candidate pairs from the core's cell
-list. profile-check times both paths on the same state (median of repeats, CPU time, one core) and writes
-profile_pymunk_check.{csv,md} (formerly ``python -m studies.profile_check``).
+Gram matrix of disk positions. Above ``BRUTE_MAX_N`` disks it now takes the pairs closer than the overlap
+limit from the core's cell list (all pair distances, without BLAS, below). profile-check times both paths on
+the same state (median of repeats, CPU time, one core) and writes profile_pymunk_check.{csv,md} (formerly
+``python -m studies.profile_check``; the committed table was made with the Gram matrix as the all-pairs path).
 """
 
 from __future__ import annotations
@@ -77,22 +78,22 @@ def cmd_profile(args: argparse.Namespace) -> int:
     return 0
 
 
-def _time_check(system, rows: np.ndarray, gram_max_n: int, repeats: int = 7) -> float:  # noqa: ANN001
+def _time_check(system, rows: np.ndarray, brute_max_n: int, repeats: int = 7) -> float:  # noqa: ANN001
     from swirl_pymunk.engine import check_state
 
     times = []
     for _ in range(repeats):
         t = time.process_time()
         for _ in range(10):
-            check_state(system, rows, 0.0, gram_max_n=gram_max_n)
+            check_state(system, rows, 0.0, brute_max_n=brute_max_n)
         times.append((time.process_time() - t) / 10)
     return statistics.median(times)
 
 
 def cmd_profile_check(args: argparse.Namespace) -> int:
-    """profile_pymunk_check.{csv,md} in --out: Gram matrix against cell list, N = 42 ... 2000."""
+    """profile_pymunk_check.{csv,md} in --out: all pairs against cell list, N = 42 ... 2000."""
     from swirl_pymunk import PymunkConfig, build_space
-    from swirl_pymunk.engine import GRAM_MAX_N
+    from swirl_pymunk.engine import BRUTE_MAX_N
 
     rows_out = []
     for n in (42, 150, 250, 300, 1000, 2000):
@@ -101,20 +102,20 @@ def cmd_profile_check(args: argparse.Namespace) -> int:
         vel = np.repeat(scene.dish_velocity(0.0)[None], n, 0)
         system = build_space(scene, PymunkConfig(), pos, vel, None, None, t0=0.0)
         rows = system.read()
-        gram = _time_check(system, rows, 10**9)
+        brute = _time_check(system, rows, 10**9)
         cells = _time_check(system, rows, 0)
-        rows_out.append({"n": n, "gram_ms": 1e3 * gram, "cell_list_ms": 1e3 * cells, "speedup": gram / cells,
-                         "used": "gram" if n <= GRAM_MAX_N else "cell list"})
+        rows_out.append({"n": n, "all_pairs_ms": 1e3 * brute, "cell_list_ms": 1e3 * cells,
+                         "speedup": brute / cells, "used": "all pairs" if n <= BRUTE_MAX_N else "cell list"})
     df = pd.DataFrame(rows_out)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     df.to_csv(out / "profile_pymunk_check.csv", index=False)
     text = (
-        "# pymunk overlap check: Gram matrix against cell list (before/after)\n\n"
+        "# pymunk overlap check: all pairs against cell list (before/after)\n\n"
         "Made by `swirl bench profile-check` (formerly `python -m studies.profile_check`; CPU time per check, "
         "median of 7 x 10 calls).\n\n"
         + table(df)
-        + f"\n\nThe engine switches to the cell list above GRAM_MAX_N = {GRAM_MAX_N} disks.\n"
+        + f"\n\nThe engine switches to the cell list above BRUTE_MAX_N = {BRUTE_MAX_N} disks.\n"
     )
     (out / "profile_pymunk_check.md").write_text(text)
     print(text)

@@ -197,6 +197,11 @@ class Engine:
         others). Configuration errors (StabilityError, ValueError) are raised before any work."""
         raise NotImplementedError
 
+    def plain_loop(self, scene: Scene, config: Any, initial: dict, steps: int) -> float | None:
+        """Wall seconds of ``steps`` steps of a plain script of the engine's library on the same scene, dt and
+        solver settings (no checks, no recording): the benchmarks' cost floor. None: no such reference."""
+        return None
+
     def simulate_one(self, scene: Scene, config: Any, *, seed: int = 0, initial: dict | None = None,
                      **kw: Any) -> Trajectory:
         """One system; raises its SimulationError instead of returning it."""

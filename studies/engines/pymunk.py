@@ -48,6 +48,11 @@ class PymunkEngine(Engine):
                   keep_frames=keep_frames)
         return one_by_one(lambda sc, **one: simulate(sc, config, **one, **kw), scenes, seeds, inits, progress)
 
+    def plain_loop(self, scene, config, initial, steps):
+        from swirl_pymunk.engine import plain_loop
+
+        return plain_loop(scene, config, initial["pos"], initial["vel"], steps)
+
     def guard_limit(self, scene, config):
         return bisect_guard(lambda dt: validates(config.replace(dt=dt, force=False), scene))
 

@@ -201,7 +201,7 @@ def test_big_dish_overlap_check_uses_cell_list_and_still_catches_overlaps():
     from swirl_pymunk import engine
     from swirl_pymunk.config import PymunkConfig
 
-    n = engine.GRAM_MAX_N + 50
+    n = engine.BRUTE_MAX_N + 150
     scene = Scene(n=n, dish_radius=4.5 * (n / 30) ** 0.5)
     pos = place_disks(n, scene.dish_radius, scene.disk_radius, seed=1)
     pos[7] = pos[3] + [1.2 * scene.disk_radius, 0.0]  # 0.8 r overlap, deeper than the 0.2 r guard

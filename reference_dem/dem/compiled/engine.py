@@ -229,7 +229,7 @@ def run(scenes: Sequence, config: DemConfig, sched, states: Sequence[tuple], rec
     rec.flush(int(pos_state[0]))
     if progress is not None and total % prog_every:
         progress(1.0)
-    return {"wall_s": wall, "neighbour_builds": lay.builds, "spins_integrated": dim == 3}
+    return {"wall_s": wall, "wall0": wall0, "neighbour_builds": lay.builds, "spins_integrated": dim == 3}
 
 
 class CompiledForces:

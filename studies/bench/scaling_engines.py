@@ -1,0 +1,177 @@
+"""Cost against size for every registered engine, N = 42 ... 10^4 (``swirl bench scaling --only engines``).
+
+For each engine of the registry and N: the paper's dish at N = 42, larger dishes at the packing fraction of
+N = 32 in the paper's dish (phi = 0.591) above. A swirled state is made first (``SETTLE_PERIODS`` of the
+engine's own run from the placement, untimed), then ``repeats`` short runs from it are timed:
+
+* ``ns_per_disk_step`` and ``s_per_sim_s``: the engine's own ``info["wall_s"]`` (the stepping loop with its
+  checks; every engine reports it the same way), per disk and step and per simulated second;
+* ``setup_s``: the placement (:func:`reference_dem.initial_state`, fresh cache) plus the engine's
+  ``info["setup_s"]`` (building its state); ``setup_share``: that over set-up plus a 65-period run (the
+  paper's 15 settling + 50 measured periods) at the measured rate -- the target is <= 5 %;
+* ``teardown_s``: the rest of the ``simulate`` call (freeing the engine's state, building the Trajectory);
+* ``plain_ns_per_disk_step`` / ``vs_plain``: for an engine with a plain-script reference
+  (``Engine.plain_loop``: the same scene, dt and solver settings stepped by a bare loop), the same repeats
+  interleaved, so the ratio is from one run on the same machine state.
+
+Medians of the repeats; wall time (the machine is shared: the load average is in the notes). Runs are
+short on purpose (a few hundred steps at most), so the numbers carry the noise of a busy machine.
+"""
+
+from __future__ import annotations
+
+import math
+import statistics
+import time
+
+import numpy as np
+import pandas as pd
+
+from reference_dem import Scene, placement
+from reference_dem.starts import continue_state
+from studies import engines
+
+NS = (42, 100, 300, 1000, 3000, 10000)
+QUICK_NS = (42, 300)
+#: Packing fraction of the large dishes: N = 32 in the paper's dish.
+PHI = 32 * (Scene().disk_radius / Scene().dish_radius) ** 2
+#: Drive periods run (untimed) from the placement to a swirled state before timing.
+SETTLE_PERIODS = 0.5
+#: The run the set-up is compared with: the paper's 15 settling and 50 measured periods.
+RUN_PERIODS = 65
+#: Wall seconds aimed at per timed run (from the engine's cost estimate), and the step bounds.
+RUN_BUDGET_S, MIN_STEPS, MAX_STEPS = 0.6, 20, 2000
+
+
+def scene_for(n: int) -> Scene:
+    """The paper's dish at N <= 42, a dish at packing fraction PHI above."""
+    if n <= 42:
+        return Scene(n=n)
+    return Scene(n=n, dish_radius=Scene().disk_radius * math.sqrt(n / PHI))
+
+
+def _steps(engine: engines.Engine, cfg, n: int, budget: float) -> int:
+    per_step = engine.disk_step_cost(cfg) * n if hasattr(engine, "disk_step_cost") else engine.cost_per_disk_step * n
+    return int(min(MAX_STEPS, max(MIN_STEPS, budget / max(per_step, 1e-9))))
+
+
+def _swirled(engine: engines.Engine, cfg, scene: Scene) -> tuple[dict, float]:
+    """A swirled state (lab frame, at t = 0 of the drive phase) and the placement's wall seconds."""
+    placement._placed_cached.cache_clear()
+    t0 = time.perf_counter()
+    pos, vel = placement.initial_state(scene, 0)
+    place_s = time.perf_counter() - t0
+    steps = int(round(SETTLE_PERIODS * scene.period / cfg.dt))
+    kw = {"keep_frames": 1} if engine.streams else {}
+    (tr,) = engine.simulate([scene], cfg, periods=steps * cfg.dt / scene.period, seeds=[0],
+                            initial=[{"pos": pos, "vel": vel}], fields=("vel",), **kw)
+    if isinstance(tr, Exception):
+        raise tr
+    st = continue_state(tr)  # the last frame, rotated back by its drive phase: a state at t = 0
+    init = {"pos": st["pos"], "vel": st["vel"]}
+    return init, place_s
+
+
+def measure(name: str, n: int, repeats: int, budget: float = RUN_BUDGET_S) -> dict:
+    """One row: the engine's default config at N (see the module docstring)."""
+    engine = engines.get(name)
+    cfg = engine.default_config()
+    scene = scene_for(n)
+    init, place_s = _swirled(engine, cfg, scene)
+    steps = _steps(engine, cfg, n, budget)
+    periods = steps * cfg.dt / scene.period
+    walls, setups, downs, plains = [], [], [], []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        (tr,) = engine.simulate([scene], cfg, periods=periods, seeds=[0], initial=[init], fields=())
+        if isinstance(tr, Exception):
+            raise tr
+        wall, setup = float(tr.info["wall_s"]), float(tr.info.get("setup_s", math.nan))
+        steps_run = int(tr.info["steps"])
+        del tr  # the engine's state is freed inside simulate; the Trajectory (positions only) here
+        total = time.perf_counter() - t0
+        walls.append(wall)
+        setups.append(setup)
+        downs.append(total - wall - (setup if math.isfinite(setup) else 0.0))
+        plain = engine.plain_loop(scene, cfg, init, steps_run)
+        if plain is not None:
+            plains.append(plain)
+    wall = statistics.median(walls)
+    per_sim_s = wall / (steps_run * cfg.dt)
+    setup = place_s + (statistics.median(setups) if all(math.isfinite(x) for x in setups) else 0.0)
+    run_s = RUN_PERIODS * scene.period * per_sim_s
+    row = {"engine": name, "n": n, "dish_radius": scene.dish_radius, "dt": cfg.dt, "steps": steps_run,
+           "repeats": repeats, "ns_per_disk_step": wall / (steps_run * n) * 1e9,
+           "ns_min": min(walls) / (steps_run * n) * 1e9, "ns_max": max(walls) / (steps_run * n) * 1e9,
+           "s_per_sim_s": per_sim_s, "place_s": place_s, "setup_s": setup, "setup_share": setup / (setup + run_s),
+           "teardown_s": statistics.median(downs)}
+    if plains:
+        plain = statistics.median(plains)
+        row.update(plain_ns_per_disk_step=plain / (steps_run * n) * 1e9,
+                   vs_plain=statistics.median(w / p for w, p in zip(walls, plains, strict=True)))
+    return row
+
+
+def engine_names() -> list[str]:
+    """Every registered engine whose library is importable here (the others are named in the notes)."""
+    out = []
+    for name in engines.names():
+        try:
+            engines.get(name).simulate([Scene(n=2)], engines.get(name).default_config(), periods=0.01, seeds=[0])
+        except ImportError:
+            continue
+        out.append(name)
+    return out
+
+
+def run(ns=NS, repeats: int = 3, names: list[str] | None = None, progress=print) -> pd.DataFrame:  # noqa: ANN001
+    rows = []
+    for name in names or engine_names():
+        for n in ns:
+            t0 = time.perf_counter()
+            rows.append(measure(name, n, repeats))
+            progress(f"  {name} N = {n}: {rows[-1]['ns_per_disk_step']:.0f} ns/disk-step, "
+                     f"set-up {rows[-1]['setup_s']:.3g} s ({time.perf_counter() - t0:.0f} s)")
+    return pd.DataFrame(rows)
+
+
+def exponent(df: pd.DataFrame, engine: str, n_min: int = 1000, column: str = "ns_per_disk_step") -> float:
+    """b in cost per disk-step ~ N^b for N >= n_min (least squares on log-log); NaN with fewer than 2 points."""
+    g = df[(df.engine == engine) & (df.n >= n_min)]
+    if len(g) < 2:
+        return math.nan
+    return float(np.polyfit(np.log(g.n), np.log(g[column]), 1)[0])
+
+
+def plot(df: pd.DataFrame, path) -> None:  # noqa: ANN001
+    from studies.figures import use_agg
+
+    plt = use_agg()
+    fig, axes = plt.subplots(1, 3, figsize=(15, 4.6))
+    a, b, c = axes
+    for k, (name, g) in enumerate(df.groupby("engine", sort=False)):
+        g = g.sort_values("n")
+        style = engines.get(name).style or {}
+        color, marker = style.get("color", f"C{k}"), style.get("marker", "o")
+        a.errorbar(g.n, g.ns_per_disk_step, yerr=[g.ns_per_disk_step - g.ns_min, g.ns_max - g.ns_per_disk_step],
+                   fmt=marker + "-", color=color, capsize=2, label=f"{name} (engine)")
+        if "plain_ns_per_disk_step" in g and g.plain_ns_per_disk_step.notna().any():
+            a.plot(g.n, g.plain_ns_per_disk_step, marker + ":", color=color, mfc="none",
+                   label=f"{name}: plain loop, same space")
+        b.plot(g.n, g.s_per_sim_s, marker + "-", color=color, label=name)
+        c.plot(g.n, g.setup_s, marker + "-", color=color, label=f"{name} set-up")
+        c.plot(g.n, g.teardown_s.clip(lower=1e-5), marker + "--", color=color, mfc="none", label=f"{name} teardown")
+    a.set_ylabel("wall ns per disk-step (median; bars: min-max)")
+    b.set_ylabel("wall s per simulated s (one system)")
+    c.set_ylabel("wall s (set-up: placement + build; teardown)")
+    for ax in axes:
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+        ax.set_xlabel("N disks (paper dish at 42, packing fraction 0.591 above)")
+        ax.grid(True, which="both", alpha=0.3)
+        ax.legend(fontsize=7)
+    fig.suptitle("swirl bench scaling --only engines: cost against N, every registered engine (shared 2-core "
+                 "machine, short runs)")
+    fig.tight_layout()
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
