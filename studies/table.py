@@ -242,9 +242,8 @@ class ResultTable:
         self._stale_header = False
         if self.path.exists():
             self._load()
-        else:
-            self.path.parent.mkdir(parents=True, exist_ok=True)
-            self._rewrite([])
+        else:  # the file (with its header) is made with the first row: a table nothing is added to is not made
+            self._stale_header = True
 
     def _load(self) -> None:
         try:
@@ -307,6 +306,7 @@ class ResultTable:
         writer.writerow(self.columns)
         for row in rows:
             writer.writerow([row.get(c, "") for c in self.columns])
+        self.path.parent.mkdir(parents=True, exist_ok=True)
         tmp = self.path.with_name(self.path.name + ".tmp")
         tmp.write_text(buf.getvalue())
         tmp.replace(self.path)
