@@ -5,7 +5,7 @@ BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 JOBS ?= 2
 
-.PHONY: study study-full beyond stress bench test lint docs install clean
+.PHONY: study study-full beyond stress bench test test-fast lint docs install clean
 
 $(STAMP): pyproject.toml
 	$(PY) -m venv $(VENV)
@@ -43,10 +43,15 @@ bench: $(STAMP)
 	$(BIN)/swirl bench accuracy --jobs $(JOBS) --out studies/results
 	$(BIN)/swirl bench scaling --out studies/results
 
-## make test: install, lint, run the tests
+## make test: install, lint, run every test (CI)
 test: $(STAMP)
 	$(BIN)/ruff check reference_dem swirl_pymunk swirl_box2d swirl_mujoco studies tests examples docs/conf.py
 	$(BIN)/python -m pytest -q
+
+## make test-fast: lint and the tests not marked slow (no study reruns, committed-figure redraws, long runs)
+test-fast: $(STAMP)
+	$(BIN)/ruff check reference_dem swirl_pymunk swirl_box2d swirl_mujoco studies tests examples docs/conf.py
+	$(BIN)/python -m pytest -q -m "not slow"
 
 ## make docs: the documentation site in docs/_build/html (warnings are errors, as in the tests)
 docs: $(STAMP)

@@ -299,7 +299,7 @@ def plot_ablation(folder: Path, out: Path | None = None) -> list[Path]:
 
 
 def register(sub: argparse._SubParsersAction, groups: dict[str, argparse._SubParsersAction]) -> None:
-    from .cli import add_command, add_plot_command
+    from .options import add_command, add_plot_command
 
     p = add_command(groups["study"], "ablation", __doc__, "switch contact-model ingredients off one at a time: "
                     "does N_c move, does the reversal vanish?", cmd_ablation, "\nPresets: --reduced (default; the "

@@ -25,7 +25,19 @@ from reference_dem import Scene, SimulationError, StabilityError
 from reference_dem.observables import SUMMARY_KEYS
 from reference_dem.scene import SCENE_FIELDS
 
-from .options import DT, PERIODS, SETTLE, Parser, cli_spelling, first_line, help_text, integer, real
+from .options import (
+    DT,
+    PERIODS,
+    SCENE_RANGES,
+    SETTLE,
+    Parser,
+    cli_spelling,
+    engine_config,
+    first_line,
+    help_text,
+    integer,
+    warn_unused,
+)
 
 #: Modules that add subcommands, each with ``register(subparsers, groups)``. A missing or mistyped name
 #: fails ``swirl`` at once (ModuleNotFoundError naming it): edit this one constant to add or move a study.
@@ -38,16 +50,6 @@ RUN_JSON_KEYS = (
     "engine", "contact_model", "n", "seed", *SUMMARY_KEYS, "wall_s", "steps", "dt", "periods", "settle", "start",
     "engine_code",
 )  # fmt: skip
-#: Command-line ranges of the Scene options (CGS). Scene checks signs and the physics (overdamping, the disk
-#: fitting the dish); these bounds keep a typo from reaching the engines (a 1e300 cm dish overflows the cell
-#: list, a 1e-300 cm disk divides by zero): a few decades around the paper's values on both sides.
-SCENE_RANGES = {
-    "n": integer(1, 10_000), "dish_radius": real(0, 1e3, low_open=True), "amplitude": real(0, 1e3),
-    "frequency": real(0, 1e3, low_open=True), "sense": integer(-1, 1), "disk_radius": real(1e-4, 1e3),
-    "density": real(0, 1e3, low_open=True), "inertia_factor": real(0, 1, low_open=True),
-    "stiffness": real(0, 1e15, low_open=True), "gamma_n": real(0, 1e9), "gamma_t": real(0, 1e9),
-    "mu_disk": real(0, 100), "mu_wall": real(0, 100),
-}  # fmt: skip
 #: How ``swirl run`` prints an estimate (a summary key with an ``_err`` partner): label and unit. An
 #: estimate not listed here prints under its key.
 RUN_LABELS = {
@@ -57,32 +59,6 @@ RUN_LABELS = {
     "D": ("D (paper eq. diffusion)", "cm^2/s"),
     "phase_lag": ("phase lag behind inertial force", "rad"),
 }
-
-
-def add_command(group: argparse._SubParsersAction, name: str, doc: str | None, help_: str,
-                func: Callable[[argparse.Namespace], int], epilog: str = "") -> argparse.ArgumentParser:
-    """Add subcommand ``name`` to ``group`` (e.g. the sub-parsers of ``swirl study``): one line of ``help_``
-    in the group's list, the module docstring ``doc`` (+ ``epilog``) as its ``--help``, run by ``func``."""
-    p = group.add_parser(name, help=help_, description=help_text(doc or help_) + epilog,
-                         formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.set_defaults(func=func)
-    return p
-
-
-def add_plot_command(group: argparse._SubParsersAction, name: str, doc: str | None, help_: str,
-                     draw: Callable[..., list], folder_help: str) -> argparse.ArgumentParser:
-    """A ``swirl plot NAME FOLDER`` command: ``draw(Path(folder))`` returns the files written, printed."""
-
-    def cmd(args: argparse.Namespace) -> int:
-        from pathlib import Path
-
-        for path in draw(Path(args.folder)):
-            print(path)
-        return 0
-
-    p = add_command(group, name, doc, help_, cmd)
-    p.add_argument("folder", help=folder_help)
-    return p
 
 
 def add_scene_options(parser: argparse.ArgumentParser, with_n: bool = True) -> None:
@@ -121,34 +97,6 @@ def add_engine_options(parser: argparse.ArgumentParser) -> None:
         help="engine config setting, repeatable (e.g. --set integrator=gear5, --set iterations=20); "
         "`swirl config --engine E` lists them",
     )
-
-
-def parse_settings(items: Sequence[str]) -> dict[str, str]:
-    out = {}
-    for item in items:
-        if "=" not in item:
-            raise ValueError(f"--set expects KEY=VALUE, got {item!r}")
-        key, value = item.split("=", 1)
-        out[key.strip()] = value.strip()
-    return out
-
-
-def engine_config(engine: Any, items: Sequence[str], dt: float | None, set_option: str = "--set",
-                  dt_option: str = "--dt") -> Any:
-    """``engine``'s config from ``--set KEY=VALUE`` items and ``--dt``; both setting dt is refused (one line)."""
-    settings = parse_settings(items)
-    if dt is not None and "dt" in settings:
-        raise ValueError(f"{set_option} dt={settings['dt']} and {dt_option} {dt:g} both set the time step; give one")
-    return engine.make_config(settings, dt=dt)
-
-
-def warn_unused(engine: Any, config: Any, fields: Sequence[str], spell: Callable[[str], str]) -> None:
-    """One warning per Scene field in ``fields`` (those the user set) that ``engine`` with ``config`` does not
-    read; ``spell`` names the field as the user gave it (an option, a cell)."""
-    for name in engine.scene_fields_unused(config):
-        if name in fields:
-            warnings.warn(f"{spell(name)} has no effect on engine {engine.name} with these settings: its contact "
-                          f"law does not read Scene.{name}", stacklevel=2)
 
 
 def _finite_or_none(value: Any) -> Any:

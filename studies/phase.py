@@ -205,7 +205,7 @@ def plot_phase(folder: Path, out: Path | None = None) -> list[Path]:
 
 
 def register(sub: argparse._SubParsersAction, groups: dict[str, argparse._SubParsersAction]) -> None:
-    from .cli import add_command, add_plot_command
+    from .options import add_command, add_plot_command
 
     p = add_command(groups["study"], "phase", __doc__, "f over (N, amplitude), (N, frequency), (N, mu) and the "
                     "N_c line, per engine", cmd_phase, "\nPresets: --reduced (default; the committed run) and "

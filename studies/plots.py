@@ -332,7 +332,7 @@ def cmd_plot_reversal(args: argparse.Namespace) -> int:
 
 
 def register(sub: argparse._SubParsersAction, groups: dict[str, argparse._SubParsersAction]) -> None:
-    from .cli import add_command
+    from .options import add_command
 
     p = add_command(groups["plot"], "reversal", __doc__, "the paper's Figs. 1-3 and animations from a reversal "
                     "study folder", cmd_plot_reversal)

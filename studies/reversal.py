@@ -131,7 +131,7 @@ def cmd_reversal(args: argparse.Namespace) -> int:
 
 
 def register(sub: argparse._SubParsersAction, groups: dict[str, argparse._SubParsersAction]) -> None:
-    from .cli import add_command
+    from .options import add_command
 
     p = add_command(groups["study"], "reversal", __doc__, "f(N) and D(N) for each engine, N_c with a bootstrap "
                     "interval (the main study)", cmd_reversal, "\nPresets: --quick (default; <= 5 min on 2 "

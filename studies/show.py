@@ -269,7 +269,7 @@ def cmd_report(args: argparse.Namespace) -> int:
 
 
 def register(sub: argparse._SubParsersAction, groups: dict[str, argparse._SubParsersAction]) -> None:
-    from .cli import add_command
+    from .options import add_command
 
     p = add_command(sub, "show", __doc__, "print f, Omega_L, D and N_c per engine from a results folder "
                     "(no rerun)", cmd_show)

@@ -300,7 +300,7 @@ def plot_stiffness(folder: Path, out: Path | None = None, reference: Path = REFE
 
 
 def register(sub: argparse._SubParsersAction, groups: dict[str, argparse._SubParsersAction]) -> None:
-    from .cli import add_command, add_plot_command
+    from .options import add_command, add_plot_command
 
     p = add_command(groups["study"], "stiffness", __doc__, "the Cundall-Strack law at k_t/Y = 1/7, 2/7, 1/2, 1: "
                     "does N_c depend on the tangential stiffness?", cmd_stiffness, "\nPresets: --full (default; "

@@ -14,8 +14,7 @@ from collections.abc import Mapping, Sequence
 from typing import Any
 
 from . import engines
-from .cli import engine_config
-from .options import DT, JOBS, MAX_PERIODS, SEEDS, SETTLE, first_line, integer, real
+from .options import DT, JOBS, MAX_PERIODS, SCENE_RANGES, SEEDS, SETTLE, engine_config, first_line, integer, real
 from .sweep import MAX_TASK_S
 
 
@@ -71,7 +70,6 @@ def scene_overrides(items: Sequence[str]) -> dict[str, Any]:
     from reference_dem import Scene
     from reference_dem.scene import SCENE_FIELDS
 
-    from .cli import SCENE_RANGES
 
     out: dict[str, Any] = {}
     for item in items:

@@ -31,10 +31,9 @@ from reference_dem.schedule import make_schedule
 from reference_dem.trajectory import legacy_engine_code
 
 from . import engines
-from .cli import warn_unused
 from .executor import balanced_chunks, run_tasks
 from .folder_lock import locked
-from .options import cli_spelling, first_line
+from .options import cli_spelling, first_line, warn_unused
 from .table import ResultTable, TableError, check_settings, format_cell, git_revision, provenance
 
 #: Columns of every study table after the cell's tags (a contract: extend, never rename).

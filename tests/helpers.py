@@ -40,3 +40,58 @@ def rigid_rotation(n: int = 7, omega: float = 3.0, periods: float = 6.0, frames:
     pos = centre[:, None, :] + rel
     vel = scene.dish_velocity(t)[:, None, :] + omega * np.stack([-rel[..., 1], rel[..., 0]], -1)
     return make_traj(scene, t, pos, vel)
+
+
+# ---- figures: what a test asserts about a drawn figure (its content, not its file size) ----------------------
+
+
+def capture_figures(monkeypatch):  # noqa: ANN001, ANN201
+    """Every matplotlib Figure saved while the test runs, by file name (each is still written as usual)."""
+    from pathlib import Path
+
+    from matplotlib.figure import Figure
+
+    saved: dict = {}
+    original = Figure.savefig
+
+    def savefig(self, fname, *args, **kwargs):  # noqa: ANN001, ANN002, ANN003, ANN202
+        saved[Path(str(fname)).name] = self
+        return original(self, fname, *args, **kwargs)
+
+    monkeypatch.setattr(Figure, "savefig", savefig)
+    return saved
+
+
+def figure_content(fig) -> dict:  # noqa: ANN001
+    """What a reader sees: per axes with data its axis labels, the legend entries of the whole figure, and the
+    number of drawn series (lines, error bars, scatter collections, images)."""
+    axes = [ax for ax in fig.axes if ax.get_visible() and (ax.lines or ax.collections or ax.images or ax.patches)]
+    legends = [t.get_text() for ax in fig.axes if ax.get_legend() for t in ax.get_legend().get_texts()]
+    legends += [t.get_text() for lg in fig.legends for t in lg.get_texts()]
+    # An axis of categories (variant names as tick labels) is labelled by its ticks.
+    ticks = [" ".join(t.get_text() for t in ax.get_yticklabels()).strip() for ax in axes]
+    titles = [ax.get_title(loc) for ax in fig.axes for loc in ("left", "center", "right") if ax.get_title(loc)]
+    titles += [fig._suptitle.get_text()] if fig._suptitle is not None else []
+    return {
+        "xlabels": [ax.get_xlabel() for ax in axes],
+        "ylabels": [ax.get_ylabel() or tick for ax, tick in zip(axes, ticks, strict=True)],
+        "legend": legends,
+        "titles": titles,
+        "series": sum(len(ax.lines) + len(ax.collections) + len(ax.images) for ax in axes),
+        "axes": len(axes),
+    }
+
+
+def assert_labelled(fig, legend: tuple[str, ...] = (), min_series: int = 1, units: bool = True) -> dict:  # noqa: ANN001
+    """Every axes with data has an x and a y label (with a unit in brackets where ``units``; colour bars and
+    shared axes may carry it on a neighbour), the legend holds each of ``legend`` (substrings), and at least
+    ``min_series`` series are drawn. Returns :func:`figure_content`."""
+    c = figure_content(fig)
+    assert c["axes"] >= 1 and c["series"] >= min_series, c
+    assert any(c["xlabels"]) and any(c["ylabels"]), c
+    if units:
+        assert any("[" in y for y in c["ylabels"]) or any("[" in x for x in c["xlabels"]), c
+    text = " | ".join(c["legend"])
+    missing = [want for want in legend if want not in text]
+    assert not missing, (missing, c["legend"])
+    return c

@@ -168,7 +168,7 @@ def _long_cost(run: LongRun) -> float:
 
 
 def register(sub: argparse._SubParsersAction, groups: dict[str, argparse._SubParsersAction]) -> None:
-    from ..cli import add_command, add_plot_command
+    from ..options import add_command, add_plot_command
     from .plots import draw
 
     p = add_command(groups["study"], "dense", __doc__, "dense packs N = 30..42 from four start protocols "

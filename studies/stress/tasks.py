@@ -115,7 +115,7 @@ def build_tasks(settings: dict, sections: list[str], done: dict[str, set], rev: 
     tasks = []
     names = list(engines.DEFAULT_STUDY_ENGINES) if names is None else list(names)
     if "dt" in sections:
-        spin_ref = spin_references(settings)
+        spin_ref = spin_references(settings, names)
         n = settings["n_stab"]
         for engine in names:
             for integ, overrides in dt_families(engine):

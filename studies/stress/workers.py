@@ -50,10 +50,13 @@ def dt_ladder(settings: dict, engine: str, label: str, overrides: dict) -> list[
     return _guard_ladder(settings, engine, label, overrides) if ladder is None else ladder(settings, label, overrides)
 
 
-def spin_references(settings: dict) -> dict[str, dict[str, float]]:
-    """Per engine (with a spin reference) and stiffness factor (as str): the converged spin [rad/s]."""
+def spin_references(settings: dict, names: list[str] | None = None) -> dict[str, dict[str, float]]:
+    """Per engine of ``names`` (default the default study engines) with a spin reference, and stiffness factor
+    (as str): the converged spin [rad/s]. Only the engines stressed: another engine's reference may need
+    settings keys a folder made without it does not hold (and costs its runs)."""
     out: dict[str, dict[str, float]] = {}
-    for name, engine in engines.ENGINES.items():
+    for name in engines.DEFAULT_STUDY_ENGINES if names is None else names:
+        engine = engines.get(name)
         reference = engine.stress_profile().spin_reference
         if reference is None:
             continue

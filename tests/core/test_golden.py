@@ -31,6 +31,7 @@ def runs():
     return dict(make_golden.cases())
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", _names())
 def test_golden_reproduced(runs, name):
     trajs = runs[name]

@@ -42,6 +42,7 @@ def test_crystal_is_todays_start():
     assert row["start"] == "crystal" and row["f"] == direct["f"] and row["omega_l"] == direct["omega_l"]
 
 
+@pytest.mark.slow
 def test_compress_is_overlap_free_seeded_and_not_crystal():
     a, over = starts.compress_positions(40, R, r, seed=1)
     b, _ = starts.compress_positions(40, R, r, seed=1)
@@ -50,6 +51,7 @@ def test_compress_is_overlap_free_seeded_and_not_crystal():
     assert not starts.same_configuration(a, placement.place_disks(40, R, r, seed=1), SAME_TOL)
 
 
+@pytest.mark.slow
 def test_independence_compress_and_fails_on_crystal():
     crystal = [placement.place_disks(40, R, r, seed=s) for s in range(4)]
     compress = [starts.compress_positions(40, R, r, seed=s)[0] for s in range(4)]
@@ -78,6 +80,7 @@ def chain_to_40(seeds: range) -> list[np.ndarray]:
     return packs
 
 
+@pytest.mark.slow
 def test_independence_pour():
     packs = chain_to_40(range(4))
     assert all_different(packs)

@@ -182,6 +182,7 @@ def _run_pair(cfg, monkeypatch=None, rebuild_every_step=False):
     return simulate(scenes[0], cfg.replace(backend="numpy"), periods=0.3, seed=4)
 
 
+@pytest.mark.slow
 def test_history_survives_neighbour_rebuilds(monkeypatch):
     base = _run_pair(NUMPY)
     assert base.info["neighbour_builds"] < base.info["steps"] / 5

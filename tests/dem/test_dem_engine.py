@@ -31,6 +31,7 @@ def test_single_disk_rolls_along_wall_in_swirl_sense(sense):
     assert np.median(np.abs(tr.spin[late, 0] - rolling)) < 0.05 * np.median(np.abs(rolling))
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(("cfg", "periods"), [(DemConfig(), 0.5), (DemConfig(integrator="gear5", dt=1.5e-5), 0.15)])
 def test_batch_equals_alone(cfg, periods):
     """Mixed N, sense and friction (so per-disk parameter arrays): bit-for-bit in practice."""

@@ -56,6 +56,7 @@ def test_ring_inner_surface_within_reported_error_of_dish_radius():
     assert err < 2e-3
 
 
+@pytest.mark.slow
 def test_dish_stays_on_its_circle_for_1000_periods():
     """Chipmunk integrates the kinematic dish from the velocity we set: no drift over 1e3 periods.
 
@@ -177,6 +178,7 @@ def test_deep_overlap_is_an_error():
     simulate(scene, CFG, periods=0.2, initial=_state(scene, [[0.0, 0.0], [1.9 * r, 0.0]]))
 
 
+@pytest.mark.slow
 def test_dense_dish_runs_50_periods_without_escape():
     """N = 42 (the most the placement fits), or N = 40 while placement cannot give 42."""
     try:

@@ -10,6 +10,7 @@ import pytest
 from reference_dem import Scene
 from studies import cli
 from studies.ablation import ablation_cells, gamma_for_restitution, paired_change
+from tests.helpers import assert_labelled, capture_figures
 
 
 @pytest.mark.parametrize("e", [0.1, 0.4, 0.664, 0.95])
@@ -44,7 +45,8 @@ def test_paired_change():
     assert count == 2 and math.isclose(d, 0.75) and math.isclose(err, 0.25)
 
 
-def test_tiny_ablation_runs_resumes_and_summarises(tmp_path, capsys):
+@pytest.mark.slow
+def test_tiny_ablation_runs_resumes_and_summarises(tmp_path, capsys, monkeypatch):
     out = tmp_path / "abl"
     argv = ["study", "ablation", "--n", "2,3", "--periods", "1", "--settle", "0", "--seeds", "1",
             "--seeds-pymunk", "1", "--only", "baseline,no_wall_friction,clipped_force", "--jobs", "1",
@@ -70,9 +72,10 @@ def test_tiny_ablation_runs_resumes_and_summarises(tmp_path, capsys):
     assert cli.main(more) == 0
     assert "5 runs to do" in capsys.readouterr().err
     assert len(pd.read_csv(out / "runs.csv")) == 15
+    figs = capture_figures(monkeypatch)
     assert cli.main(["plot", "ablation", str(out)]) == 0
-    for name in ("fig_ablation_f.png", "fig_ablation_nc.png"):
-        assert (out / "figures" / name).stat().st_size > 1000
+    assert_labelled(figs["fig_ablation_f.png"], legend=("paper: μ = 0.5", "no wall friction"), min_series=3)
+    assert_labelled(figs["fig_ablation_nc.png"], legend=("paper N_c = 32",), units=False)
     bad = [a if a != "baseline,no_wall_friction,clipped_force" else "nonsense" for a in argv]
     assert cli.main(bad) == 2  # unknown variant names are refused before any work
     assert "unknown cell(s) ['nonsense']" in capsys.readouterr().err

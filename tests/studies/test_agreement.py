@@ -198,6 +198,7 @@ def test_spring_law_few_disks_co_rotate_slower():
         assert abs(d - SPRING_GAP_N10[key]) < 4 * sigma, (key, d, sigma)
 
 
+@pytest.mark.slow
 def test_spring_law_reptation_counter_rotates_alike():
     # N = 37, four seeds, 8 measured periods: both laws counter-rotate (seed means below zero by more than
     # 4 standard errors), and their seed means agree in a 4-sigma z-test (measured: 1.3, 2.1, 0.9 sigma for

@@ -12,6 +12,8 @@ import pytest
 from reference_dem import Trajectory
 from studies import reversal
 from studies.cli import main
+from studies.figures import engine_style
+from tests.helpers import assert_labelled, capture_figures, figure_content
 
 RESULTS = Path(__file__).resolve().parents[2] / "studies" / "results"
 FULL = RESULTS / "full"
@@ -82,6 +84,7 @@ RESUME = {
 }
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", sorted(RESUME))
 def test_committed_folder_resumes_with_a_warning_naming_new_columns(name, tmp_path, capsys):
     folder = name.split("-")[0]
@@ -99,12 +102,19 @@ def test_committed_folder_resumes_with_a_warning_naming_new_columns(name, tmp_pa
     assert (out / "runs.csv").read_bytes() == before  # nothing appended: the file is left as it was
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", ["ablation", "phase"])
-def test_committed_grid_folder_plots(name, tmp_path):
+def test_committed_grid_folder_plots(name, tmp_path, monkeypatch):
     out = _copy(name, tmp_path)
+    figs = capture_figures(monkeypatch)
     assert main(["plot", name, str(out)]) == 0
-    figures = list((out / "figures").glob("*.png"))
-    assert figures and all(p.stat().st_size > 1000 for p in figures)
+    assert {p.name for p in (out / "figures").glob("*.png")} <= set(figs) and figs
+    for fig in figs.values():  # every engine of the committed table has its legend entry
+        assert_labelled(fig, units=False)
+    # every engine of the committed table is named in a legend or a panel title
+    labels = " | ".join(t for fig in figs.values() for key in ("legend", "titles") for t in figure_content(fig)[key])
+    engines_drawn = set(pd.read_csv(out / "runs.csv")["engine"])
+    assert all(engine_style(e)["label"] in labels or e in labels for e in engines_drawn), (engines_drawn, labels)
 
 
 def test_full_folder_refuses_a_resume_with_the_old_spring_rule(tmp_path, capsys):

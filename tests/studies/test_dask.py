@@ -77,6 +77,7 @@ def test_study_on_dask_matches_local_and_resumes(cluster, tmp_path, capsys):
     pd.testing.assert_series_equal(a["f"], b["f"])  # pymunk is deterministic for a given seed
 
 
+@pytest.mark.slow
 def test_killed_worker_loses_only_its_task(tmp_path):
     """Two worker processes; one is SIGKILLed after the first result: every run still arrives exactly once."""
     import os

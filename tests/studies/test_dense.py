@@ -10,6 +10,7 @@ import pytest
 
 from reference_dem import Trajectory
 from studies.cli import main
+from tests.helpers import assert_labelled, capture_figures
 
 TINY = ["study", "dense", "--tiny", "--engines", "dem", "pymunk", "--seeds", "2", "--jobs", "1"]
 
@@ -21,6 +22,7 @@ def folder(tmp_path_factory):
     return out
 
 
+@pytest.mark.slow
 def test_rows_states_and_long_runs(folder):
     df = pd.read_csv(folder / "runs.csv")
     assert set(df["status"]) == {"ok"}
@@ -35,6 +37,7 @@ def test_rows_states_and_long_runs(folder):
     assert set(lg["start"]) == {"crystal", "compress", "pour", "remove"} and set(lg["window"]) == {0, 1}
 
 
+@pytest.mark.slow
 def test_resume_interrupted_chain_and_lost_rows(folder, tmp_path, capsys):
     out = tmp_path / "copy"
     shutil.copytree(folder, out)
@@ -58,6 +61,7 @@ def test_resume_interrupted_chain_and_lost_rows(folder, tmp_path, capsys):
     assert b.loc[("pour", "pymunk", 40, 0), "status"] == "ok"
 
 
+@pytest.mark.slow
 def test_foreign_state_is_one_line_naming_out(folder, tmp_path, capsys):
     out = tmp_path / "copy"
     shutil.copytree(folder, out)
@@ -79,6 +83,7 @@ def test_foreign_state_is_one_line_naming_out(folder, tmp_path, capsys):
     assert len(err) == 1 and "--out" in err[0] and "cannot continue the pour chain" in err[0], err
 
 
+@pytest.mark.slow
 def test_complete_folder_without_states_resumes_with_nothing_to_do(folder, tmp_path, capsys):
     out = tmp_path / "copy"
     shutil.copytree(folder, out)
@@ -102,10 +107,12 @@ def test_bad_input(tmp_path, capsys, args, message):
     assert not (tmp_path / "x" / "runs.csv").exists()
 
 
-def test_plot(folder):
-    paths = main(["plot", "dense", str(folder)])
-    assert paths == 0
-    assert (folder / "figures" / "fig_dense.png").stat().st_size > 10_000
+@pytest.mark.slow
+def test_plot(folder, monkeypatch):
+    figs = capture_figures(monkeypatch)
+    assert main(["plot", "dense", str(folder)]) == 0
+    c = assert_labelled(figs["fig_dense.png"], legend=("crystal:", "compress:", "pour:", "remove:"), min_series=8)
+    assert any("rad/s" in y for y in c["ylabels"]), c
     s = pd.read_csv(folder / "summary.csv")
     assert set(s["start"]) == {"crystal", "compress", "pour", "remove"} and (s["seeds"] == 2).all()
     assert (s.loc[s["start"] == "crystal", "f_sigma"] == 0).all()

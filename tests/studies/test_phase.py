@@ -3,9 +3,11 @@
 from __future__ import annotations
 
 import pandas as pd
+import pytest
 
 from studies import cli
 from studies.phase import AXES, load_runs, phase_cells
+from tests.helpers import assert_labelled, capture_figures
 
 
 def test_cells_share_one_paper_point():
@@ -23,7 +25,8 @@ def test_cells_share_one_paper_point():
     assert all(c.scene["mu_disk"] == c.scene["mu_wall"] for c in mu)
 
 
-def test_tiny_phase_run_line_and_plot(tmp_path):
+@pytest.mark.slow
+def test_tiny_phase_run_line_and_plot(tmp_path, monkeypatch):
     out = tmp_path / "phase"
     argv = ["study", "phase", "--n", "2,3", "--periods", "1", "--settle", "0", "--seeds", "1",
             "--seeds-pymunk", "1", "--only", "paper,amplitude=0.8,frequency=4", "--engines", "pymunk",
@@ -39,5 +42,6 @@ def test_tiny_phase_run_line_and_plot(tmp_path):
     assert {"axis", "value", "engine", "N_c", "ci_low", "ci_high", "peak_acceleration"} <= set(line.columns)
     amp = line[(line["axis"] == "amplitude") & (line["value"] == 0.8)]
     assert abs(amp["peak_acceleration"].iloc[0] - 0.8 * (2 * 3.141592653589793 * 2.5) ** 2) < 1e-6
+    figs = capture_figures(monkeypatch)
     assert cli.main(["plot", "phase", str(out)]) == 0
-    assert (out / "figures" / "fig_phase.png").stat().st_size > 1000
+    assert_labelled(figs["fig_phase.png"], legend=("paper (N_c=32)",), units=False)

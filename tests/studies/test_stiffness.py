@@ -9,6 +9,7 @@ import pytest
 
 from studies import cli
 from studies.stiffness import dependence, stiffness_cells
+from tests.helpers import assert_labelled, capture_figures
 
 
 def test_cells_vary_only_the_spring_of_dem_spring():
@@ -31,7 +32,8 @@ def test_dependence_of_a_constant_and_of_a_step():
     assert math.isclose(d["slope"], 0.5) and math.isclose(d["slope_err"], 0.2 / math.sqrt(2))
 
 
-def test_tiny_stiffness_study_runs_resumes_and_plots(tmp_path, capsys):
+@pytest.mark.slow
+def test_tiny_stiffness_study_runs_resumes_and_plots(tmp_path, capsys, monkeypatch):
     out = tmp_path / "stiff"
     argv = ["study", "stiffness", "--quick", "--only", "kt=1/7,kt=1", "--periods", "1", "--settle", "0",
             "--jobs", "1", "--n-boot", "20", "--out", str(out)]
@@ -51,8 +53,9 @@ def test_tiny_stiffness_study_runs_resumes_and_plots(tmp_path, capsys):
     assert cli.main(more) == 0
     assert "4 runs to do" in capsys.readouterr().err
     assert len(pd.read_csv(out / "runs.csv")) == 12
+    figs = capture_figures(monkeypatch)
     assert cli.main(["plot", "stiffness", str(out)]) == 0
-    assert (out / "figures" / "fig_stiffness.png").stat().st_size > 10_000
+    assert_labelled(figs["fig_stiffness.png"], legend=("k_t/Y = 1/7", "k_t/Y = 1/2", "k_t/Y = 1"), min_series=3)
 
 
 @pytest.mark.parametrize(("extra", "needle"), [

@@ -188,6 +188,7 @@ def test_no_engine_name_branches_or_hard_coded_choices(name):
     assert not re.search(r"""choices=\(["']dem""", text)
 
 
+@pytest.mark.slow
 def test_a_third_engine_runs_in_a_study_and_draws_its_own_curve(monkeypatch, tmp_path):
     monkeypatch.setitem(engines.ENGINES, "third-engine", _Third())
     monkeypatch.setattr(cli, "SUBCOMMAND_MODULES", ("studies.reversal", "studies.plots"))
