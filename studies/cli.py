@@ -197,7 +197,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     from studies.budget import PROCESS_BYTES, check_budget, run_bytes
 
     cpu = engine.cost(scene, config, args.periods, args.settle)
-    check_budget(f"swirl run ({args.engine}, N = {scene.n})", cpu, cpu,
+    check_budget(f"swirl run ({model}, N = {scene.n})", cpu, cpu,
                  PROCESS_BYTES + run_bytes(scene.n, scene.period, config.dt, args.periods, args.settle,
                                            args.sample_every), 1, args.yes,
                  "shorter --periods or --settle, a larger --sample-every, or a smaller --n")

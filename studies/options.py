@@ -22,6 +22,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, NoReturn
 
+from reference_dem.scene import MIN_DISK_RADIUS
+
 #: Upper bound of run lengths in drive periods (one option): 10^6 periods are ~4.6 days of the paper's drive,
 #: far past any study here; a larger value is a typo, and would otherwise overflow the step counters.
 MAX_PERIODS = 1e6
@@ -202,7 +204,7 @@ def first_line(exc: BaseException) -> str:
 #: list, a 1e-300 cm disk divides by zero): a few decades around the paper's values on both sides.
 SCENE_RANGES = {
     "n": integer(1, 10_000), "dish_radius": real(0, 1e3, low_open=True), "amplitude": real(0, 1e3),
-    "frequency": real(0, 1e3, low_open=True), "sense": integer(-1, 1), "disk_radius": real(1e-4, 1e3),
+    "frequency": real(0, 1e3, low_open=True), "sense": integer(-1, 1), "disk_radius": real(MIN_DISK_RADIUS, 1e3),
     "density": real(0, 1e3, low_open=True), "inertia_factor": real(0, 1, low_open=True),
     "stiffness": real(0, 1e15, low_open=True), "gamma_n": real(0, 1e9), "gamma_t": real(0, 1e9),
     "mu_disk": real(0, 100), "mu_wall": real(0, 100),
