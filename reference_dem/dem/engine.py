@@ -17,6 +17,7 @@ from collections.abc import Callable, Sequence
 import numpy as np
 
 from ..accumulate import Recorder, RunAccumulator, check_frames_fit
+from ..arguments import check_seeds
 from ..errors import SimulationError
 from ..placement import initial_state
 from ..scene import Scene
@@ -102,9 +103,7 @@ def simulate(
     if bad:
         raise TypeError(f"scenes must be Scenes, got {', '.join(sorted(set(bad)))}")
     s_count = len(scene_list)
-    seeds = [int(seed)] * s_count if isinstance(seed, (int, np.integer)) else [int(x) for x in seed]
-    if len(seeds) != s_count:
-        raise ValueError(f"got {len(seeds)} seeds for {s_count} scenes")
+    seeds = check_seeds(seed, s_count)
     if single:
         inits = [initial]
     elif initial is None:
