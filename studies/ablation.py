@@ -47,7 +47,7 @@ from reference_dem import Scene
 
 from . import engines
 from .critical import NC_COLUMNS, PAPER_NC, curve_row, nc_text, seed_means, tag
-from .figures import LINESTYLES, engine_order, engine_style, figures_dir, read_runs, use_agg
+from .figures import LINESTYLES, engine_order, engine_style, figures_dir, interval_bar, read_runs, use_agg
 from .grid import add_grid_options, grid_settings, run_grid, select_cells
 from .sweep import Cell
 
@@ -265,8 +265,8 @@ def _plot_nc(plt: Any, df: pd.DataFrame, summary: pd.DataFrame, order: list[str]
             if np.isfinite(r["N_c"]):
                 lo = r["ci_low"] if np.isfinite(r["ci_low"]) else r["N_c"]
                 hi = r["ci_high"] if np.isfinite(r["ci_high"]) else r["N_c"]
-                ax.errorbar([r["N_c"]], [y], xerr=[[r["N_c"] - lo], [hi - r["N_c"]]], color=st["color"],
-                            marker=st["marker"], ms=5, capsize=2, lw=1.2)
+                interval_bar(ax, r["N_c"], y, lo, hi, color=st["color"], marker=st["marker"], ms=5, capsize=2,
+                             lw=1.2)
             else:
                 x = hi_x if r["f_at_n_max"] > 0 else lo_x
                 ax.plot([x], [y], marker=">" if x == hi_x else "<", color=st["color"], ms=6, mfc="none")

@@ -6,6 +6,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import pandas as pd
 
 from . import engines
@@ -142,3 +143,18 @@ def check_study(folder: Path, study: str | None) -> None:
     if found != study:
         hint = f"; draw it with: swirl plot {found} {folder}" if isinstance(found, str) else ""
         raise ValueError(f"{folder} holds a swirl study {found or '(unnamed)'} folder, not a {study} one{hint}")
+
+
+def interval_bar(ax: Any, x: float, y: float, low: float, high: float, *, horizontal: bool = True,
+                 **style: Any) -> None:
+    """A point estimate at (x, y) with its interval [low, high] along x (``horizontal``) or y, drawn as they
+    are: a bootstrap percentile interval need not contain its point (few seeds, a curve that crosses near
+    an end of the range), and errorbar's offsets would then be negative. ``style`` goes to the marker
+    (color, marker, ms, label) and the bar (color, capsize, lw)."""
+    bar = {k: style.pop(k) for k in ("capsize", "lw") if k in style}
+    if np.isfinite(low) and np.isfinite(high):
+        mid, half = (low + high) / 2, abs(high - low) / 2
+        where = ([mid], [y]) if horizontal else ([x], [mid])
+        ax.errorbar(*where, **({"xerr": [half]} if horizontal else {"yerr": [half]}), fmt="none",
+                    color=style.get("color"), **bar)
+    ax.plot([x], [y], ls="none", **style)

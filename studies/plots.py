@@ -25,7 +25,7 @@ import numpy as np
 from reference_dem import Trajectory
 
 from .critical import PAPER_NC, seed_means
-from .figures import ENGINE_STYLE, engine_order, engine_style, figures_dir, read_runs, scene_note, use_agg
+from .figures import ENGINE_STYLE, engine_order, engine_style, figures_dir, interval_bar, read_runs, scene_note, use_agg
 from .sweep import SNAPSHOT_PERIODS
 
 LOW_N, HIGH_N = 26, 37
@@ -110,9 +110,8 @@ def plot_reversal(folder: Path, out: Path | None = None) -> list[Path]:
                 # Several crossings: N_c is the first (the reversal coming from rotation); name the last,
                 # which lies where f returns to ~0 in the jammed pack (critical.py).
                 note = f"; last crossing {r['N_c_last']:.1f}"
-            ax_n.errorbar([c], [y], xerr=[[c - lo], [hi - c]],
-                          color=st["color"], marker=st["marker"], ms=5, capsize=3, lw=1.6,
-                          label=f"{st['label']}: $N_c$ = {c:.1f} [{lo:.1f}, {hi:.1f}]{note}")
+            interval_bar(ax_n, c, y, lo, hi, color=st["color"], marker=st["marker"], ms=5, capsize=3, lw=1.6,
+                         label=f"{st['label']}: $N_c$ = {c:.1f} [{lo:.1f}, {hi:.1f}]{note}")
     for ax in (ax_f, ax_z):
         ax.axhline(0.0, color="0.3", lw=0.8)
         ax.set_ylabel(r"cluster angular velocity $f$ [rad/s]")
@@ -314,6 +313,7 @@ def cmd_plot_reversal(args: argparse.Namespace) -> int:
             print(p, flush=True)
         print(f"  ({time.perf_counter() - t0:.0f} s)", file=sys.stderr, flush=True)
 
+    read_runs(folder, study="reversal")  # a table that cannot be drawn is one line, before any progress line
     print("fig_reversal: f, Omega_L and D against N ...", file=sys.stderr, flush=True)
     done(plot_reversal(folder))
     for n in (LOW_N, HIGH_N):

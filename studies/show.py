@@ -258,8 +258,15 @@ def _folder(text: str) -> Path:
 def cmd_show(args: argparse.Namespace) -> int:
     from .study_options import int_list_option
 
+    # Options first, the folder's content after: a bad option is named even where the folder has no table.
     ns = int_list_option("--n", args.n, low=1) if args.n else None
-    print(show_text(args.folder, ns, args.engines))
+    only = None
+    if args.engines is not None:
+        only = [name for part in args.engines for name in part.split(",") if name.strip()]
+        if not only:
+            raise ValueError(f"--engines {' '.join(args.engines)}: give one or more engine names, e.g. "
+                             "--engines dem pymunk")
+    print(show_text(args.folder, ns, only))
     return 0
 
 

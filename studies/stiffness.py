@@ -6,15 +6,15 @@ is run at the paper's set-up (Scene defaults) for four spring constants k_t / Y 
 [dyn/cm]) at N across the transition. Everything else, the tangential dashpot (gamma_t / gamma_N = 1/2)
 included, stays at the engine's defaults.
 
-Output folder (default studies/results/stiffness):
+Output folder (--out; the committed study is studies/results/stiffness):
 
     settings.json, provenance.json   as for every study (a rerun with the same settings resumes; more N
                       values or seeds only add rows)
     runs.csv          one row per (k_t/Y, N, seed): the reversal study's columns + kt_ratio, cell
     nc_line.csv       per (k_t/Y, observable f or omega_l): N_c (first + to - sign change of the seed-mean
                       curve) with its 95 % bootstrap interval, the number of sign changes and the other
-                      crossings (studies.critical.NC_COLUMNS), the fraction of
-                      bootstrap replicas without a crossing, f at the smallest and largest N,
+                      crossings in their own columns, the fraction of bootstrap replicas without a
+                      crossing, f at the smallest and largest N,
                       the most negative seed mean (f_min +- f_min_err at n_at_f_min), runs
 
 The printed table ends with the test of a constant N_c(k_t/Y): chi^2 of the weighted mean (sigma = half the
@@ -24,7 +24,8 @@ log2(k_t/Y) (disks per doubling of k_t).
 ``swirl plot stiffness DIR`` writes ``DIR/figures/fig_stiffness.png``: (a) N_c from f against k_t/Y with
 the 95 % intervals, beside the paper's viscous law (dem) and pymunk from the committed reversal study
 (studies/results/full/nc_dem.csv, nc_pymunk.csv) as labelled bands; (b) f(N) per k_t/Y (error bars:
-max(seed spread, block error) / sqrt(seeds), studies.critical) with the two reference laws' seed means.
+max(seed spread, rms block error) / sqrt(seeds), the error model of every study) with the two reference
+laws' seed means.
 
 Units: angular velocities rad/s (positive counterclockwise), k_t / Y dimensionless.
 """
@@ -44,7 +45,7 @@ import pandas as pd
 
 from . import engines
 from .critical import NC_COLUMNS, PAPER_NC, curve_row, nc_text, seed_means, tag
-from .figures import engine_style, figures_dir, read_runs, use_agg
+from .figures import engine_style, figures_dir, interval_bar, read_runs, use_agg
 from .grid import add_grid_options, grid_settings, run_grid, select_cells
 from .sweep import Cell
 
@@ -222,19 +223,20 @@ def _panel_nc(ax: Any, line: pd.DataFrame, reference: Path) -> None:
         t = t[t["observable"] == "f"]
         if not t.empty and np.isfinite(t["N_c"].iloc[0]):
             r = t.iloc[0]
-            ax.errorbar([float(Fraction(2, 7)) * 1.06], [r["N_c"]], fmt="*", ms=10, color="0.35", capsize=2,
-                        yerr=[[r["N_c"] - r["ci_low"]], [r["ci_high"] - r["N_c"]]],
-                        label=f"{ENGINE}, k_t/Y = 2/7, reversal study{_reference_runs(reference)}: N_c "
+            interval_bar(ax, float(Fraction(2, 7)) * 1.06, r["N_c"], r["ci_low"], r["ci_high"], horizontal=False,
+                         marker="*", ms=10, color="0.35", capsize=2,
+                         label=f"{ENGINE}, k_t/Y = 2/7, reversal study{_reference_runs(reference)}: N_c "
                         "(drawn right of 2/7)")
     g = line[line["observable"] == "f"].sort_values("kt_ratio")
     st = engine_style(ENGINE)
     ok = np.isfinite(g["N_c"]).to_numpy()
     has_ci = ok & np.isfinite(g["ci_low"]).to_numpy()
-    lo = np.where(has_ci, g["N_c"] - g["ci_low"], 0.0)
-    hi = np.where(has_ci, g["ci_high"] - g["N_c"], 0.0)
-    ax.errorbar(g["kt_ratio"][ok], g["N_c"][ok], yerr=[lo[ok], hi[ok]], color=st["color"], marker=st["marker"],
-                ms=7, capsize=3, lw=1.4,
-                label=f"{_named(ENGINE)}, this study: N_c with its 95 % bootstrap interval")
+    ax.plot(g["kt_ratio"][ok], g["N_c"][ok], color=st["color"], lw=1.4,
+            label=f"{_named(ENGINE)}, this study: N_c with its 95 % bootstrap interval")
+    for (_, r), ci in zip(g[ok].iterrows(), has_ci[ok], strict=True):
+        low, high = (r["ci_low"], r["ci_high"]) if ci else (r["N_c"], r["N_c"])
+        interval_bar(ax, r["kt_ratio"], r["N_c"], low, high, horizontal=False, color=st["color"],
+                     marker=st["marker"], ms=7, capsize=3, lw=1.4)
     for _, r in g[~ok].iterrows():
         ax.annotate("no crossing", (r["kt_ratio"], PAPER_NC), fontsize=8, ha="center", color=st["color"])
     ax.axhline(PAPER_NC, color="0.5", ls=":", lw=1, label=f"paper: N_c = {PAPER_NC}")

@@ -199,10 +199,13 @@ def test_spring_law_few_disks_co_rotate_slower():
 
 
 def test_spring_law_reptation_counter_rotates_alike():
-    # N = 37, four seeds, 8 measured periods: both laws counter-rotate (seed means below zero by more than
-    # 4 standard errors), and their seed means agree in a 4-sigma z-test (measured: 1.3, 2.1, 0.9 sigma for
-    # Omega_L, wall layer, f).
-    v = _seed_values(37, periods=8, settle=4, seeds=list(range(4)))
+    # N = 37, four seeds, 8 measured periods after the CLI's default 10-period settle: both laws counter-rotate
+    # (seed means below zero by more than 4 standard errors), and their seed means agree in a 4-sigma z-test
+    # (measured: 1.4, 0.2, 0.8 sigma for Omega_L, wall layer, f; the spring law's means lie 7.6, 9.1, 21
+    # standard errors below zero). A 4-period settle is too short for the spring law with the field's Coulomb
+    # rule: one seed's wall layer still turns at +0.004 rad/s, while the --full study (15-period settle) has
+    # every N = 37 seed's wall layer at -0.17..-0.25 rad/s.
+    v = _seed_values(37, periods=8, settle=10, seeds=list(range(4)))
     for key, _ in OBSERVABLES:
         a, b = v["dem"][key], v["dem-spring"][key]
         for law in (a, b):

@@ -318,6 +318,16 @@ def test_every_valid_scene_runs_on_the_dem(scene, integrator, seed):
     limit = DemConfig(integrator=integrator).stability(scene)["dt_limit"]
     dt = min(0.5 * limit, scene.period / 100)
     cfg = DemConfig(integrator=integrator, dt=dt)
+    try:
+        cfg.validate(scene)
+    except StabilityError as exc:
+        # Refused before work, and only past the documented boundary: a plausible impact deeper than the
+        # deep-overlap guard holds (contact.MAX_IMPACT_FRACTION of the radius); the message names the remedy.
+        from reference_dem.dem.contact import MAX_IMPACT_FRACTION, impact_depth
+
+        assert impact_depth(scene) > MAX_IMPACT_FRACTION * scene.disk_radius, str(exc)
+        assert "amplitude" in str(exc) and "stiffness" in str(exc)
+        return
     traj = dem_simulate(scene, cfg, periods=30 * dt / scene.period, sample_every=5, seed=seed)
     assert traj.n == scene.n and traj.n_frames >= 2 and np.isfinite(traj.pos).all()
 

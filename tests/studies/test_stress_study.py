@@ -14,7 +14,8 @@ from studies import stress
 
 
 def _dt_task(engine: str, integrator: str, dt: float, stiffness=(1,)) -> dict:
-    settings = {"stiffness": list(stiffness), "pymunk_dt": [5e-4]}
+    # Every registered engine's own keys from the tiny preset (a new engine needs no edit here).
+    settings = {**stress.tasks.PRESETS["tiny"], "stiffness": list(stiffness), "pymunk_dt": [5e-4]}
     spin = stress.spin_references(settings)[engine]
     return {"section": "dt", "engine": engine, "integrator": integrator, "dt": dt, "stiffness": list(stiffness),
             "n_stab": 6, "stab_s": 0.02, "spin_ref": spin, "git_rev": "test"}  # fmt: skip
