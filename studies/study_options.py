@@ -14,8 +14,7 @@ from collections.abc import Mapping, Sequence
 from typing import Any
 
 from . import engines
-from .cli import parse_settings
-from .options import DT, JOBS, MAX_PERIODS, SEEDS, SETTLE, first_line, integer, real
+from .options import DT, JOBS, MAX_PERIODS, SCENE_RANGES, SEEDS, SETTLE, engine_config, first_line, integer, real
 from .sweep import MAX_TASK_S
 
 
@@ -71,7 +70,6 @@ def scene_overrides(items: Sequence[str]) -> dict[str, Any]:
     from reference_dem import Scene
     from reference_dem.scene import SCENE_FIELDS
 
-    from .cli import SCENE_RANGES
 
     out: dict[str, Any] = {}
     for item in items:
@@ -120,10 +118,18 @@ def engine_configs(args: argparse.Namespace, names: Sequence[str]) -> dict[str, 
     out = {}
     for name in names:
         try:
-            settings = parse_settings(getattr(args, dest("set", name)))
-            out[name] = engines.get(name).make_config(settings, dt=getattr(args, dest("dt", name))).to_dict()
+            items, dt = getattr(args, dest("set", name)), getattr(args, dest("dt", name))
+            config = engine_config(engines.get(name), items, dt, "--set", f"--dt-{name}")
         except (ValueError, TypeError) as exc:  # name the option as typed here (--set-E, not swirl run's --set)
             raise ValueError(re.sub(r"^--set\b", f"--set-{name}", first_line(exc))) from None
+        # Every row is labelled with its entry: a --set that selects another entry's contact law would label
+        # that law's runs as this entry's, so it is refused (the other entry is a choice of --engines).
+        model = engines.get(name).model_name(config)
+        if model != name:
+            given = " ".join(getattr(args, dest("set", name)) or [])
+            raise ValueError(f"--set-{name} {given}: runs the {model} model, not {name}; choose it with "
+                             f"--engines {model}")
+        out[name] = config.to_dict()
     return out
 
 

@@ -12,11 +12,16 @@ import pytest
 from reference_dem import Trajectory
 from studies import reversal
 from studies.cli import main
+from studies.figures import engine_style
+from tests.helpers import assert_labelled, capture_figures, figure_content
 
 RESULTS = Path(__file__).resolve().parents[2] / "studies" / "results"
 FULL = RESULTS / "full"
 #: Columns added to the study tables after the committed folders were written.
-ADDED_SINCE = {"measured_s", "contact_model", "start"}
+ADDED_SINCE = {"measured_s", "contact_model", "start", "engine_code"}
+#: Engines whose rows in the full study are still being added (issue 22: mujoco's N = 1..42 not all run yet):
+#: their rows must be planned points, every N present with all seeds; the others must be complete.
+PARTIAL = {"mujoco"}
 
 
 def test_full_study_table_is_complete():
@@ -25,11 +30,16 @@ def test_full_study_table_is_complete():
     df = pd.read_csv(FULL / "runs.csv")
     assert [c for c in reversal.COLUMNS if c in df.columns] == list(df.columns)
     assert set(reversal.COLUMNS) - set(df.columns) <= ADDED_SINCE
-    # The three contact models of the main study (dem-spring added by issue 12).
-    assert set(settings["engines"]) == {"dem", "pymunk", "dem-spring"}
-    expected = {(e, n, s) for e in settings["engines"] for n in settings["n"] for s in settings["seeds"]}
-    assert set(zip(df.engine, df.n, df.seed, strict=True)) == expected
-    assert len(df) == len(expected)
+    # The three contact models of the main study (dem-spring added by issue 12), and mujoco (issue 22).
+    assert set(settings["engines"]) == {"dem", "pymunk", "dem-spring", "mujoco"}
+    complete = set(settings["engines"]) - PARTIAL
+    expected = {(e, n, s) for e in complete for n in settings["n"] for s in settings["seeds"]}
+    got = set(zip(df.engine, df.n, df.seed, strict=True))
+    assert {k for k in got if k[0] in complete} == expected
+    for engine in PARTIAL:
+        ns = set(df[df.engine == engine].n)
+        assert {k for k in got if k[0] == engine} == {(engine, n, s) for n in ns for s in settings["seeds"]}
+    assert len(df) == len(got)
     assert (df.status == "ok").all()
     ok = df[df.n > 1]
     assert np.isfinite(ok[["f", "f_err", "omega_l", "omega_wall", "D", "phase_lag"]]).all().all()
@@ -39,7 +49,7 @@ def test_full_study_table_is_complete():
 
 def test_nc_tables_match_the_runs():
     df = pd.read_csv(FULL / "runs.csv")
-    for engine in ("dem", "pymunk", "dem-spring"):
+    for engine in ("dem", "pymunk", "dem-spring", "mujoco"):
         nc = pd.read_csv(FULL / f"nc_{engine}.csv").set_index("observable")
         point = reversal.critical_n(df[df.engine == engine], "f", n_boot=10)["N_c"]
         assert nc.loc["f", "N_c"] == point
@@ -64,10 +74,8 @@ def _copy(name: str, tmp_path: Path) -> Path:
 
 # The commands that wrote the committed folders (their provenance.json), run again on copies: nothing to do.
 RESUME = {
-    # Its dem-spring rows were made with the spring law's old Coulomb rule (issue 19): resuming them needs it
-    # by name (with the new default the resume is refused, not relabelled).
-    "full": ["study", "reversal", "--full", "--engines", "dem", "pymunk", "dem-spring", "--set-dem-spring",
-             "tangential_coulomb=spring_only"],
+    # Its dem-spring rows were rerun with the spring law's new default Coulomb rule (issue 19).
+    "full": ["study", "reversal", "--full", "--engines", "dem", "pymunk", "dem-spring"],
     # The first invocation's command (two engines): a subset of the folder's engines resumes too.
     "full-two-engines": ["study", "reversal", "--full"],
     "ablation": ["study", "ablation", "--seeds", "2", "--engines", "dem", "--dt-pymunk", "0.001", "--set-pymunk",
@@ -76,6 +84,7 @@ RESUME = {
 }
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", sorted(RESUME))
 def test_committed_folder_resumes_with_a_warning_naming_new_columns(name, tmp_path, capsys):
     folder = name.split("-")[0]
@@ -93,19 +102,26 @@ def test_committed_folder_resumes_with_a_warning_naming_new_columns(name, tmp_pa
     assert (out / "runs.csv").read_bytes() == before  # nothing appended: the file is left as it was
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", ["ablation", "phase"])
-def test_committed_grid_folder_plots(name, tmp_path):
+def test_committed_grid_folder_plots(name, tmp_path, monkeypatch):
     out = _copy(name, tmp_path)
+    figs = capture_figures(monkeypatch)
     assert main(["plot", name, str(out)]) == 0
-    figures = list((out / "figures").glob("*.png"))
-    assert figures and all(p.stat().st_size > 1000 for p in figures)
+    assert {p.name for p in (out / "figures").glob("*.png")} <= set(figs) and figs
+    for fig in figs.values():  # every engine of the committed table has its legend entry
+        assert_labelled(fig, units=False)
+    # every engine of the committed table is named in a legend or a panel title
+    labels = " | ".join(t for fig in figs.values() for key in ("legend", "titles") for t in figure_content(fig)[key])
+    engines_drawn = set(pd.read_csv(out / "runs.csv")["engine"])
+    assert all(engine_style(e)["label"] in labels or e in labels for e in engines_drawn), (engines_drawn, labels)
 
 
-def test_full_folder_refuses_a_resume_with_the_new_spring_rule(tmp_path, capsys):
-    """The committed dem-spring rows predate tangential_coulomb: they read back as the old rule, so a resume
-    with today's default ("total") is refused in one line naming the setting, not relabelled."""
+def test_full_folder_refuses_a_resume_with_the_old_spring_rule(tmp_path, capsys):
+    """The committed dem-spring rows were made with today's default Coulomb rule ("total"): a resume with the
+    old rule by name is refused in one line naming the setting, not relabelled."""
     out = _copy("full", tmp_path)
-    assert main(["study", "reversal", "--full", "--engines", "dem", "pymunk", "dem-spring", "--jobs", "1",
-                 "--out", str(out)]) == 2
+    assert main(["study", "reversal", "--full", "--engines", "dem", "pymunk", "dem-spring", "--set-dem-spring",
+                 "tangential_coulomb=spring_only", "--jobs", "1", "--out", str(out)]) == 2
     err = capsys.readouterr().err
-    assert "engines.dem-spring.tangential_coulomb: stored 'spring_only', now 'total'" in err
+    assert "engines.dem-spring.tangential_coulomb: stored 'total', now 'spring_only'" in err
