@@ -42,6 +42,7 @@ def test_head_on_restitution_agrees_with_pymunk(kind):
     assert out["box2d"][f"e_{kind}"] == pytest.approx(out["pymunk"][f"e_{kind}"], rel=1e-4)
 
 
+@pytest.mark.slow
 def test_few_disks_cluster_and_wall_rotation_agree():
     """N = 10, three seeds: the rotation regime (co-rotating) in all three engines; Box2D's seed means within
     4 sigma (+ 5 %) of pymunk's and of the soft disks'."""
@@ -56,6 +57,7 @@ def test_few_disks_cluster_and_wall_rotation_agree():
             assert abs(a.mean() - b.mean()) < 4 * sigma + 0.05 * abs(a.mean()), (key, other, a, b)
 
 
+@pytest.mark.slow
 def test_dense_pack_counter_rotates_as_in_pymunk():
     """N = 37, four seeds: counter-rotation (every seed mean below zero by 4 standard errors) in Box2D, and its
     seed means within 4 sigma of pymunk's for f, Omega_L and the wall layer."""

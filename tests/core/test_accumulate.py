@@ -20,6 +20,7 @@ def _compare(streamed: dict, framed: dict) -> None:
             assert a == pytest.approx(b, rel=1e-11, abs=1e-12), key
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("n, backend", [(1, "numba"), (2, "numba"), (12, "numba"), (37, "numba"), (12, "numpy")])
 def test_dem_streamed_summary_equals_stored_frames(n, backend):
     pytest.importorskip("numba") if backend == "numba" else None
@@ -33,6 +34,7 @@ def test_dem_streamed_summary_equals_stored_frames(n, backend):
     assert np.array_equal(streamed.vel, framed.vel[-7:])
 
 
+@pytest.mark.slow
 def test_small_chunks_and_a_batch(monkeypatch):
     """Chunks of a few frames (many flushes, windows across chunks) and a batch of two systems."""
     monkeypatch.setattr(accumulate, "CHUNK_BYTES", 1)

@@ -17,7 +17,8 @@ import pytest
 
 from reference_dem.dem import compiled
 
-pytestmark = pytest.mark.skipif(not compiled.numba_available(), reason="numba not installed")
+#: Slow (make test-fast skips it): each test starts, compiles and interrupts a process.
+pytestmark = [pytest.mark.skipif(not compiled.numba_available(), reason="numba not installed"), pytest.mark.slow]
 
 #: Runs 2000 periods of N = 37 on the compiled backend (minutes); prints "running" from the first progress
 #: call, "interrupted" if the KeyboardInterrupt reaches the caller (then exits 130 as the CLI does).

@@ -70,6 +70,7 @@ def test_trajectory_fields_info_and_the_dish_on_its_circle():
     np.testing.assert_allclose(tr0.dish_frame()[1][0], 0.0, atol=1e-12)  # placed at rest in the dish frame
 
 
+@pytest.mark.slow
 @needs_mujoco
 def test_dish_oscillator_alone_stays_on_the_circle_for_200_periods():
     from swirl_mujoco.engine import MujocoSystem

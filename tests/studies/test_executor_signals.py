@@ -68,6 +68,7 @@ def gone_within(pids: list[int], seconds: float) -> bool:
     return False
 
 
+@pytest.mark.slow
 def test_sigterm_is_handled_like_ctrl_c_and_ends_the_workers(tmp_path):
     out = tmp_path / "term"
     proc = start_study(out)
@@ -86,6 +87,7 @@ def test_sigterm_is_handled_like_ctrl_c_and_ends_the_workers(tmp_path):
     assert not (out / ".swirl.lock").exists()
 
 
+@pytest.mark.slow
 def test_sigkill_of_the_parent_takes_the_workers_with_it(tmp_path):
     out = tmp_path / "kill"
     proc = start_study(out)
@@ -95,6 +97,7 @@ def test_sigkill_of_the_parent_takes_the_workers_with_it(tmp_path):
     assert gone_within(workers, 10), "pool workers outlived the SIGKILLed study (PPID 1)"
 
 
+@pytest.mark.slow
 def test_a_killed_worker_costs_a_rerun_of_its_task_only(tmp_path):
     """One pool worker is SIGKILLed mid-study: a warning names the tasks it stopped, they run again, and the
     study ends normally with every run exactly once."""

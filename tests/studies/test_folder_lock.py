@@ -84,6 +84,7 @@ def test_lock_from_another_host_is_refused_with_the_way_out(tmp_path):
         folder_lock.acquire(folder)
 
 
+@pytest.mark.slow
 def test_second_writer_is_refused_in_one_line_before_writing(tmp_path):
     """Another process holds the folder: a study there is refused in one line naming it, and writes nothing."""
     out = tmp_path / "held"
@@ -103,6 +104,7 @@ def test_second_writer_is_refused_in_one_line_before_writing(tmp_path):
     assert sorted(p.name for p in out.iterdir()) == []  # the holder's lock is gone, nothing else was written
 
 
+@pytest.mark.slow
 def test_two_studies_started_together_make_each_run_once(tmp_path):
     """Two processes start the same study into one folder at once: one runs it; the other is refused in one
     line (or, if it comes second, finds nothing to do). The table has each run once."""

@@ -13,6 +13,7 @@ import time
 from pathlib import Path
 
 import pandas as pd
+import pytest
 
 from studies import engines, executor
 from studies.progress import Progress
@@ -107,6 +108,7 @@ def test_default_batches_bound_what_an_interruption_loses(tmp_path):
     assert len(tasks) >= 4  # the old default (1000 disks, 2 jobs) put the quick study's dem runs in 2 tasks
 
 
+@pytest.mark.slow
 def test_ctrl_c_keeps_finished_runs_and_prints_no_worker_traceback(tmp_path):
     out = tmp_path / "study"
     argv = [sys.executable, "-m", "studies.cli", "study", "reversal", "--engines", "dem", "--n", "2-9", "--seeds",
