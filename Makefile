@@ -5,7 +5,7 @@ BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 JOBS ?= 2
 
-.PHONY: study study-full beyond stress bench test lint docs install clean
+.PHONY: study study-full beyond stress bench test test-fast lint docs install clean
 
 $(STAMP): pyproject.toml
 	$(PY) -m venv $(VENV)
@@ -28,9 +28,9 @@ study-full: $(STAMP)
 
 ## make beyond: resume/redo the committed ablation, phase and stiffness studies (settings pinned in their folders)
 beyond: $(STAMP)
-	$(BIN)/swirl study ablation --yes --jobs $(JOBS) --seeds 2 --dt-pymunk 0.001 --set-pymunk check_every=25
-	$(BIN)/swirl study phase --yes --jobs $(JOBS)
-	$(BIN)/swirl study stiffness --yes --jobs $(JOBS)
+	$(BIN)/swirl study ablation --yes --jobs $(JOBS) --seeds 2 --dt-pymunk 0.001 --set-pymunk check_every=25 --out studies/results/ablation
+	$(BIN)/swirl study phase --yes --jobs $(JOBS) --out studies/results/phase
+	$(BIN)/swirl study stiffness --yes --jobs $(JOBS) --out studies/results/stiffness
 	$(BIN)/swirl plot ablation studies/results/ablation
 	$(BIN)/swirl plot phase studies/results/phase
 	$(BIN)/swirl plot stiffness studies/results/stiffness
@@ -40,13 +40,18 @@ stress: $(STAMP)
 	$(BIN)/swirl stress --out studies/results/stress --jobs $(JOBS)
 
 bench: $(STAMP)
-	$(BIN)/swirl bench accuracy --jobs $(JOBS)
-	$(BIN)/swirl bench scaling
+	$(BIN)/swirl bench accuracy --jobs $(JOBS) --out studies/results
+	$(BIN)/swirl bench scaling --out studies/results
 
-## make test: install, lint, run the tests
+## make test: install, lint, run every test (CI)
 test: $(STAMP)
 	$(BIN)/ruff check reference_dem swirl_pymunk swirl_box2d swirl_mujoco studies tests examples docs/conf.py
 	$(BIN)/python -m pytest -q
+
+## make test-fast: lint and the tests not marked slow (no study reruns, committed-figure redraws, long runs)
+test-fast: $(STAMP)
+	$(BIN)/ruff check reference_dem swirl_pymunk swirl_box2d swirl_mujoco studies tests examples docs/conf.py
+	$(BIN)/python -m pytest -q -m "not slow"
 
 ## make docs: the documentation site in docs/_build/html (warnings are errors, as in the tests)
 docs: $(STAMP)

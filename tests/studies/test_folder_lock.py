@@ -84,6 +84,7 @@ def test_lock_from_another_host_is_refused_with_the_way_out(tmp_path):
         folder_lock.acquire(folder)
 
 
+@pytest.mark.slow
 def test_second_writer_is_refused_in_one_line_before_writing(tmp_path):
     """Another process holds the folder: a study there is refused in one line naming it, and writes nothing."""
     out = tmp_path / "held"
@@ -103,6 +104,7 @@ def test_second_writer_is_refused_in_one_line_before_writing(tmp_path):
     assert sorted(p.name for p in out.iterdir()) == []  # the holder's lock is gone, nothing else was written
 
 
+@pytest.mark.slow
 def test_two_studies_started_together_make_each_run_once(tmp_path):
     """Two processes start the same study into one folder at once: one runs it; the other is refused in one
     line (or, if it comes second, finds nothing to do). The table has each run once."""
@@ -253,3 +255,31 @@ def test_plot_dense_refuses_a_reversal_folder_and_writes_nothing(finished, tmp_p
     assert main(["plot", "dense", str(out)]) == 2
     assert "not a dense one; draw it with: swirl plot reversal" in capsys.readouterr().err
     assert snapshot(out) == before and not (out / "figures").exists()
+
+
+def test_an_out_folder_that_cannot_be_written_names_the_option(tmp_path, monkeypatch, capsys):
+    import pathlib
+
+    def refuse(self, *a, **k):  # noqa: ANN001, ANN002, ANN003, ANN202 - as a read-only disk would (root ignores modes)
+        raise PermissionError(13, "Permission denied", str(self))
+
+    monkeypatch.setattr(pathlib.Path, "write_text", refuse)
+    out = tmp_path / "ro"
+    assert main(sweep_args(out)) == 2
+    assert f"swirl: error: --out {out}: cannot write there (Permission denied)" in capsys.readouterr().err
+
+
+def test_an_unreadable_table_names_the_file(finished, tmp_path, monkeypatch, capsys):
+    import pathlib
+
+    out = copy_of(finished, tmp_path)
+    real = pathlib.Path.read_text
+
+    def refuse(self, *a, **k):  # noqa: ANN001, ANN002, ANN003, ANN202
+        if self.name == "runs.csv":
+            raise PermissionError(13, "Permission denied", str(self))
+        return real(self, *a, **k)
+
+    monkeypatch.setattr(pathlib.Path, "read_text", refuse)
+    assert main(sweep_args(out)) == 2
+    assert f"{out / 'runs.csv'}: cannot be read (Permission denied)" in capsys.readouterr().err
