@@ -57,7 +57,31 @@ def _wp() -> dict:
             "c37_3": f"{g('mujoco', 37, 3e-4, 'cpu_s_per_sim_s'):.2f}"}
 
 
+def _scan() -> dict:
+    t = csv("mujoco_friction/summary.csv").set_index("friction_damping")
+    r = csv("full/runs.csv")
+    d, s3, s30 = t.loc["default (= normal b)"], t.loc["300"], t.loc["3000"]
+
+    def ci(x) -> str:
+        return f"{x.N_c:.1f} [{x.ci_low:.1f}, {x.ci_high:.1f}]"
+
+    def fm(engine: str, n: int) -> str:
+        return f"{r[(r.engine == engine) & (r.n == n)].f.mean():.2f}"
+
+    assert s3.N_c > d.N_c > s30.N_c and s3.stuck_slip_left > d.stuck_slip_left > s30.stuck_slip_left  # monotonic
+    assert s3.sliding_e_n < d.sliding_e_n < s30.sliding_e_n  # "moves the other way"
+    return {"d": ci(d), "s3": ci(s3), "s30": ci(s30), "f32": fm("mujoco", 32), "dem32": fm("dem", 32),
+            "sl": f"{d.stuck_slip_left:.2f}", "sl3": f"{s3.stuck_slip_left:.2f}", "sl30": f"{s30.stuck_slip_left:.3f}",
+            "e3": f"{s3.sliding_e_n:.2f}", "ed": f"{d.sliding_e_n:.2f}", "e30": f"{s30.sliding_e_n:.2f}",
+            "head": f"{d.head_on_e:.3f}"}
+
+
 CLAIMS = [
+    ("crosses at N_c = {d} (rows at N = 28–40;", _scan),
+    ("f(32) = {f32} against {dem32} rad/s (dem)", _scan),
+    ("a stuck wall impact leaves {sl} of its slip", _scan),
+    ("N_c = {s3} at 300 s⁻¹ (slip left {sl3}) and {s30} at 3000 s⁻¹ (slip left {sl30})", _scan),
+    ("({e3}, {ed}, {e30} at 300, default, 3000 s⁻¹; head-on {head})", _scan),
     ("(at 2·10⁻⁴ s: {d26} and {d37} rad/s off, {z26}σ and {z37}σ)", _wp),
     ("{c26} (N = 26) and {c37} (N = 37) CPU s per simulated s at the default dt, against pymunk's {p26} and {p37} "
      "at its default (×{r26} and ×{r37})", _wp),
