@@ -327,6 +327,11 @@ class Engine:
         systems one at a time implement it with :meth:`one_at_a_time`."""
         raise NotImplementedError
 
+    def plain_loop(self, scene: Scene, config: Any, initial: dict, steps: int) -> float | None:
+        """Wall seconds of ``steps`` steps of a plain script of the engine's library on the same scene, dt and
+        solver settings (no checks, no recording): the benchmarks' cost floor. None: no such reference."""
+        return None
+
     def one_at_a_time(self, run_one: Callable[..., Trajectory], scenes: Sequence[Scene], seeds: Sequence[int],
                       states: Sequence[State], progress: Progress) -> list[Result]:
         """``run_one(scene, seed, state, progress)`` for each system in turn (progress scaled to the whole);
