@@ -17,6 +17,7 @@ from collections.abc import Callable, Sequence
 import numpy as np
 
 from ..accumulate import Recorder, RunAccumulator, check_frames_fit
+from ..arguments import check_seeds
 from ..errors import SimulationError
 from ..placement import initial_state
 from ..scene import Scene
@@ -102,9 +103,7 @@ def simulate(
     if bad:
         raise TypeError(f"scenes must be Scenes, got {', '.join(sorted(set(bad)))}")
     s_count = len(scene_list)
-    seeds = [int(seed)] * s_count if isinstance(seed, (int, np.integer)) else [int(x) for x in seed]
-    if len(seeds) != s_count:
-        raise ValueError(f"got {len(seeds)} seeds for {s_count} scenes")
+    seeds = check_seeds(seed, s_count)
     if single:
         inits = [initial]
     elif initial is None:
@@ -129,6 +128,7 @@ def simulate(
     if keep_frames is None:
         check_frames_fit(sched.n_frames, int(offsets[-1]), fields)
     backend = resolve_backend(config)  # before any work: "numba" without numba fails here
+    setup0 = time.perf_counter()
     states = [_initial(sc, sd, ini, "initial" if single else f"initial[{k}]")
               for k, (sc, sd, ini) in enumerate(zip(scene_list, seeds, inits, strict=True))]
     accs = None if keep_frames is None else [
@@ -145,7 +145,8 @@ def simulate(
     nf = sched.n_frames
     rec_pos, rec_vel, rec_ang, rec_spin = rec.pos, rec.vel, rec.angle, rec.spin
     info = {
-        "wall_s": run_info["wall_s"],
+        "wall_s": run_info["wall_s"],  # the stepping loop (checks, recording); placement etc. is setup_s
+        "setup_s": run_info["wall0"] - setup0,
         "steps": sched.total_steps,
         "dt": dt,
         "integrator": config.integrator,
@@ -252,5 +253,6 @@ def _run_numpy(scene_list, config, sched, states, rec: Recorder, progress) -> di
     rec.flush(frame - rec.base)
     if progress is not None and total % prog_every:
         progress(1.0)
-    return {"wall_s": wall, "neighbour_builds": forces.neighbours.builds, "spins_integrated": dim == 3}
+    return {"wall_s": wall, "wall0": wall0, "neighbour_builds": forces.neighbours.builds,
+            "spins_integrated": dim == 3}
 

@@ -95,6 +95,11 @@ def _convert(value: str, annotation: Any, default: Any) -> Any:
         kind = {"int": int, "float": float, "bool": bool, "str": str}.get(annotation.split("|")[0].strip(), kind)
     elif annotation in (int, float, bool, str):
         kind = annotation
+    else:  # an optional setting (float | None, default None): its first non-None type
+        kinds = [a for a in typing.get_args(annotation) if a in (int, float, bool, str)]
+        kind = kinds[0] if kinds else kind
+    if kind is not str and value.strip().lower() == "none" and type(None) in typing.get_args(annotation):
+        return None
     if kind is bool:
         low = value.strip().lower()
         if low in ("1", "true", "yes", "on"):
@@ -321,6 +326,11 @@ class Engine:
         SimulationError for a whole batch; :meth:`simulate` then reruns each system alone. Engines that run
         systems one at a time implement it with :meth:`one_at_a_time`."""
         raise NotImplementedError
+
+    def plain_loop(self, scene: Scene, config: Any, initial: dict, steps: int) -> float | None:
+        """Wall seconds of ``steps`` steps of a plain script of the engine's library on the same scene, dt and
+        solver settings (no checks, no recording): the benchmarks' cost floor. None: no such reference."""
+        return None
 
     def one_at_a_time(self, run_one: Callable[..., Trajectory], scenes: Sequence[Scene], seeds: Sequence[int],
                       states: Sequence[State], progress: Progress) -> list[Result]:

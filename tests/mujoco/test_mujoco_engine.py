@@ -70,6 +70,7 @@ def test_trajectory_fields_info_and_the_dish_on_its_circle():
     np.testing.assert_allclose(tr0.dish_frame()[1][0], 0.0, atol=1e-12)  # placed at rest in the dish frame
 
 
+@pytest.mark.slow
 @needs_mujoco
 def test_dish_oscillator_alone_stays_on_the_circle_for_200_periods():
     from swirl_mujoco.engine import MujocoSystem
@@ -128,3 +129,12 @@ def test_registry_runs_it_like_the_other_engines():
     assert [t.scene.n for t in out] == [3, 4] and all(t.engine == "mujoco" for t in out)
     probe = eng.impacts(eng.default_config())
     assert probe["e_disk_err"] < 0.01 and probe["e_wall_err"] < 0.01 and probe["spin"] < 0
+
+
+def test_optional_settings_convert_from_the_command_line():
+    """--set-mujoco friction_damping=300 (a float | None setting whose default is None) is a float; 'none' resets."""
+    eng = engines.get("mujoco")
+    assert eng.make_config({"friction_damping": "300"}).friction_damping == 300.0
+    assert eng.make_config({"friction_damping": "none"}).friction_damping is None
+    with pytest.raises(ValueError, match="friction_damping"):
+        eng.make_config({"friction_damping": "lots"})
