@@ -138,8 +138,13 @@ def _header(folder: Path, df: pd.DataFrame) -> list[str]:
     lines = [f"{folder}: study {s.get('study', '?')}, {len(df)} finished runs, engines "
              + ", ".join(engine_order(df["engine"]))]
     if "periods" in s:
-        lines.append(f"runs of {s['settle']:g} settling + {s['periods']:g} measured drive periods"
-                     + (f", start {s['start']}" if "start" in s else ", crystal start"))
+        if "start" in s:
+            start = f"start {s['start']}"
+        elif isinstance(s.get("starts"), list):  # the dense study compares several
+            start = f"starts {', '.join(s['starts'])}"
+        else:
+            start = "crystal start"
+        lines.append(f"runs of {s['settle']:g} settling + {s['periods']:g} measured drive periods, {start}")
     if s.get("scene"):
         lines.append("scene: " + ", ".join(f"{k} = {v}" for k, v in s["scene"].items())
                      + " (other fields the paper's; CGS units)")

@@ -56,3 +56,12 @@ def test_a_folder_without_a_table_is_one_line(tmp_path, capsys, cmd):
 def test_cell_columns_are_the_tags_before_engine():
     df = pd.DataFrame({"variant": ["a"], "value": [1.0], "engine": ["dem"], "n": [3], "start": ["crystal"]})
     assert show.cell_columns(df) == ["variant", "value"]
+
+
+def test_show_a_dense_folder_per_start_protocol(capsys):
+    assert main(["show", str(RESULTS / "dense"), "--n", "40", "--engines", "dem"]) == 0
+    out = capsys.readouterr().out
+    assert "starts crystal, compress, pour, remove" in out
+    nc = pd.read_csv(RESULTS / "dense" / "nc.csv").query("engine == 'dem' and observable == 'f'").set_index("start")
+    for start in ("crystal", "pour"):  # same definition and seeded bootstrap as the study's own table
+        assert f"[start = {start}]" in out and f"{nc.loc[start, 'N_c']:.2f}" in out
