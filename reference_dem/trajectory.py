@@ -6,6 +6,7 @@ comoving (dish) frame view used by the paper's snapshots and by the wall-layer o
 
 from __future__ import annotations
 
+import functools
 import json
 import zipfile
 from dataclasses import dataclass, field
@@ -23,10 +24,48 @@ _ARRAYS = ("t", "pos", "vel", "angle", "spin", "dish_pos", "dish_vel")
 OPTIONAL_FIELDS = ("vel", "angle", "spin")
 
 
+#: The engine code of the models that existed before ``Trajectory.engine_code`` (files and tables written
+#: then name only the model); a model not listed gets "".
+LEGACY_ENGINE_CODES = {"dem": "reference_dem", "dem-spring": "reference_dem", "pymunk": "swirl_pymunk"}
+
+
+def legacy_engine_code(model: str) -> str:
+    """The engine code of a model named by a file or table written before engine codes were recorded."""
+    return LEGACY_ENGINE_CODES.get(model, "")
+
+
+
+#: The first bytes of a GSD file (gsd's magic number, little-endian 0x65DF65DF65DF65DF).
+_GSD_MAGIC = bytes.fromhex("df65df65df65df65")
+
+
+def _sniff(path: Path) -> str | None:
+    """What ``path`` is if it is plainly not an .npz archive (a GSD file, a .npy array, text), else None."""
+    try:
+        with open(path, "rb") as fh:
+            head = fh.read(4096)
+    except OSError as exc:
+        return f"cannot be read ({exc.strerror or exc})"
+    if head.startswith(b"PK"):
+        return None
+    if head.startswith(_GSD_MAGIC):
+        return "a GSD file (HOOMD-blue, OVITO; swirl writes them for those tools but reads only its own .npz)"
+    if head.startswith(b"\x93NUMPY"):
+        return "a single numpy array (.npy)"
+    if not head:
+        return "an empty file"
+    try:
+        text = head.decode("utf-8")
+    except UnicodeDecodeError:
+        return "not a zip archive (an .npz is one)"
+    first = " ".join(text.split())[:40]
+    return f"a text file (it starts {first!r})"
+
 class TrajectoryFileError(ValueError):
     """A trajectory file is truncated, corrupt, foreign or inconsistent."""
 
 
+@functools.cache  # importlib.metadata parses the package's metadata: ~20 ms, once per process is enough
 def package_version() -> str:
     try:
         from importlib.metadata import version
@@ -49,7 +88,10 @@ class Trajectory:
         dish_pos: dish centre (T, 2) [cm], lab frame.
         dish_vel: dish centre velocity (T, 2) [cm/s].
         scene: the :class:`Scene` simulated.
-        engine: engine name ("dem" or "pymunk").
+        engine: the model that ran, as the engine registry names it (``studies.engines``: "dem", "dem-spring",
+            "pymunk", ...); the soft-disk engine derives it from its config's contact law.
+        engine_code: the code that integrated it (its package: "reference_dem", "swirl_pymunk", ...); one
+            engine code runs several models. Files written before this field get it from ``engine``.
         config: the engine's config as a plain dict.
         seed: the seed of the initial condition.
         version: version of the package that wrote it.
@@ -69,8 +111,11 @@ class Trajectory:
     seed: int
     version: str = field(default_factory=package_version)
     info: dict[str, Any] = field(default_factory=dict)
+    engine_code: str = ""
 
     def __post_init__(self) -> None:
+        if not self.engine_code:
+            object.__setattr__(self, "engine_code", legacy_engine_code(self.engine))
         t = np.asarray(self.t, dtype=float)
         if t.ndim != 1 or t.size == 0:
             raise ValueError(f"Trajectory.t must have shape (T,) with T >= 1, got {t.shape}")
@@ -136,6 +181,7 @@ class Trajectory:
             dish_vel=self.dish_vel[s],
             scene=self.scene,
             engine=self.engine,
+            engine_code=self.engine_code,
             config=self.config,
             seed=self.seed,
             version=self.version,
@@ -157,6 +203,7 @@ class Trajectory:
             "format_version": FORMAT_VERSION,
             "scene": self.scene.to_dict(),
             "engine": self.engine,
+            "engine_code": self.engine_code,
             "config": self.config,
             "seed": int(self.seed),
             "version": self.version,
@@ -180,6 +227,10 @@ class Trajectory:
         path = Path(path)
         if not path.is_file():
             raise TrajectoryFileError(f"{path}: no such trajectory file")
+        what = _sniff(path)
+        if what:
+            raise TrajectoryFileError(f"{path}: {what}, not a swirl trajectory (an .npz written by swirl run --out "
+                                      "or Trajectory.save)")
         try:
             with np.load(path, allow_pickle=False) as data:
                 if "meta" not in data.files:
@@ -204,6 +255,7 @@ class Trajectory:
             return cls(
                 scene=Scene.from_dict(meta["scene"]),
                 engine=meta["engine"],
+                engine_code=meta.get("engine_code", ""),
                 config=meta["config"],
                 seed=meta["seed"],
                 version=meta["version"],

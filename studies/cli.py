@@ -25,7 +25,19 @@ from reference_dem import Scene, SimulationError, StabilityError
 from reference_dem.observables import SUMMARY_KEYS
 from reference_dem.scene import SCENE_FIELDS
 
-from .options import DT, PERIODS, SETTLE, Parser, cli_spelling, first_line, help_text, integer, real
+from .options import (
+    DT,
+    PERIODS,
+    SCENE_RANGES,
+    SETTLE,
+    Parser,
+    cli_spelling,
+    engine_config,
+    first_line,
+    help_text,
+    integer,
+    warn_unused,
+)
 
 #: Modules that add subcommands, each with ``register(subparsers, groups)``. A missing or mistyped name
 #: fails ``swirl`` at once (ModuleNotFoundError naming it): edit this one constant to add or move a study.
@@ -36,17 +48,8 @@ SUBCOMMAND_MODULES = ("studies.reversal", "studies.plots", "studies.ablation", "
 #: observable of ``reference_dem.observables.SUMMARY_KEYS``, then how it ran.
 RUN_JSON_KEYS = (
     "engine", "contact_model", "n", "seed", *SUMMARY_KEYS, "wall_s", "steps", "dt", "periods", "settle", "start",
+    "engine_code",
 )  # fmt: skip
-#: Command-line ranges of the Scene options (CGS). Scene checks signs and the physics (overdamping, the disk
-#: fitting the dish); these bounds keep a typo from reaching the engines (a 1e300 cm dish overflows the cell
-#: list, a 1e-300 cm disk divides by zero): a few decades around the paper's values on both sides.
-SCENE_RANGES = {
-    "n": integer(1, 10_000), "dish_radius": real(0, 1e3, low_open=True), "amplitude": real(0, 1e3),
-    "frequency": real(0, 1e3, low_open=True), "sense": integer(-1, 1), "disk_radius": real(1e-4, 1e3),
-    "density": real(0, 1e3, low_open=True), "inertia_factor": real(0, 1, low_open=True),
-    "stiffness": real(0, 1e15, low_open=True), "gamma_n": real(0, 1e9), "gamma_t": real(0, 1e9),
-    "mu_disk": real(0, 100), "mu_wall": real(0, 100),
-}  # fmt: skip
 #: How ``swirl run`` prints an estimate (a summary key with an ``_err`` partner): label and unit. An
 #: estimate not listed here prints under its key.
 RUN_LABELS = {
@@ -56,32 +59,6 @@ RUN_LABELS = {
     "D": ("D (paper eq. diffusion)", "cm^2/s"),
     "phase_lag": ("phase lag behind inertial force", "rad"),
 }
-
-
-def add_command(group: argparse._SubParsersAction, name: str, doc: str | None, help_: str,
-                func: Callable[[argparse.Namespace], int], epilog: str = "") -> argparse.ArgumentParser:
-    """Add subcommand ``name`` to ``group`` (e.g. the sub-parsers of ``swirl study``): one line of ``help_``
-    in the group's list, the module docstring ``doc`` (+ ``epilog``) as its ``--help``, run by ``func``."""
-    p = group.add_parser(name, help=help_, description=help_text(doc or help_) + epilog,
-                         formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.set_defaults(func=func)
-    return p
-
-
-def add_plot_command(group: argparse._SubParsersAction, name: str, doc: str | None, help_: str,
-                     draw: Callable[..., list], folder_help: str) -> argparse.ArgumentParser:
-    """A ``swirl plot NAME FOLDER`` command: ``draw(Path(folder))`` returns the files written, printed."""
-
-    def cmd(args: argparse.Namespace) -> int:
-        from pathlib import Path
-
-        for path in draw(Path(args.folder)):
-            print(path)
-        return 0
-
-    p = add_command(group, name, doc, help_, cmd)
-    p.add_argument("folder", help=folder_help)
-    return p
 
 
 def add_scene_options(parser: argparse.ArgumentParser, with_n: bool = True) -> None:
@@ -120,34 +97,6 @@ def add_engine_options(parser: argparse.ArgumentParser) -> None:
         help="engine config setting, repeatable (e.g. --set integrator=gear5, --set iterations=20); "
         "`swirl config --engine E` lists them",
     )
-
-
-def parse_settings(items: Sequence[str]) -> dict[str, str]:
-    out = {}
-    for item in items:
-        if "=" not in item:
-            raise ValueError(f"--set expects KEY=VALUE, got {item!r}")
-        key, value = item.split("=", 1)
-        out[key.strip()] = value.strip()
-    return out
-
-
-def engine_config(engine: Any, items: Sequence[str], dt: float | None, set_option: str = "--set",
-                  dt_option: str = "--dt") -> Any:
-    """``engine``'s config from ``--set KEY=VALUE`` items and ``--dt``; both setting dt is refused (one line)."""
-    settings = parse_settings(items)
-    if dt is not None and "dt" in settings:
-        raise ValueError(f"{set_option} dt={settings['dt']} and {dt_option} {dt:g} both set the time step; give one")
-    return engine.make_config(settings, dt=dt)
-
-
-def warn_unused(engine: Any, config: Any, fields: Sequence[str], spell: Callable[[str], str]) -> None:
-    """One warning per Scene field in ``fields`` (those the user set) that ``engine`` with ``config`` does not
-    read; ``spell`` names the field as the user gave it (an option, a cell)."""
-    for name in engine.scene_fields_unused(config):
-        if name in fields:
-            warnings.warn(f"{spell(name)} has no effect on engine {engine.name} with these settings: its contact "
-                          f"law does not read Scene.{name}", stacklevel=2)
 
 
 def _finite_or_none(value: Any) -> Any:
@@ -237,17 +186,24 @@ def cmd_run(args: argparse.Namespace) -> int:
     check_run(args, scene, config)
     warn_unused(engine, config, [f for f in SCENE_FIELDS if getattr(args, f, None) is not None],
                 lambda name: "--" + name.replace("_", "-"))
+    # Labels follow the law that ran: a --set that selects another entry's contact law (--engine dem --set
+    # tangential=spring) runs, and is labelled as, that entry's model.
+    model = engine.model_name(config)
+    if model != engine.name and model in engines.ENGINES:
+        print(f"note: --engine {engine.name} with these --set values runs the {model} model "
+              f"({engines.get(model).contact_model}); the run is labelled {model}", file=sys.stderr)
+    labels = engines.get(model) if model in engines.ENGINES else engine
     from reference_dem.starts import initial_for
     from studies.budget import PROCESS_BYTES, check_budget, run_bytes
 
     cpu = engine.cost(scene, config, args.periods, args.settle)
-    check_budget(f"swirl run ({args.engine}, N = {scene.n})", cpu, cpu,
+    check_budget(f"swirl run ({model}, N = {scene.n})", cpu, cpu,
                  PROCESS_BYTES + run_bytes(scene.n, scene.period, config.dt, args.periods, args.settle,
                                            args.sample_every), 1, args.yes,
                  "shorter --periods or --settle, a larger --sample-every, or a smaller --n")
 
-    initial = initial_for(args.start, scene, args.seed, args.state, engine.name)
-    bar = Progress(1.0, f"{args.engine} N={scene.n}") if args.progress else None
+    initial = initial_for(args.start, scene, args.seed, args.state, model)
+    bar = Progress(1.0, f"{model} N={scene.n}") if args.progress else None
     t0 = time.perf_counter()
     try:
         traj = engine.simulate_one(scene, config, periods=args.periods, settle=args.settle, seed=args.seed,
@@ -259,7 +215,8 @@ def cmd_run(args: argparse.Namespace) -> int:
     wall = time.perf_counter() - t0
     summary = observables.run_summary(traj)
     values = {
-        "engine": args.engine, "contact_model": engine.contact_model, "n": scene.n, "seed": args.seed, **summary,
+        "engine": traj.engine, "engine_code": traj.engine_code, "contact_model": labels.contact_model, "n": scene.n,
+        "seed": args.seed, **summary,
         "wall_s": traj.info.get("wall_s", wall), "steps": traj.info.get("steps"),
         "dt": traj.info.get("dt", getattr(config, "dt", None)), "periods": args.periods, "settle": args.settle,
         "start": args.start,
@@ -275,7 +232,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     if args.json:
         print(json.dumps({k: _finite_or_none(v) for k, v in result.items()}, sort_keys=False))
         return 0
-    print(f"engine {args.engine} ({engine.contact_model})  N = {scene.n}  seed {args.seed}  dt = {result['dt']} s  "
+    print(f"engine {traj.engine} ({labels.contact_model})  N = {scene.n}  seed {args.seed}  dt = {result['dt']} s  "
           f"steps {result['steps']}")
     print(f"  measured {args.periods} periods after {args.settle} settling periods ({summary['measured_s']:.3g} s)")
     for key in SUMMARY_KEYS:

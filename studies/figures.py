@@ -6,6 +6,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import pandas as pd
 
 from . import engines
@@ -33,7 +34,9 @@ def engine_style(name: str) -> dict[str, str]:
     the registry (a table from elsewhere) is drawn in grey crosses labelled with its name."""
     if name not in engines.ENGINES:
         return {"color": "0.4", "marker": "x", "label": name}
-    fallback = iter(FALLBACK_STYLES * len(engines.ENGINES))
+    # Fallbacks skip the styles an entry has taken, so every engine keeps a curve of its own.
+    taken = {(e.style["color"], e.style["marker"]) for e in engines.ENGINES.values() if e.style}
+    fallback = iter([f for f in FALLBACK_STYLES if (f["color"], f["marker"]) not in taken] * len(engines.ENGINES))
     for known in engines.ENGINES:
         style = engines.get(known).style or next(fallback)
         if known == name:
@@ -84,10 +87,23 @@ def read_runs(folder: Path, ok_only: bool = True, columns: tuple[str, ...] = (),
     if twice:
         raise ValueError(f"{path}: {twice} duplicated row(s) (same {', '.join(key)}); rerun the study command on "
                          "this folder once to drop them, then plot")
+    df = with_engine_code(df)
     ok = df[df["status"] == "ok"]
     if ok.empty:
         raise ValueError(f"{path}: no finished runs yet ({len(df)} rows, none with status ok)")
     return ok if ok_only else df
+
+
+def with_engine_code(df: pd.DataFrame) -> pd.DataFrame:
+    """``df`` with its ``engine_code`` column complete: rows of a table written before the column get their
+    entry's engine code (``engine`` has always named the registry entry, the model)."""
+    from reference_dem.trajectory import legacy_engine_code
+
+    filled = df["engine"].map(lambda e: engines.get(e).code if e in engines.ENGINES else legacy_engine_code(e))
+    if "engine_code" in df.columns:
+        given = df["engine_code"].fillna("").astype(str)
+        filled = given.where(given != "", filled)
+    return df.assign(engine_code=filled)
 
 
 #: Units of the Scene fields, for figure notes.
@@ -127,3 +143,18 @@ def check_study(folder: Path, study: str | None) -> None:
     if found != study:
         hint = f"; draw it with: swirl plot {found} {folder}" if isinstance(found, str) else ""
         raise ValueError(f"{folder} holds a swirl study {found or '(unnamed)'} folder, not a {study} one{hint}")
+
+
+def interval_bar(ax: Any, x: float, y: float, low: float, high: float, *, horizontal: bool = True,
+                 **style: Any) -> None:
+    """A point estimate at (x, y) with its interval [low, high] along x (``horizontal``) or y, drawn as they
+    are: a bootstrap percentile interval need not contain its point (few seeds, a curve that crosses near
+    an end of the range), and errorbar's offsets would then be negative. ``style`` goes to the marker
+    (color, marker, ms, label) and the bar (color, capsize, lw)."""
+    bar = {k: style.pop(k) for k in ("capsize", "lw") if k in style}
+    if np.isfinite(low) and np.isfinite(high):
+        mid, half = (low + high) / 2, abs(high - low) / 2
+        where = ([mid], [y]) if horizontal else ([x], [mid])
+        ax.errorbar(*where, **({"xerr": [half]} if horizontal else {"yerr": [half]}), fmt="none",
+                    color=style.get("color"), **bar)
+    ax.plot([x], [y], ls="none", **style)

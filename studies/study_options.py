@@ -14,8 +14,7 @@ from collections.abc import Mapping, Sequence
 from typing import Any
 
 from . import engines
-from .cli import engine_config
-from .options import DT, JOBS, MAX_PERIODS, SEEDS, SETTLE, first_line, integer, real
+from .options import DT, JOBS, MAX_PERIODS, SCENE_RANGES, SEEDS, SETTLE, engine_config, first_line, integer, real
 from .sweep import MAX_TASK_S
 
 
@@ -71,7 +70,6 @@ def scene_overrides(items: Sequence[str]) -> dict[str, Any]:
     from reference_dem import Scene
     from reference_dem.scene import SCENE_FIELDS
 
-    from .cli import SCENE_RANGES
 
     out: dict[str, Any] = {}
     for item in items:
@@ -121,9 +119,17 @@ def engine_configs(args: argparse.Namespace, names: Sequence[str]) -> dict[str, 
     for name in names:
         try:
             items, dt = getattr(args, dest("set", name)), getattr(args, dest("dt", name))
-            out[name] = engine_config(engines.get(name), items, dt, "--set", f"--dt-{name}").to_dict()
+            config = engine_config(engines.get(name), items, dt, "--set", f"--dt-{name}")
         except (ValueError, TypeError) as exc:  # name the option as typed here (--set-E, not swirl run's --set)
             raise ValueError(re.sub(r"^--set\b", f"--set-{name}", first_line(exc))) from None
+        # Every row is labelled with its entry: a --set that selects another entry's contact law would label
+        # that law's runs as this entry's, so it is refused (the other entry is a choice of --engines).
+        model = engines.get(name).model_name(config)
+        if model != name:
+            given = " ".join(getattr(args, dest("set", name)) or [])
+            raise ValueError(f"--set-{name} {given}: runs the {model} model, not {name}; choose it with "
+                             f"--engines {model}")
+        out[name] = config.to_dict()
     return out
 
 

@@ -15,21 +15,24 @@ from tests.docs.readme_tables import FULL, at, csv, means, nc, num, pair_diff, s
 from tests.docs.test_readme_numbers import readme
 
 
-def _invocations() -> list[dict]:
-    """The main study's invocations that ran something, after the first (two-engine) one."""
-    return [e for e in json.loads((FULL / "provenance.json").read_text())[1:] if e.get("runs", 0) > 0]
+def _invocation_of(engine: str) -> dict:
+    """The main study's invocation that made all of ``engine``'s rows (they carry its git revision), and only
+    that engine's rows."""
+    rows = csv("full/runs.csv")
+    revs = set(rows[rows["engine"] == engine]["git_rev"])
+    assert len(revs) == 1, f"{engine}'s rows come from several invocations: {revs}"
+    rev = revs.pop()
+    assert set(rows[rows["git_rev"] == rev]["engine"]) == {engine}
+    inv = [e for e in json.loads((FULL / "provenance.json").read_text()) if e["git_rev"] == rev][-1]
+    return {"runs": inv["runs"], "wall": num(inv["wall_s"], ".0f"), "rev": rev[:7]}
 
 
 def _spring_invocation() -> dict:
-    inv = _invocations()[0]
-    return {"runs": inv["runs"], "wall": num(inv["wall_s"], ".0f"), "rev": inv["git_rev"][:7]}
+    return _invocation_of("dem-spring")
 
 
 def _dem_rerun() -> dict:
-    inv = _invocations()[-1]
-    rows = csv("full/runs.csv")
-    assert set(rows[rows["git_rev"] == inv["git_rev"]]["engine"]) == {"dem"}
-    return {"runs": inv["runs"], "wall": num(inv["wall_s"], ".0f"), "rev": inv["git_rev"][:7]}
+    return _invocation_of("dem")
 
 
 def _spring() -> dict:
@@ -60,9 +63,9 @@ def _spring() -> dict:
 
 
 def _error_example() -> dict:
-    """The error model's example (docs/results/reversal.md, "Error bars"): dem-spring's f at N = 35."""
-    m = means("dem-spring", "f").loc[35]
-    runs = csv("full/runs.csv").query("engine == 'dem-spring' and n == 35 and status == 'ok'")
+    """The error model's example (docs/results/reversal.md, "Error bars"): pymunk's f at N = 34."""
+    m = means("pymunk", "f").loc[34]
+    runs = csv("full/runs.csv").query("engine == 'pymunk' and n == 34 and status == 'ok'")
     assert m["err"] == m["err_blocks"] > 5 * m["err_seeds"]  # the example's point: the block floor decides
     return {"s": num(m["err_seeds"], ".3f"), "b": span(runs["f_err"], ".3f"), "e": num(m["err"], ".3f")}
 
@@ -106,6 +109,17 @@ def _stiffness() -> dict:
 
 
 
+def _make_study() -> dict:
+    """make study's measured cost (studies/tools/time_make_study.py): cold and warm cache, seconds."""
+    t = csv("make_study_timing.csv").set_index("case")
+    out = {"load": span(t["load_1min"].round(0), ".0f")}
+    for case in ("cold", "warm"):
+        out[case] = num(t.loc[case, "total_s"], ".0f")
+        out[f"{case}_study"] = num(t.loc[case, "study_s"], ".0f")
+        out[f"{case}_plot"] = num(t.loc[case, "plot_s"], ".0f")
+    return out
+
+
 def _quick_s() -> str:
     return num(csv("quick_timing.csv")["wall_s"].iloc[0], ".0f")
 
@@ -130,15 +144,95 @@ def _backend() -> dict:
             "sd": num(s["dem (auto: numba)"], ".0f"), "sp": num(s["pymunk"], ".0f")}
 
 
+# ---- the near-N_c study (studies/results/near_nc) -------------------------------------------------------
+
+NEAR = FULL.parent / "near_nc"
+
+
+def _near() -> dict:
+    """The two soft laws near N_c from the committed compare.csv / nc_difference.csv, which must equal what
+    studies.critical computes from the folder's runs.csv."""
+    import numpy as np
+    import pandas as pd
+
+    from studies.critical import compare_curves
+
+    runs = pd.read_csv(NEAR / "runs.csv")
+    c = pd.read_csv(NEAR / "compare.csv")
+    f = c[c["observable"] == "f"].set_index("n")
+    again = compare_curves(runs[runs["engine"] == "dem"], runs[runs["engine"] == "dem-spring"], "f").set_index("n")
+    assert np.allclose(f[again.columns], again)
+    lo, mid, hi = f.loc[26:32], f.loc[33:34], f.loc[35:38]
+    assert (lo["diff"] < 0).all() and (hi["diff"] > 0).all() and (mid["z"].abs() < 2).all()
+    d = pd.read_csv(NEAR / "nc_difference.csv").set_index("observable")
+    nc_a = pd.read_csv(NEAR / "nc_dem.csv").set_index("observable").loc["f"]
+    nc_b = pd.read_csv(NEAR / "nc_dem-spring.csv").set_index("observable").loc["f"]
+
+    def iv(r, lo="ci_low", hi="ci_high", spec=".2f") -> str:
+        return f"[{num(r[lo], spec)}, {num(r[hi], spec)}]"
+
+    return {"d26": num(-lo.loc[26, "diff"], ".2f"), "z26": num(-lo.loc[26, "z"], ".1f"),
+            "d32": num(-lo.loc[32, "diff"], ".2f"), "z32": num(-lo.loc[32, "z"], ".1f"),
+            "z33": num(abs(mid.loc[33, "z"]), ".1f"), "z34": num(abs(mid.loc[34, "z"]), ".1f"),
+            "hlo": num(hi["diff"].min(), ".2f"), "hhi": num(hi["diff"].max(), ".2f"),
+            "zlo": num(hi["z"].min(), ".1f"), "zhi": num(hi["z"].max(), ".1f"),
+            "nca": num(nc_a["N_c"], ".2f"), "cia": iv(nc_a), "ncb": num(nc_b["N_c"], ".2f"), "cib": iv(nc_b),
+            "dnc": num(abs(d.loc["f", "dN_c"]), ".2f"), "dci": iv(d.loc["f"]),
+            "dol": num(d.loc["omega_l", "dN_c"], ".2f"), "dcol": iv(d.loc["omega_l"])}
+
+
+def _near_settings() -> dict:
+    s = json.loads((NEAR / "settings.json").read_text())
+    assert s["engines"]["dem-spring"]["tangential_coulomb"] == "total"
+    return {"n": f"{min(s['n'])}-{max(s['n'])}", "seeds": len(s["seeds"]), "p": f"{s['periods']:g}",
+            "s": f"{s['settle']:g}"}
+
+
+
+def _spring_dt() -> dict:
+    """dem-spring's f at its default dt minus f at dt/2.5 (studies/results/spring_dt/dt_convergence.csv, which
+    must equal what studies.critical computes from the two folders' runs.csv)."""
+    import numpy as np
+    import pandas as pd
+
+    from studies.critical import compare_curves
+
+    root = FULL.parent / "spring_dt"
+    t = pd.read_csv(root / "dt_convergence.csv").query("observable == 'f'").set_index("n")
+    again = compare_curves(pd.read_csv(root / "dt_over_2.5" / "runs.csv"),
+                           pd.read_csv(root / "dt_default" / "runs.csv"), "f").set_index("n")
+    assert np.allclose(t[again.columns], again) and list(t.index) == [20, 33, 37]
+    assert set(t["dt_b"]) == {5e-5} and set(t["dt_a"]) == {2e-5}
+    return {"diffs": ", ".join(f"{num(r['diff'], '+.3f')} ± {num(r['err'], '.3f')}" for _, r in t.iloc[:2].iterrows())
+            + f" and {num(t.iloc[2]['diff'], '+.3f')} ± {num(t.iloc[2]['err'], '.3f')}",
+            "z": ", ".join(num(abs(z), ".1f") for z in t["z"].iloc[:2]) + f" and {num(abs(t['z'].iloc[2]), '.1f')}"}
+
+
+NEAR_CLAIMS: list[tuple[str, Callable[[], dict]]] = [
+    ("f(5e-5 s) − f(2e-5 s) = {diffs} rad/s ({z} σ)", _spring_dt),
+    ("`swirl study reversal --n {n} --seeds {seeds} --periods {p} --settle {s} --engines dem dem-spring`",
+     _near_settings),
+    ("Below N_c the spring's f is lower, by {d26} rad/s at N = 26 ({z26} σ) down to {d32} rad/s at N = 32 ({z32} σ); "
+     "at N = 33 and 34 the two agree ({z33} and {z34} σ); above, the spring counter-rotates more slowly, by {hlo} to "
+     "{hhi} rad/s ({zlo} to {zhi} σ over N = 35–38)", _near),
+    ("N_c from f is {nca} {cia} (dem) and {ncb} {cib} (dem-spring): N_c(dem-spring) − N_c(dem) = {dnc} disks, 95 % "
+     "interval {dci}. From Ω_L the spring reverses slightly earlier, by {dol} {dcol} disks", _near),
+]
+
+
 CLAIMS: list[tuple[str, Callable[[], dict]]] = [
-    ("`dem-spring` rows ({runs} runs, {wall} s with the numba backend) at revision {rev}", _spring_invocation),
+    ("`dem-spring` rows ({runs} runs, {wall} s with the numba backend on the shared machine) at revision {rev}",
+     _spring_invocation),
     ("`dem` rows ({runs} runs, {wall} s with the numba backend) at revision {rev}", _dem_rerun),
     ("f(32) = {f32} and f(33) = {f33} rad/s: N_c = {nc}", _spring),
+    ("N_c = {nc}, {where} the other two models'", lambda: {"nc": num(nc("dem-spring").loc["f", "N_c"], ".1f"),
+     "where": "between" if min(nc(e).loc["f", "N_c"] for e in ("dem", "pymunk")) < nc("dem-spring").loc["f", "N_c"]
+     < max(nc(e).loc["f", "N_c"] for e in ("dem", "pymunk")) else "outside"}),
     ("over the plateau N = 8–22 its f is {pm} rad/s below the paper's law on average ({pr}) and its "
      "D is {dm} cm²/s lower on average (at most {dx} cm²/s, at N = {dn}: {ds} σ)", _spring),
     ("over N = 33–38 the spring's f is {rm} rad/s more positive on average ({rs}), and its f is most negative at "
      "N = {nmin} ({fmin} rad/s), its Ω_L at N = {omin} ({ofmin} rad/s)", _spring),
-    ("dem-spring's f(35) has s/√4 = {s} rad/s, but its runs' block errors are {b} rad/s, so its error bar is {e} "
+    ("pymunk's f(34) has s/√4 = {s} rad/s, but its runs' block errors are {b} rad/s, so its error bar is {e} "
      "rad/s", _error_example),
     ("(f(40) = {f40} ± {e40} rad/s", _spring),
     ("hence the \"last crossing\" {last}", _spring),
@@ -154,8 +248,12 @@ CLAIMS: list[tuple[str, Callable[[], dict]]] = [
      "{stick} for sticking", _coulomb),
     ("The soft wall's e_n is the same at every angle ({wall} for both soft laws", _oblique_e_n),
     ("({soft} soft, {pm} pymunk at\n  v_t = 10 v_n, where pymunk's value still moves by {moves}", _oblique_e_n),
-    ("three contact models, {s} s measured on 2 cores", lambda: {"s": _quick_s()}),
+    ("ran all three contact models in {s} s measured on 2 cores", lambda: {"s": _quick_s()}),
+    ("measured while the 2 cores were shared at load {load}): {cold} s from a cold cache (a fresh clone, where the "
+     "compiled soft-disk kernels are built on first use; study {cold_study} s, figures {cold_plot} s) and {warm} s "
+     "warm (kernels cached; study {warm_study} s, figures {warm_plot} s", _make_study),
     ("runs all three contact models in {s} s", lambda: {"s": _quick_s()}),
+    *NEAR_CLAIMS,
 ]
 
 
@@ -163,3 +261,4 @@ CLAIMS: list[tuple[str, Callable[[], dict]]] = [
 def test_readme_quotes_the_committed_tables(phrase, compute):
     expected = " ".join(phrase.format(**compute()).split())
     assert expected in readme(), f"README should say: {expected!r}"
+

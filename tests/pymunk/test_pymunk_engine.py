@@ -56,6 +56,7 @@ def test_ring_inner_surface_within_reported_error_of_dish_radius():
     assert err < 2e-3
 
 
+@pytest.mark.slow
 def test_dish_stays_on_its_circle_for_1000_periods():
     """Chipmunk integrates the kinematic dish from the velocity we set: no drift over 1e3 periods.
 
@@ -177,6 +178,7 @@ def test_deep_overlap_is_an_error():
     simulate(scene, CFG, periods=0.2, initial=_state(scene, [[0.0, 0.0], [1.9 * r, 0.0]]))
 
 
+@pytest.mark.slow
 def test_dense_dish_runs_50_periods_without_escape():
     """N = 42 (the most the placement fits), or N = 40 while placement cannot give 42."""
     try:
@@ -201,7 +203,7 @@ def test_big_dish_overlap_check_uses_cell_list_and_still_catches_overlaps():
     from swirl_pymunk import engine
     from swirl_pymunk.config import PymunkConfig
 
-    n = engine.GRAM_MAX_N + 50
+    n = engine.BRUTE_MAX_N + 150
     scene = Scene(n=n, dish_radius=4.5 * (n / 30) ** 0.5)
     pos = place_disks(n, scene.dish_radius, scene.disk_radius, seed=1)
     pos[7] = pos[3] + [1.2 * scene.disk_radius, 0.0]  # 0.8 r overlap, deeper than the 0.2 r guard
