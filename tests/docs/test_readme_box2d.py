@@ -104,7 +104,7 @@ def _box2d_curve() -> dict:
 
 CLAIMS += [
     ("`swirl study reversal --full --engines box2d --out studies/results/full --jobs 2` ({runs} runs, {wall} min "
-     "on the shared 2-core machine, revision {rev})", _box2d_invocation),
+     "on the shared 2-core machine, revision {rev};", _box2d_invocation),
     ("N_c = {nc} from f and {ncl} from Ω_L, {apart} disks from pymunk's", _box2d_curve),
     ("f(32) = {b32} and f(33) = {b33} rad/s against pymunk's {p32} and {p33}", _box2d_curve),
     ("f differs from pymunk's by at most {dmax} rad/s (at N = {nmax}), within 2 standard errors at {within} % of the "

@@ -30,8 +30,8 @@ def test_full_study_table_is_complete():
     df = pd.read_csv(FULL / "runs.csv")
     assert [c for c in reversal.COLUMNS if c in df.columns] == list(df.columns)
     assert set(reversal.COLUMNS) - set(df.columns) <= ADDED_SINCE
-    # The three contact models of the main study (dem-spring added by issue 12), and mujoco (issue 22).
-    assert set(settings["engines"]) == {"dem", "pymunk", "dem-spring", "mujoco"}
+    # The three contact models of the main study (dem-spring added by issue 12), mujoco (issue 22), box2d (21).
+    assert set(settings["engines"]) == {"dem", "pymunk", "dem-spring", "mujoco", "box2d"}
     complete = set(settings["engines"]) - PARTIAL
     expected = {(e, n, s) for e in complete for n in settings["n"] for s in settings["seeds"]}
     got = set(zip(df.engine, df.n, df.seed, strict=True))
@@ -49,7 +49,7 @@ def test_full_study_table_is_complete():
 
 def test_nc_tables_match_the_runs():
     df = pd.read_csv(FULL / "runs.csv")
-    for engine in ("dem", "pymunk", "dem-spring", "mujoco"):
+    for engine in ("dem", "pymunk", "dem-spring", "mujoco", "box2d"):
         nc = pd.read_csv(FULL / f"nc_{engine}.csv").set_index("observable")
         point = reversal.critical_n(df[df.engine == engine], "f", n_boot=10)["N_c"]
         assert nc.loc["f", "N_c"] == point
