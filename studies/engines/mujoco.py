@@ -20,9 +20,9 @@ class MujocoEngine(Engine):
     #: Its own colour (box2d has the purple diamond); every engine keeps a curve of its own in shared figures.
     style = {"color": "#d35400", "marker": "v"}
     benches = ("studies.engines.mujoco_bench",)
-    #: Measured at dt = 2e-4 s (studies/results/bench_mujoco.md): 150-650 us a step at N = 20-42 on the shared
-    #: machine, ~1.2e-5 s per disk-step (the elliptic-cone Newton solve dominates in dense packs).
-    cost_per_disk_step = 1.2e-5
+    #: Measured at dt = 2e-4 s (studies/results/bench_mujoco_dt.md, CPU time): 56 us a step at N = 26 and 142 at
+    #: N = 37, ~4e-6 s per disk-step in the dense packs near N_c (the elliptic-cone Newton solve dominates).
+    cost_per_disk_step = 4e-6
     #: A regularised friction cone: no tangential viscous rate.
     unused_scene_fields = ("gamma_t",)
 
