@@ -70,14 +70,16 @@ def _scan() -> dict:
 
     assert s3.N_c > d.N_c > s30.N_c and s3.stuck_slip_left > d.stuck_slip_left > s30.stuck_slip_left  # monotonic
     assert s3.sliding_e_n < d.sliding_e_n < s30.sliding_e_n  # "moves the other way"
-    return {"d": ci(d), "s3": ci(s3), "s30": ci(s30), "f32": fm("mujoco", 32), "dem32": fm("dem", 32),
+    ns = sorted(r[r.engine == "mujoco"].n.unique())
+    return {"lo": ns[0], "hi": ns[-1], "d": ci(d), "s3": ci(s3), "s30": ci(s30), "f32": fm("mujoco", 32),
+            "dem32": fm("dem", 32),
             "sl": f"{d.stuck_slip_left:.2f}", "sl3": f"{s3.stuck_slip_left:.2f}", "sl30": f"{s30.stuck_slip_left:.3f}",
             "e3": f"{s3.sliding_e_n:.2f}", "ed": f"{d.sliding_e_n:.2f}", "e30": f"{s30.sliding_e_n:.2f}",
             "head": f"{d.head_on_e:.3f}"}
 
 
 CLAIMS = [
-    ("crosses at N_c = {d} (rows at N = 28–40;", _scan),
+    ("crosses at N_c = {d} (rows at N = {lo}–{hi};", _scan),
     ("f(32) = {f32} against {dem32} rad/s (dem)", _scan),
     ("a stuck wall impact leaves {sl} of its slip", _scan),
     ("N_c = {s3} at 300 s⁻¹ (slip left {sl3}) and {s30} at 3000 s⁻¹ (slip left {sl30})", _scan),
