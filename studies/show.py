@@ -287,7 +287,8 @@ def register(sub: argparse._SubParsersAction, groups: dict[str, argparse._SubPar
                     "(no rerun)", cmd_show)
     p.add_argument("folder", type=_folder, help="a study's output folder (with runs.csv)")
     p.add_argument("--n", default=None, help="only these N, e.g. 30-36 (default: every N in the table)")
-    p.add_argument("--engines", nargs="+", default=None, help="only these engines (default: every engine in it)")
+    p.add_argument("--engines", nargs="+", choices=engines.names(), default=None,
+                   help="only these engines (default: every engine in the folder)")
     r = add_command(sub, "report", __doc__, "write one Markdown page with a results folder's tables and "
                     "figures", cmd_report)
     r.add_argument("folder", type=_folder, help="a study's output folder (with runs.csv)")
