@@ -136,9 +136,51 @@ def batched(batch_sizes=(1, 2, 4, 8, 16, 42, 84, 168), repeats: int = 3, steps: 
     return pd.DataFrame(rows)
 
 
+def cmd_engines(args: argparse.Namespace) -> int:
+    """bench_scaling_engines.{csv,md,png}: every registered engine to N = 10^4 (studies/bench/scaling_engines.py)."""
+    from . import scaling_engines as se
+
+    out, prefix = output(args.out, "bench_scaling_engines", args.quick)
+    t0 = time.perf_counter()
+    load0 = machine_note()
+    names = se.engine_names()
+    missing = [n for n in engines.names() if n not in names]
+    df = se.run(ns=se.QUICK_NS if args.quick else se.NS, repeats=args.repeats, names=names,
+                progress=lambda line: print(line, file=sys.stderr, flush=True))
+    df.to_csv(out / f"{prefix}.csv", index=False)
+    se.plot(df, out / f"{prefix}.png")
+    elapsed = time.perf_counter() - t0
+    cmd = command("scaling --only engines" + (" --quick" if args.quick else "") + f" --repeats {args.repeats}")
+    cols = ["engine", "n", "dt", "steps", "ns_per_disk_step", "ns_min", "ns_max", "s_per_sim_s", "place_s",
+            "setup_s", "setup_share", "teardown_s"] + [c for c in ("plain_ns_per_disk_step", "vs_plain")
+                                                       if c in df]
+    lines = [f"# Cost against N for every registered engine (`{cmd}`)\n",
+             f"Produced by `{cmd}` ({prefix}.csv, {prefix}.png), {elapsed:.0f} s wall. Machine: {load0} at start, "
+             f"{machine_note()} at the end: 2 shared cores, so wall times are inflated and noisy; runs are short on "
+             f"purpose ({se.MIN_STEPS}-{se.MAX_STEPS} steps, about {se.RUN_BUDGET_S} s each, after "
+             f"{se.SETTLE_PERIODS} untimed periods from the placement), medians of {args.repeats} repeats; "
+             "ratios (vs_plain) are from interleaved runs in the same process. See the module docstring of "
+             "studies/bench/scaling_engines.py for the columns.\n",
+             table(df[cols]), ""]
+    for name in names:
+        b = se.exponent(df, name)
+        if math.isfinite(b):
+            lines.append(f"- {name}: cost per disk-step ~ N^{b:.2f} for N >= 1000 (least squares on log-log).")
+    worst = df.loc[df.setup_share.idxmax()]
+    lines.append(f"- set-up (placement + build) at most {100 * worst.setup_share:.2g} % of a {se.RUN_PERIODS}-period "
+                 f"run ({worst.engine}, N = {int(worst.n)}).")
+    if missing:
+        lines.append(f"- not measured here (library not installed): {', '.join(missing)}.")
+    write_keeping_notes(out / f"{prefix}.md", "\n".join(lines) + "\n")
+    print(f"wrote {out / prefix}.* in {elapsed:.0f} s", file=sys.stderr)
+    return 0
+
+
 def cmd_scaling(args: argparse.Namespace) -> int:
     from .dem import speed
 
+    if getattr(args, "only", "all") == "engines":
+        return cmd_engines(args)
     out, prefix = output(args.out, "bench_scaling", args.quick)
     t0 = time.perf_counter()
     load0 = machine_note()
@@ -156,6 +198,7 @@ def cmd_scaling(args: argparse.Namespace) -> int:
         plot_scaling(sizes, bat, out / f"{prefix}.png")
     elapsed = time.perf_counter() - t0
     write_scaling_md(out / f"{prefix}.md", args, sizes, bat, sp, elapsed, load0, machine_note())
+    cmd_engines(args)
     print(f"wrote {out / prefix}.* in {elapsed:.0f} s", file=sys.stderr)
     return 0
 

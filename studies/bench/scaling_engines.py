@@ -36,11 +36,11 @@ QUICK_NS = (42, 300)
 #: Packing fraction of the large dishes: N = 32 in the paper's dish.
 PHI = 32 * (Scene().disk_radius / Scene().dish_radius) ** 2
 #: Drive periods run (untimed) from the placement to a swirled state before timing.
-SETTLE_PERIODS = 0.5
+SETTLE_PERIODS = 0.25
 #: The run the set-up is compared with: the paper's 15 settling and 50 measured periods.
 RUN_PERIODS = 65
 #: Wall seconds aimed at per timed run (from the engine's cost estimate), and the step bounds.
-RUN_BUDGET_S, MIN_STEPS, MAX_STEPS = 0.6, 20, 2000
+RUN_BUDGET_S, MIN_STEPS, MAX_STEPS = 0.4, 10, 2000
 
 
 def scene_for(n: int) -> Scene:
@@ -68,7 +68,7 @@ def _swirled(engine: engines.Engine, cfg, scene: Scene) -> tuple[dict, float]:
     if isinstance(tr, Exception):
         raise tr
     st = continue_state(tr)  # the last frame, rotated back by its drive phase: a state at t = 0
-    init = {"pos": st["pos"], "vel": st["vel"]}
+    init = {"pos": np.asarray(st.pos), "vel": np.asarray(st.vel)}
     return init, place_s
 
 
