@@ -146,7 +146,7 @@ def cmd_engines(args: argparse.Namespace) -> int:
     names = se.engine_names()
     missing = [n for n in engines.names() if n not in names]
     df = se.run(ns=se.QUICK_NS if args.quick else se.NS, repeats=args.repeats, names=names,
-                progress=lambda line: print(line, file=sys.stderr, flush=True))
+                progress=lambda line: print(line, file=sys.stderr, flush=True), partial=out / f"{prefix}.csv")
     df.to_csv(out / f"{prefix}.csv", index=False)
     se.plot(df, out / f"{prefix}.png")
     elapsed = time.perf_counter() - t0
@@ -171,6 +171,9 @@ def cmd_engines(args: argparse.Namespace) -> int:
                  f"run ({worst.engine}, N = {int(worst.n)}).")
     if missing:
         lines.append(f"- not measured here (library not installed): {', '.join(missing)}.")
+    for name, n, est in se.skipped:
+        lines.append(f"- {name} at N = {n} not run: its settling alone is estimated at {est:.0f} s "
+                     f"(more than {se.SKIP_ABOVE_S:.0f} s, from the registry's cost per disk-step).")
     write_keeping_notes(out / f"{prefix}.md", "\n".join(lines) + "\n")
     print(f"wrote {out / prefix}.* in {elapsed:.0f} s", file=sys.stderr)
     return 0

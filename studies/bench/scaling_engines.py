@@ -41,6 +41,11 @@ SETTLE_PERIODS = 0.25
 RUN_PERIODS = 65
 #: Wall seconds aimed at per timed run (from the engine's cost estimate), and the step bounds.
 RUN_BUDGET_S, MIN_STEPS, MAX_STEPS = 0.4, 10, 2000
+#: A point whose untimed settling alone is estimated (``Engine.cost_per_disk_step``) above this [s] is skipped
+#: and named in the notes (MuJoCo at N = 10^4).
+SKIP_ABOVE_S = 30.0
+#: (engine, N, estimated settling s) of the points the last :func:`run` skipped.
+skipped: list[tuple[str, int, float]] = []
 
 
 def scene_for(n: int) -> Scene:
@@ -124,12 +129,24 @@ def engine_names() -> list[str]:
     return out
 
 
-def run(ns=NS, repeats: int = 3, names: list[str] | None = None, progress=print) -> pd.DataFrame:  # noqa: ANN001
+def run(ns=NS, repeats: int = 3, names: list[str] | None = None, progress=print,  # noqa: ANN001
+        partial=None) -> pd.DataFrame:  # noqa: ANN001
+    """The rows for every engine and N; each finished row is also written to ``partial`` (a CSV path), if
+    given, so an interrupted benchmark keeps what it measured."""
     rows = []
     for name in names or engine_names():
+        engine = engines.get(name)
+        cfg = engine.default_config()
         for n in ns:
+            settle_s = SETTLE_PERIODS * scene_for(n).period / cfg.dt * n * engine.cost_per_disk_step
+            if settle_s > SKIP_ABOVE_S:  # the registry's own cost estimate: too long for a short benchmark
+                progress(f"  {name} N = {n}: skipped (settling alone estimated at {settle_s:.0f} s)")
+                skipped.append((name, n, settle_s))
+                continue
             t0 = time.perf_counter()
             rows.append(measure(name, n, repeats))
+            if partial is not None:
+                pd.DataFrame(rows).to_csv(partial, index=False)
             progress(f"  {name} N = {n}: {rows[-1]['ns_per_disk_step']:.0f} ns/disk-step, "
                      f"set-up {rows[-1]['setup_s']:.3g} s ({time.perf_counter() - t0:.0f} s)")
     return pd.DataFrame(rows)
