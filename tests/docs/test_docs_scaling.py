@@ -1,0 +1,44 @@
+"""The performance page's cost-against-N numbers, recomputed from studies/results/bench_scaling_engines.csv
+(``swirl bench scaling --only engines``; issue 23)."""
+
+from __future__ import annotations
+
+import pytest
+
+from tests.docs.readme_tables import csv, num, user_text
+
+
+def _table():
+    return csv("bench_scaling_engines.csv")
+
+
+def _setup() -> dict:
+    df = _table()
+    worst = df.loc[df.setup_share.idxmax()]
+    return {"share": num(100 * df.setup_share.max(), ".2g"), "engine": worst.engine, "n": int(worst.n),
+            "nmax": int(df.n.max()), "engines": ", ".join(dict.fromkeys(df.engine))}
+
+
+def _plain() -> dict:
+    g = _table().query("engine == 'pymunk'").sort_values("n")
+    return {"ratios": ", ".join(num(x, ".2f") for x in g.vs_plain), "ns": ", ".join(str(int(n)) for n in g.n)}
+
+
+def _dem() -> dict:
+    g = _table().query("engine == 'dem'").set_index("n")["ns_per_disk_step"]
+    return {"lo": num(g.min(), ".0f"), "hi": num(g.max(), ".0f")}
+
+
+CLAIMS = [
+    ("measured for {engines} from N = 42 to {nmax}", _setup),
+    ("set-up (placement and building the engine's state) is at most {share} % of a 65-period run "
+     "({engine}, N = {n})", _setup),
+    ("the pymunk engine costs {ratios} times a plain pymunk loop of the same space at N = {ns}", _plain),
+    ("the soft-disk engine {lo}–{hi} ns per disk-step", _dem),
+]
+
+
+@pytest.mark.parametrize("phrase, compute", CLAIMS, ids=[p[:30] for p, _ in CLAIMS])
+def test_performance_page_quotes_the_scaling_table(phrase, compute):
+    expected = " ".join(phrase.format(**compute()).split())
+    assert expected in " ".join(user_text().split()), f"docs should say: {expected!r}"
