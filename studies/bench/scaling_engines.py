@@ -36,11 +36,16 @@ QUICK_NS = (42, 300)
 #: Packing fraction of the large dishes: N = 32 in the paper's dish.
 PHI = 32 * (Scene().disk_radius / Scene().dish_radius) ** 2
 #: Drive periods run (untimed) from the placement to a swirled state before timing.
-SETTLE_PERIODS = 0.5
+SETTLE_PERIODS = 0.25
 #: The run the set-up is compared with: the paper's 15 settling and 50 measured periods.
 RUN_PERIODS = 65
 #: Wall seconds aimed at per timed run (from the engine's cost estimate), and the step bounds.
-RUN_BUDGET_S, MIN_STEPS, MAX_STEPS = 0.6, 20, 2000
+RUN_BUDGET_S, MIN_STEPS, MAX_STEPS = 0.4, 10, 2000
+#: A point whose untimed settling alone is estimated (``Engine.cost_per_disk_step``) above this [s] is skipped
+#: and named in the notes (MuJoCo at N = 10^4).
+SKIP_ABOVE_S = 30.0
+#: (engine, N, estimated settling s) of the points the last :func:`run` skipped.
+skipped: list[tuple[str, int, float]] = []
 
 
 def scene_for(n: int) -> Scene:
@@ -68,7 +73,7 @@ def _swirled(engine: engines.Engine, cfg, scene: Scene) -> tuple[dict, float]:
     if isinstance(tr, Exception):
         raise tr
     st = continue_state(tr)  # the last frame, rotated back by its drive phase: a state at t = 0
-    init = {"pos": st["pos"], "vel": st["vel"]}
+    init = {"pos": np.asarray(st.pos), "vel": np.asarray(st.vel)}
     return init, place_s
 
 
@@ -124,12 +129,24 @@ def engine_names() -> list[str]:
     return out
 
 
-def run(ns=NS, repeats: int = 3, names: list[str] | None = None, progress=print) -> pd.DataFrame:  # noqa: ANN001
+def run(ns=NS, repeats: int = 3, names: list[str] | None = None, progress=print,  # noqa: ANN001
+        partial=None) -> pd.DataFrame:  # noqa: ANN001
+    """The rows for every engine and N; each finished row is also written to ``partial`` (a CSV path), if
+    given, so an interrupted benchmark keeps what it measured."""
     rows = []
     for name in names or engine_names():
+        engine = engines.get(name)
+        cfg = engine.default_config()
         for n in ns:
+            settle_s = SETTLE_PERIODS * scene_for(n).period / cfg.dt * n * engine.cost_per_disk_step
+            if settle_s > SKIP_ABOVE_S:  # the registry's own cost estimate: too long for a short benchmark
+                progress(f"  {name} N = {n}: skipped (settling alone estimated at {settle_s:.0f} s)")
+                skipped.append((name, n, settle_s))
+                continue
             t0 = time.perf_counter()
             rows.append(measure(name, n, repeats))
+            if partial is not None:
+                pd.DataFrame(rows).to_csv(partial, index=False)
             progress(f"  {name} N = {n}: {rows[-1]['ns_per_disk_step']:.0f} ns/disk-step, "
                      f"set-up {rows[-1]['setup_s']:.3g} s ({time.perf_counter() - t0:.0f} s)")
     return pd.DataFrame(rows)
