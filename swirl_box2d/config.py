@@ -5,7 +5,7 @@ only way to move them is the length unit, ``Box2DConfig.length_unit`` [cm per Bo
 in Box2D units are repeated here (:data:`B2_LINEAR_SLOP` ...; a test checks them against the installed
 library) so that this module, and the engine registry, load without the ``box2d`` package.
 The evidence for the measured defaults is produced by ``swirl bench box2d`` (``studies/bench/box2d.py``)
-and stored in ``studies/results/bench_box2d*.csv``.
+and stored in ``studies/results/bench_box2d_*.csv``.
 """
 
 from __future__ import annotations
@@ -38,10 +38,11 @@ class Box2DConfig(Record):
     """Numerical set-up of the Box2D engine (sequential impulses, warm starting, position correction, float32).
 
     Attributes:
-        dt: time step [s]. Default 5e-4 s (800 steps a drive period), pymunk's; the work-precision of f at
-            N = 26, 37 (studies/results/bench_box2d_f.csv) is the evidence.
+        dt: time step [s]. Default 5e-4 s (800 steps a drive period), pymunk's measured default; Box2D's own
+            work-precision of f (``swirl bench box2d --only f``) is not committed yet. Forced runs survive up to
+            2e-3 s (studies/results/bench_box2d_stress.csv).
         velocity_iterations: sequential-impulse sweeps over the contacts per step [-]. Default 8 (Box2D's
-            recommended value); see bench_box2d_f.csv.
+            recommended value).
         position_iterations: sweeps of the position (overlap) correction per step [-]. Default 3 (Box2D's
             recommended value); the correction moves positions only (no velocity, so no energy).
         length_unit: centimetres per Box2D length unit [cm]. Default 1.0 (Box2D works in cm): the disks
@@ -50,7 +51,8 @@ class Box2DConfig(Record):
             restitution threshold 1 cm/s (5 % of the drive speed A w = 20 cm/s; slower approaches do not
             bounce), at most 2 cm travel a step (4000 cm/s at the default dt: never reached). In mm
             (0.1) the threshold would be 0.1 cm/s, but the fat-box margin 0.01 cm is one step's travel of
-            the dish, so every wall proxy is moved in the broad phase every step (bench_box2d_unit.csv).
+            the dish, so the wall's proxies move in the broad phase every step: 1.58x the cost at N = 37
+            (bench_box2d_cost.csv; bench_box2d_unit.csv shows the threshold in both units).
         wall: "chain" (one closed chain shape: its edges know their neighbours through ghost vertices, so a
             disk slides over a joint without meeting the vertex) or "edges" (M separate edge shapes, no
             ghost vertices). Default "chain", the smoother wall measured (bench_box2d_wall.csv).
@@ -58,7 +60,7 @@ class Box2DConfig(Record):
             +-1.3e-3 cm of the circle.
         continuous: Box2D's continuous collision (time of impact) between disks and the moving wall [-].
             Default False: the deep-overlap guard of validate() already keeps a disk from passing the wall
-            and the time-of-impact sub-steps cost about twice a step (bench_box2d.csv).
+            and the time-of-impact sub-steps cost 36 % more at N = 37 (bench_box2d_cost.csv).
         max_overlap_fraction: stop with SimulationError when a disk-disk or disk-wall overlap exceeds
             this fraction of the disk radius [-]. Default 0.2 (0.12 cm), as pymunk.
         check_every: steps between safety checks (NaN, disk outside the dish, deep overlap) [-]. Default

@@ -29,9 +29,9 @@ class Box2DEngine(Engine):
     batched = False
     style = {"color": "#8e44ad", "marker": "D"}
     benches = ("studies.bench.box2d",)
-    #: Measured: ~80 us a step at N = 37, dt = 5e-4 s, 1.7x pymunk's (studies/results/bench_box2d_cost.csv):
-    #: ~2.2e-6 s per disk-step.
-    cost_per_disk_step = 2.2e-6
+    #: Measured: 44.8 us of CPU a step at N = 37, dt = 5e-4 s, 1.68x pymunk's (studies/results/bench_box2d_cost.csv);
+    #: a study task also pays placement, reads and observables: ~2e-6 s per disk-step.
+    cost_per_disk_step = 2.0e-6
 
     @property
     def config_class(self) -> type:  # type: ignore[override]
