@@ -97,3 +97,24 @@ def as_state(value: State | Mapping[str, Any] | None, scene: Scene, what: str = 
     if isinstance(value, Mapping):
         return State.from_dict(value, what).check(scene, what)
     raise ValueError(f"{what}: expected a State (or a dict of pos, vel, angle, spin), got {type(value).__name__}")
+
+
+def initial_arrays(n: int, pos: Any, vel: Any, angle: Any = None, spin: Any = None,
+                   t0: float = 0.0) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The initial state of ``n`` disks as float arrays: pos [cm] and vel [cm/s] (n, 2), angle [rad] and spin
+    [rad/s] (n,), zero where None; the engines that build a world from them share this one check.
+
+    Raises:
+        SimulationError: a NaN or infinite entry, naming the field, the first such disk and ``t0`` [s].
+    """
+    from .errors import SimulationError
+
+    pos = np.asarray(pos, dtype=float).reshape(n, 2)
+    vel = np.asarray(vel, dtype=float).reshape(n, 2)
+    angle = np.zeros(n) if angle is None else np.asarray(angle, dtype=float).reshape(n)
+    spin = np.zeros(n) if spin is None else np.asarray(spin, dtype=float).reshape(n)
+    for name, arr in (("pos", pos), ("vel", vel), ("angle", angle), ("spin", spin)):
+        ok = np.isfinite(arr).reshape(n, -1).all(1)
+        if not ok.all():
+            raise SimulationError(f"NaN or infinite initial {name}", disk=int(np.flatnonzero(~ok)[0]), time=t0)
+    return pos, vel, angle, spin

@@ -23,8 +23,8 @@ import numpy as np
 import pymunk
 import pymunk.batch as pb
 
-from reference_dem.errors import SimulationError
 from reference_dem.scene import Scene
+from reference_dem.state import initial_arrays
 
 from .config import PymunkConfig
 
@@ -215,14 +215,7 @@ def build_space(
     Raises SimulationError (naming the field and disk) on a NaN or infinite initial state.
     """
     n = scene.n
-    pos = np.asarray(pos, dtype=float).reshape(n, 2)
-    vel = np.asarray(vel, dtype=float).reshape(n, 2)
-    angle = np.zeros(n) if angle is None else np.asarray(angle, dtype=float).reshape(n)
-    spin = np.zeros(n) if spin is None else np.asarray(spin, dtype=float).reshape(n)
-    for name, arr in (("pos", pos), ("vel", vel), ("angle", angle), ("spin", spin)):
-        ok = np.isfinite(arr).reshape(n, -1).all(1)
-        if not ok.all():
-            raise SimulationError(f"NaN or infinite initial {name}", disk=int(np.flatnonzero(~ok)[0]), time=t0)
+    pos, vel, angle, spin = initial_arrays(n, pos, vel, angle, spin, t0)
 
     space = new_space(scene, config)
     mat = materials(scene)
