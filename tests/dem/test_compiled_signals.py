@@ -86,18 +86,37 @@ def test_sigterm_without_a_handler_terminates_without_a_crash():
 
 
 def test_swirl_run_exits_130_on_ctrl_c():
-    """The command line: `swirl run --engine dem` (compiled by default) interrupted -> rc 130, one line."""
+    """The command line: `swirl run --engine dem` (compiled by default) interrupted -> rc 130, one line.
+
+    The signal is sent once the run's first progress line is out (the compiled loop under way), not after a
+    fixed sleep: under load a fixed sleep could land in the interpreter's start-up imports (rc -2)."""
+    import threading
+
     proc = subprocess.Popen([sys.executable, "-X", "faulthandler", "-m", "studies.cli", "run", "--engine", "dem",
-                             "--n", "37", "--periods", "2000", "--progress"], stdout=subprocess.PIPE,
+                             "--n", "37", "--periods", "2000", "--progress"], stdout=subprocess.DEVNULL,
                             stderr=subprocess.PIPE, text=True, start_new_session=True,
                             preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
+    lines: list[str] = []
+    running = threading.Event()
+
+    def read() -> None:
+        for line in proc.stderr:
+            lines.append(line)
+            if "%|" in line:  # a progress line: placement done, the loop stepping
+                running.set()
+
+    reader = threading.Thread(target=read, daemon=True)
+    reader.start()
     try:
-        time.sleep(6.0)  # imports, placement, the compiled loop under way
+        assert running.wait(300), "no progress line within 300 s: " + "".join(lines)[-2000:]
+        time.sleep(0.5)  # well inside the compiled loop
         proc.send_signal(signal.SIGINT)
-        out, err = proc.communicate(timeout=60)
+        proc.wait(timeout=60)
     finally:
         if proc.poll() is None:
             proc.kill()
-            proc.communicate()
+            proc.wait()
+    reader.join(10)
+    err = "".join(lines)
     assert proc.returncode == 130, (proc.returncode, err[-2000:])
     assert "swirl: interrupted" in err and "Traceback" not in err and "Fatal Python error" not in err, err[-2000:]
