@@ -49,9 +49,19 @@ def test_small_chunks_and_a_batch(monkeypatch):
 
 
 def test_a_run_too_long_for_memory_is_refused_before_work(monkeypatch):
+    import reference_dem.dem.engine as dem_engine
+
     monkeypatch.setattr(accumulate, "available_bytes", lambda: 10 << 20)
-    with pytest.raises(ValueError, match=r"^periods: keeping \d+ frames of 42 disks needs about .* GiB") as err:
-        simulate(Scene(n=42), DemConfig(backend="numpy"), periods=1e3)
+
+    def started(*args, **kwargs):
+        raise AssertionError("the run started: it should have been refused before work")
+
+    # 1e4 periods keep ~1 GiB of frames, past the size below which the check does not read /proc (256 MiB);
+    # should the refusal fail, the stepping loop is replaced so the test fails at once instead of running.
+    with monkeypatch.context() as m, pytest.raises(ValueError, match=r"^periods: keeping \d+ frames of 42 disks "
+                                                    r"needs about .* GiB") as err:
+        m.setattr(dem_engine, "_run_numpy", started)
+        simulate(Scene(n=42), DemConfig(backend="numpy"), periods=1e4)
     assert "\n" not in str(err.value)
     simulate(Scene(n=42), DemConfig(backend="numpy"), periods=1.0, keep_frames=1)
 
