@@ -78,8 +78,21 @@ def _scan() -> dict:
             "head": f"{d.head_on_e:.3f}"}
 
 
+def _plateau() -> dict:
+    r = csv("full/runs.csv")
+    f = {e: r[r.engine == e].groupby("n").f.mean() for e in ("mujoco", "dem", "pymunk", "box2d")}
+    out = {f"{e}_{n}": f"{f[e].loc[n]:.2f}" for e in ("mujoco", "dem") for n in (7, 8)}
+    for e, c in f.items():
+        out[f"{e}_lo"], out[f"{e}_hi"] = f"{c.loc[10:21].min():.2f}", f"{c.loc[10:21].max():.2f}"
+    assert (f["mujoco"].loc[2:6] > 15.6).all() and f["mujoco"].loc[7] < 15.6  # "locked to the drive up to N = 6"
+    return out
+
+
 CLAIMS = [
     ("crosses at N_c = {d} (rows at N = {lo}–{hi};", _scan),
+    ("locked to the drive up to N = 6 (f(7) = {mujoco_7} rad/s against {dem_7} for dem, f(8) = {mujoco_8} against "
+     "{dem_8}), and its plateau at N = 10–21 is {mujoco_lo}–{mujoco_hi} rad/s against {dem_lo}–{dem_hi} (dem), "
+     "{pymunk_lo}–{pymunk_hi} (pymunk) and {box2d_lo}–{box2d_hi} (box2d)", _plateau),
     ("f(32) = {f32} against {dem32} rad/s (dem)", _scan),
     ("a stuck wall impact leaves {sl} of its slip", _scan),
     ("N_c = {s3} at 300 s⁻¹ (slip left {sl3}) and {s30} at 3000 s⁻¹ (slip left {sl30})", _scan),

@@ -19,9 +19,9 @@ RESULTS = Path(__file__).resolve().parents[2] / "studies" / "results"
 FULL = RESULTS / "full"
 #: Columns added to the study tables after the committed folders were written.
 ADDED_SINCE = {"measured_s", "contact_model", "start", "engine_code"}
-#: Engines whose rows in the full study are still being added (issue 22: mujoco's N = 1..42 not all run yet):
-#: their rows must be planned points, every N present with all seeds; the others must be complete.
-PARTIAL = {"mujoco"}
+#: Engines whose rows in the full study are still being added: their rows must be planned points, every N
+#: present with all seeds; the others must be complete. None now (mujoco's N = 1..42 complete since issue 22).
+PARTIAL: set[str] = set()
 
 
 def test_full_study_table_is_complete():
