@@ -48,7 +48,7 @@ SUBCOMMAND_MODULES = ("studies.reversal", "studies.plots", "studies.ablation", "
 #: observable of ``reference_dem.observables.SUMMARY_KEYS``, then how it ran.
 RUN_JSON_KEYS = (
     "engine", "contact_model", "n", "seed", *SUMMARY_KEYS, "wall_s", "steps", "dt", "periods", "settle", "start",
-    "engine_code",
+    "engine_code", "settings",
 )  # fmt: skip
 #: How ``swirl run`` prints an estimate (a summary key with an ``_err`` partner): label and unit. An
 #: estimate not listed here prints under its key.
@@ -219,7 +219,7 @@ def cmd_run(args: argparse.Namespace) -> int:
         "seed": args.seed, **summary,
         "wall_s": traj.info.get("wall_s", wall), "steps": traj.info.get("steps"),
         "dt": traj.info.get("dt", getattr(config, "dt", None)), "periods": args.periods, "settle": args.settle,
-        "start": args.start,
+        "start": args.start, "settings": changed_settings(engine, config),
     }  # fmt: skip
     result = {k: values[k] for k in RUN_JSON_KEYS}
     if args.out:
@@ -234,6 +234,9 @@ def cmd_run(args: argparse.Namespace) -> int:
         return 0
     print(f"engine {traj.engine} ({labels.contact_model})  N = {scene.n}  seed {args.seed}  dt = {result['dt']} s  "
           f"steps {result['steps']}")
+    if values["settings"]:
+        print("  settings as run (not the defaults): "
+              + ", ".join(f"{k}={v}" for k, v in values["settings"].items()))
     print(f"  measured {args.periods} periods after {args.settle} settling periods ({summary['measured_s']:.3g} s)")
     for key in SUMMARY_KEYS:
         if key + "_err" in SUMMARY_KEYS:
@@ -243,6 +246,15 @@ def cmd_run(args: argparse.Namespace) -> int:
     if "out" in result:
         print(f"  trajectory written to {result['out']}")
     return 0
+
+
+def changed_settings(engine: Any, config: Any) -> dict[str, Any]:
+    """The config fields that differ from the engine's default, as run (e.g. pymunk's ``frame``), {} for none."""
+    default = engine.default_config()
+    if not hasattr(config, "to_dict") or not hasattr(default, "to_dict"):
+        return {}
+    base = default.to_dict()
+    return {k: v for k, v in config.to_dict().items() if base.get(k) != v}
 
 
 def cmd_config(args: argparse.Namespace) -> int:

@@ -23,6 +23,8 @@ PLAUSIBLE_SPEED_FACTOR = 3.0
 TRAVEL_FRACTION = 0.25
 
 SPATIAL_INDEXES = ("bbtree", "hash")
+#: Frames the engine can integrate in: the lab (kinematic dish) or the dish's own (static wall, fictitious force).
+FRAMES = ("lab", "dish")
 
 
 @dataclass(frozen=True)
@@ -67,6 +69,17 @@ class PymunkConfig(Record):
         check_every: steps between safety checks (NaN, disk outside the dish, deep overlap) [-]. Default
             50 (every 25 ms at the default dt, 16 a period); frames are always checked too. A read and
             check costs about 20 us (half a step at N = 42), so the checks add about 1 %.
+        frame: the frame Chipmunk integrates in [-], "lab" or "dish". Default "lab": the dish is a kinematic
+            body moved on its circle every step (the paper's set-up as built). "dish": the wall is a static
+            body at the origin and every disk gets the uniform fictitious force -m a_d, a_d the dish's discrete
+            acceleration (x_d(t_{k+2}) - 2 x_d(t_{k+1}) + x_d(t_k)) / dt^2, as a time-varying gravity (the dish
+            translates without rotating, so there is no other fictitious force); the Trajectory is
+            transformed back to the lab exactly (engine module docstring, "Dish frame"). The two frames run
+            the same discrete dynamics except Chipmunk's bounce target (its restitution acts on the approach
+            speed before the step's gravity is added: in the lab frame it includes the wall's velocity change
+            of the step, |a_d| dt = 0.16 cm/s at the paper's drive and dt = 5e-4 s, in the dish frame not) and
+            the order in which the solver visits contacts; measured against each other in
+            studies/results/bench_pymunk_frame.md.
         force: turn the per-step-travel refusal in validate() into a RuntimeWarning (the sanity checks
             still run) [-]. Default False.
     """
@@ -81,6 +94,7 @@ class PymunkConfig(Record):
     max_overlap_fraction: float = 0.2
     check_every: int = 50
     force: bool = False
+    frame: str = "lab"
 
     def __post_init__(self) -> None:
         for name in ("dt", "collision_slop", "collision_bias", "wall_thickness", "max_overlap_fraction"):
@@ -108,6 +122,8 @@ class PymunkConfig(Record):
             raise ValueError(
                 f"PymunkConfig.spatial_index must be one of {SPATIAL_INDEXES}, got {self.spatial_index!r}"
             )
+        if self.frame not in FRAMES:
+            raise ValueError(f"PymunkConfig.frame must be one of {FRAMES}, got {self.frame!r}")
         if not isinstance(self.force, bool):
             raise ValueError(f"PymunkConfig.force must be a bool, got {self.force!r}")
 

@@ -11,6 +11,18 @@ Design (issue 4):
   the solved velocities. Positions are set every step, so no error accumulates.
 * No gravity, no damping, no sleeping; solver mode BASELINE (deterministic).
 * State is read with ``pymunk.batch`` into numpy at checks and frames only.
+* **Dish frame** (``PymunkConfig.frame = "dish"``): the dish translates without rotating, so in its frame
+  the wall is static and the only fictitious force is the uniform -m a_d(t). With u_k the lab wall's chord
+  velocity over [t_k, t_{k+1}], a disk's dish-frame state is (x - x_d(t_k), v - u_k) and step k gets the
+  gravity g_k = -(u_{k+1} - u_k) / dt = -(x_d(t_{k+2}) - 2 x_d(t_{k+1}) + x_d(t_k)) / dt^2. Chipmunk
+  integrates positions with the old velocities, then adds gravity before it solves the contacts, so the
+  relative positions, the velocities the solver starts from and the disks' free flight are the lab
+  frame's (the lab solves with the wall at u_{k+1}, the dish frame with the disks shifted by -(u_{k+1} -
+  u_k)). Two things differ: the bounce target (Chipmunk fixes e times the approach speed before the
+  gravity is added: in the lab frame it includes the wall's velocity change of the step, so a disk
+  pressed on by the accelerating wall is thrown back at up to e |a_d| dt, in the dish frame not) and the
+  order in which the solver visits contacts (the static wall's shapes sit in another index). Frames are
+  transformed back with the same x_d and u (``space.to_lab_frame``).
 """
 
 from __future__ import annotations
@@ -46,6 +58,9 @@ from .space import (  # noqa: F401 - re-exported: the space is part of the engin
     materials,
     new_space,
     ring_geometry,
+    to_dish_frame,
+    to_lab_frame,
+    wall_velocity,
 )
 
 ENGINE_NAME = "pymunk"
@@ -130,11 +145,26 @@ def dish_schedule(scene: Scene, dt: float, k0: int, k1: int) -> tuple[list, list
     return list(map(tuple, p.tolist())), list(map(tuple, u.tolist()))
 
 
+def gravity_schedule(scene: Scene, dt: float, k0: int, k1: int) -> list:
+    """Per-step fictitious gravity [cm/s^2] of the dish frame for steps k0..k1-1 (module docstring: "Dish
+    frame"): -(x_d(t_{k+2}) - 2 x_d(t_{k+1}) + x_d(t_k)) / dt^2, a list of k1 - k0 (x, y) tuples."""
+    x = scene.dish_position(np.arange(k0, k1 + 2, dtype=float) * dt)
+    g = -((x[2:] - x[1:-1]) - (x[1:-1] - x[:-2])) / (dt * dt)
+    return list(map(tuple, g.tolist()))
+
+
 def run_steps(system: PymunkSystem, k0: int, k1: int) -> None:
     """Advance from step k0 (t = k0 dt) to step k1: the hot loop, no Python callbacks."""
     if k1 <= k0:
         return
     dt = system.config.dt
+    if system.frame == "dish":
+        space = system.space
+        step, set_gravity = space.step, type(space).gravity.fset
+        for g in gravity_schedule(system.scene, dt, k0, k1):
+            set_gravity(space, g)
+            step(dt)
+        return
     ps, us = dish_schedule(system.scene, dt, k0, k1)
     dish = system.dish
     step = system.space.step
@@ -153,8 +183,15 @@ def plain_loop(scene: Scene, config: PymunkConfig, pos: np.ndarray, vel: np.ndar
     no checks, no recording, no reads -- the cost floor the engine is benchmarked against
     (``swirl bench scaling``). The space is dropped after the timing, outside it."""
     system = build_space(scene, config, pos, vel)
-    _, us = dish_schedule(scene, config.dt, 0, steps)
     dish, space, dt = system.dish, system.space, config.dt
+    if config.frame == "dish":  # the same loop in the dish frame: the static wall, a gravity per step
+        gs = gravity_schedule(scene, dt, 0, steps)
+        t0 = time.perf_counter()
+        for g in gs:
+            space.gravity = g
+            space.step(dt)
+        return time.perf_counter() - t0
+    _, us = dish_schedule(scene, dt, 0, steps)
     t0 = time.perf_counter()
     for u in us:
         dish.velocity = u
@@ -250,7 +287,8 @@ def simulate(
                                                           config=config.to_dict(), seed=int(seed), fields=fields)
     rec = Recorder(n_t, np.array([0, n]), fields, None if acc is None else [acc], dish=True)
     out_pos, out_vel, out_angle, out_spin, dish_pos = rec.pos, rec.vel, rec.angle, rec.spin, rec.dish
-    dish_err = 0.0
+    dish_err = 0.0  # the lab's kinematic dish against x_d(t); the dish frame's wall does not move
+    dish_frame = config.frame == "dish"
 
     # Stops: every check, every frame. Progress at most ~200 times.
     stops = np.union1d(np.arange(0, total + 1, config.check_every), frame_steps)
@@ -266,12 +304,18 @@ def simulate(
         j = frame_of.get(k)
         if j is not None:
             j = rec.row(j)
-            dpos = rows[0, COLUMNS["pos"] : COLUMNS["pos"] + 2]
-            dish_pos[j] = dpos
-            dish_err = max(dish_err, float(np.hypot(*(dpos - scene.dish_position(t)))))
-            out_pos[j] = rows[1:, COLUMNS["pos"] : COLUMNS["pos"] + 2]
+            p = rows[1:, COLUMNS["pos"] : COLUMNS["pos"] + 2]
+            v = rows[1:, COLUMNS["vel"] : COLUMNS["vel"] + 2]
+            if dish_frame:  # back to the lab with the x_d and u the start was transformed with
+                p, v = to_lab_frame(scene, dt, t, p, v)
+                dish_pos[j] = scene.dish_position(t)
+            else:
+                dpos = rows[0, COLUMNS["pos"] : COLUMNS["pos"] + 2]
+                dish_pos[j] = dpos
+                dish_err = max(dish_err, float(np.hypot(*(dpos - scene.dish_position(t)))))
+            out_pos[j] = p
             if out_vel is not None:
-                out_vel[j] = rows[1:, COLUMNS["vel"] : COLUMNS["vel"] + 2]
+                out_vel[j] = v
             if out_angle is not None:
                 out_angle[j] = rows[1:, COLUMNS["angle"]]
             if out_spin is not None:
@@ -292,6 +336,7 @@ def simulate(
         "wall_radius_error": system.wall_radius_error,
         "dish_position_error": dish_err,
         "dual_shapes": system.materials.dual,
+        "frame": config.frame,
         "initial": "given" if initial is not None else "placement",
     }
     if acc is not None:

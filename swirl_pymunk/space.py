@@ -175,21 +175,54 @@ class PymunkSystem:
 
     def __post_init__(self) -> None:
         self._buf = pb.Buffer()
+        # Chipmunk lists static bodies after the others: the dish frame's static wall comes last in the batch.
+        self._static = self.dish.body_type == pymunk.Body.STATIC
+
+    @property
+    def frame(self) -> str:
+        """The frame the space is integrated in, "lab" (kinematic dish) or "dish" (static wall)."""
+        return self.config.frame
 
     def read(self) -> np.ndarray:
-        """All bodies' [angle, x, y, vx, vy, spin] rows (N+1, 6), row 0 the dish (a copy)."""
+        """All bodies' [angle, x, y, vx, vy, spin] rows (N+1, 6), row 0 the dish (a copy), in the space's
+        frame (:attr:`frame`; in the dish frame row 0 is the static wall's, all zeros)."""
         self._buf.clear()
         pb.get_space_bodies(self.space, _FIELDS, self._buf)
-        flat = np.frombuffer(self._buf.float_buf(), dtype=np.float64)
-        return flat.reshape(-1, _LAYOUT.float_stride).copy()
+        flat = np.frombuffer(self._buf.float_buf(), dtype=np.float64).reshape(-1, _LAYOUT.float_stride)
+        if not self._static:
+            return flat.copy()
+        out = np.empty_like(flat)
+        out[0], out[1:] = flat[-1], flat[:-1]
+        return out
 
     def set_dish(self, t: float) -> None:
-        """Put the dish on x_d(t) with the chord velocity over [t, t + dt] (outside the step loop)."""
+        """Put the dish on x_d(t) with the chord velocity over [t, t + dt] (outside the step loop); the dish
+        frame's wall stays where it is."""
+        if self._static:
+            return
         dt = self.config.dt
         x0 = self.scene.dish_position(t)
         x1 = self.scene.dish_position(t + dt)
         self.dish.position = (float(x0[0]), float(x0[1]))
         self.dish.velocity = (float((x1[0] - x0[0]) / dt), float((x1[1] - x0[1]) / dt))
+
+
+def wall_velocity(scene: Scene, dt: float, t: np.ndarray | float) -> np.ndarray:
+    """The lab frame's wall velocity over [t, t + dt]: the chord (x_d(t + dt) - x_d(t)) / dt [cm/s], shape
+    ``t.shape + (2,)`` -- what the kinematic dish moves with from t (engine module docstring)."""
+    t = np.asarray(t, dtype=float)
+    return (scene.dish_position(t + dt) - scene.dish_position(t)) / dt
+
+
+def to_dish_frame(scene: Scene, dt: float, t: float, pos: np.ndarray, vel: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Lab-frame disk positions [cm] and velocities [cm/s] (N, 2) at time t [s] in the dish frame: x - x_d(t),
+    v - u(t) with u the wall's chord velocity (:func:`wall_velocity`); :func:`to_lab_frame` inverts it."""
+    return pos - scene.dish_position(t), vel - wall_velocity(scene, dt, t)
+
+
+def to_lab_frame(scene: Scene, dt: float, t: float, pos: np.ndarray, vel: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Inverse of :func:`to_dish_frame` (the same x_d(t) and u(t), so a round trip is exact to one rounding)."""
+    return pos + scene.dish_position(t), vel + wall_velocity(scene, dt, t)
 
 
 #: Column of each field in the rows of :meth:`PymunkSystem.read` ("pos"/"vel": the x column, y follows).
@@ -212,15 +245,20 @@ def build_space(
 ) -> PymunkSystem:
     """A pymunk space with the dish at x_d(t0) and disks at ``pos`` [cm] / ``vel`` [cm/s] (lab frame).
 
-    Raises SimulationError (naming the field and disk) on a NaN or infinite initial state.
+    In the dish frame (``config.frame == "dish"``) the wall is a static body at the origin and the disks
+    start at :func:`to_dish_frame` of the given state. Raises SimulationError (naming the field and disk) on
+    a NaN or infinite initial state.
     """
     n = scene.n
     pos, vel, angle, spin = initial_arrays(n, pos, vel, angle, spin, t0)
+    static = config.frame == "dish"
+    if static:
+        pos, vel = to_dish_frame(scene, config.dt, t0, pos, vel)
 
     space = new_space(scene, config)
     mat = materials(scene)
     r_v, r_s, err = ring_geometry(scene, config)
-    dish = pymunk.Body(body_type=pymunk.Body.KINEMATIC)
+    dish = pymunk.Body(body_type=pymunk.Body.STATIC if static else pymunk.Body.KINEMATIC)
     m = config.wall_segments
     phi = 2.0 * math.pi * np.arange(m) / m
     verts = [(r_v * math.cos(p), r_v * math.sin(p)) for p in phi]
@@ -235,7 +273,8 @@ def build_space(
     # The batch rows must follow insertion order (dish, then disks): check once, cheaply.
     rows = system.read()
     expect = np.concatenate([[[0.0, 0.0]], pos])
-    expect[0] = scene.dish_position(t0)
+    if not static:
+        expect[0] = scene.dish_position(t0)
     if not np.array_equal(rows[:, COLUMNS["pos"] : COLUMNS["pos"] + 2], expect):
         raise RuntimeError("pymunk.batch body order differs from insertion order; cannot map disks")
     return system
