@@ -186,6 +186,22 @@ DT = real(0, 1.0, low_open=True)
 REPEATS = integer(1, 1000)
 
 
+def engine_list(text: str) -> list[str]:
+    """A comma list of registered engine names (``--engines`` of the benches), each checked now: an unknown name
+    is one line naming the choices."""
+    from studies import engines
+
+    names = [name.strip() for name in text.split(",") if name.strip()]
+    if not names:
+        raise argparse.ArgumentTypeError(f"no engine names in {text!r}; choose from {', '.join(engines.names())}")
+    for name in names:
+        try:
+            engines.get(name)
+        except ValueError as exc:
+            raise argparse.ArgumentTypeError(str(exc)) from None
+    return list(dict.fromkeys(names))
+
+
 def cli_spelling(message: str, set_option: str = "--set") -> str:
     """An engine message with its API spellings replaced by the options a user types (``force=True`` ->
     ``--set force=true``)."""

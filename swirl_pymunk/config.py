@@ -2,8 +2,8 @@
 
 Every field has a default chosen for the paper's scene (disk radius 0.6115 cm, dish radius 4.5 cm,
 A = 1.27 cm, 2.5 Hz) and documented with the reason; the evidence for the measured ones (``dt``,
-``spatial_index``, ``wall_segments``) is produced by ``swirl bench pymunk`` (``studies/bench/pymunk.py``) and stored in
-``studies/results/bench_pymunk*.csv``.
+``spatial_index``, ``wall_segments``) is produced by ``swirl bench pymunk``
+(``studies/engines/pymunk_bench.py``) and stored in ``studies/results/bench_pymunk*.csv``.
 """
 
 from __future__ import annotations

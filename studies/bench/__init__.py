@@ -2,7 +2,7 @@
 
     swirl bench accuracy [--quick] [--jobs 2] [--repeats 3] [--engines dem,pymunk] [--out studies/results]
     swirl bench scaling  [--quick] [--repeats 3] [--out studies/results]
-    swirl bench profile  [--out studies/results]
+    swirl bench profile  [--engines dem,pymunk] [--out studies/results]
     swirl bench profile-check [--out studies/results]   # pymunk's overlap check: Gram matrix vs cell list
     swirl bench dem {speed,impacts,dt,all} [...]        # the reference engine's speed, impacts, dt choice
     swirl bench pymunk [--quick] [--only ...] [...]     # pymunk: speed, cost split, index x segments, dt, iterations
@@ -12,9 +12,10 @@
 
 Modules: ``families`` (the vocabulary of the engines' settings families), ``workprecision``
 (cost and the three kinds of error of one setting), ``accuracy`` and ``accuracy_notes`` (the accuracy
-command, its CSVs, notes and figures), ``scaling``, ``profile``, ``dem``, ``pymunk``; ``common`` (the results
-folder, machine note, notes-keeping writer). The engines' own benchmarks (``backend``, ``pymunk-wall``) live
-with their adapters (``studies/engines/dem_backend.py``, ``pymunk_wall.py``; listed by ``Engine.benches``).
+command, its CSVs, notes and figures), ``scaling``, ``profile``, ``oblique``; ``common`` (the results folder,
+machine note, notes-keeping writer). The engines' own benchmarks live with their adapters and are listed by
+``Engine.benches``: ``dem`` and ``backend`` (``studies/engines/dem_bench.py``, ``dem_backend.py``),
+``pymunk`` and ``pymunk-wall`` (``pymunk_bench.py``, ``pymunk_wall.py``), ``box2d``, ``mujoco``.
 Every run goes through ``studies.engines``. Timings are medians of repeats made one after the other in the
 same process.
 """
@@ -25,23 +26,11 @@ import argparse
 import importlib
 
 from studies import engines
-from studies.options import JOBS, REPEATS, out_folder
+from studies.options import JOBS, REPEATS, engine_list, out_folder
 
 from .common import RESULTS, write_keeping_notes
 
 __all__ = ["RESULTS", "register", "write_keeping_notes"]
-
-
-def _cmd_dem(args: argparse.Namespace) -> int:
-    from .dem import run
-
-    return run(args)
-
-
-def _cmd_pymunk(args: argparse.Namespace) -> int:
-    from .pymunk import run
-
-    return run(args)
 
 
 def _cmd_oblique(args: argparse.Namespace) -> int:
@@ -51,7 +40,7 @@ def _cmd_oblique(args: argparse.Namespace) -> int:
 
 
 def register(sub: argparse._SubParsersAction, groups: dict[str, argparse._SubParsersAction]) -> None:
-    from . import accuracy, dem, oblique, profile, pymunk, scaling
+    from . import accuracy, oblique, profile, scaling
 
     bench = groups["bench"]
     raw = argparse.RawDescriptionHelpFormatter
@@ -79,20 +68,14 @@ def register(sub: argparse._SubParsersAction, groups: dict[str, argparse._SubPar
     s.set_defaults(func=scaling.cmd_scaling)
     pr = bench.add_parser("profile", help="cProfile of the hot loops -> studies/results/profile_*.txt",
                           description=profile.__doc__, formatter_class=raw)
+    pr.add_argument("--engines", type=engine_list, default=default, help=f"comma list of {', '.join(engines.names())} "
+                    f"(default {default})")
     pr.add_argument("--out", type=out_folder, default=str(RESULTS), help="output folder (default studies/results)")
     pr.set_defaults(func=profile.cmd_profile)
     pc = bench.add_parser("profile-check", help="pymunk overlap check before/after (Gram matrix vs cell list) -> "
                           "profile_pymunk_check.{csv,md}", description=profile.__doc__, formatter_class=raw)
     pc.add_argument("--out", type=out_folder, default=str(RESULTS), help="output folder (default studies/results)")
     pc.set_defaults(func=profile.cmd_profile_check)
-    d = bench.add_parser("dem", help="reference engine: speed, impact convergence and orders, dt choice",
-                         description=dem.__doc__, formatter_class=raw)
-    dem.add_arguments(d)
-    d.set_defaults(func=_cmd_dem)
-    pm = bench.add_parser("pymunk", help="pymunk engine: speed, cost split, spatial index x segments, dt, iterations",
-                          description=pymunk.__doc__, formatter_class=raw)
-    pymunk.add_arguments(pm)
-    pm.set_defaults(func=_cmd_pymunk)
     ob = bench.add_parser("oblique", help="oblique-impact table: disk-wall and disk-disk, every engine beside the "
                           "rigid-body Coulomb limits", description=oblique.__doc__, formatter_class=raw)
     ob.add_argument("--out", type=out_folder, default=str(RESULTS), help="output folder (default studies/results)")

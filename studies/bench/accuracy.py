@@ -23,6 +23,7 @@ import pandas as pd
 
 from reference_dem import Scene
 from studies import engines
+from studies.options import engine_list
 
 from . import workprecision as wp
 from .common import machine_note, output
@@ -210,14 +211,10 @@ def cmd_accuracy(args: argparse.Namespace) -> int:
 
     out, prefix = output(args.out, "bench_accuracy", args.quick)
     t_start = time.perf_counter()
-    names = [e.strip() for e in args.engines.split(",") if e.strip()]
-    if not names:
-        raise ValueError(f"--engines: no engine names in {args.engines!r}; choose from {', '.join(engines.names())}")
-    for name in names:
-        try:
-            engines.get(name)  # an unknown name fails here, naming the choices
-        except ValueError as exc:
-            raise ValueError(f"--engines: {exc}") from None
+    try:
+        names = engine_list(args.engines)  # an unknown name fails here, naming the choices
+    except argparse.ArgumentTypeError as exc:
+        raise ValueError(f"--engines: {exc}") from None
     reused = read_reused(args.reuse_observables) if args.reuse_observables else None  # checked before any work
     settings = wp.unique([s for name in names for s in family(name).settings(args.quick)])
     load0 = machine_note()

@@ -6,6 +6,9 @@ Gram matrix of disk positions. Above ``BRUTE_MAX_N`` disks it now takes the pair
 limit from the core's cell list (all pair distances, without BLAS, below). profile-check times both paths on
 the same state (median of repeats, CPU time, one core) and writes profile_pymunk_check.{csv,md} (formerly
 ``python -m studies.profile_check``; the committed table was made with the Gram matrix as the all-pairs path).
+
+``swirl bench profile --engines dem,pymunk`` profiles the engines named (default: the registry's
+``DEFAULT_STUDY_ENGINES``), each for the same numbers of steps (``STEPS_*`` below).
 """
 
 from __future__ import annotations
@@ -17,6 +20,7 @@ import pstats
 import statistics
 import sys
 import time
+from functools import partial
 from pathlib import Path
 
 import numpy as np
@@ -28,39 +32,47 @@ from studies import engines
 
 from .common import machine_note, table
 
+#: Steps of each profiled run (the same for every engine, so the files compare): the lone N = 37 run, the
+#: batched N = 1..42 ensemble (engines with ``batched``) and the big dish (phi = 0.59, N = 1000).
+STEPS_N37, STEPS_BATCH, STEPS_BIG = 8000, 2000, 200
+
 
 def cmd_profile(args: argparse.Namespace) -> int:
-    """profile_<engine>_<case>.txt in --out: cProfile of each engine's stepping, sorted by own time."""
+    """profile_<engine>_<case>.txt in --out for each engine of ``--engines``: cProfile of its stepping, sorted
+    by own time. Cases: ``n37`` (the paper's dish, N = 37, ``STEPS_N37`` steps), ``batch42`` (the N = 1..42
+    ensemble in one call, ``STEPS_BATCH`` steps; batched engines only), ``n1000`` (``STEPS_BIG`` steps)."""
     from .scaling import big_scene
 
-    dem, pm = engines.get("dem"), engines.get("pymunk")
-    dem_cfg, pm_cfg = dem.default_config(), pm.default_config()
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
 
     # Placement (FIRE relaxation, ~1 s at N = 37) and the cached stability limits are one-off costs, not the
-    # hot loop: place first, warm the caches with a tiny run, then profile the stepping alone.
-    def init(n: int, seed: int = 0) -> dict:
-        pos, vel = initial_state(Scene(n=n), seed)
+    # hot loop: place first, warm the caches (and a compiled kernel) with a tiny run, then profile the
+    # stepping alone.
+    def init(scene: Scene, seed: int = 0) -> dict:
+        pos, vel = initial_state(scene, seed)
         return {"pos": pos, "vel": vel}
 
-    i37 = init(37)
+    paper, big = Scene(n=37), big_scene(1000)
+    i37, i1000 = init(paper), init(big)
     batch = [Scene(n=n) for n in range(1, 43)]
-    ib = [init(n, n) for n in range(1, 43)]
-    dem.simulate_one(Scene(n=37), dem_cfg, periods=0.01, initial=i37)
-    pm.simulate_one(Scene(n=37), pm_cfg, periods=0.1, initial=i37)
-    big = big_scene(1000)
-    i1000 = dict(zip(("pos", "vel"), initial_state(big, 0), strict=True))
-    cases = {
-        "profile_dem_n37": lambda: dem.simulate_one(Scene(n=37), dem_cfg, periods=0.5, initial=i37),
-        "profile_dem_batch42": lambda: dem.simulate(batch, dem_cfg, periods=0.25, seeds=[0] * len(batch), initial=ib),
-        "profile_pymunk_n37": lambda: pm.simulate_one(Scene(n=37), pm_cfg, periods=10.0, initial=i37),
-        # big dish (phi = 0.59, N = 1000): 200 steps each
-        "profile_dem_n1000": lambda: dem.simulate_one(big, dem_cfg, periods=200 * dem_cfg.dt / big.period,
-                                                      initial=i1000),
-        "profile_pymunk_n1000": lambda: pm.simulate_one(big, pm_cfg, periods=200 * pm_cfg.dt / big.period,
-                                                        initial=i1000, sample_every=50),
-    }  # fmt: skip
+    ib = [init(sc, sc.n) for sc in batch]
+    cases = {}
+    for name in args.engines:
+        e = engines.get(name)
+        cfg = e.default_config()
+
+        def periods(steps: int, scene: Scene, dt: float = cfg.dt) -> float:
+            return steps * dt / scene.period
+
+        e.simulate_one(paper, cfg, periods=periods(10, paper), initial=i37)
+        cases[f"profile_{name}_n37"] = partial(e.simulate_one, paper, cfg, periods=periods(STEPS_N37, paper),
+                                               initial=i37)
+        if e.batched:
+            cases[f"profile_{name}_batch42"] = partial(e.simulate, batch, cfg, periods=periods(STEPS_BATCH, paper),
+                                                       seeds=[0] * len(batch), initial=ib)
+        cases[f"profile_{name}_n1000"] = partial(e.simulate_one, big, cfg, periods=periods(STEPS_BIG, big),
+                                                 initial=i1000, sample_every=50)
     for name, fn in cases.items():
         prof = cProfile.Profile()
         t0 = time.perf_counter()

@@ -180,7 +180,7 @@ def cmd_engines(args: argparse.Namespace) -> int:
 
 
 def cmd_scaling(args: argparse.Namespace) -> int:
-    from .dem import speed
+    from studies.engines.dem_bench import speed
 
     if getattr(args, "only", "all") == "engines":
         return cmd_engines(args)

@@ -170,7 +170,7 @@ class DemEngine(SoftDiskEngine):
     contact_model = "soft spring-dashpot, viscous tangential (paper)"
     in_default_studies = True
     style = {"color": "#1f4e9c", "marker": "o"}
-    benches = ("studies.engines.dem_backend",)
+    benches = ("studies.engines.dem_bench", "studies.engines.dem_backend")
 
     def stress_profile(self) -> StressProfile:
         return StressProfile(

@@ -13,8 +13,10 @@ Sections (all by default; ``--only speed,split,index,dt,iter`` to pick):
 Writes studies/results/bench_pymunk*.csv and bench_pymunk.md; prints the tables. Medians of repeats.
 Speeds are simulated seconds per *CPU* second of this process (time.process_time), so other jobs on a
 shared machine distort them less than wall time; the wall-time rate is reported alongside.
-Run: ``swirl bench pymunk [--quick] [--jobs 2]`` (formerly ``python studies/bench_pymunk.py``). The f runs go
-to the shared task runner (studies.executor: progress, Ctrl-C keeps nothing half-written).
+Run: ``swirl bench pymunk [--quick] [--jobs 2]`` (formerly ``studies/bench/pymunk.py``, before that
+``studies/bench_pymunk.py``): the engine's own benchmark, beside its adapter (``studies/engines/pymunk.py``
+lists it in ``benches``). The f runs go to the shared task runner (studies.executor: progress, Ctrl-C keeps
+nothing half-written).
 """
 
 from __future__ import annotations
@@ -29,18 +31,19 @@ from pathlib import Path
 import pandas as pd
 
 from reference_dem import Scene, initial_state
-from studies import engines
+from studies.bench.common import RESULTS, table
 from studies.executor import run_tasks
 from studies.options import DT, JOBS, out_folder_path
 from swirl_pymunk import PymunkConfig, build_space
 from swirl_pymunk.config import STRAIGHTFORWARD
 from swirl_pymunk.engine import check_state, dish_schedule, run_steps
 
-from .common import RESULTS, table
+from .pymunk import PYMUNK
 
+#: ``swirl bench pymunk``
+COMMAND = "pymunk"
+HELP = "pymunk engine: speed, cost split, spatial index x segments, dt, iterations"
 N_BENCH = 42
-#: The engine this benchmark is about (through the one door).
-PYMUNK = engines.get("pymunk")
 
 
 def simulate(scene: Scene, config: PymunkConfig, **kw):  # noqa: ANN201

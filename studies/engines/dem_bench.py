@@ -5,7 +5,9 @@
     swirl bench dem dt         # work-precision: f(dt) against f(dt/4) -> the default dt
     swirl bench dem all
 
-(formerly ``python -m studies.bench_dem ...``; ``python -m studies.bench.dem ...`` still works.)
+The soft-disk engine's own benchmark, beside its adapter (``studies/engines/dem.py`` lists it in ``benches``);
+``python -m studies.engines.dem_bench ...`` runs it without the ``swirl`` command (formerly
+``studies.bench.dem``, before that ``studies.bench_dem``).
 
 Writes (in --out, default studies/results) bench_dem.csv (speed), dem_impact_convergence.csv (impacts),
 bench_dem_dt.csv (work-precision) and prints tables; medians over repeats. One core: numpy's element-wise kernels are
@@ -28,13 +30,14 @@ from reference_dem import DemConfig, Scene, SimulationError, StabilityError
 from reference_dem import observables as obs
 from reference_dem.dem.impacts import harmonic_pair, impact_errors, slope
 from reference_dem.dem.integrators import INTEGRATORS
-from studies import engines
+from studies.bench.common import RESULTS
 from studies.options import DT, PERIODS, REPEATS, SEEDS, SETTLE, integer, out_folder_path
 
-from .common import RESULTS
+from .dem import DEM
 
-#: The engine this benchmark is about (through the one door).
-DEM = engines.get("dem")
+#: ``swirl bench dem``
+COMMAND = "dem"
+HELP = "reference engine: speed, impact convergence and orders, dt choice"
 
 
 def simulate(scenes, cfg, *, periods, seed=0, **kw):  # noqa: ANN001, ANN201
