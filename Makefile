@@ -15,15 +15,21 @@ $(STAMP): pyproject.toml
 
 install: $(STAMP)
 
+# The main study's engines, from the registry (studies.engines.for_study: the default study engines and the
+# entries naming "reversal" in their studies; today dem, dem-spring, pymunk): a new engine joins in its adapter.
+# Expanded when a recipe runs, after the install.
+STUDY_ENGINES = $(shell $(BIN)/python -c 'from studies import engines; print(*engines.for_study("reversal"))')
+
 ## make study: install, then run the main study (quick preset, three contact models, 38 s measured on 2 cores) and draw its figures
 study: $(STAMP)
-	$(BIN)/swirl study reversal --quick --engines dem pymunk dem-spring --jobs $(JOBS) --out studies/results/quick
+	$(BIN)/swirl study reversal --quick --engines $(STUDY_ENGINES) --jobs $(JOBS) --out studies/results/quick
 	$(BIN)/swirl plot reversal studies/results/quick
 
 ## make study-full: the committed --full study, three contact models (dem + pymunk 12.7 min measured on
-## 2 cores with the numpy soft-disk path, dem-spring 129 s with numba; resumes: only missing runs are made)
+## 2 cores with the numpy soft-disk path, dem-spring 129 s with numba; resumes: only missing runs are made;
+## the folder's box2d and mujoco rows resume with --engines box2d mujoco)
 study-full: $(STAMP)
-	$(BIN)/swirl study reversal --full --engines dem pymunk dem-spring --jobs $(JOBS) --out studies/results/full --yes
+	$(BIN)/swirl study reversal --full --engines $(STUDY_ENGINES) --jobs $(JOBS) --out studies/results/full --yes
 	$(BIN)/swirl plot reversal studies/results/full
 
 ## make beyond: resume/redo the committed ablation, phase and stiffness studies (settings pinned in their folders)

@@ -38,7 +38,10 @@ Optional (generic defaults)
     True if the studies run this entry when ``--engines`` is not given (``DEFAULT_STUDY_ENGINES``).
 ``studies``
     names of studies (beyond the default set) this entry joins by default, or whose role it plays
-    (e.g. ``"stiffness"``: the entry whose tangential spring the stiffness study varies).
+    (e.g. ``"stiffness"``: the entry whose tangential spring the stiffness study varies; ``"reversal"``: one
+    of the main study's engines that ``make study`` and ``make study-full`` run, asking
+    ``engines.for_study("reversal")``, while ``swirl study reversal`` without ``--engines`` keeps the default
+    set behind the committed folders).
 ``style``
     colour and marker of the entry in every figure (``{"color": ..., "marker": ...}``); None: the next of
     ``studies.figures.FALLBACK_STYLES``.

@@ -208,7 +208,8 @@ class DemSpringEngine(SoftDiskEngine):
     contact_model = "soft spring-dashpot, Cundall-Strack tangential spring with history (default k_t = 2/7 Y)"
     config_defaults = {"tangential": "spring"}
     #: It joins the dense study by default and is the entry whose spring the stiffness study varies.
-    studies = frozenset({"dense", "stiffness"})
+    #: reversal: one of the main study's three contact models (``make study``, ``make study-full``).
+    studies = frozenset({"dense", "reversal", "stiffness"})
     style = {"color": "#1e8449", "marker": "^"}
     #: Measured: the spring law costs 1.3x the viscous law per system-step in the batched N = 1..42 ensemble
     #: (142 vs 109 us per batch step, same run; H1's report for issue 12).

@@ -18,21 +18,24 @@ import sys
 import time
 from pathlib import Path
 
+from studies import engines
+
 ROOT = Path(__file__).resolve().parents[2]
 OUT = ROOT / "studies" / "results" / "quick"
 BIN = Path(sys.executable).parent
 
 
 def _make_study_commands() -> list[list[str]]:
-    """The commands of the Makefile's ``study`` target, read from the Makefile (JOBS = 2), so the engines timed
-    are the ones ``make study`` runs."""
+    """The commands of the Makefile's ``study`` target, read from the Makefile (JOBS = 2, STUDY_ENGINES from
+    the registry as the Makefile asks it), so the engines timed are the ones ``make study`` runs."""
     lines = (ROOT / "Makefile").read_text().splitlines()
     start = lines.index(next(ln for ln in lines if ln.startswith("study:")))
     cmds = []
     for ln in lines[start + 1:]:
         if not ln.startswith("\t"):
             break
-        words = ln.strip().replace("$(BIN)/", str(BIN) + "/").replace("$(JOBS)", "2").split()
+        words = (ln.strip().replace("$(BIN)/", str(BIN) + "/").replace("$(JOBS)", "2")
+                 .replace("$(STUDY_ENGINES)", " ".join(engines.for_study("reversal"))).split())
         cmds.append([str(OUT) if w == "studies/results/quick" else w for w in words])
     return cmds
 
