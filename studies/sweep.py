@@ -246,7 +246,7 @@ class Sweep:
         return [*self.tag_columns, *BASE_COLUMNS]
 
     def table(self) -> ResultTable:
-        table = ResultTable(self.out / "runs.csv", self.columns, [*self.key_tags, *KEY])
+        table = ResultTable(self.out / "runs.csv", self.columns, [*self.key_tags, *KEY], derived=["engine_code"])
         fill_engine_code(table.rows)
         return table
 

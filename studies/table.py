@@ -232,12 +232,16 @@ def _data_lines(path: Path) -> int:
 
 
 class ResultTable:
-    """Append-only CSV with fixed ``columns``; rows are identified by the ``key`` columns."""
+    """Append-only CSV with fixed ``columns``; rows are identified by the ``key`` columns. ``derived``: columns
+    the caller fills from a row's other columns after loading (e.g. a sweep's ``engine_code`` from ``engine``),
+    so a table that predates them is not said to leave them empty."""
 
-    def __init__(self, path: str | Path, columns: Sequence[str], key: Sequence[str]) -> None:
+    def __init__(self, path: str | Path, columns: Sequence[str], key: Sequence[str],
+                 derived: Sequence[str] = ()) -> None:
         self.path = Path(path)
         self.columns = list(columns)
         self.key = list(key)
+        self.derived = list(derived)
         self.rows: list[dict[str, str]] = []
         self._stale_header = False
         if self.path.exists():
@@ -272,8 +276,11 @@ class ResultTable:
             # A table from a version with fewer columns (an observable or column added since): its rows
             # keep their values, the new columns are empty for them; the file gets the new header (rewritten
             # atomically) before the first new row is appended, and not at all if nothing is appended.
-            print(f"warning: {self.path} predates the columns {missing}; its rows resume with them empty",
-                  file=sys.stderr)
+            empty = [c for c in missing if c not in self.derived]
+            filled = [c for c in missing if c in self.derived]
+            said = [f"its rows resume with {empty} empty"] if empty else []
+            said += [f"{filled} filled from each row's other columns"] if filled else []
+            print(f"warning: {self.path} predates the columns {missing}; {'; '.join(said)}", file=sys.stderr)
         good: list[dict[str, str]] = []
         seen: set[tuple[str, ...]] = set()
         dropped = twice = 0

@@ -56,6 +56,17 @@ def test_older_table_without_a_column_resumes_with_a_warning(tmp_path, capsys):
     assert (added["contact_model"] == engines.get("dem").contact_model).all()
 
 
+def test_older_table_without_engine_code_is_not_said_to_leave_it_empty(tmp_path, capsys):
+    out = tmp_path / "old"
+    assert tiny(out) == 0
+    df = pd.read_csv(out / "runs.csv")
+    df.drop(columns=["engine_code"]).to_csv(out / "runs.csv", index=False)
+    capsys.readouterr()
+    assert tiny(out) == 0
+    warning = next(line for line in capsys.readouterr().err.splitlines() if "predates the columns" in line)
+    assert "['engine_code'] filled from each row's other columns" in warning and "empty" not in warning
+
+
 def test_result_table_header_rules(tmp_path, capsys):
     path = tmp_path / "t.csv"
     path.write_text("b,a\n2,1\n")
