@@ -18,7 +18,8 @@ against pymunk at a quarter of the smallest dt of the scan). Stability is measur
 dense, many-contact case): one driven run from the placement at rest (the wall hits the disks at full drive
 speed) and one undriven run with random velocities (energy must not grow).
 
-Every engine in ``studies.engines.ENGINES`` is stressed (per-engine settings families: ``workers.py``).
+``--engines`` chooses what is stressed, by default the engines a study runs when none are named; any engine of
+the registry can be, through its ``Engine.stress_profile()``: dt ladders, theory limits, long-run preset.
 
 Sections (``--only``; every section appends to its resumable table in ``--out``):
 
