@@ -32,6 +32,8 @@ class Box2DEngine(Engine):
     #: Measured: 44.8 us of CPU a step at N = 37, dt = 5e-4 s, 1.68x pymunk's (studies/results/bench_box2d_cost.csv);
     #: a study task also pays placement, reads and observables: ~2e-6 s per disk-step.
     cost_per_disk_step = 2.0e-6
+    #: Box2D has Coulomb friction but no tangential viscous force (tests/studies/test_engine_scene_fields.py).
+    unused_scene_fields = ("gamma_t",)
 
     @property
     def config_class(self) -> type:  # type: ignore[override]
