@@ -66,9 +66,11 @@ class PymunkConfig(Record):
             after the step that made it, so an impact overlaps by one step's closing travel (measured
             up to ~0.03 cm at dt = 1e-3 s, N = 40) before it is pushed apart; four times that means
             the step is too coarse or the solver lost the contact.
-        check_every: steps between safety checks (NaN, disk outside the dish, deep overlap) [-]. Default
-            50 (every 25 ms at the default dt, 16 a period); frames are always checked too. A read and
-            check costs about 20 us (half a step at N = 42), so the checks add about 1 %.
+        check_every: most steps between two safety checks (NaN, disk outside the dish, deep overlap) [-].
+            Default 50 (every 25 ms at the default dt, 16 a period); every frame is checked too, so with
+            frames closer than this no extra check is made. A read and check costs about 25 us of CPU at
+            N = 42 (the disk-disk test reads Chipmunk's contacts, swirl_pymunk/guard.py), under 5 % of the
+            16 steps between the default frames.
         frame: the frame Chipmunk integrates in [-], "lab" or "dish". Default "lab": the dish is a kinematic
             body moved on its circle every step (the paper's set-up as built). "dish": the wall is a static
             body at the origin and every disk gets the uniform fictitious force -m a_d, a_d the dish's discrete

@@ -27,7 +27,6 @@ Design (issue 4):
 
 from __future__ import annotations
 
-import functools
 import math
 import time
 import warnings
@@ -39,8 +38,7 @@ import pymunk
 
 from reference_dem.accumulate import Recorder, RunAccumulator, check_frames_fit
 from reference_dem.arguments import check_seed
-from reference_dem.cells import close_pairs
-from reference_dem.errors import SimulationError, StabilityError
+from reference_dem.errors import StabilityError
 from reference_dem.placement import initial_state
 from reference_dem.scene import Scene
 from reference_dem.schedule import make_schedule
@@ -48,6 +46,7 @@ from reference_dem.state import State, as_state
 from reference_dem.trajectory import OPTIONAL_FIELDS, Trajectory
 
 from .config import PymunkConfig
+from .guard import BRUTE_MAX_N, check_state  # noqa: F401 - re-exported (the benchmarks time the check)
 from .space import (  # noqa: F401 - re-exported: the space is part of the engine's public API
     COLUMNS,
     Materials,
@@ -66,73 +65,6 @@ from .space import (  # noqa: F401 - re-exported: the space is part of the engin
 ENGINE_NAME = "pymunk"
 #: The engine code written into every Trajectory (``Trajectory.engine_code``).
 ENGINE_CODE = "swirl_pymunk"
-#: Up to this many disks the overlap check compares all pairs (numpy, no BLAS); above, a cell list (compiled
-#: when numba is importable): the same crossover as the soft-disk kernel's brute-force pair search.
-BRUTE_MAX_N = 48
-
-
-@functools.lru_cache(maxsize=8)
-def _all_pairs(n: int) -> tuple[np.ndarray, np.ndarray]:
-    """np.triu_indices(n, 1), made once per n (it costs more than the check itself at N = 42)."""
-    return np.triu_indices(n, 1)
-
-
-def check_state(system: PymunkSystem, rows: np.ndarray, t: float, brute_max_n: int | None = None) -> None:
-    """Raise SimulationError on NaN, a disk outside the dish or an overlap deeper than configured.
-
-    ``rows``: :meth:`PymunkSystem.read` (N+1, 6); ``t`` [s] names the time in the error. The fast path
-    (no problem) is O(N): all pair distances for up to ``brute_max_n`` disks (default ``BRUTE_MAX_N``),
-    above that only the pairs closer than the overlap limit, from the core's cell list
-    (:func:`reference_dem.cells.close_pairs`; usually none). It once used the N x N Gram matrix up to
-    N = 200, whose tiny matrix product cost ~0.8 ms a check at N = 42 on a busy machine (BLAS threads).
-    """
-    scene, cfg = system.scene, system.config
-    r, big_r = scene.disk_radius, scene.dish_radius
-    limit = cfg.max_overlap_fraction * r
-    c = COLUMNS["pos"]
-    if not np.isfinite(rows).all():
-        bad = ~np.isfinite(rows[1:]).all(axis=1)
-        raise SimulationError("NaN or infinite disk state", disk=int(np.argmax(bad)), time=t)
-    p = rows[1:, c : c + 2] - rows[0, c : c + 2]
-    sq = np.einsum("ij,ij->i", p, p)
-    if sq.max() > (big_r - r + limit) ** 2:
-        rad = np.sqrt(sq)
-        i = int(np.argmax(rad))
-        if rad[i] > big_r:
-            raise SimulationError(
-                f"disk outside the dish (centre {rad[i]:.4g} cm from the dish centre, wall at "
-                f"{big_r} cm): tunnelled through the wall",
-                disk=i,
-                time=t,
-            )
-        raise SimulationError(
-            f"disk-wall overlap {rad[i] + r - big_r:.4g} cm deeper than max_overlap_fraction*radius = "
-            f"{limit:.4g} cm",
-            disk=i,
-            time=t,
-        )
-    n = len(p)
-    if n < 2:
-        return
-    closest = 2 * r - limit  # a pair closer than this overlaps too deeply
-    if n <= (BRUTE_MAX_N if brute_max_n is None else brute_max_n):
-        ci, cj = _all_pairs(n)
-    else:
-        ci, cj = close_pairs(p, closest * (1 + 1e-12))  # candidates; the exact test follows
-        if not ci.size:
-            return
-    d = p[ci] - p[cj]
-    pair_d2 = np.einsum("ij,ij->i", d, d)
-    k = int(np.argmin(pair_d2))
-    if pair_d2[k] < closest**2:
-        i, j = int(ci[k]), int(cj[k])
-        depth = 2 * r - math.sqrt(max(pair_d2[k], 0.0))
-        raise SimulationError(
-            f"disk-disk overlap {depth:.4g} cm between disks {i} and {j} deeper than "
-            f"max_overlap_fraction*radius = {limit:.4g} cm",
-            disk=i,
-            time=t,
-        )
 
 
 def dish_schedule(scene: Scene, dt: float, k0: int, k1: int) -> tuple[list, list]:
@@ -153,50 +85,101 @@ def gravity_schedule(scene: Scene, dt: float, k0: int, k1: int) -> list:
     return list(map(tuple, g.tolist()))
 
 
+#: Steps of dish settings computed at a time (two lists of tuples, ~0.2 MB): one numpy call per chunk, not per stop.
+CHUNK = 2048
+
+
+class Drive:
+    """The per-step dish settings of a run (:func:`dish_schedule`, or :func:`gravity_schedule` in the dish
+    frame), computed ``chunk`` steps at a time and applied by :meth:`run`. Both schedules are elementwise in
+    the step index, so the chunking does not change a value (the steps are the same as :func:`run_steps`')."""
+
+    def __init__(self, system: PymunkSystem, chunk: int = CHUNK) -> None:
+        self.system, self.chunk = system, max(1, int(chunk))
+        self._k0, self._a, self._b = 0, [], []  # settings of steps _k0 .. _k0 + len(_a) - 1
+
+    def _fill(self, k0: int) -> None:
+        sc, dt = self.system.scene, self.system.config.dt
+        if self.system.frame == "dish":
+            self._a = gravity_schedule(sc, dt, k0, k0 + self.chunk)
+        else:
+            self._a, self._b = dish_schedule(sc, dt, k0, k0 + self.chunk)
+        self._k0 = k0
+
+    def run(self, k0: int, k1: int) -> None:
+        """Advance from step k0 (t = k0 dt) to step k1: the hot loop, no Python callbacks."""
+        system = self.system
+        space, dish, dt = system.space, system.dish, system.config.dt
+        step = space.step
+        # The properties' setters called directly: ``dish.position = p`` goes through pymunk's generic
+        # __setattr__ first (a Python frame per set, ~5 % of a step at N = 42); the same cffi calls either way.
+        set_position, set_velocity = type(dish).position.fset, type(dish).velocity.fset
+        set_gravity = type(space).gravity.fset
+        while k0 < k1:
+            if not self._k0 <= k0 < self._k0 + len(self._a):
+                self._fill(k0)
+            i0, i1 = k0 - self._k0, min(k1, self._k0 + len(self._a)) - self._k0
+            if system.frame == "dish":
+                for g in self._a[i0:i1]:
+                    set_gravity(space, g)
+                    step(dt)
+            else:
+                for p, u in zip(self._a[i0:i1], self._b[i0:i1], strict=True):
+                    set_position(dish, p)
+                    set_velocity(dish, u)
+                    step(dt)
+            k0 = self._k0 + i1
+
+
 def run_steps(system: PymunkSystem, k0: int, k1: int) -> None:
     """Advance from step k0 (t = k0 dt) to step k1: the hot loop, no Python callbacks."""
-    if k1 <= k0:
-        return
-    dt = system.config.dt
-    if system.frame == "dish":
-        space = system.space
-        step, set_gravity = space.step, type(space).gravity.fset
-        for g in gravity_schedule(system.scene, dt, k0, k1):
-            set_gravity(space, g)
-            step(dt)
-        return
-    ps, us = dish_schedule(system.scene, dt, k0, k1)
-    dish = system.dish
-    step = system.space.step
-    # The properties' setters called directly: ``dish.position = p`` goes through pymunk's generic
-    # __setattr__ first (a Python frame per set, ~5 % of a step at N = 42); the same cffi calls either way.
-    set_position, set_velocity = type(dish).position.fset, type(dish).velocity.fset
-    for p, u in zip(ps, us, strict=True):
-        set_position(dish, p)
-        set_velocity(dish, u)
-        step(dt)
+    if k1 > k0:
+        Drive(system, k1 - k0).run(k0, k1)
+
+
+def stop_steps(frame_steps: np.ndarray, check_every: int) -> np.ndarray:
+    """Steps at which the state is read: step 0 (the start), every frame, and checks filling any gap longer
+    than ``check_every`` steps between them (so at most ``check_every`` steps pass between two checks)."""
+    marks = np.union1d([0], frame_steps).astype(np.int64)
+    fill = [np.arange(a + check_every, b, check_every) for a, b in zip(marks[:-1], marks[1:], strict=True)
+            if b - a > check_every]
+    return np.union1d(marks, np.concatenate(fill)).astype(np.int64) if fill else marks
+
+
+def _dish_error(scene: Scene, t: float, x: float, y: float) -> float:
+    """|kinematic dish position - x_d(t)| [cm], x_d as :meth:`Scene.dish_position` (scalar math: per frame)."""
+    phase = scene.omega * t
+    return math.hypot(x - scene.amplitude * math.cos(phase), y - scene.amplitude * scene.sense * math.sin(phase))
 
 
 def plain_loop(scene: Scene, config: PymunkConfig, pos: np.ndarray, vel: np.ndarray, steps: int) -> float:
     """Wall seconds of ``steps`` steps of a plain pymunk script on the space :func:`simulate` builds (same
-    scene, dt, iterations, wall): ``dish.velocity = u; space.step(dt)`` with the velocities computed before,
-    no checks, no recording, no reads -- the cost floor the engine is benchmarked against
-    (``swirl bench scaling``). The space is dropped after the timing, outside it."""
+    scene, dt, iterations, wall, frame): ``dish.velocity = u; space.step(dt)`` (dish frame: ``space.gravity
+    = g``) with the values computed before, no checks, no recording, no reads -- the cost floor the engine
+    is benchmarked against (``swirl bench scaling``). The space is dropped after the timing, outside it."""
+    return plain_loop_times(scene, config, pos, vel, steps)[0]
+
+
+def plain_loop_times(scene: Scene, config: PymunkConfig, pos: np.ndarray, vel: np.ndarray,
+                     steps: int) -> tuple[float, float]:
+    """:func:`plain_loop`'s (wall, process) seconds."""
     system = build_space(scene, config, pos, vel)
     dish, space, dt = system.dish, system.space, config.dt
     if config.frame == "dish":  # the same loop in the dish frame: the static wall, a gravity per step
         gs = gravity_schedule(scene, dt, 0, steps)
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         for g in gs:
             space.gravity = g
             space.step(dt)
-        return time.perf_counter() - t0
-    _, us = dish_schedule(scene, dt, 0, steps)
-    t0 = time.perf_counter()
-    for u in us:
-        dish.velocity = u
-        space.step(dt)
-    return time.perf_counter() - t0
+    else:
+        _, us = dish_schedule(scene, dt, 0, steps)
+        t0, c0 = time.perf_counter(), time.process_time()
+        for u in us:
+            dish.velocity = u
+            space.step(dt)
+    out = time.perf_counter() - t0, time.process_time() - c0
+    system.close()
+    return out
 
 
 def _check_initial_travel(scene: Scene, config: PymunkConfig, vel: np.ndarray) -> None:
@@ -278,7 +261,7 @@ def simulate(
     system = build_space(scene, config, pos, vel, angle, spin, t0=0.0)
     # wall_s times the stepping loop (checks and recording included), as every engine reports it; the
     # placement and the space's construction are setup_s.
-    wall0 = time.perf_counter()
+    wall0, cpu0 = time.perf_counter(), time.process_time()
 
     frame_steps = sched.settle_steps + sched.sample_every * np.arange(sched.n_frames)
     total = int(frame_steps[-1])
@@ -290,17 +273,18 @@ def simulate(
     dish_err = 0.0  # the lab's kinematic dish against x_d(t); the dish frame's wall does not move
     dish_frame = config.frame == "dish"
 
-    # Stops: every check, every frame. Progress at most ~200 times.
-    stops = np.union1d(np.arange(0, total + 1, config.check_every), frame_steps)
+    # Stops: every frame, checks in between. Progress at most ~200 times.
+    stops = stop_steps(frame_steps, config.check_every)
     every = max(1, -(-len(stops) // 200))  # ceil: at most ~200 progress calls
     frame_of = {int(s): j for j, s in enumerate(frame_steps)}
+    drive = Drive(system)
     k = 0
     for i_stop, stop in enumerate(stops.tolist()):
-        run_steps(system, k, stop)
+        drive.run(k, stop)
         k = stop
         rows = system.read()
         t = k * dt
-        check_state(system, rows, t)
+        check_state(system, rows, t, contacts=k > 0)  # after a step, Chipmunk's contacts are at these positions
         j = frame_of.get(k)
         if j is not None:
             j = rec.row(j)
@@ -312,7 +296,7 @@ def simulate(
             else:
                 dpos = rows[0, COLUMNS["pos"] : COLUMNS["pos"] + 2]
                 dish_pos[j] = dpos
-                dish_err = max(dish_err, float(np.hypot(*(dpos - scene.dish_position(t)))))
+                dish_err = max(dish_err, _dish_error(scene, t, float(dpos[0]), float(dpos[1])))
             out_pos[j] = p
             if out_vel is not None:
                 out_vel[j] = v
@@ -326,8 +310,11 @@ def simulate(
 
     t_frames = sched.frame_times()
     wall_s = time.perf_counter() - wall0
+    cpu_s = time.process_time() - cpu0
+    system.close()  # teardown: freeing the space is then O(N) (PymunkSystem.close)
     info = {
         "wall_s": wall_s,
+        "cpu_s": cpu_s,  # process time of the same loop: the benchmarks' ratios on a shared machine
         "setup_s": wall0 - setup0,
         "steps": total,
         "dt": dt,

@@ -195,6 +195,18 @@ class PymunkSystem:
         out[0], out[1:] = flat[-1], flat[:-1]
         return out
 
+    def close(self) -> None:
+        """Empty Chipmunk's contact cache so that freeing the space is O(N): pymunk frees a space by removing
+        its shapes one by one, and each removal filters every cached arbiter (N = 10^4 in a packed dish: ~1 s
+        on a busy core). Every disk shape is set to collide with nothing and the space stepped once with a
+        collision persistence of one step, which drops every arbiter; the space is unusable afterwards."""
+        none = pymunk.ShapeFilter(mask=0)
+        set_filter = pymunk.Shape.filter.fset
+        for shape in self.space.shapes:
+            set_filter(shape, none)
+        self.space.collision_persistence = 1
+        self.space.step(self.config.dt)
+
     def set_dish(self, t: float) -> None:
         """Put the dish on x_d(t) with the chord velocity over [t, t + dt] (outside the step loop); the dish
         frame's wall stays where it is."""

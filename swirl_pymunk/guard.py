@@ -1,0 +1,119 @@
+"""The pymunk engine's safety check: NaN, a disk outside the dish, an overlap deeper than configured. CGS units.
+
+Every check is O(N) or better on the fast path (no problem found):
+
+* NaN/inf and the disk-wall test: one pass over the N disk rows (radius from the dish centre against the
+  circle of ``Scene.dish_radius``);
+* disk-disk: Chipmunk's own contacts first. Every pair of overlapping circles has an arbiter from the last
+  step's collision detection, made at the positions the step leaves (Chipmunk moves bodies before it detects
+  collisions and not after it solves), and its contact distance is |d| - 2r. So when no arbiter is deeper
+  than the limit, no pair is; the arbiters are read in one ``pymunk.batch`` call (a few us at N = 10^4, where
+  a cell-list search costs ~2 ms). Only when one is (or when no step has run since the state was set:
+  ``contacts=False``), the pairs are compared exactly: all of them up to ``BRUTE_MAX_N`` disks, above that
+  the pairs closer than the limit from the core's cell list (:func:`reference_dem.cells.close_pairs`). The
+  exact test decides, so the check raises exactly when the exact search alone would (the arbiters only skip
+  work; tests/pymunk/test_pymunk_guard.py runs both on the same states).
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+
+import numpy as np
+import pymunk.batch as pb
+
+from reference_dem.cells import close_pairs
+from reference_dem.errors import SimulationError
+
+from .space import COLUMNS, PymunkSystem
+
+#: Up to this many disks the exact overlap check compares all pairs (numpy, no BLAS); above, a cell list
+#: (compiled when numba is importable): the same crossover as the soft-disk kernel's brute-force pair search.
+BRUTE_MAX_N = 48
+#: Arbiters at most this much [cm] shallower than the limit still send the check to the exact test (Chipmunk's
+#: |d| - 2r and ours differ by rounding, ~1e-15 cm).
+CONTACT_MARGIN = 1e-9
+
+#: The space holds circles and segments only, and Chipmunk makes one contact point for a circle against either.
+_ARBITER_FIELDS = pb.ArbiterFields.DISTANCE_1
+
+
+@functools.lru_cache(maxsize=8)
+def _all_pairs(n: int) -> tuple[np.ndarray, np.ndarray]:
+    """np.triu_indices(n, 1), made once per n (it costs more than the check itself at N = 42)."""
+    return np.triu_indices(n, 1)
+
+
+def deepest_contact(system: PymunkSystem) -> float:
+    """The most negative contact distance [cm] among the space's arbiters (overlap < 0; +inf with none).
+
+    Read from Chipmunk's cached arbiters, which may include a few steps' stale ones (their old distances can
+    only send the check to the exact test, never let a current overlap through)."""
+    buf = system.__dict__.get("_arbiter_buf")
+    if buf is None:
+        buf = system.__dict__["_arbiter_buf"] = pb.Buffer()
+    buf.clear()
+    pb.get_space_arbiters(system.space, _ARBITER_FIELDS, buf)
+    d = np.frombuffer(buf.float_buf(), dtype=np.float64)
+    return float(d.min()) if d.size else math.inf
+
+
+def check_state(system: PymunkSystem, rows: np.ndarray, t: float, brute_max_n: int | None = None,
+                contacts: bool = False) -> None:
+    """Raise SimulationError on NaN, a disk outside the dish or an overlap deeper than configured.
+
+    ``rows``: :meth:`PymunkSystem.read` (N+1, 6); ``t`` [s] names the time in the error; ``brute_max_n``
+    (default ``BRUTE_MAX_N``) the all-pairs limit of the exact disk-disk test; ``contacts``: the space's
+    arbiters were made at these positions (a step ran since the state was set), so the exact test runs only
+    when one of them is deeper than the limit (module docstring).
+    """
+    scene, cfg = system.scene, system.config
+    r, big_r = scene.disk_radius, scene.dish_radius
+    limit = cfg.max_overlap_fraction * r
+    c = COLUMNS["pos"]
+    if not np.isfinite(rows).all():
+        bad = ~np.isfinite(rows[1:]).all(axis=1)
+        raise SimulationError("NaN or infinite disk state", disk=int(np.argmax(bad)), time=t)
+    x = rows[1:, c] - rows[0, c]
+    y = rows[1:, c + 1] - rows[0, c + 1]
+    sq = x * x + y * y
+    if sq.max() > (big_r - r + limit) ** 2:
+        rad = np.sqrt(sq)
+        i = int(np.argmax(rad))
+        if rad[i] > big_r:
+            raise SimulationError(
+                f"disk outside the dish (centre {rad[i]:.4g} cm from the dish centre, wall at "
+                f"{big_r} cm): tunnelled through the wall",
+                disk=i,
+                time=t,
+            )
+        raise SimulationError(
+            f"disk-wall overlap {rad[i] + r - big_r:.4g} cm deeper than max_overlap_fraction*radius = "
+            f"{limit:.4g} cm",
+            disk=i,
+            time=t,
+        )
+    n = len(x)
+    if n < 2 or (contacts and deepest_contact(system) > -limit + CONTACT_MARGIN):
+        return
+    closest = 2 * r - limit  # a pair closer than this overlaps too deeply
+    if n <= (BRUTE_MAX_N if brute_max_n is None else brute_max_n):
+        ci, cj = _all_pairs(n)
+    else:
+        ci, cj = close_pairs(np.stack([x, y], axis=1), closest * (1 + 1e-12))  # candidates; exact test follows
+        if not ci.size:
+            return
+    dx = np.take(x, ci) - np.take(x, cj)
+    dy = np.take(y, ci) - np.take(y, cj)
+    pair_d2 = dx * dx + dy * dy
+    k = int(np.argmin(pair_d2))
+    if pair_d2[k] < closest**2:
+        i, j = int(ci[k]), int(cj[k])
+        depth = 2 * r - math.sqrt(max(pair_d2[k], 0.0))
+        raise SimulationError(
+            f"disk-disk overlap {depth:.4g} cm between disks {i} and {j} deeper than "
+            f"max_overlap_fraction*radius = {limit:.4g} cm",
+            disk=i,
+            time=t,
+        )
