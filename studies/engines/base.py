@@ -3,7 +3,11 @@
 Adding an engine (in the spirit of scipy's ``OdeSolver``): one module ``studies/engines/<name>.py`` with a
 subclass of :class:`Engine`, one line in ``studies/engines/__init__.py`` (``ENGINES``), one optional-dependency
 line in ``pyproject.toml``. Nothing else: every study, benchmark, stress test and figure asks the entry (its
-attributes and methods below) and falls back on the generic defaults here when the entry says nothing.
+attributes and methods below) and falls back on the generic defaults when the entry says nothing.
+
+This module holds the contract and its template (:class:`Engine`: the final :meth:`Engine.simulate` over each
+engine's ``_run``); ``defaults.py`` the generic defaults of the optional part (``Defaults``, the base of
+:class:`Engine`, and ``StressProfile``); ``arguments.py`` the checks of simulate's arguments.
 
 Required
 --------
@@ -25,8 +29,8 @@ Required
 :meth:`guard_limit`
     the largest dt [s] ``config.validate(scene)`` accepts (``inf`` if none).
 
-Optional (generic defaults)
----------------------------
+Optional (generic defaults, ``defaults.py``)
+--------------------------------------------
 ``batched``
     True if one call integrates many systems together (one task may then carry many points); default False.
 ``cost_per_disk_step``
@@ -68,80 +72,29 @@ Optional (generic defaults)
 from __future__ import annotations
 
 import dataclasses
-import math
 import time
 import typing
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Sequence
 from typing import Any, ClassVar
-
-import numpy as np
 
 from reference_dem import Scene, SimulationError, StabilityError, Trajectory, make_schedule
 from reference_dem.placement import initial_state
-from reference_dem.state import State, as_state
-from reference_dem.trajectory import OPTIONAL_FIELDS
+from reference_dem.state import State
+
+from .arguments import field_list, scene_list, seed_list, state_list
+from .defaults import WALL_ANGLE, Defaults, StressProfile, bisect_guard, validates
 
 #: Optional Trajectory fields recorded by default.
 DEFAULT_FIELDS = ("vel", "angle", "spin")
-#: Polar angle [rad] where the oblique-impact table strikes the wall: a round wall looks the same at every
-#: angle; a faceted one (pymunk's 96-segment ring) is struck at a segment's middle. The committed table uses
-#: pi / 96 for every engine.
-WALL_ANGLE = math.pi / 96
 
 Progress = Callable[[float], None] | None
 Result = Trajectory | SimulationError
 
 
-def _convert(value: str, annotation: Any, default: Any) -> Any:
-    kind = type(default) if default is not None else str
-    if isinstance(annotation, str):
-        kind = {"int": int, "float": float, "bool": bool, "str": str}.get(annotation.split("|")[0].strip(), kind)
-    elif annotation in (int, float, bool, str):
-        kind = annotation
-    else:  # an optional setting (float | None, default None): its first non-None type
-        kinds = [a for a in typing.get_args(annotation) if a in (int, float, bool, str)]
-        kind = kinds[0] if kinds else kind
-    if kind is not str and value.strip().lower() == "none" and type(None) in typing.get_args(annotation):
-        return None
-    if kind is bool:
-        low = value.strip().lower()
-        if low in ("1", "true", "yes", "on"):
-            return True
-        if low in ("0", "false", "no", "off"):
-            return False
-        raise ValueError(f"expected a boolean (true/false), got {value!r}")
-    try:
-        return kind(value)
-    except ValueError:
-        raise ValueError(f"expected {kind.__name__}, got {value!r}") from None
-
-
-@dataclasses.dataclass(frozen=True)
-class StressProfile:
-    """What ``swirl stress`` knows about one engine (every hook optional; None: the generic behaviour).
-
-    ``families``: the dt section's setting families, (label, config overrides) each; None: one family named
-    after the engine at its defaults. ``ladder(settings, label, overrides) -> list of dt [s]``: the dt values
-    scanned for a family; None: steps of sqrt 2 around :meth:`Engine.guard_limit` at N = 2.
-    ``spin_reference(settings, scene) -> config overrides``: the converged run whose oblique-impact spin the
-    impact errors are measured against; None: no spin error. ``theory(label, stiffness_factor) -> {name: dt
-    [s]}``: theoretical dt limits (``theory_<name>`` columns of limits.csv); None: none. ``overlay(ax, label,
-    group)``: lines drawn over the engine's dt map; None: the guard's limit at the paper's scene.
-    ``stiffness_note``: words added to the dt map's stiffness axis. ``presets``: preset name -> settings keys
-    this engine adds to the stress settings (e.g. its dt list, its long-run length ``long_<name>`` in periods).
-    """
-
-    families: tuple[tuple[str, dict[str, Any]], ...] | None = None
-    ladder: Callable[[dict, str, dict], list[float]] | None = None
-    spin_reference: Callable[[dict, Scene], dict[str, Any]] | None = None
-    theory: Callable[[str, float], dict[str, float]] | None = None
-    overlay: Callable[..., None] | None = None
-    stiffness_note: str = ""
-    presets: dict[str, dict[str, Any]] = dataclasses.field(default_factory=dict)
-
-
-class Engine:
-    """Base class of the entries in ``studies.engines.ENGINES``: see the module docstring for the contract."""
+class Engine(Defaults):
+    """Base class of the entries in ``studies.engines.ENGINES``: see the module docstring for the contract. The
+    template: the final :meth:`simulate` checks its arguments and runs :meth:`_run`; the optional attributes
+    and hooks and their generic values come from :class:`~studies.engines.defaults.Defaults`."""
 
     name: ClassVar[str] = ""
     #: The code that integrates the entry's runs (its package, e.g. ``reference_dem``): several entries (models)
@@ -150,68 +103,6 @@ class Engine:
     label: ClassVar[str] = ""
     contact_model: ClassVar[str] = ""
     config_class: ClassVar[type] = type(None)
-    batched: ClassVar[bool] = False
-    cost_per_disk_step: ClassVar[float] = 1e-5
-    #: Settings that :meth:`default_config` fixes for this engine (e.g. a contact law), as config fields.
-    config_defaults: ClassVar[dict[str, Any]] = {}
-    in_default_studies: ClassVar[bool] = False
-    studies: ClassVar[frozenset[str]] = frozenset()
-    style: ClassVar[dict[str, str] | None] = None
-    benches: ClassVar[tuple[str, ...]] = ()
-    #: True if :meth:`simulate` takes ``keep_frames=k``: keep the last k frames and accumulate the
-    #: observables while running (``reference_dem.accumulate``; ``info["summary"]``), so a run's memory
-    #: does not grow with its length. Callers use :func:`reference_dem.observables.run_summary` either way.
-    streams: ClassVar[bool] = False
-    #: Scene fields the entry's physics never reads (e.g. the viscous tangential rate gamma_t in an engine
-    #: without that law): a value given for one has no effect, and ``swirl run`` and the studies warn once.
-    unused_scene_fields: ClassVar[tuple[str, ...]] = ()
-
-    def scene_fields_unused(self, config: Any) -> tuple[str, ...]:
-        """The Scene fields that a run with ``config`` does not read (default :attr:`unused_scene_fields`)."""
-        return self.unused_scene_fields
-
-    # ---- configuration ---------------------------------------------------------------------------------
-    def default_config(self) -> Any:
-        return self.config_class(**self.config_defaults)
-
-    def make_config(self, settings: dict[str, str] | None = None, **typed: Any) -> Any:
-        """The default config with ``settings`` (strings, from ``--set KEY=VALUE``) and typed overrides
-        (``None`` values are ignored, so ``dt=args.dt`` keeps the default when the option was not given)."""
-        cls = self.config_class
-        fields = {f.name: f for f in dataclasses.fields(cls)}
-        try:
-            hints = typing.get_type_hints(cls)
-        except Exception:
-            hints = {}
-        base = self.default_config()
-        changes: dict[str, Any] = {}
-        for key, raw in (settings or {}).items():
-            if key not in fields:
-                raise ValueError(f"--set {key}={raw}: {cls.__name__} has no setting {key!r}; settings: "
-                                 f"{', '.join(sorted(fields))}")
-            try:
-                changes[key] = _convert(raw, hints.get(key, fields[key].type), getattr(base, key))
-            except ValueError as exc:
-                raise ValueError(f"--set {key}={raw}: {exc}") from None
-        changes.update({k: v for k, v in typed.items() if v is not None})
-        return dataclasses.replace(base, **changes) if changes else base
-
-    def config_from_dict(self, values: dict[str, Any]) -> Any:
-        """Rebuild a config from its ``to_dict()`` (e.g. read back from a table or settings file)."""
-        return self.config_class.from_dict(values)
-
-    def _config(self, config: Any) -> Any:
-        """``config``, or this entry's default for None; a one-line ValueError for another engine's config."""
-        if config is None:
-            return self.default_config()
-        if not isinstance(config, self.config_class):
-            raise ValueError(f"config: engine {self.name!r} takes a {self.config_class.__name__}, got "
-                             f"{type(config).__name__}")
-        return config
-
-    def has_setting(self, field: str) -> bool:
-        """True if the entry's config has the field ``field`` (a ``--set`` key)."""
-        return field in {f.name for f in dataclasses.fields(self.config_class)}
 
     # ---- running ---------------------------------------------------------------------------------------
     @typing.final
@@ -252,11 +143,11 @@ class Engine:
         cannot run (``config.validate(scene)``). Each Trajectory is stamped with ``engine`` = the model that
         ran (:meth:`model_name` of the config), ``engine_code`` = :attr:`code` and ``info["wall_s"]``.
         """
-        scenes = _scene_list(scenes)
+        scenes = scene_list(scenes)
         config = self._config(config)
-        seeds = _seed_list(seeds, len(scenes))
-        states = _state_list(initial, scenes)
-        fields = _field_list(fields)
+        seeds = seed_list(seeds, len(scenes))
+        states = state_list(initial, scenes)
+        fields = field_list(fields)
         for k, sc in enumerate(scenes):
             make_schedule(sc.period, config.dt, periods, settle, sample_every)
             try:
@@ -330,11 +221,6 @@ class Engine:
         systems one at a time implement it with :meth:`one_at_a_time`."""
         raise NotImplementedError
 
-    def plain_loop(self, scene: Scene, config: Any, initial: dict, steps: int) -> float | None:
-        """Wall seconds of ``steps`` steps of a plain script of the engine's library on the same scene, dt and
-        solver settings (no checks, no recording): the benchmarks' cost floor. None: no such reference."""
-        return None
-
     def one_at_a_time(self, run_one: Callable[..., Trajectory], scenes: Sequence[Scene], seeds: Sequence[int],
                       states: Sequence[State], progress: Progress) -> list[Result]:
         """``run_one(scene, seed, state, progress)`` for each system in turn (progress scaled to the whole);
@@ -372,104 +258,6 @@ class Engine:
         """Largest dt [s] that ``config.validate(scene)`` accepts (inf if none)."""
         raise NotImplementedError
 
-    def cost(self, scene: Scene, config: Any, periods: float, settle: float = 0.0) -> float:
-        """Estimated seconds of one core to run ``scene`` for ``settle + periods`` drive periods."""
-        steps = (periods + settle) * scene.period / config.dt
-        return steps * max(scene.n, 1) * self.disk_step_cost(config)
 
-    def disk_step_cost(self, config: Any) -> float:
-        """Seconds of one core per disk per step under ``config`` (default: ``cost_per_disk_step``)."""
-        return self.cost_per_disk_step
-
-    def impacts(self, config: Any, stiffness: float | None = None) -> dict[str, float]:  # pragma: no cover
-        """The two-body impact probe at ``config``: restitution of a head-on disk-disk and disk-wall impact
-        (``e_disk``, ``e_wall`` and their relative errors ``e_disk_err``, ``e_wall_err`` against the Scene's
-        values) and the spin [rad/s] an oblique wall impact (v_n = 10 cm/s, slip 1 cm/s, mu = 0.5) leaves
-        (``spin``). ``stiffness`` [dyn/cm] defaults to the paper's Y."""
-        raise NotImplementedError
-
-    # ---- what the studies ask (generic defaults) ------------------------------------------------------
-    def stress_profile(self) -> StressProfile:
-        """The stress test's knowledge of this entry (default: every hook generic)."""
-        return StressProfile()
-
-    def bench_family(self) -> Any:
-        """The work-precision family of ``swirl bench accuracy`` (default: the default config alone)."""
-        from studies.bench.families import generic_family
-
-        return generic_family(self)
-
-    def wall_face(self, scene: Scene, config: Any, phi: float) -> float:
-        """Distance [cm] from the dish centre to the wall's inner face at polar angle ``phi`` [rad]."""
-        return scene.dish_radius
-
-
-def bisect_guard(ok: Callable[[float], bool]) -> float:
-    """Largest dt [s] in [1e-9, 10] with ``ok(dt)`` (inf if 10 s passes), by bisection in log dt."""
-    lo, hi = 1e-9, 10.0
-    if ok(hi):
-        return math.inf
-    for _ in range(60):
-        mid = math.sqrt(lo * hi)
-        lo, hi = (mid, hi) if ok(mid) else (lo, mid)
-    return lo
-
-
-def validates(config: Any, scene: Scene) -> bool:
-    """True if ``config.validate(scene)`` passes."""
-    try:
-        config.validate(scene)
-    except StabilityError:
-        return False
-    return True
-
-
-def _scene_list(scenes: Any) -> list[Scene]:
-    if isinstance(scenes, Scene):
-        return [scenes]
-    if isinstance(scenes, (str, bytes)) or not isinstance(scenes, Sequence):
-        raise ValueError(f"scenes: expected a Scene or a sequence of Scenes, got {type(scenes).__name__}")
-    out = list(scenes)
-    if not out:
-        raise ValueError("scenes: empty (simulate needs at least one Scene)")
-    for k, sc in enumerate(out):
-        if not isinstance(sc, Scene):
-            raise ValueError(f"scenes[{k}]: expected a Scene, got {type(sc).__name__}")
-    return out
-
-
-def _seed_list(seeds: Any, count: int) -> list[int]:
-    if seeds is None:
-        seeds = 0
-    listed = [seeds] * count if isinstance(seeds, (int, np.integer)) and not isinstance(seeds, bool) else seeds
-    if isinstance(listed, (str, bytes)) or not isinstance(listed, Sequence | np.ndarray):
-        raise ValueError(f"seeds: expected an integer >= 0 or one per scene, got {type(seeds).__name__}")
-    listed = list(listed)
-    if len(listed) != count:
-        raise ValueError(f"seeds: {len(listed)} seeds for {count} scenes")
-    for k, sd in enumerate(listed):
-        if isinstance(sd, bool) or not isinstance(sd, (int, np.integer)) or sd < 0:
-            raise ValueError(f"seeds[{k}]: a seed is an integer >= 0, got {sd!r}")
-    return [int(sd) for sd in listed]
-
-
-def _state_list(initial: Any, scenes: list[Scene]) -> list[State | None]:
-    if initial is None:
-        return [None] * len(scenes)
-    if isinstance(initial, (State, Mapping)):
-        initial = [initial]
-    if isinstance(initial, (str, bytes)) or not isinstance(initial, Sequence):
-        raise ValueError(f"initial: expected one State (or None) per scene, got {type(initial).__name__}")
-    if len(initial) != len(scenes):
-        raise ValueError(f"initial: {len(initial)} states for {len(scenes)} scenes")
-    return [as_state(st, sc, f"initial[{k}]") for k, (st, sc) in enumerate(zip(initial, scenes, strict=True))]
-
-
-def _field_list(fields: Any) -> tuple[str, ...]:
-    if isinstance(fields, str):
-        fields = (fields,)
-    out = tuple(fields)
-    unknown = sorted(set(out) - set(OPTIONAL_FIELDS))
-    if unknown:
-        raise ValueError(f"fields: unknown {', '.join(map(repr, unknown))}; choose from {', '.join(OPTIONAL_FIELDS)}")
-    return out
+__all__ = ["DEFAULT_FIELDS", "WALL_ANGLE", "Defaults", "Engine", "Progress", "Result", "StressProfile", "bisect_guard",
+           "validates"]

@@ -1,0 +1,201 @@
+"""The generic defaults of the engine contract (``studies/engines/base.py``): what an entry that says nothing
+gets, so a new engine runs every study, benchmark and stress test. CGS units.
+
+:class:`Defaults` is the base of :class:`~studies.engines.base.Engine`: the optional class attributes
+(batching, cost, study membership, style, benches, streaming, unused Scene fields), the configuration layer
+(the default config, ``--set KEY=VALUE`` settings parsed against the config dataclass's type hints, a config
+read back from a table) and the hooks the studies ask (cost estimate, impact probe, stress profile, bench
+family, wall face). :class:`StressProfile` is what the stress test knows about one engine; :func:`bisect_guard`
+and :func:`validates` help an entry write its ``guard_limit``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import typing
+from collections.abc import Callable
+from typing import Any, ClassVar
+
+from reference_dem import Scene, StabilityError
+
+#: Polar angle [rad] where the oblique-impact table strikes the wall: a round wall looks the same at every
+#: angle; a faceted one (pymunk's 96-segment ring) is struck at a segment's middle. The committed table uses
+#: pi / 96 for every engine.
+WALL_ANGLE = math.pi / 96
+
+
+def _convert(value: str, annotation: Any, default: Any) -> Any:
+    """A ``--set`` value (text) as the config field's type (its annotation, else the default's type)."""
+    kind = type(default) if default is not None else str
+    if isinstance(annotation, str):
+        kind = {"int": int, "float": float, "bool": bool, "str": str}.get(annotation.split("|")[0].strip(), kind)
+    elif annotation in (int, float, bool, str):
+        kind = annotation
+    else:  # an optional setting (float | None, default None): its first non-None type
+        kinds = [a for a in typing.get_args(annotation) if a in (int, float, bool, str)]
+        kind = kinds[0] if kinds else kind
+    if kind is not str and value.strip().lower() == "none" and type(None) in typing.get_args(annotation):
+        return None
+    if kind is bool:
+        low = value.strip().lower()
+        if low in ("1", "true", "yes", "on"):
+            return True
+        if low in ("0", "false", "no", "off"):
+            return False
+        raise ValueError(f"expected a boolean (true/false), got {value!r}")
+    try:
+        return kind(value)
+    except ValueError:
+        raise ValueError(f"expected {kind.__name__}, got {value!r}") from None
+
+
+@dataclasses.dataclass(frozen=True)
+class StressProfile:
+    """What ``swirl stress`` knows about one engine (every hook optional; None: the generic behaviour).
+
+    ``families``: the dt section's setting families, (label, config overrides) each; None: one family named
+    after the engine at its defaults. ``ladder(settings, label, overrides) -> list of dt [s]``: the dt values
+    scanned for a family; None: steps of sqrt 2 around :meth:`Engine.guard_limit` at N = 2.
+    ``spin_reference(settings, scene) -> config overrides``: the converged run whose oblique-impact spin the
+    impact errors are measured against; None: no spin error. ``theory(label, stiffness_factor) -> {name: dt
+    [s]}``: theoretical dt limits (``theory_<name>`` columns of limits.csv); None: none. ``overlay(ax, label,
+    group)``: lines drawn over the engine's dt map; None: the guard's limit at the paper's scene.
+    ``stiffness_note``: words added to the dt map's stiffness axis. ``presets``: preset name -> settings keys
+    this engine adds to the stress settings (e.g. its dt list, its long-run length ``long_<name>`` in periods).
+    """
+
+    families: tuple[tuple[str, dict[str, Any]], ...] | None = None
+    ladder: Callable[[dict, str, dict], list[float]] | None = None
+    spin_reference: Callable[[dict, Scene], dict[str, Any]] | None = None
+    theory: Callable[[str, float], dict[str, float]] | None = None
+    overlay: Callable[..., None] | None = None
+    stiffness_note: str = ""
+    presets: dict[str, dict[str, Any]] = dataclasses.field(default_factory=dict)
+
+
+class Defaults:
+    """The optional part of the contract with its generic values (see ``studies/engines/base.py``'s docstring);
+    an entry overrides what it knows. Reads the required ``name`` and ``config_class`` of the entry."""
+
+    name: ClassVar[str]
+    config_class: ClassVar[type]
+    batched: ClassVar[bool] = False
+    cost_per_disk_step: ClassVar[float] = 1e-5
+    #: Settings that :meth:`default_config` fixes for this engine (e.g. a contact law), as config fields.
+    config_defaults: ClassVar[dict[str, Any]] = {}
+    in_default_studies: ClassVar[bool] = False
+    studies: ClassVar[frozenset[str]] = frozenset()
+    style: ClassVar[dict[str, str] | None] = None
+    benches: ClassVar[tuple[str, ...]] = ()
+    #: True if :meth:`simulate` takes ``keep_frames=k``: keep the last k frames and accumulate the
+    #: observables while running (``reference_dem.accumulate``; ``info["summary"]``), so a run's memory
+    #: does not grow with its length. Callers use :func:`reference_dem.observables.run_summary` either way.
+    streams: ClassVar[bool] = False
+    #: Scene fields the entry's physics never reads (e.g. the viscous tangential rate gamma_t in an engine
+    #: without that law): a value given for one has no effect, and ``swirl run`` and the studies warn once.
+    unused_scene_fields: ClassVar[tuple[str, ...]] = ()
+
+    def scene_fields_unused(self, config: Any) -> tuple[str, ...]:
+        """The Scene fields that a run with ``config`` does not read (default :attr:`unused_scene_fields`)."""
+        return self.unused_scene_fields
+
+    # ---- configuration ---------------------------------------------------------------------------------
+    def default_config(self) -> Any:
+        return self.config_class(**self.config_defaults)
+
+    def make_config(self, settings: dict[str, str] | None = None, **typed: Any) -> Any:
+        """The default config with ``settings`` (strings, from ``--set KEY=VALUE``) and typed overrides
+        (``None`` values are ignored, so ``dt=args.dt`` keeps the default when the option was not given)."""
+        cls = self.config_class
+        fields = {f.name: f for f in dataclasses.fields(cls)}
+        try:
+            hints = typing.get_type_hints(cls)
+        except Exception:
+            hints = {}
+        base = self.default_config()
+        changes: dict[str, Any] = {}
+        for key, raw in (settings or {}).items():
+            if key not in fields:
+                raise ValueError(f"--set {key}={raw}: {cls.__name__} has no setting {key!r}; settings: "
+                                 f"{', '.join(sorted(fields))}")
+            try:
+                changes[key] = _convert(raw, hints.get(key, fields[key].type), getattr(base, key))
+            except ValueError as exc:
+                raise ValueError(f"--set {key}={raw}: {exc}") from None
+        changes.update({k: v for k, v in typed.items() if v is not None})
+        return dataclasses.replace(base, **changes) if changes else base
+
+    def config_from_dict(self, values: dict[str, Any]) -> Any:
+        """Rebuild a config from its ``to_dict()`` (e.g. read back from a table or settings file)."""
+        return self.config_class.from_dict(values)
+
+    def _config(self, config: Any) -> Any:
+        """``config``, or this entry's default for None; a one-line ValueError for another engine's config."""
+        if config is None:
+            return self.default_config()
+        if not isinstance(config, self.config_class):
+            raise ValueError(f"config: engine {self.name!r} takes a {self.config_class.__name__}, got "
+                             f"{type(config).__name__}")
+        return config
+
+    def has_setting(self, field: str) -> bool:
+        """True if the entry's config has the field ``field`` (a ``--set`` key)."""
+        return field in {f.name for f in dataclasses.fields(self.config_class)}
+
+    # ---- what the studies ask (generic defaults) ------------------------------------------------------
+    def plain_loop(self, scene: Scene, config: Any, initial: dict, steps: int) -> float | None:
+        """Wall seconds of ``steps`` steps of a plain script of the engine's library on the same scene, dt and
+        solver settings (no checks, no recording): the benchmarks' cost floor. None: no such reference."""
+        return None
+
+    def cost(self, scene: Scene, config: Any, periods: float, settle: float = 0.0) -> float:
+        """Estimated seconds of one core to run ``scene`` for ``settle + periods`` drive periods."""
+        steps = (periods + settle) * scene.period / config.dt
+        return steps * max(scene.n, 1) * self.disk_step_cost(config)
+
+    def disk_step_cost(self, config: Any) -> float:
+        """Seconds of one core per disk per step under ``config`` (default: ``cost_per_disk_step``)."""
+        return self.cost_per_disk_step
+
+    def impacts(self, config: Any, stiffness: float | None = None) -> dict[str, float]:  # pragma: no cover
+        """The two-body impact probe at ``config``: restitution of a head-on disk-disk and disk-wall impact
+        (``e_disk``, ``e_wall`` and their relative errors ``e_disk_err``, ``e_wall_err`` against the Scene's
+        values) and the spin [rad/s] an oblique wall impact (v_n = 10 cm/s, slip 1 cm/s, mu = 0.5) leaves
+        (``spin``). ``stiffness`` [dyn/cm] defaults to the paper's Y."""
+        raise NotImplementedError
+
+    def stress_profile(self) -> StressProfile:
+        """The stress test's knowledge of this entry (default: every hook generic)."""
+        return StressProfile()
+
+    def bench_family(self) -> Any:
+        """The work-precision family of ``swirl bench accuracy`` (default: the default config alone)."""
+        from studies.bench.families import generic_family
+
+        return generic_family(self)
+
+    def wall_face(self, scene: Scene, config: Any, phi: float) -> float:
+        """Distance [cm] from the dish centre to the wall's inner face at polar angle ``phi`` [rad]."""
+        return scene.dish_radius
+
+
+def bisect_guard(ok: Callable[[float], bool]) -> float:
+    """Largest dt [s] in [1e-9, 10] with ``ok(dt)`` (inf if 10 s passes), by bisection in log dt."""
+    lo, hi = 1e-9, 10.0
+    if ok(hi):
+        return math.inf
+    for _ in range(60):
+        mid = math.sqrt(lo * hi)
+        lo, hi = (mid, hi) if ok(mid) else (lo, mid)
+    return lo
+
+
+def validates(config: Any, scene: Scene) -> bool:
+    """True if ``config.validate(scene)`` passes."""
+    try:
+        config.validate(scene)
+    except StabilityError:
+        return False
+    return True
+
