@@ -1,271 +1,46 @@
 """The ``swirl`` command: run one system, run studies, draw plots, benchmark, stress-test. CGS units.
 
-Each subcommand's ``--help`` explains its options. Studies, plots, benchmarks and stress tests live in
-their own modules in ``studies/`` and register themselves here through ``register(subparsers, groups)``,
-where ``groups`` maps "study", "plot" and "bench" to the sub-parsers of ``swirl study|plot|bench``.
+Each subcommand's ``--help`` explains its options. ``swirl run`` and ``swirl config`` live in ``studies/run.py``;
+studies, plots, benchmarks and stress tests in their own modules in ``studies/``. Each registers itself here
+through ``register(subparsers, groups)``, where ``groups`` maps "study", "plot" and "bench" to the sub-parsers
+of ``swirl study|plot|bench``. This module holds the parser and :func:`main` (exit statuses, one-line errors
+and warnings, Ctrl-C and SIGTERM).
 """
 
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import importlib
-import json
-import math
-import os
-import re
 import sys
-import time
 import warnings
 from collections.abc import Callable, Sequence
-from pathlib import Path
 from typing import Any
 
-from reference_dem import Scene, SimulationError, StabilityError
-from reference_dem.observables import SUMMARY_KEYS
-from reference_dem.scene import SCENE_FIELDS
+from reference_dem import SimulationError, StabilityError
 
-from .options import (
-    DT,
-    PERIODS,
-    SCENE_RANGES,
-    SETTLE,
-    Parser,
-    cli_spelling,
-    engine_config,
-    first_line,
-    help_text,
-    integer,
-    warn_unused,
+from . import run
+from .options import SCENE_RANGES, Parser, cli_spelling, first_line
+
+# ``swirl run`` and ``swirl config`` live in studies/run.py; their names are importable from here too.
+from .run import (
+    MAX_STEPS,
+    OUT_SUFFIXES,
+    RUN_JSON_KEYS,
+    RUN_LABELS,
+    add_engine_options,
+    add_scene_options,
+    check_out_file,
+    check_run,
+    cmd_config,
+    cmd_run,
+    keeps_frames,
+    scene_from_args,
 )
 
 #: Modules that add subcommands, each with ``register(subparsers, groups)``. A missing or mistyped name
 #: fails ``swirl`` at once (ModuleNotFoundError naming it): edit this one constant to add or move a study.
 SUBCOMMAND_MODULES = ("studies.reversal", "studies.plots", "studies.ablation", "studies.phase", "studies.bench",
                       "studies.stress", "studies.dense", "studies.stiffness", "studies.show")
-
-#: Keys of ``swirl run --json`` (a contract with scripts: extend, never rename): the run's identity, every
-#: observable of ``reference_dem.observables.SUMMARY_KEYS``, then how it ran.
-RUN_JSON_KEYS = (
-    "engine", "contact_model", "n", "seed", *SUMMARY_KEYS, "wall_s", "steps", "dt", "periods", "settle", "start",
-    "engine_code",
-)  # fmt: skip
-#: How ``swirl run`` prints an estimate (a summary key with an ``_err`` partner): label and unit. An
-#: estimate not listed here prints under its key.
-RUN_LABELS = {
-    "f": ("f (paper eq. measure)", "rad/s"),
-    "omega_l": ("Omega_L (moment-weighted)", "rad/s"),
-    "omega_wall": ("wall-layer angular velocity", "rad/s"),
-    "D": ("D (paper eq. diffusion)", "cm^2/s"),
-    "phase_lag": ("phase lag behind inertial force", "rad"),
-}
-
-
-def add_scene_options(parser: argparse.ArgumentParser, with_n: bool = True) -> None:
-    """One ``--field-name`` option per Scene field (defaults: the paper's)."""
-    group = parser.add_argument_group("scene (CGS units; defaults are the paper's)")
-    defaults = Scene()
-    for name in SCENE_FIELDS:
-        if name == "n" and not with_n:
-            continue
-        flag = "--" + name.replace("_", "-")
-        kind = SCENE_RANGES[name]
-        group.add_argument(flag, dest=name, type=kind, default=None, metavar=kind.kind.__name__.upper(),
-                           help=f"default {getattr(defaults, name)}; {kind.describe()}")
-
-
-def scene_from_args(args: argparse.Namespace, **fixed: Any) -> Scene:
-    """The Scene of the ``--field`` options; its errors name the options (``--mu-wall``, not ``Scene.mu_wall``)."""
-    values = {name: getattr(args, name, None) for name in SCENE_FIELDS}
-    values.update(fixed)
-    try:
-        return Scene(**{k: v for k, v in values.items() if v is not None})
-    except (TypeError, ValueError) as exc:
-        raise ValueError(re.sub(r"Scene\.(\w+)", lambda m: "--" + m.group(1).replace("_", "-"), str(exc))) from None
-
-
-def add_engine_options(parser: argparse.ArgumentParser) -> None:
-    group = parser.add_argument_group("engine")
-    group.add_argument("--dt", type=DT, default=None,
-                       help=f"time step [s], {DT.describe()} (default: the engine config's)")
-    group.add_argument(
-        "--set",
-        dest="settings",
-        action="append",
-        default=[],
-        metavar="KEY=VALUE",
-        help="engine config setting, repeatable (e.g. --set integrator=gear5, --set iterations=20); "
-        "`swirl config --engine E` lists them",
-    )
-
-
-def _finite_or_none(value: Any) -> Any:
-    if isinstance(value, float) and not math.isfinite(value):
-        return None
-    return value
-
-
-#: Most integration steps one ``swirl run`` may take (settle + periods) / dt: 10^10 steps are days of CPU;
-#: more is a typo in --dt or --periods, not a run.
-MAX_STEPS = 1e10
-#: Trajectory formats of ``swirl run --out``, by suffix.
-OUT_SUFFIXES = (".npz", ".gsd")
-
-
-def check_out_file(text: str) -> Path:
-    """``swirl run --out``: a file name ending in .npz or .gsd in an existing, writable folder (checked before
-    the run, so a long run never fails at its end)."""
-    path = Path(text)
-    if text.endswith(("/", "\\")) or path.is_dir():
-        raise ValueError(f"--out {text}: is a folder; give a file name such as {path / 'run.npz'}")
-    if path.suffix not in OUT_SUFFIXES:
-        raise ValueError(f"--out {text}: the file name must end in .npz (swirl's format) or .gsd (OVITO, freud, "
-                         f"HOOMD-blue), got {path.suffix or 'no suffix'!r}")
-    folder = path.parent
-    if not folder.is_dir():
-        raise ValueError(f"--out {text}: folder {str(folder)!r} does not exist")
-    if not os.access(folder, os.W_OK):
-        raise ValueError(f"--out {text}: folder {str(folder)!r} is not writable")
-    return path
-
-
-def check_run(args: argparse.Namespace, scene: Scene, config: Any) -> None:
-    """Everything ``swirl run`` can check before its first step; ValueErrors name the options."""
-    from reference_dem.accumulate import check_frames_fit
-    from reference_dem.placement import check_fits
-    from reference_dem.schedule import make_schedule
-    from studies.engines import DEFAULT_FIELDS
-
-    try:
-        check_fits(scene, seed=args.seed if args.start == "crystal" else None)  # the run reuses this placement
-    except ValueError as exc:
-        raise ValueError(str(exc).replace("Scene.n=", "--n ", 1)) from None
-    try:
-        config.validate(scene)
-    except StabilityError as exc:
-        raise StabilityError(cli_spelling(str(exc))) from None
-    steps = (args.periods + args.settle) * scene.period / config.dt
-    if steps > MAX_STEPS:
-        raise ValueError(f"--periods {args.periods:g} and --settle {args.settle:g} at dt = {config.dt:g} s are "
-                         f"{steps:.3g} steps (more than {MAX_STEPS:.0e}); use a larger --dt or a shorter run")
-    try:
-        sched = make_schedule(scene.period, config.dt, args.periods, args.settle, args.sample_every)
-    except ValueError as exc:
-        msg = re.sub(r"\bperiods=", "--periods ", str(exc))
-        msg = msg.replace("sample_every=", "--sample-every ").replace("increase periods", "increase --periods")
-        raise ValueError(msg.replace("decrease sample_every", "decrease --sample-every")) from None
-    if args.out is not None:
-        check_out_file(args.out)
-    if keeps_frames(args):
-        try:
-            check_frames_fit(sched.n_frames, scene.n, DEFAULT_FIELDS, option="--periods")
-        except ValueError as exc:
-            msg = str(exc).replace("(keep_frames)", "(leave out --out)")
-            raise ValueError(msg.replace("larger sample_every", "larger --sample-every")) from None
-    if args.periods < 2:
-        print(f"note: --periods {args.periods:g} < 2: the +- errors will be nan, because each block average spans at "
-              "least one drive period and an error needs >= 2 blocks", file=sys.stderr)
-
-
-def keeps_frames(args: argparse.Namespace) -> bool:
-    """Whether ``swirl run`` keeps every frame: to write them (``--out``), or where the engine cannot
-    accumulate the observables while it runs; otherwise memory does not grow with ``--periods``."""
-    from studies import engines
-
-    return args.out is not None or not engines.get(args.engine).streams
-
-
-def cmd_run(args: argparse.Namespace) -> int:
-    from reference_dem import observables
-    from studies import engines
-    from studies.progress import Progress
-
-    scene = scene_from_args(args)
-    engine = engines.get(args.engine)
-    config = engine_config(engine, args.settings, args.dt)
-    check_run(args, scene, config)
-    warn_unused(engine, config, [f for f in SCENE_FIELDS if getattr(args, f, None) is not None],
-                lambda name: "--" + name.replace("_", "-"))
-    # Labels follow the law that ran: a --set that selects another entry's contact law (--engine dem --set
-    # tangential=spring) runs, and is labelled as, that entry's model.
-    model = engine.model_name(config)
-    if model != engine.name and model in engines.ENGINES:
-        print(f"note: --engine {engine.name} with these --set values runs the {model} model "
-              f"({engines.get(model).contact_model}); the run is labelled {model}", file=sys.stderr)
-    labels = engines.get(model) if model in engines.ENGINES else engine
-    from reference_dem.starts import initial_for
-    from studies.budget import PROCESS_BYTES, check_budget, run_bytes
-
-    cpu = engine.cost(scene, config, args.periods, args.settle)
-    check_budget(f"swirl run ({model}, N = {scene.n})", cpu, cpu,
-                 PROCESS_BYTES + run_bytes(scene.n, scene.period, config.dt, args.periods, args.settle,
-                                           args.sample_every), 1, args.yes,
-                 "shorter --periods or --settle, a larger --sample-every, or a smaller --n")
-
-    initial = initial_for(args.start, scene, args.seed, args.state, model)
-    bar = Progress(1.0, f"{model} N={scene.n}") if args.progress else None
-    t0 = time.perf_counter()
-    try:
-        traj = engine.simulate_one(scene, config, periods=args.periods, settle=args.settle, seed=args.seed,
-                                   sample_every=args.sample_every, progress=None if bar is None else bar.update,
-                                   initial=initial, **({} if keeps_frames(args) else {"keep_frames": 1}))
-    finally:
-        if bar is not None:
-            bar.close()
-    wall = time.perf_counter() - t0
-    summary = observables.run_summary(traj)
-    values = {
-        "engine": traj.engine, "engine_code": traj.engine_code, "contact_model": labels.contact_model, "n": scene.n,
-        "seed": args.seed, **summary,
-        "wall_s": traj.info.get("wall_s", wall), "steps": traj.info.get("steps"),
-        "dt": traj.info.get("dt", getattr(config, "dt", None)), "periods": args.periods, "settle": args.settle,
-        "start": args.start,
-    }  # fmt: skip
-    result = {k: values[k] for k in RUN_JSON_KEYS}
-    if args.out:
-        if Path(args.out).suffix == ".gsd":
-            from reference_dem.gsd_export import write_gsd
-
-            result["out"] = str(write_gsd(traj, args.out))
-        else:
-            result["out"] = str(traj.save(args.out))
-    if args.json:
-        print(json.dumps({k: _finite_or_none(v) for k, v in result.items()}, sort_keys=False))
-        return 0
-    print(f"engine {traj.engine} ({labels.contact_model})  N = {scene.n}  seed {args.seed}  dt = {result['dt']} s  "
-          f"steps {result['steps']}")
-    print(f"  measured {args.periods} periods after {args.settle} settling periods ({summary['measured_s']:.3g} s)")
-    for key in SUMMARY_KEYS:
-        if key + "_err" in SUMMARY_KEYS:
-            label, unit = RUN_LABELS.get(key, (key, ""))
-            print(f"  {label:34s} {summary[key]: .5g} +- {summary[key + '_err']:.2g} {unit}")
-    print(f"  wall time {result['wall_s']:.3g} s")
-    if "out" in result:
-        print(f"  trajectory written to {result['out']}")
-    return 0
-
-
-def cmd_config(args: argparse.Namespace) -> int:
-    from studies import engines
-
-    engine = engines.get(args.engine)
-    cfg = engine_config(engine, args.settings, args.dt)
-    changed = bool(args.settings) or args.dt is not None
-    scene = scene_from_args(args)  # scene options are checked even when only listing
-    if changed:
-        try:
-            cfg.validate(scene)
-        except StabilityError as exc:
-            raise StabilityError(cli_spelling(str(exc))) from None
-    what = "with your changes (valid for the scene)" if changed else "and defaults"
-    print(f"{type(cfg).__name__} settings {what}; change them with swirl run ... --set KEY=VALUE:")
-    for f in dataclasses.fields(cfg):
-        print(f"  {f.name} = {getattr(cfg, f.name)!r}")
-    doc = type(cfg).__doc__
-    if doc:
-        print()
-        print(help_text(doc.strip()))
-    return 0
 
 
 def threading_is_main() -> bool:
@@ -296,55 +71,8 @@ def build_parser() -> argparse.ArgumentParser:
                         help="print the version and exit")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     sub.required = True
-
-    run = sub.add_parser(
-        "run",
-        help="simulate one system and print f, Omega_L, the wall-layer angular velocity, D",
-        description="Simulate one swirled dish and print its observables (angular velocities in rad/s, "
-        "positive counterclockwise; D in cm^2/s). --json prints one JSON object with the keys "
-        + ", ".join(RUN_JSON_KEYS)
-        + " (and more).",
-    )
-    run.add_argument("--engine", choices=engines.names(), default=engines.names()[0],
-                     help=f"engine (default {engines.names()[0]})")
-    run.add_argument("--periods", type=PERIODS, default=20.0,
-                     help=f"measured drive periods, {PERIODS.describe()} (default 20; < 2 gives nan error bars)")
-    run.add_argument("--settle", type=SETTLE, default=10.0,
-                     help=f"unrecorded settling periods first, {SETTLE.describe()} (default 10)")
-    run.add_argument("--seed", type=integer(0, 2**63 - 1), default=0,
-                     help="seed of the initial placement, an integer >= 0 (default 0)")
-    run.add_argument("--sample-every", type=integer(1, 10**9), default=None,
-                     help="steps between frames, an integer >= 1 (default ~50 frames a period)")
-    run.add_argument("--out", default=None, metavar="FILE",
-                     help="write the trajectory to FILE: .npz (swirl's format, Trajectory.load) or .gsd (for "
-                     "OVITO, freud, HOOMD-blue); its folder must exist")
-    run.add_argument("--json", action="store_true", help="print one JSON object instead of text")
-    from reference_dem.starts import STARTS
-
-    run.add_argument("--start", choices=STARTS, default="crystal",
-                     help="start protocol (reference_dem/starts.py; default crystal, today's placement): "
-                     "crystal, compress (random, radii grown), pour (N-1 state + a disk dropped in), remove "
-                     "(N+1 state - a random disk)")
-    run.add_argument("--state", default=None, metavar="FILE",
-                     help="--start pour/remove: the trajectory (.npz, swirl run --out) of N-1 / N+1 disks to continue")
-    run.add_argument("--progress", action="store_true", help="show a progress bar on stderr")
-    run.add_argument("--yes", action="store_true",
-                     help="start without asking even when the estimate (printed first) is above 15 min or 4 GB; "
-                     "without a terminal a run that large is refused unless --yes is given")
-    add_scene_options(run)
-    add_engine_options(run)
-    run.set_defaults(func=cmd_run)
-
-    cfg = sub.add_parser("config", help="list an engine's settings and defaults (with --set: check a change)",
-                         description="List an engine's config settings and their defaults. With --set KEY=VALUE "
-                         "(and --dt) show the config with those changes, checked against the paper's scene (or "
-                         "the scene options given); the same --set works in swirl run and, as --set-ENGINE, in "
-                         "the studies.")
-    cfg.add_argument("--engine", choices=engines.names(), default=engines.names()[0],
-                     help=f"engine (default {engines.names()[0]})")
-    add_scene_options(cfg)
-    add_engine_options(cfg)
-    cfg.set_defaults(func=cmd_config)
+    # run and config first (``swirl --help`` lists them first), then the groups the other modules fill.
+    run.register(sub, {})
 
     groups = {
         "study": sub.add_parser("study", help="sweeps over N, seeds and parameters, written as resumable CSV tables",
@@ -424,3 +152,8 @@ def _main(argv: Sequence[str] | None) -> int:
 
 if __name__ == "__main__":
     sys.exit(main())
+
+
+__all__ = ["MAX_STEPS", "OUT_SUFFIXES", "RUN_JSON_KEYS", "RUN_LABELS", "SCENE_RANGES", "SUBCOMMAND_MODULES",
+           "Terminated", "add_engine_options", "add_scene_options", "build_parser", "check_out_file", "check_run",
+           "cmd_config", "cmd_run", "keeps_frames", "main", "scene_from_args"]

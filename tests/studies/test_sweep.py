@@ -189,7 +189,7 @@ def test_a_missing_subcommand_module_fails_loudly(monkeypatch):
 
 
 MINE = ["sweep.py", "grid.py", "critical.py", "figures.py", "reversal.py", "ablation.py", "phase.py", "plots.py",
-        "cli.py", "table.py", "executor.py", "dask_executor.py", "progress.py", "markdown.py"]
+        "cli.py", "run.py", "table.py", "executor.py", "dask_executor.py", "progress.py", "markdown.py"]
 
 
 @pytest.mark.parametrize("name", MINE)
