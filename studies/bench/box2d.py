@@ -2,10 +2,11 @@
 
 ``swirl bench box2d [--only f,cost,wall,unit,stress] [--jobs 2] [--quick] [--out studies/results]``
 
-* f: work-precision of the paper's f at N = 26 and 37 against dt, velocity and position iterations (8 seeds,
-  10 + 40 periods), with each setting's CPU cost per step from the same runs; pymunk's default at the same
-  seeds beside it. Writes bench_box2d_f_runs.csv (one row a run), bench_box2d_f.csv (seed means) and
-  bench_box2d_f.md (with the Pareto front: no cheaper setting is closer to the finest).
+* f: work-precision of the paper's f at N = 26 and 37 against dt x velocity iterations (and position
+  iterations at one dt), 4 seeds, 10 + 40 periods, each setting's CPU cost from the same runs, pymunk's
+  default beside it, the Pareto default (studies/bench/box2d_f.py). Each finished run is written at once to
+  bench_box2d_f_runs.csv and skipped when the benchmark is run again (it resumes); bench_box2d_f.csv,
+  bench_box2d_f_pareto.csv, bench_box2d_f.png and bench_box2d_f.md are rewritten from the rows.
 * cost: CPU microseconds per step, Box2D's default beside pymunk's at N = 10, 37 (paper dish) and 300 (a
   big dish at the paper's area fraction), interleaved repeats in one process, medians; and Box2D variants
   (continuous collision, separate edges, mm unit, one circle a disk). bench_box2d_cost.csv.
@@ -34,15 +35,12 @@ import pandas as pd
 
 from reference_dem import Scene, SimulationError, initial_state
 from reference_dem import observables as obs
-from studies import engines
 from studies.engines.box2d import BOX2D
 from studies.executor import run_tasks
 from studies.options import JOBS, out_folder_path
 from studies.table import git_revision
 
 from .common import RESULTS, machine_note, table
-
-NS_F = (26, 37)
 
 
 def _box2d():
@@ -51,68 +49,10 @@ def _box2d():
     return Box2DConfig, build_world, simulate
 
 
-def f_settings() -> list[tuple[str, dict]]:
-    """(family, config changes) of the work-precision: a dt ladder at (8, 3) iterations, then iterations."""
-    out = [("dt", {"dt": dt}) for dt in (1e-3, 7.5e-4, 5e-4, 2.5e-4, 1.25e-4)]
-    out += [("velocity_iterations", {"velocity_iterations": v}) for v in (2, 4, 16, 32)]
-    out += [("position_iterations", {"position_iterations": p}) for p in (1, 8)]
-    return out
-
-
-def _f_worker(task: dict, progress) -> list[dict]:
-    name, changes, n, seed, settle, periods = (task[k] for k in ("engine", "changes", "n", "seed", "settle",
-                                                                 "periods"))
-    e = engines.get(name)
-    cfg = e.default_config().replace(**changes)
-    c0 = time.process_time()
-    row = {"engine": name, "n": n, "seed": seed, "settle": settle, "periods": periods, "dt": cfg.dt,
-           "velocity_iterations": changes.get("velocity_iterations", getattr(cfg, "velocity_iterations", None)),
-           "position_iterations": changes.get("position_iterations", getattr(cfg, "position_iterations", None)),
-           "family": task["family"]}
-    try:
-        tr = e.simulate_one(Scene(n=n), cfg, seed=seed, periods=periods, settle=settle, fields=("vel",),
-                            progress=progress)
-    except SimulationError as exc:
-        return [{**row, "status": f"failed: {exc}"}]
-    cpu = time.process_time() - c0
-    f = obs.f(tr)
-    return [{**row, "status": "ok", "f": f.value, "f_err": f.err, "cpu_s": cpu,
-             "us_per_step": cpu / tr.info["steps"] * 1e6}]
-
-
 def run_f(out: Path, jobs: int, quick: bool) -> str:
-    seeds = range(2 if quick else 8)
-    settle, periods = (2, 4) if quick else (10, 40)
-    tasks = [{"engine": "box2d", "family": fam, "changes": ch, "n": n, "seed": s, "settle": settle,
-              "periods": periods} for fam, ch in f_settings() for n in NS_F for s in seeds]
-    tasks += [{"engine": "pymunk", "family": "pymunk default", "changes": {}, "n": n, "seed": s, "settle": settle,
-               "periods": periods} for n in NS_F for s in seeds]
-    weights = [t["n"] / t["changes"].get("dt", 5e-4) * (t["changes"].get("velocity_iterations", 8) + 8)
-               for t in tasks]
-    rows: list[dict] = []
-    run_tasks(tasks, _f_worker, lambda task, r: rows.extend(r), jobs=jobs, weights=weights, label="box2d f")
-    runs = pd.DataFrame(rows).sort_values(["engine", "family", "n", "dt", "velocity_iterations",
-                                           "position_iterations", "seed"])
-    runs.to_csv(out / "bench_box2d_f_runs.csv", index=False)
-    key = ["engine", "family", "n", "dt", "velocity_iterations", "position_iterations"]
-    ok = runs[runs.status.eq("ok")]
-    comb = ok.groupby(key, dropna=False).agg(f=("f", "mean"), f_sd=("f", "std"), seeds=("f", "size"),
-                                             us_per_step=("us_per_step", "median")).reset_index()
-    comb["f_sem"] = comb.f_sd / np.sqrt(comb.seeds)
-    fails = runs[~runs.status.eq("ok")].groupby(key, dropna=False).size().rename("failed").reset_index()
-    comb = comb.merge(fails, on=key, how="left").fillna({"failed": 0})
-    # Finest Box2D setting per N: the smallest dt of the ladder.
-    ref = comb[(comb.engine == BOX2D.name) & (comb.family == "dt")].sort_values("dt").groupby("n").head(1)
-    ref = ref.set_index("n")
-    comb["diff_vs_finest"] = comb.f - comb.n.map(ref.f)
-    comb["sigma"] = np.hypot(comb.f_sem, comb.n.map(ref.f_sem))
-    comb["z"] = comb.diff_vs_finest / comb.sigma
-    comb.to_csv(out / "bench_box2d_f.csv", index=False)
-    md = [f"## Work-precision of f (settle {settle}, record {periods} periods, {len(seeds)} seeds per setting)\n",
-          "Finest = the smallest dt of the ladder (velocity 8, position 3 iterations); sigma combines both "
-          "standard errors of the seed means; us_per_step = median CPU microseconds per step of the runs.\n",
-          table(comb[key + ["f", "f_sem", "seeds", "failed", "us_per_step", "diff_vs_finest", "z"]]), ""]
-    return "\n".join(md)
+    from . import box2d_f
+
+    return box2d_f.run(out, jobs, quick)
 
 
 def _time_steps(build, run, repeats: int, steps: int) -> float:
