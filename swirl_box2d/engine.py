@@ -13,6 +13,7 @@
 
 from __future__ import annotations
 
+import functools
 import math
 import time
 import warnings
@@ -21,7 +22,7 @@ from typing import Any
 
 import numpy as np
 
-from reference_dem.cells import cell_pairs
+from reference_dem.cells import close_pairs
 from reference_dem.errors import SimulationError, StabilityError
 from reference_dem.placement import initial_state
 from reference_dem.scene import Scene
@@ -32,14 +33,26 @@ from .config import Box2DConfig
 from .world import COLUMNS, Box2DSystem, box2d, build_world
 
 ENGINE_NAME = "box2d"
-#: Above this many disks the overlap check uses a cell list instead of the N x N Gram matrix.
-GRAM_MAX_N = 200
+
+
+@functools.cache
+def _compiled_pairs() -> bool:
+    """Whether the close-pair search runs compiled (numba importable): ~5 us a check at N = 37, against
+    ~0.4 ms for the same check over all N (N - 1) / 2 pairs in numpy and ~1.3 ms for the numpy cell list
+    (one process on the loaded 2-core machine); without numba the numpy cell list (same pairs)."""
+    try:
+        close_pairs(np.zeros((2, 2)), 1.0, compiled=True)
+    except ImportError:
+        return False
+    return True
 
 
 def check_state(system: Box2DSystem, rows: np.ndarray, t: float) -> None:
     """Raise SimulationError on NaN, a disk outside the dish or an overlap deeper than configured.
 
-    ``rows``: :meth:`Box2DSystem.read` (N+1, 6) [cm, cm/s]; ``t`` [s] names the time in the error.
+    ``rows``: :meth:`Box2DSystem.read` (N+1, 6) [cm, cm/s]; ``t`` [s] names the time in the error. O(N) at
+    every N: only the pairs closer than the overlap limit are formed, by the core's cell list
+    (:func:`reference_dem.cells.close_pairs`; usually none), never all pairs.
     """
     scene = system.scene
     r, big_r = scene.disk_radius, scene.dish_radius
@@ -57,17 +70,14 @@ def check_state(system: Box2DSystem, rows: np.ndarray, t: float) -> None:
     if rad[i] > big_r - r + limit:
         raise SimulationError(f"disk-wall overlap {rad[i] + r - big_r:.4g} cm deeper than "
                               f"max_overlap_fraction*radius = {limit:.4g} cm", disk=i, time=t)
-    n = len(p)
-    if n < 2:
+    closest = 2 * r - limit  # a pair closer than this overlaps too deeply
+    ci, cj = close_pairs(p, closest * (1 + 1e-12), compiled=_compiled_pairs())  # candidates; exact test below
+    if not ci.size:
         return
-    if n > GRAM_MAX_N:
-        ci, cj = cell_pairs(p, np.zeros(n, dtype=np.int64), 1, big_r + r, 2 * r)
-    else:
-        ci, cj = np.triu_indices(n, 1)
     d = p[ci] - p[cj]
     d2 = np.einsum("ij,ij->i", d, d)
-    if d2.size and d2.min() < (2 * r - limit) ** 2:
-        k = int(np.argmin(d2))
+    k = int(np.argmin(d2))
+    if d2[k] < closest**2:
         raise SimulationError(f"disk-disk overlap {2 * r - math.sqrt(d2[k]):.4g} cm between disks {int(ci[k])} "
                               f"and {int(cj[k])} deeper than max_overlap_fraction*radius = {limit:.4g} cm",
                               disk=int(ci[k]), time=t)

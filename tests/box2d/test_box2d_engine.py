@@ -156,3 +156,33 @@ def test_bad_states_are_errors():
     with pytest.raises(SimulationError, match="disk-wall overlap"):
         simulate(scene, CFG, periods=1, initial=_state(scene, [[0.0, 0.0], [4.5 - 0.6 * r, 0.0]]))
     simulate(scene, CFG, periods=0.2, initial=_state(scene, [[0.0, 0.0], [1.9 * r, 0.0]]))  # shallow: resolved
+
+
+@pytest.mark.parametrize("n", [2, 10, 37, 300])
+def test_overlap_guard_finds_the_deepest_pair_without_all_pairs(n, monkeypatch):
+    """check_state forms only close pairs (the core's cell list) at every N, and names the same deepest pair
+    as a naive loop over all pairs (issue 23: no all-pairs work outside the N <= 48 brute-force kernels)."""
+    from types import SimpleNamespace
+
+    from reference_dem import initial_state
+    from swirl_box2d.engine import check_state
+
+    r = Scene().disk_radius
+    scene = Scene(n=n) if n <= 42 else Scene(n=n, dish_radius=r * math.sqrt(n / (32 * (r / 4.5) ** 2)))
+    system = SimpleNamespace(scene=scene, config=CFG)
+    pos, _ = initial_state(scene, 0)
+    rows = np.zeros((n + 1, 6))
+    rows[0, 1:3] = scene.dish_position(0.0)
+    rows[1:, 1:3] = pos
+    naive = [(i, j) for i in range(n) for j in range(i + 1, n)]  # before triu_indices is refused
+    monkeypatch.setattr(np, "triu_indices", lambda *a, **k: pytest.fail("all pairs formed"))
+    check_state(system, rows, 0.0)  # a legal placement passes
+    rng = np.random.default_rng(n)
+    i, j = sorted(rng.choice(n, 2, replace=False).tolist())
+    u = rows[1 + i, 1:3] - rows[0, 1:3]
+    rows[1 + j, 1:3] = rows[1 + i, 1:3] - 1.6 * r * u / np.hypot(*u)  # 0.4 r deep (guard 0.2 r), inwards
+    d2 = {(a, b): float(((rows[1 + a, 1:3] - rows[1 + b, 1:3]) ** 2).sum()) for a, b in naive}
+    a, b = min(d2, key=d2.get)
+    with pytest.raises(SimulationError, match=f"between disks {a} and {b} deeper") as info:
+        check_state(system, rows, 1.5)
+    assert info.value.disk == a and info.value.time == 1.5
