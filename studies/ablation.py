@@ -245,7 +245,7 @@ def _plot_f(plt: Any, df: pd.DataFrame, order: list[str], path: Path) -> None:
                  "max(seed spread, block error) / √seeds; vertical dotted line: the paper's N_c = 32)\n"
                  + "; ".join(keys), fontsize=10)
     fig.tight_layout()
-    fig.savefig(path, dpi=130)
+    fig.savefig(path, dpi=130, bbox_inches="tight")  # the legends sit outside the panels: keep them whole
     plt.close(fig)
 
 
@@ -258,7 +258,9 @@ def _plot_nc(plt: Any, df: pd.DataFrame, summary: pd.DataFrame, order: list[str]
         dy = 0.3 * (k - (len(order) - 1) / 2) / max(len(order) - 1, 1)  # dem -0.15, pymunk +0.15
         t = summary[summary["engine"] == engine].set_index("variant")
         for j, v in enumerate(variants):
-            if v not in t.index:
+            if v not in t.index:  # a variant this engine has no such setting for (e.g. attraction in impulses)
+                ax.text(hi_x, j + dy, "not run for this engine ", fontsize=7, va="center", ha="right",
+                        color=st["color"])
                 continue
             r = t.loc[v]
             y = j + dy
@@ -276,7 +278,7 @@ def _plot_nc(plt: Any, df: pd.DataFrame, summary: pd.DataFrame, order: list[str]
     ax.axvline(PAPER_NC, color="0.5", ls=":", lw=1, label="paper N_c = 32")
     ax.set_yticks(range(len(variants)))
     ax.set_yticklabels([LABELS.get(v, v) for v in variants], fontsize=8)
-    ax.invert_yaxis()
+    ax.set_ylim(len(variants) - 0.45, -0.7)  # top to bottom in the table's order, the last row clear of the frame
     ax.set_xlim(lo_x - 0.5, hi_x + 0.5)
     ax.set_xlabel("N_c (first + to − sign change of f; 95 % bootstrap interval)")
     ax.set_title("Where the cluster reverses, with one ingredient changed at a time", fontsize=9)

@@ -79,7 +79,8 @@ def plot_reversal(folder: Path, out: Path | None = None) -> list[Path]:
     # no N_c marker sits at a height that reads as a value of f.
     fig = plt.figure(figsize=(8.6, 10.8))
     outer = fig.add_gridspec(3, 1, height_ratios=[3, 3.0, 2.2])
-    middle = outer[1].subgridspec(2, 1, height_ratios=[0.55, 2.4], hspace=0.06)
+    # The strip grows with the engines so that each row's marker and bar have room.
+    middle = outer[1].subgridspec(2, 1, height_ratios=[0.12 * len(order) + 0.1, 2.4], hspace=0.06)
     ax_f, ax_d = fig.add_subplot(outer[0]), fig.add_subplot(outer[2])
     ax_n = fig.add_subplot(middle[0])
     ax_z = fig.add_subplot(middle[1], sharex=ax_n)
@@ -128,7 +129,7 @@ def plot_reversal(folder: Path, out: Path | None = None) -> list[Path]:
     ax_n.set_title(rf"(b) reptation branch, N $\geq$ {zoom_lo:g}, own f scale; above it each engine's $N_c$"
                    "\n(first + to − crossing of f, coming from rotation) with its 95 % interval", fontsize=9,
                    loc="left", pad=14)
-    ax_n.set_ylim(-len(order) + 0.5, 0.5)
+    ax_n.set_ylim(-len(order) + 0.2, 0.8)  # the first and last rows clear of the frame
     ax_n.set_yticks([])
     ax_n.set_ylabel("$N_c$", rotation=0, ha="right", va="center")
     ax_n.tick_params(labelbottom=False)
