@@ -31,12 +31,19 @@ import pandas as pd
 from reference_dem import Scene, SimulationError
 from reference_dem import observables as obs
 from studies import engines
+from studies.engines.box2d import BOX2D
 from studies.executor import run_tasks
 from studies.table import ResultTable, git_revision
 
 from .common import table
 
 NS = (26, 37)
+ENGINE = BOX2D.name
+
+
+def beside() -> str:
+    """The engine run beside Box2D at its default (the adapter's cross-check engine: pymunk)."""
+    return BOX2D.bench_family().cross_check
 DTS = (1e-3, 7.5e-4, 5e-4, 2.5e-4)  #: the guard refuses dt > 1.02e-3 s at the paper's scene
 VELOCITY_ITERATIONS = (4, 8, 16)
 POSITION_ITERATIONS = 3  #: Box2D's recommended value; varied at one dt below
@@ -63,7 +70,7 @@ def settings(quick: bool = False) -> list[tuple[float, int, int]]:
 def _worker(task: dict, progress) -> list[dict]:
     e = engines.get(task["engine"])
     cfg = e.default_config()
-    if task["engine"] == "box2d":
+    if task["engine"] == ENGINE:
         cfg = cfg.replace(dt=task["dt"], velocity_iterations=task["velocity_iterations"],
                           position_iterations=task["position_iterations"])
     row = {**task, "git_rev": git_revision(), "error": ""}
@@ -84,10 +91,10 @@ def _worker(task: dict, progress) -> list[dict]:
 def tasks(quick: bool) -> list[dict]:
     p = QUICK if quick else {"seeds": SEEDS, "settle": SETTLE, "periods": PERIODS}
     base = {"settle": p["settle"], "periods": p["periods"]}
-    out = [{"engine": "box2d", "n": n, "seed": s, "dt": dt, "velocity_iterations": v, "position_iterations": pi,
+    out = [{"engine": ENGINE, "n": n, "seed": s, "dt": dt, "velocity_iterations": v, "position_iterations": pi,
             **base} for dt, v, pi in settings(quick) for n in NS for s in p["seeds"]]
-    pym = engines.get("pymunk").default_config()
-    out += [{"engine": "pymunk", "n": n, "seed": s, "dt": pym.dt, "velocity_iterations": "",
+    pym = engines.get(beside()).default_config()
+    out += [{"engine": beside(), "n": n, "seed": s, "dt": pym.dt, "velocity_iterations": "",
              "position_iterations": "", **base} for n in NS for s in p["seeds"]]
     return out
 
@@ -105,7 +112,7 @@ def summarise(runs: pd.DataFrame) -> tuple[pd.DataFrame, pd.DataFrame]:
     comb = comb.merge(fails.reset_index(), on=SETTING + ["n"], how="left").fillna({"failed": 0})
     comb["f_sem"] = comb.f_sd / np.sqrt(comb.seeds)
     dt, v, p = REFERENCE
-    ref = comb[(comb.engine == "box2d") & np.isclose(comb.dt, dt) & (comb.velocity_iterations == v)
+    ref = comb[(comb.engine == ENGINE) & np.isclose(comb.dt, dt) & (comb.velocity_iterations == v)
                & (comb.position_iterations == p)].set_index("n")
     comb["f_ref"] = comb.n.map(ref.f)
     comb["diff"] = comb.f - comb.f_ref
@@ -129,7 +136,7 @@ def summarise(runs: pd.DataFrame) -> tuple[pd.DataFrame, pd.DataFrame]:
         row["max_abs_z"] = max(zs) if all(map(math.isfinite, zs)) else math.inf  # inf: never on the front
         rows.append(row)
     per = pd.DataFrame(rows)
-    box = per.engine.eq("box2d")
+    box = per.engine.eq(ENGINE)
     is_ref = box & np.isclose(per.dt, dt) & per.velocity_iterations.eq(v) & per.position_iterations.eq(p)
     cand = box & ~is_ref
     from .workprecision import pareto_mask
@@ -153,7 +160,7 @@ def plot(comb: pd.DataFrame, path: Path, title: str) -> None:
     markers = {4: "v", 8: "o", 16: "^"}
     for ax, n in zip(axes, NS, strict=True):
         g = comb[comb.n == n]
-        box = g[g.engine == "box2d"]
+        box = g[g.engine == ENGINE]
         ref = box[np.isclose(box.dt, REFERENCE[0])]
         if len(ref):
             r = ref.iloc[0]
@@ -171,10 +178,10 @@ def plot(comb: pd.DataFrame, path: Path, title: str) -> None:
         for k, r in enumerate(pv.itertuples()):
             ax.errorbar(r.cpu_per_sim_s, r.f, yerr=r.f_sem, fmt="x", color=f"C{k + 4}", capsize=3,
                         label=f"Box2D dt = {r.dt:g} s, 8 velocity / {int(r.position_iterations)} position it.")
-        pm = g[g.engine == "pymunk"]
+        pm = g[g.engine == beside()]
         if len(pm):
             ax.errorbar(pm.cpu_per_sim_s, pm.f, yerr=pm.f_sem, fmt="*", ms=10, color="k", capsize=3,
-                        label=f"pymunk default (dt = {pm.dt.iloc[0]:g} s)")
+                        label=f"{beside()} default (dt = {pm.dt.iloc[0]:g} s)")
         ax.set_xscale("log")
         ax.set_xlabel("CPU s per simulated s (median of the seeds' runs; labels: dt in ms)")
         ax.set_ylabel("f [rad/s] (mean of 4 seeds ± standard error)")
