@@ -29,6 +29,7 @@ from .run import (
     RUN_LABELS,
     add_engine_options,
     add_scene_options,
+    changed_settings,
     check_out_file,
     check_run,
     cmd_config,
@@ -155,5 +156,5 @@ if __name__ == "__main__":
 
 
 __all__ = ["MAX_STEPS", "OUT_SUFFIXES", "RUN_JSON_KEYS", "RUN_LABELS", "SCENE_RANGES", "SUBCOMMAND_MODULES",
-           "Terminated", "add_engine_options", "add_scene_options", "build_parser", "check_out_file", "check_run",
-           "cmd_config", "cmd_run", "keeps_frames", "main", "scene_from_args"]
+           "Terminated", "add_engine_options", "add_scene_options", "build_parser", "changed_settings",
+           "check_out_file", "check_run", "cmd_config", "cmd_run", "keeps_frames", "main", "scene_from_args"]
