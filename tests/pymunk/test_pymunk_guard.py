@@ -11,8 +11,7 @@ import pytest
 
 from reference_dem import Scene, SimulationError, initial_state
 from reference_dem.cells import close_pairs
-from swirl_pymunk import PymunkConfig, build_space, simulate
-from swirl_pymunk import guard
+from swirl_pymunk import PymunkConfig, build_space, guard, simulate
 from swirl_pymunk.engine import COLUMNS, Drive, stop_steps
 
 
