@@ -94,16 +94,17 @@ class Drive:
     frame), computed ``chunk`` steps at a time and applied by :meth:`run`. Both schedules are elementwise in
     the step index, so the chunking does not change a value (the steps are the same as :func:`run_steps`')."""
 
-    def __init__(self, system: PymunkSystem, chunk: int = CHUNK) -> None:
-        self.system, self.chunk = system, max(1, int(chunk))
+    def __init__(self, system: PymunkSystem, chunk: int = CHUNK, end: int | None = None) -> None:
+        self.system, self.chunk, self.end = system, max(1, int(chunk)), end  # end: the run's last step, if known
         self._k0, self._a, self._b = 0, [], []  # settings of steps _k0 .. _k0 + len(_a) - 1
 
     def _fill(self, k0: int) -> None:
         sc, dt = self.system.scene, self.system.config.dt
+        k1 = k0 + (self.chunk if self.end is None else max(1, min(self.chunk, self.end - k0)))
         if self.system.frame == "dish":
-            self._a = gravity_schedule(sc, dt, k0, k0 + self.chunk)
+            self._a = gravity_schedule(sc, dt, k0, k1)
         else:
-            self._a, self._b = dish_schedule(sc, dt, k0, k0 + self.chunk)
+            self._a, self._b = dish_schedule(sc, dt, k0, k1)
         self._k0 = k0
 
     def run(self, k0: int, k1: int) -> None:
@@ -160,10 +161,13 @@ def plain_loop(scene: Scene, config: PymunkConfig, pos: np.ndarray, vel: np.ndar
     return plain_loop_times(scene, config, pos, vel, steps)[0]
 
 
-def plain_loop_times(scene: Scene, config: PymunkConfig, pos: np.ndarray, vel: np.ndarray,
-                     steps: int) -> tuple[float, float]:
-    """:func:`plain_loop`'s (wall, process) seconds."""
+def plain_loop_times(scene: Scene, config: PymunkConfig, pos: np.ndarray, vel: np.ndarray, steps: int,
+                     tweak: Callable[[pymunk.Space], None] | None = None) -> tuple[float, float]:
+    """:func:`plain_loop`'s (wall, process) seconds; ``tweak``, if given, changes the built space first (the
+    benchmarks' settings pymunk has and the config does not, e.g. ``collision_persistence``)."""
     system = build_space(scene, config, pos, vel)
+    if tweak is not None:
+        tweak(system.space)
     dish, space, dt = system.dish, system.space, config.dt
     if config.frame == "dish":  # the same loop in the dish frame: the static wall, a gravity per step
         gs = gravity_schedule(scene, dt, 0, steps)
@@ -277,7 +281,7 @@ def simulate(
     stops = stop_steps(frame_steps, config.check_every)
     every = max(1, -(-len(stops) // 200))  # ceil: at most ~200 progress calls
     frame_of = {int(s): j for j, s in enumerate(frame_steps)}
-    drive = Drive(system)
+    drive = Drive(system, end=total)
     k = 0
     for i_stop, stop in enumerate(stops.tolist()):
         drive.run(k, stop)

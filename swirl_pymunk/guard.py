@@ -59,6 +59,39 @@ def deepest_contact(system: PymunkSystem) -> float:
     return float(d.min()) if d.size else math.inf
 
 
+def _clear_loop(rows: np.ndarray, c: int, wall_sq: float, closest_sq: float, pairs: bool) -> bool:
+    """True when every entry of ``rows`` is finite, every disk centre (rows 1..N, columns c, c + 1) lies
+    within sqrt(wall_sq) of the dish's (row 0) and, with ``pairs``, no two are closer than sqrt(closest_sq):
+    the fast path of :func:`check_state` in one compiled pass (numba), the same arithmetic as its numpy path."""
+    m, w = rows.shape
+    for i in range(m):
+        for k in range(w):
+            v = rows[i, k]
+            if not v - v == 0.0:  # NaN or infinite
+                return False
+    x0, y0 = rows[0, c], rows[0, c + 1]
+    for i in range(1, m):
+        x, y = rows[i, c] - x0, rows[i, c + 1] - y0
+        if x * x + y * y > wall_sq:
+            return False
+    if pairs:
+        for i in range(1, m):
+            xi, yi = rows[i, c] - x0, rows[i, c + 1] - y0
+            for j in range(i + 1, m):
+                dx, dy = xi - (rows[j, c] - x0), yi - (rows[j, c + 1] - y0)
+                if dx * dx + dy * dy < closest_sq:
+                    return False
+    return True
+
+
+try:  # numba is an optional extra: without it the numpy path below runs every time
+    import numba as _numba
+
+    _clear = _numba.njit(cache=True)(_clear_loop)
+except ImportError:  # pragma: no cover - exercised where numba is absent
+    _clear = None
+
+
 def check_state(system: PymunkSystem, rows: np.ndarray, t: float, brute_max_n: int | None = None,
                 contacts: bool = False) -> None:
     """Raise SimulationError on NaN, a disk outside the dish or an overlap deeper than configured.
@@ -72,6 +105,16 @@ def check_state(system: PymunkSystem, rows: np.ndarray, t: float, brute_max_n: i
     r, big_r = scene.disk_radius, scene.dish_radius
     limit = cfg.max_overlap_fraction * r
     c = COLUMNS["pos"]
+    brute = len(rows) - 1 <= (BRUTE_MAX_N if brute_max_n is None else brute_max_n)
+    # The compiled pass clears a state a hair inside the limits (1e-12 relative); anything else, and every
+    # state without numba, goes through the numpy test below, which names the problem or clears it too. Between
+    # checks the loop runs Chipmunk, so a check's numpy calls start cold (~75 us at N = 42 against ~20 us
+    # back to back); the compiled pass is one call.
+    if _clear is not None and (brute or contacts):
+        wall_sq, closest_sq = (big_r - r + limit) ** 2 * (1 - 1e-12), (2 * r - limit) ** 2 * (1 + 1e-12)
+        if _clear(rows, c, wall_sq, closest_sq, brute) and (
+                brute or deepest_contact(system) > -limit + CONTACT_MARGIN):
+            return
     if not np.isfinite(rows).all():
         bad = ~np.isfinite(rows[1:]).all(axis=1)
         raise SimulationError("NaN or infinite disk state", disk=int(np.argmax(bad)), time=t)
@@ -95,10 +138,10 @@ def check_state(system: PymunkSystem, rows: np.ndarray, t: float, brute_max_n: i
             time=t,
         )
     n = len(x)
-    if n < 2 or (contacts and deepest_contact(system) > -limit + CONTACT_MARGIN):
+    if n < 2 or (not brute and contacts and deepest_contact(system) > -limit + CONTACT_MARGIN):
         return
     closest = 2 * r - limit  # a pair closer than this overlaps too deeply
-    if n <= (BRUTE_MAX_N if brute_max_n is None else brute_max_n):
+    if brute:
         ci, cj = _all_pairs(n)
     else:
         ci, cj = close_pairs(np.stack([x, y], axis=1), closest * (1 + 1e-12))  # candidates; exact test follows

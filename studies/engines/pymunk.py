@@ -28,7 +28,7 @@ class PymunkEngine(Engine):
     streams = True
     in_default_studies = True
     style = {"color": "#c0392b", "marker": "s"}
-    benches = ("studies.engines.pymunk_bench", "studies.engines.pymunk_wall")
+    benches = ("studies.engines.pymunk_bench", "studies.engines.pymunk_wall", "studies.engines.pymunk_cost")
     #: Measured: 11.4 simulated s per CPU s at N = 42, dt = 5e-4 s (studies/results/bench_pymunk.md):
     #: 2000 steps/s * 42 disks -> ~1.0e-5 s per disk-step, wall ring included.
     cost_per_disk_step = 1.0e-5

@@ -42,8 +42,10 @@ def test_a_deep_overlap_made_mid_run_is_caught_the_step_it_appears(n, monkeypatc
 
     got = run()
     assert got.time == pytest.approx(2 * 5e-4) and got.disk == 0
-    # The exact search at every check (contacts ignored) stops at the same step with the same message.
+    # The exact numpy search at every check (contacts ignored, no compiled pass) stops at the same step with
+    # the same message.
     monkeypatch.setattr(guard, "deepest_contact", lambda system: -math.inf)
+    monkeypatch.setattr(guard, "_clear", None)
     want = run()
     assert (got.time, got.disk, str(got)) == (want.time, want.disk, str(want))
 
@@ -87,3 +89,37 @@ def test_close_empties_the_contact_cache_before_the_space_is_freed():
     assert guard.deepest_contact(system) < 0  # a packed dish: overlapping contacts
     system.close()
     assert guard.deepest_contact(system) == math.inf
+
+
+@pytest.mark.parametrize("n", [30, guard.BRUTE_MAX_N + 30])
+def test_compiled_pass_and_numpy_test_decide_alike_at_the_limits(n, monkeypatch):
+    # A disk pair and a disk-wall distance put 1e-6 cm either side of the guard's limits: the compiled pass
+    # (numba) and the numpy test raise alike (or both clear), with the same message.
+    if guard._clear is None:
+        pytest.skip("numba not installed: only the numpy test runs")
+    scene, init = _head_on(n)  # a 3 cm grid: the moved disks touch nothing else
+    system = build_space(scene, PymunkConfig(), init["pos"], init["vel"])
+    r, limit = scene.disk_radius, PymunkConfig().max_overlap_fraction * scene.disk_radius
+    c = COLUMNS["pos"]
+    base = system.read()
+    cases = []
+    for delta in (1e-6, -1e-6):
+        rows = base.copy()  # disk 1 at 2r - limit + delta from disk 0, along x
+        rows[2, c:c + 2] = rows[1, c:c + 2] + [2 * r - limit + delta, 0.0]
+        cases.append(rows)
+        rows = base.copy()  # disk 0 at R - r + limit + delta from the dish centre
+        rows[1, c:c + 2] = rows[0, c:c + 2] + [scene.dish_radius - r + limit + delta, 0.0]
+        cases.append(rows)
+
+    def outcome(rows):
+        try:
+            guard.check_state(system, rows, 0.0)
+        except SimulationError as exc:
+            return str(exc)
+        return None
+
+    compiled = [outcome(rows) for rows in cases]
+    monkeypatch.setattr(guard, "_clear", None)
+    assert compiled == [outcome(rows) for rows in cases]
+    assert compiled[0] is None and "disk-wall overlap" in compiled[1]
+    assert "disk-disk overlap" in compiled[2] and compiled[3] is None
