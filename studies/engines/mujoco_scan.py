@@ -1,7 +1,8 @@
 """The MuJoCo friction-damping scan: its summary table and figure, from the committed folders. CGS units.
 
-Reads studies/results/mujoco_friction/fd<value>/ (``swirl study reversal --full --n 30,32,34,36,38 --periods 25
---engines mujoco --set-mujoco friction_damping=<value> --out ...``), the default's rows from
+Reads studies/results/mujoco_friction/fd<value>/ (``swirl study reversal --full --n 20-38 --periods 25
+--engines mujoco --set-mujoco friction_damping=<value> --out ...``; first run at N = 30-38 in steps of 2, then
+extended to every N of 20-38 by the same command, which resumes), the default's rows from
 studies/results/full and the single-contact table bench_mujoco_friction.csv; writes
 studies/results/mujoco_friction/summary.csv (N_c with its interval beside each setting's stuck slip, sliding
 rebound and head-on e) and fig_friction_scan.png. Run: ``python -m studies.engines.mujoco_scan``.
@@ -56,7 +57,7 @@ def figure(table: pd.DataFrame, curves: dict[str, pd.DataFrame], path: Path) -> 
 
     fig, (a, b) = plt.subplots(1, 2, figsize=(11, 4.2))
     for (label, c), row in zip(curves.items(), table.itertuples(), strict=True):
-        c = c.loc[28:40]
+        c = c.loc[20:40]
         a.errorbar(c.index, c.f, yerr=c.err, marker="o", ms=4, capsize=2,
                    label=f"friction_damping {label} 1/s, {row.periods:g} periods: "
                    f"N_c = {row.N_c:.1f} [{row.ci_low:.1f}, {row.ci_high:.1f}]")
@@ -65,7 +66,8 @@ def figure(table: pd.DataFrame, curves: dict[str, pd.DataFrame], path: Path) -> 
     a.set_xlabel("number of disks N")
     a.set_ylabel("cluster angular velocity f [rad/s]")
     a.set_title("(a) MuJoCo: f(N) against the friction rows' damping\n(seed mean of 4 seeds, error bars: its error)")
-    a.set_ylim(-1.2, 8.0)  # room for the legend above the curves
+    top = max(float((c.f + c.err).loc[20:40].max()) for c in curves.values())
+    a.set_ylim(-1.5, top + 4.0)  # room for the legend above the curves
     a.legend(fontsize=7, loc="upper right")
     x = table.stuck_slip_left
     b.errorbar(x, table.N_c, yerr=[table.N_c - table.ci_low, table.ci_high - table.N_c], fmt="o", capsize=3,

@@ -78,6 +78,16 @@ def _scan() -> dict:
             "head": f"{d.head_on_e:.3f}"}
 
 
+def _scan_plateau() -> dict:
+    r = csv("full/runs.csv")
+    scan = {fd: csv(f"mujoco_friction/fd{fd}/runs.csv") for fd in (300, 3000)}
+    assert sorted(scan[300].n.unique()) == sorted(scan[3000].n.unique()) == list(range(20, 39))  # "N = 20–38"
+    others = [r[(r.engine == e) & (r.n == 20)].f.mean() for e in ("dem", "pymunk", "box2d")]
+    default = r[(r.engine == "mujoco") & (r.n == 20)].f.mean()
+    return {"f300": f"{scan[300][scan[300].n == 20].f.mean():.2f}", "fd": f"{default:.2f}",
+            "f3000": f"{scan[3000][scan[3000].n == 20].f.mean():.2f}", "others": f"{min(others):.2f}–{max(others):.2f}"}
+
+
 def _plateau() -> dict:
     r = csv("full/runs.csv")
     f = {e: r[r.engine == e].groupby("n").f.mean() for e in ("mujoco", "dem", "pymunk", "box2d")}
@@ -97,6 +107,8 @@ CLAIMS = [
     ("a stuck wall impact leaves {sl} of its slip", _scan),
     ("N_c = {s3} at 300 s⁻¹ (slip left {sl3}) and {s30} at 3000 s⁻¹ (slip left {sl30})", _scan),
     ("({e3}, {ed}, {e30} at 300, default, 3000 s⁻¹; head-on {head})", _scan),
+    ("f(20) = {f300}, {fd} and {f3000} rad/s at 300 s⁻¹, the default and 3000 s⁻¹, against {others} for dem, "
+     "pymunk and box2d", _scan_plateau),
     ("(at 2·10⁻⁴ s: {d26} and {d37} rad/s off, {z26}σ and {z37}σ)", _wp),
     ("{c26} (N = 26) and {c37} (N = 37) CPU s per simulated s at the default dt, against pymunk's {p26} and {p37} "
      "at its default (×{r26} and ×{r37})", _wp),
