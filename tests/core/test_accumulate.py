@@ -63,7 +63,10 @@ def test_a_run_too_long_for_memory_is_refused_before_work(monkeypatch):
         m.setattr(dem_engine, "_run_numpy", started)
         simulate(Scene(n=42), DemConfig(backend="numpy"), periods=1e4)
     assert "\n" not in str(err.value)
-    simulate(Scene(n=42), DemConfig(backend="numpy"), periods=1.0, keep_frames=1)
+    # The same request streamed (keep_frames) is not refused: it reaches the stepping loop.
+    with monkeypatch.context() as m, pytest.raises(AssertionError, match="the run started"):
+        m.setattr(dem_engine, "_run_numpy", started)
+        simulate(Scene(n=42), DemConfig(backend="numpy"), periods=1e4, keep_frames=1)
 
 
 @pytest.mark.parametrize("n", [3, 30])

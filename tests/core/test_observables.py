@@ -102,14 +102,15 @@ def _naive_omega_l(pos, vel):
 
 
 def _naive_d_rates(pos, t, k, radius):
+    """The paper's D rate per block of k frames, by brute force: every ordered pair (i, j), i != j, within
+    ``radius`` at the block's start, its squared separation's change over the block (all n^2 pairs at once,
+    no cell list)."""
     rates = []
     for a in range(0, len(t) - k, k):
-        total = 0.0
-        n = pos.shape[1]
-        for i in range(n):
-            for j in range(n):
-                if i != j and np.linalg.norm(pos[a, i] - pos[a, j]) <= radius:
-                    total += np.sum((pos[a + k, i] - pos[a + k, j]) ** 2) - np.sum((pos[a, i] - pos[a, j]) ** 2)
+        d0 = pos[a][:, None, :] - pos[a][None, :, :]
+        d1 = pos[a + k][:, None, :] - pos[a + k][None, :, :]
+        near = (np.sqrt((d0**2).sum(-1)) <= radius) & ~np.eye(pos.shape[1], dtype=bool)
+        total = ((d1**2).sum(-1) - (d0**2).sum(-1))[near].sum()
         rates.append(total / (t[a + k] - t[a]))
     return np.array(rates)
 

@@ -232,15 +232,15 @@ def test_pair_that_separates_and_meets_again_starts_afresh():
 
 
 def _energy(forces: ContactForces, scene: Scene, q, v, k_t: float) -> float:
+    """Kinetic + normal-spring (pairs and wall, static dish at 0) + tangential-spring energy [erg] of one state:
+    q, v (n, 3) rows (x, y, angle) and their rates."""
     m, inertia, r = scene.mass, scene.inertia, scene.disk_radius
     e = 0.5 * m * (v[:, :2] ** 2).sum() + 0.5 * inertia * (v[:, 2] ** 2).sum()
-    for i in range(len(q)):
-        for j in range(i + 1, len(q)):
-            xi = 2 * r - np.linalg.norm(q[i, :2] - q[j, :2])
-            e += 0.5 * scene.stiffness * max(xi, 0.0) ** 2
-        xi = np.linalg.norm(q[i, :2]) - (scene.dish_radius - r)
-        e += 0.5 * scene.stiffness * max(xi, 0.0) ** 2
-    return e + 0.5 * k_t * float((forces.tangential.zeta ** 2).sum())
+    i, j = np.triu_indices(len(q), 1)
+    xi_pair = 2 * r - np.linalg.norm(q[i, :2] - q[j, :2], axis=1)
+    xi_wall = np.linalg.norm(q[:, :2], axis=1) - (scene.dish_radius - r)
+    springs = (np.maximum(xi_pair, 0.0) ** 2).sum() + (np.maximum(xi_wall, 0.0) ** 2).sum()
+    return float(e + 0.5 * scene.stiffness * springs + 0.5 * k_t * float((forces.tangential.zeta ** 2).sum()))
 
 
 def _energy_run(scene, cfg, q0, v0, t_end):

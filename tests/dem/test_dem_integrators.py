@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from reference_dem import DemConfig, Scene, StabilityError, simulate
-from reference_dem.dem.impacts import harmonic_pair, impact_errors, slope
+from reference_dem.dem.impacts import harmonic_pair, slope
 from reference_dem.dem.integrators import INTEGRATORS, make_integrator
 from reference_dem.dem.stability import dt_limit, spectral_radius
 
@@ -79,11 +79,11 @@ def test_harmonic_pair_orders(gamma_n):
 
 
 @pytest.mark.parametrize(("integrator", "lo", "hi"), [("verlet", 1.6, 2.2), ("gear5", 0.7, 1.3)])
-def test_order_through_impact(integrator, lo, hi):
+def test_order_through_impact(integrator, lo, hi, impacts):
     """Through a real impact the high order is lost: the phase-averaged restitution error is ~2nd order
     for verlet and ~1st order for gear5 (the worst phase is 1st order for both, see test_dem_contact)."""
     ratios = np.array([50.37, 100.37, 200.37])
-    errs = [impact_errors("wall", integrator, r)["e_err_phase_mean"] for r in ratios]
+    errs = [impacts("wall", integrator, r)["e_err_phase_mean"] for r in ratios]
     assert lo < slope(1 / ratios, errs) < hi
 
 

@@ -204,7 +204,8 @@ def compiled_backend(monkeypatch):
 
 @pytest.mark.parametrize("kind", ["disk", "wall"])
 def test_restitution_and_contact_time_compiled(compiled_backend, kind):
-    test_dem_contact.test_head_on_restitution_and_duration("verlet", kind)
+    # impact_errors itself, not the session's cache of the numpy runs: these impacts are the compiled kernel's.
+    test_dem_contact.test_head_on_restitution_and_duration("verlet", kind, impacts.impact_errors)
     test_dem_contact.test_clipped_attraction_raises_restitution()
 
 

@@ -90,7 +90,10 @@ def test_without_bounce_a_converged_solve_is_frame_independent_at_n37(monkeypatc
 OBSERVABLES = (("f", obs.f), ("omega_l", obs.omega_l), ("omega_wall", obs.omega_wall))
 
 
-@pytest.mark.parametrize("n", [10, 26, pytest.param(37, marks=pytest.mark.slow)])
+# Slow: an agreement run, 8 simulations of 12 periods each (4 seeds x 2 frames; 77 000 steps at N = 26); the
+# fast tier keeps the deterministic frame tests above.
+@pytest.mark.slow
+@pytest.mark.parametrize("n", [10, 26, 37])
 def test_dish_frame_gives_the_lab_frame_swirl(n):
     seeds = list(range(6 if n == 37 else 4))
     values = {}

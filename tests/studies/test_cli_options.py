@@ -10,6 +10,7 @@ there instead of running.
 from __future__ import annotations
 
 import argparse
+import copy
 import signal
 import sys
 
@@ -68,11 +69,34 @@ def leaves() -> list[tuple[list[str], argparse.ArgumentParser]]:
         for name, sp in subs[0].choices.items():
             walk(sp, [*words, name])
 
-    walk(cli.build_parser(), [])
+    walk(PARSER, [])
     return out
 
 
+#: The real parser, built once: the two walks below call ``cli.main`` ~900 times, and building the parser is
+#: most of a call's cost (~0.05 s); an argparse parser is reused across parses (every parse starts from the
+#: defaults), so each call sees what a fresh ``swirl`` would.
+PARSER = cli.build_parser()
 LEAVES = leaves()
+
+
+def _defaults() -> dict[tuple[str, str], object]:
+    return {(p.prog, a.dest): copy.deepcopy(a.default) for _, p in LEAVES for a in p._actions}
+
+
+for _, _leaf in LEAVES:
+    _leaf._fresh_out_defaults()  # what the first parse does (a committed --out default becomes a fresh folder)
+DEFAULTS = _defaults()
+
+
+@pytest.fixture
+def one_parser(monkeypatch):
+    """``cli.main`` parses with :data:`PARSER` instead of building its own; afterwards every default must be as
+    built (a command that changed one in place would leak into the next parse, and into a long-lived caller)."""
+    monkeypatch.setattr(cli, "build_parser", lambda: PARSER)
+    yield
+    changed = [k for k, v in _defaults().items() if v != DEFAULTS[k]]
+    assert not changed, f"defaults changed by the command: {changed}"
 #: Extra arguments that keep a subcommand's own work tiny, so only the option under test matters.
 TINY = {
     "run": ["--n", "2", "--periods", "0.2", "--settle", "0"],
@@ -138,7 +162,7 @@ def test_every_option_has_help_and_numbers_have_ranges():
 
 
 @pytest.mark.parametrize(("words", "option"), CASES, ids=[f"{' '.join(w)} {o}" for w, o in CASES])
-def test_bad_numbers_give_one_line_naming_the_option(words, option, tmp_path, capsys, no_work):
+def test_bad_numbers_give_one_line_naming_the_option(words, option, tmp_path, capsys, no_work, one_parser):
     parser = dict((tuple(w), p) for w, p in LEAVES)[tuple(words)]
     kind = dict(numeric_options(parser))[option]
     base = base_argv(words, parser, str(tmp_path))
@@ -161,7 +185,7 @@ LIST_CASES = [(words, opt) for words, p in LEAVES for opt in LIST_OPTIONS
 
 
 @pytest.mark.parametrize(("words", "option"), LIST_CASES, ids=[f"{' '.join(w)} {o}" for w, o in LIST_CASES])
-def test_bad_lists_give_one_line_naming_the_option(words, option, tmp_path, capsys, no_work):
+def test_bad_lists_give_one_line_naming_the_option(words, option, tmp_path, capsys, no_work, one_parser):
     parser = dict((tuple(w), p) for w, p in LEAVES)[tuple(words)]
     base = base_argv(words, parser, str(tmp_path))
     for value in LIST_OPTIONS[option]:

@@ -139,16 +139,18 @@ def _server(reply: bytes):  # noqa: ANN202
     return srv, f"tcp://127.0.0.1:{srv.getsockname()[1]}"
 
 
-@pytest.mark.parametrize("reply, expect", [
-    (b"SSH-2.0-OpenSSH_9.6\r\n", "is not a Dask scheduler (it sent b'SSH-2.0-'"),
-    (b"", "no Dask handshake within 2 s"),  # an HTTP server waits for a request: it sends nothing
+# The wait: 2 s where the service answers at once (room for a loaded machine); 0.5 s where it never answers
+# (the refusal comes when the wait is over, twice here, whatever its length).
+@pytest.mark.parametrize("reply, expect, wait", [
+    (b"SSH-2.0-OpenSSH_9.6\r\n", "is not a Dask scheduler (it sent b'SSH-2.0-'", 2.0),
+    (b"", "no Dask handshake within 0.5 s", 0.5),  # an HTTP server waits for a request: it sends nothing
 ])  # fmt: skip
-def test_scheduler_that_is_not_dask_is_refused_in_one_line(reply, expect, tmp_path, capsys, monkeypatch):
+def test_scheduler_that_is_not_dask_is_refused_in_one_line(reply, expect, wait, tmp_path, capsys, monkeypatch):
     import time
 
     from studies import dask_executor
 
-    monkeypatch.setattr(dask_executor, "HANDSHAKE_S", 2.0)
+    monkeypatch.setattr(dask_executor, "HANDSHAKE_S", wait)
     srv, address = _server(reply)
     try:
         t0 = time.perf_counter()
