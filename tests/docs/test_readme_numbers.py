@@ -323,6 +323,9 @@ CLAIMS: list[tuple[str, Callable[[], dict]]] = [
      "{pa} g (first inaccurate run at {pi} g)", _drive),
     ("f(5e-5) − f(1.25e-5) = {a} ± {ae}, {b} ± {be}, {c} ± {ce} rad/s", _dem_dt),
     ("f = {p} ± {pe} (pymunk) against {d} ± {de} rad/s (soft disks)", _long_runs),
+    ("The safety checks cost {d} % (DEM) and {p} % (pymunk) of a two-period N = 37 run (`stress/cost.csv`",
+     lambda: {k: num(100 * csv("stress/cost.csv").set_index("engine").loc[e, "overhead"], ".1f")
+              for k, e in (("d", "dem"), ("p", "pymunk"))}),
     ("Sphere instead of disk inertia raises f by {df} rad/s and N_c by {dn}",
      lambda: {"df": span([ablation("sphere_inertia", e)["df_vs_baseline"] for e in ("dem", "pymunk")], ".2f"),
               "dn": span([ablation("sphere_inertia", e)["N_c"] - ablation("baseline", e)["N_c"]
