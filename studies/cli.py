@@ -129,6 +129,9 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 
 def _main(argv: Sequence[str] | None) -> int:
+    if list(sys.argv[1:] if argv is None else argv) == ["--version"]:
+        print(f"swirl {_version()}")  # at once: building the parser imports every study and engine adapter
+        return 0
     parser = build_parser()
     try:
         args = parser.parse_args(argv)

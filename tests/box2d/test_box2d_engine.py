@@ -55,6 +55,7 @@ def test_ring_inner_surface_within_reported_error_of_dish_radius():
     assert err < 2e-3
 
 
+@pytest.mark.slow  # a long simulation: 200 periods, as the pymunk (1000) and mujoco (200) dish tests
 def test_dish_stays_on_its_circle_without_drift():
     """200 periods (160 000 steps) of the dish alone: the float32 position stays within a few float32
     roundings of the exact circle (ulp(6 cm) = 4.8e-7 cm), at the end as after the first period."""
