@@ -52,3 +52,20 @@ def test_floor_config_is_checked():
         MujocoConfig(floor=True, mu_floor=-0.1)
     with pytest.raises(ValueError, match="friction_damping"):
         MujocoConfig(floor=True, friction_damping=300.0)
+
+
+def test_floor_study_commands_parse_and_label_the_physics():
+    """Every setting of the floor study is a valid ``swirl study reversal`` command line, runs solid spheres and
+    says in its arguments whether the floor is on (no run is made)."""
+    from studies.cli import build_parser
+    from studies.engines import mujoco_floor
+
+    parser = build_parser()
+    names = [name for name, _ in mujoco_floor.commands()]
+    assert {"mu0", "planar", "mu0.5_dt2e-4"} <= set(names) and len(names) == len(set(names))
+    for name, args in mujoco_floor.commands():
+        ns = parser.parse_args(["study", *args, "--out", "unused"])
+        assert ns.engines == ["mujoco"] and "inertia_factor=0.4" in ns.scene
+        assert ("floor=true" in ns.set_mujoco) == (name != "planar")
+        if name.startswith("mu") and "_" not in name:
+            assert f"mu_floor={name[2:]}" in ns.set_mujoco

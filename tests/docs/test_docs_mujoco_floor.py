@@ -1,0 +1,117 @@
+"""The documentation's numbers about the MuJoCo floor study, recomputed from its committed tables
+(studies/results/mujoco_floor/: the study folders, summary.csv, checks.csv, cost.csv, start.csv)."""
+
+from __future__ import annotations
+
+import re
+
+import pandas as pd
+import pytest
+
+from studies.engines import mujoco_floor
+from tests.docs.readme_tables import csv
+from tests.docs.test_readme_numbers import readme
+
+
+def _f(setting: str) -> pd.Series:
+    return csv("mujoco_floor/curves.csv").query("setting == @setting").set_index("n")
+
+
+def _nc(setting: str) -> str:
+    r = csv("mujoco_floor/summary.csv").set_index("setting").loc[setting]
+    return f"{r.N_c:.1f} [{r.ci_low:.1f}, {r.ci_high:.1f}]"
+
+
+def _study() -> dict:
+    s = csv("mujoco_floor/summary.csv").set_index("setting")
+    floors = s[s.floor]
+    assert set(floors.seeds) == {4} and set(floors.periods) == {15.0} and set(floors.settle) == {10.0}
+    mu0, planar = _f("mu0"), _f("planar")
+    d = (mu0.f - planar.f).dropna()
+    z = d / (mu0.err**2 + planar.err**2).pow(0.5).loc[d.index]
+    out = {"nc0": _nc("mu0"), "ncp": _nc("planar"), "nc003": _nc("mu0.03"), "nc01": _nc("mu0.1"),
+           "nc05": _nc("mu0.5"), "dmax": f"{d.abs().max():.2f}", "zmax": f"{z.abs().max():.1f}",
+           "zn": f"{int(z.abs().idxmax())}"}
+    for name in ("mu0", "mu0.03", "mu0.1", "mu0.5", "planar"):
+        c = _f(name)
+        for n in (10, 20, 37):
+            out[f"{name}_{n}"] = f"{c.f.loc[n]:.2f}".replace("-", "−")
+    m05 = _f("mu0.5")
+    out["min05"] = f"{m05.f.min():.2f}".replace("-", "−")
+    out["min05n"] = f"{int(m05.f.idxmin())}"
+    return out
+
+
+def _checks() -> dict:
+    c = csv("mujoco_floor/checks.csv")
+    dt = c[c.check == "dt 3e-4 - dt 2e-4"].set_index("n")
+    return {f"d{n}": f"{dt.loc[n, 'diff']:+.2f}".replace("-", "−") for n in (26, 37)} | {
+        f"z{n}": f"{abs(dt.loc[n, 'z']):.1f}" for n in (26, 37)}
+
+
+def _cost() -> dict:
+    t = csv("mujoco_floor/cost.csv").set_index(["n", "setting"])
+
+    def g(n: int, s: str, col: str) -> float:
+        return float(t.loc[(n, s), col])
+
+    f5, f5dt, per = "floor mu 0.5", "floor mu 0.5, dt 3e-4", "cpu_s_per_period"
+    out = {"r0": f"{g(37, 'floor mu 0', 'cost_vs_planar'):.1f}", "r5": f"{g(37, f5, 'cost_vs_planar'):.1f}",
+           "nvp": f"{g(37, 'planar', 'nv'):.0f}", "nvf": f"{g(37, f5, 'nv'):.0f}",
+           "rp": f"{g(37, 'planar', 'nefc'):.0f}", "rf": f"{g(37, f5, 'nefc'):.0f}",
+           "ip": f"{g(37, 'planar', 'solver_iterations'):.0f}", "if": f"{g(37, f5, 'solver_iterations'):.0f}",
+           "dt26": f"{g(26, f5, per) / g(26, f5dt, per):.1f}", "dt37": f"{g(37, f5, per) / g(37, f5dt, per):.1f}",
+           "qn": f"{max(g(n, f5, 'qacc_error') for n in (26, 37)):.3f}",
+           "qt": f"{min(g(n, 'floor mu 0.5, tolerance 1e-6', 'qacc_error') for n in (26, 37)):.2f}",
+           "qp": f"{min(g(n, 'floor mu 0.5, PGS', 'qacc_error') for n in (26, 37)):.2f}"}
+    return out
+
+
+def _start() -> dict:
+    s = csv("mujoco_floor/start.csv")
+    assert set(s.start) == {"spun"} and set(s.mu_floor) == {0.5}
+    rest = csv("mujoco_floor/mu0.5/runs.csv")
+    out = {"spin": f"{mujoco_floor.START_SPIN:g}"}
+    for n in sorted(s.n.unique()):
+        a, b = s[s.n == n], rest[rest.n == n]
+        assert len(a) == len(b) == 4
+        out[f"s{n}"] = f"{a.f.mean():.2f}".replace("-", "−")
+        out[f"r{n}"] = f"{b.f.mean():.2f}".replace("-", "−")
+    return out
+
+
+CLAIMS = [
+    ("frictionless floor reproduces the planar model with sphere inertia: f differs by at most {dmax} rad/s "
+     "(largest {zmax}σ, at N = {zn})", _study),
+    ("N_c = {nc0} on the frictionless floor against {ncp} for planar spheres", _study),
+    ("N_c = {nc003} at μ_floor = 0.03, {nc01} at 0.1 and {nc05} at 0.5", _study),
+    ("f(10) = {mu0_10}, {mu0.03_10}, {mu0.1_10} and {mu0.5_10} rad/s at μ_floor = 0, 0.03, 0.1 and 0.5", _study),
+    ("f(37) = {mu0_37}, {mu0.03_37}, {mu0.1_37} and {mu0.5_37} rad/s", _study),
+    ("fastest at N = {min05n} (f = {min05} rad/s)", _study),
+    ("dt = 3·10⁻⁴ s against 2·10⁻⁴ s at μ_floor = 0.5: f off by {d26} (N = 26, {z26}σ) and {d37} rad/s (N = 37, "
+     "{z37}σ)", _checks),
+    ("a floor run costs {r0}x (μ_floor = 0) and {r5}x (μ_floor = 0.5) a planar one per drive period at N = 37", _cost),
+    ("{nvf} degrees of freedom instead of {nvp}, {rf} constraint rows instead of {rp}, {if} Newton iterations a "
+     "step instead of {ip}", _cost),
+    ("dt = 3·10⁻⁴ s is {dt26}x (N = 26) and {dt37}x (N = 37) cheaper", _cost),
+    ("tolerance 1e-6 leaves {qt} and PGS {qp}, against {qn} for the default Newton solve", _cost),
+]
+
+
+@pytest.mark.parametrize("phrase, compute", CLAIMS, ids=[re.sub(r"\W+", "_", p[:40]) for p, _ in CLAIMS])
+def test_docs_quote_the_floor_tables(phrase, compute):
+    expected = " ".join(phrase.format(**compute()).split())
+    assert expected in readme(), f"the docs should say: {expected!r}"
+
+
+def test_floor_summary_is_the_committed_folders():
+    """summary.csv and curves.csv are what ``python -m studies.engines.mujoco_floor`` makes of the folders."""
+    cs = mujoco_floor.curves()
+    table = mujoco_floor.summary(cs)
+    committed = csv("mujoco_floor/summary.csv")
+    pd.testing.assert_frame_equal(table.reset_index(drop=True), committed, check_dtype=False, rtol=1e-9)
+    long = csv("mujoco_floor/curves.csv")
+    for name, c in cs.items():
+        got = long[long.setting == name].set_index("n")
+        assert list(got.index) == list(c.index)
+        assert (got.f - c.f).abs().max() < 1e-9, name
