@@ -98,7 +98,22 @@ def _plateau() -> dict:
     return out
 
 
+def _oblique() -> dict:
+    t = csv("oblique_impacts.csv").query("kind == 'wall'").set_index(["engine", "vt_over_vn"])
+    others = t.loc[["box2d", "pymunk"], "e_n"]
+    assert (others - 0.558).abs().max() < 5e-4  # "0.558 at every angle for box2d and pymunk"
+    rigid = t.loc[("dem", 1.0), "rigid_vt_ratio"]
+    assert all(abs(t.loc[(e, 1.0), "vt_ratio"] - rigid) < 5e-4 for e in ("dem", "pymunk"))
+    m = t.loc["mujoco"]
+    return {"vt": f"{m.loc[1.0, 'vt_ratio']:.3f}", "rigid": f"{rigid:.3f}", "e0": f"{m.loc[0.0, 'e_n']:.3f}",
+            "e5": f"{m.loc[5.0, 'e_n']:.3f}", "e10": f"{m.loc[10.0, 'e_n']:.3f}",
+            "sd10": f"{m.loc[10.0, 'e_n_phase_sd']:.3f}"}
+
+
 CLAIMS = [
+    ("vt_ratio {vt} at v_t = v_n against {rigid} (rigid limit, dem, pymunk), and sliding impacts rebound harder the "
+     "faster they slide, e_n {e0} head-on, {e5} at v_t = 5 v_n and {e10} at 10 v_n (spread over the impact's phase "
+     "within a step ±{sd10} there)", _oblique),
     ("crosses at N_c = {d} (rows at N = {lo}–{hi};", _scan),
     ("locked to the drive up to N = 6 (f(7) = {mujoco_7} rad/s against {dem_7} for dem, f(8) = {mujoco_8} against "
      "{dem_8}), and its plateau at N = 10–21 is {mujoco_lo}–{mujoco_hi} rad/s against {dem_lo}–{dem_hi} (dem), "
