@@ -82,9 +82,11 @@ def run(only: list[str] | None = None) -> int:
     for name, args in commands():
         if only and name not in only:
             continue
-        cmd = [sys.executable, "-m", "studies.cli", "study", *args, "--out", str(FLOOR / name)]
+        root = FLOOR.parents[2]  # the checkout: the folders are recorded relative to it, as the other studies'
+        out = (FLOOR / name).relative_to(root).as_posix()
+        cmd = [sys.executable, "-m", "studies.cli", "study", *args, "--out", out]
         print(" ".join(cmd[2:]), flush=True)
-        code = subprocess.call(cmd)
+        code = subprocess.call(cmd, cwd=root)
         if code:
             return code
     return 0
@@ -173,7 +175,7 @@ def differences(cs: dict[str, pd.DataFrame]) -> pd.DataFrame:
     for a, b, what in (("mu0", "planar", "floor mu 0 - planar"), ("mu0.5", "mu0.5_dt2e-4", "dt 3e-4 - dt 2e-4")):
         if a not in cs or b not in cs:
             continue
-        both = cs[a].add_suffix("_a").join(cs[b].add_suffix("_b"), how="inner")
+        both = cs[a].add_suffix("_a").join(cs[b].add_suffix("_b"), how="inner").dropna()  # f is NaN at N = 1
         for n, r in both.iterrows():
             d, e = r.f_a - r.f_b, (r.err_a**2 + r.err_b**2) ** 0.5
             rows.append({"check": what, "n": int(n), "f_a": r.f_a, "f_b": r.f_b, "diff": d, "err": e, "z": d / e})
@@ -191,7 +193,8 @@ def figure(table: pd.DataFrame, cs: dict[str, pd.DataFrame], diffs: pd.DataFrame
     ref = _curve(full[(full.engine == ENGINE) & (full.status == "ok")])
     a.plot(ref.index, ref.f, color="0.6", lw=1, label="planar disks I = m r²/2 (full study, 15 + 50 periods)")
     colours = {"planar": "k", "mu0": "tab:blue", "mu0.03": "tab:green", "mu0.1": "tab:orange", "mu0.5": "tab:red"}
-    for row in table.itertuples():
+    order = table.assign(key=table.mu_floor.fillna(-1.0)).sort_values("key")  # planar, then by floor friction
+    for row in order.itertuples():
         if row.setting not in colours:
             continue
         c = cs[row.setting]
@@ -208,12 +211,14 @@ def figure(table: pd.DataFrame, cs: dict[str, pd.DataFrame], diffs: pd.DataFrame
                 f"{p.settle:g} + {p.periods:g} periods, dt = {p['dt']:g} s; error bars: its error)")
     a.legend(fontsize=7, loc="upper right")
     for (what, d), m in zip(diffs.groupby("check", sort=False), ("o", "s"), strict=False):
+        what = {"floor mu 0 - planar": "floor μ_floor = 0 − planar (4 seeds each)",
+                "dt 3e-4 - dt 2e-4": "dt 3e-4 s − dt 2e-4 s, μ_floor = 0.5"}.get(what, what)
         b.errorbar(d.n, d["diff"], yerr=d.err, fmt=m, capsize=3, label=what)
     b.axhline(0, color="k", lw=0.8)
     b.set_xlabel("number of spheres N")
     b.set_ylabel("difference in f [rad/s]")
-    b.set_title("(b) checks: floor at μ_floor = 0 against planar spheres\n"
-                "(same inertia and dt); dt 3e-4 against 2e-4 s")
+    b.set_title("(b) checks: f(floor, μ_floor = 0) − f(planar spheres),\n"
+                "and f(dt 3e-4 s) − f(dt 2e-4 s) at μ_floor = 0.5")
     b.legend(fontsize=7)
     fig.tight_layout()
     fig.savefig(path, dpi=120)

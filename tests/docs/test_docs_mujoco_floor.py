@@ -35,7 +35,7 @@ def _study() -> dict:
     for name in ("mu0", "mu0.03", "mu0.1", "mu0.5", "planar"):
         c = _f(name)
         for n in (10, 20, 37):
-            out[f"{name}_{n}"] = f"{c.f.loc[n]:.2f}".replace("-", "−")
+            out[f"{name.replace('.', '')}_{n}"] = f"{c.f.loc[n]:.2f}".replace("-", "−")
     m05 = _f("mu0.5")
     out["min05"] = f"{m05.f.min():.2f}".replace("-", "−")
     out["min05n"] = f"{int(m05.f.idxmin())}"
@@ -85,9 +85,12 @@ CLAIMS = [
      "(largest {zmax}σ, at N = {zn})", _study),
     ("N_c = {nc0} on the frictionless floor against {ncp} for planar spheres", _study),
     ("N_c = {nc003} at μ_floor = 0.03, {nc01} at 0.1 and {nc05} at 0.5", _study),
-    ("f(10) = {mu0_10}, {mu0.03_10}, {mu0.1_10} and {mu0.5_10} rad/s at μ_floor = 0, 0.03, 0.1 and 0.5", _study),
-    ("f(37) = {mu0_37}, {mu0.03_37}, {mu0.1_37} and {mu0.5_37} rad/s", _study),
+    ("f(10) = {mu0_10}, {mu003_10}, {mu01_10} and {mu05_10} rad/s at μ_floor = 0, 0.03, 0.1 and 0.5", _study),
+    ("f(37) = {mu0_37}, {mu003_37}, {mu01_37} and {mu05_37} rad/s", _study),
     ("fastest at N = {min05n} (f = {min05} rad/s)", _study),
+    ("turned rigidly at {spin} rad/s about the dish centre relative to the dish) the rolling floor ends in the same "
+     "state: f(10) = {s10} against {r10} rad/s from rest (both far below the frictionless floor's {mu0_10}), "
+     "f(26) = {s26} against {r26}", lambda: _start() | _study()),
     ("dt = 3·10⁻⁴ s against 2·10⁻⁴ s at μ_floor = 0.5: f off by {d26} (N = 26, {z26}σ) and {d37} rad/s (N = 37, "
      "{z37}σ)", _checks),
     ("a floor run costs {r0}x (μ_floor = 0) and {r5}x (μ_floor = 0.5) a planar one per drive period at N = 37", _cost),
