@@ -62,9 +62,13 @@ def register(sub: argparse._SubParsersAction, groups: dict[str, argparse._SubPar
     s.add_argument("--quick", action="store_true", help="tiny smoke run, writes *_quick files")
     s.add_argument("--repeats", type=REPEATS, default=3, help="timing repeats, median quoted (default 3)")
     s.add_argument("--out", type=out_folder, default=str(RESULTS), help="output folder (default studies/results)")
-    s.add_argument("--only", choices=("all", "engines"), default="all",
+    s.add_argument("--only", choices=("all", "engines", "paper"), default="all",
                    help="engines: only the every-engine table to N = 10^4 (bench_scaling_engines.*: ns per "
-                   "disk-step, set-up, teardown, the plain-loop reference); all (default): that and the rest")
+                   "disk-step, set-up, teardown, the plain-loop reference); paper: only the paper dish's "
+                   "N = 1..42 and the batched ensembles (bench_scaling.*); all (default): both")
+    s.add_argument("--engines", type=engine_list, default=None, metavar="LIST",
+                   help="with --only engines: re-measure only these engines (comma list) and keep the other "
+                   "engines' rows of the existing table (each row names its git revision)")
     s.set_defaults(func=scaling.cmd_scaling)
     pr = bench.add_parser("profile", help="cProfile of the hot loops -> studies/results/profile_*.txt",
                           description=profile.__doc__, formatter_class=raw)

@@ -1,17 +1,19 @@
-"""Cost against scene size for both engines, and the numpy engine's batched throughput (issue 6). CGS units.
+"""Cost in the paper's dish for the study engines, and the soft-disk engine's batched throughput (issue 6). CGS units.
 
-* paper dish (R = 4.5 cm), N = 1...42: wall time per step and per simulated second of one system alone,
-  reference (default DemConfig) and pymunk (default and the "straightforward" set-up);
-* larger dishes at the packing fraction of N = 32 in the paper's dish (phi = 32 (r/R)^2 = 0.59),
-  N up to 2000 (``place_disks`` uses a lattice there): cost per step, and the fitted exponent of
-  cost ~ N^b (b near 1 = the pair culling works);
+* paper dish (R = 4.5 cm), N = 1...42: time per step and per simulated second of one system alone, each
+  default study engine at its default config and its cost baseline (pymunk's "straightforward" set-up);
 * reference batched ensembles: system-steps per second against batch size B (systems cycling through
   N = 1..42), and the N = 1..42 ensemble's microseconds per system-step (``swirl bench dem speed``).
 
+Cost against N beyond the paper's dish (N = 42 ... 10^4, every engine, with set-up, teardown and the plain
+loops) is ``studies/bench/scaling_engines.py`` (``--only engines``); the larger dishes once timed here (to
+N = 2000, numpy era) are left to it.
+
 Medians of repeats in one process; the timings are process CPU time (single-threaded: the wall time on
 an idle core), with the wall time alongside (``wall_us_per_step``), since the machine is shared.
-``swirl bench scaling`` runs it (writes bench_scaling*.csv, bench_scaling.png, bench_scaling.md); every run
-goes through studies.engines, the configs per engine are data (``PAPER_CASES``).
+``swirl bench scaling --only paper`` runs it (writes bench_scaling_n.csv, bench_scaling_batch.csv,
+bench_scaling_ensemble.csv, bench_scaling.png, bench_scaling.md), ``--only engines`` the table against N, no
+``--only`` both; every run goes through studies.engines, the configs per engine are data (``paper_cases``).
 """
 
 from __future__ import annotations
@@ -33,8 +35,6 @@ from .common import command, machine_note, output, table, write_keeping_notes
 from .families import family
 
 PAPER_NS = (1, 2, 5, 10, 15, 20, 26, 32, 37, 42)
-BIG_NS = (42, 100, 300, 1000, 2000)
-PHI = 32 * (Scene().disk_radius / Scene().dish_radius) ** 2
 
 
 #: The engine whose batched throughput is measured (the reference engine; its target: <= 10 us/system-step).
@@ -50,11 +50,6 @@ def paper_cases() -> list[tuple[str, str, object]]:
         if family(name).cost_baseline is not None:
             out.append((name, "straightforward", family(name).cost_baseline))
     return out
-
-
-def big_scene(n: int, phi: float = PHI) -> Scene:
-    r = Scene().disk_radius
-    return Scene(n=n, dish_radius=r * math.sqrt(n / phi))
 
 
 def _time_run(engine: str, scenes, cfg, steps: int, settle_steps: int, repeats: int, seed=0) -> list[float]:  # noqa: ANN001
@@ -101,22 +96,6 @@ def paper_dish(repeats: int = 3, ns=PAPER_NS, sim_seconds: float = 0.2) -> pd.Da
     return pd.DataFrame(rows)
 
 
-def big_dishes(repeats: int = 3, ns=BIG_NS, sim_seconds: float = 0.02) -> pd.DataFrame:
-    rows = []
-    for n in ns:
-        sc = big_scene(n)
-        for engine, label, cfg in [c for c in paper_cases() if c[1] == "default"]:
-            r = per_step(engine, sc, cfg, max(sim_seconds, 60 * cfg.dt), repeats)
-            rows.append({"dish": f"phi={PHI:.3f}", "engine": engine, "config": label, "n": n,
-                         "dish_radius": sc.dish_radius, "dt": cfg.dt, **r})
-    return pd.DataFrame(rows)
-
-
-def exponent(df: pd.DataFrame, engine: str, n_min: int = 100) -> float:
-    g = df[(df.engine == engine) & (df.n >= n_min)]
-    return float(np.polyfit(np.log(g.n), np.log(g.us_per_step), 1)[0])
-
-
 def batched(batch_sizes=(1, 2, 4, 8, 16, 42, 84, 168), repeats: int = 3, steps: int = 1000) -> pd.DataFrame:
     """System-steps/s of the reference engine for B systems whose N cycle through a fixed shuffle of 1..42."""
     order = np.random.default_rng(0).permutation(np.arange(1, 43))
@@ -138,6 +117,8 @@ def batched(batch_sizes=(1, 2, 4, 8, 16, 42, 84, 168), repeats: int = 3, steps: 
 
 def cmd_engines(args: argparse.Namespace) -> int:
     """bench_scaling_engines.{csv,md,png}: every registered engine to N = 10^4 (studies/bench/scaling_engines.py)."""
+    from studies.table import git_revision
+
     from . import scaling_engines as se
 
     out, prefix = output(args.out, "bench_scaling_engines", args.quick)
@@ -145,14 +126,34 @@ def cmd_engines(args: argparse.Namespace) -> int:
     load0 = machine_note()
     names = se.engine_names()
     missing = [n for n in engines.names() if n not in names]
+    only = getattr(args, "engines", None)
+    kept = pd.DataFrame()
+    if only:  # re-measure these, keep the other engines' rows (with the revision each was made at)
+        chosen = list(only)
+        bad = [n for n in chosen if n not in names]
+        if bad:
+            raise ValueError(f"--engines {','.join(only)}: {', '.join(bad)} not available here; choose from "
+                             f"{', '.join(names)}")
+        if (out / f"{prefix}.csv").exists():
+            old = pd.read_csv(out / f"{prefix}.csv")
+            kept = old[~old.engine.isin(chosen)]
+        names = chosen
+    rev = git_revision()
+    partial = out / f"{prefix}.partial.csv"
     df = se.run(ns=se.QUICK_NS if args.quick else se.NS, repeats=args.repeats, names=names,
-                progress=lambda line: print(line, file=sys.stderr, flush=True), partial=out / f"{prefix}.csv")
+                progress=lambda line: print(line, file=sys.stderr, flush=True), partial=partial)
+    df["git_rev"] = rev
+    df = pd.concat([kept, df], ignore_index=True) if not kept.empty else df
+    order = {n: i for i, n in enumerate(engines.names())}
+    df = df.sort_values(["engine", "n"], key=lambda c: c.map(order) if c.name == "engine" else c, kind="stable")
     df.to_csv(out / f"{prefix}.csv", index=False)
+    partial.unlink(missing_ok=True)
     se.plot(df, out / f"{prefix}.png")
     elapsed = time.perf_counter() - t0
-    cmd = command("scaling --only engines" + (" --quick" if args.quick else "") + f" --repeats {args.repeats}")
+    cmd = command("scaling --only engines" + (f" --engines {','.join(only)}" if only else "")
+                  + (" --quick" if args.quick else "") + f" --repeats {args.repeats}")
     cols = ["engine", "n", "dt", "steps", "ns_per_disk_step", "ns_min", "ns_max", "s_per_sim_s", "place_s",
-            "setup_s", "setup_share", "teardown_s"] + [c for c in ("plain_ns_per_disk_step", "vs_plain")
+            "setup_s", "setup_share", "teardown_s"] + [c for c in ("plain_ns_per_disk_step", "vs_plain", "git_rev")
                                                        if c in df]
     lines = [f"# Cost against N for every registered engine (`{cmd}`)\n",
              f"Produced by `{cmd}` ({prefix}.csv, {prefix}.png), {elapsed:.0f} s wall. Machine: {load0} at start, "
@@ -160,9 +161,12 @@ def cmd_engines(args: argparse.Namespace) -> int:
              f"purpose ({se.MIN_STEPS}-{se.MAX_STEPS} steps, about {se.RUN_BUDGET_S} s each, after "
              f"{se.SETTLE_PERIODS} untimed periods from the placement), medians of {args.repeats} repeats; "
              "ratios (vs_plain) are from interleaved runs in the same process. See the module docstring of "
-             "studies/bench/scaling_engines.py for the columns.\n",
+             "studies/bench/scaling_engines.py for the columns. "
+             + (f"Rows of {', '.join(names)} made now at git revision {rev}; the others kept from the earlier run "
+                "(column git_rev; that run's machine state was not recorded per row).\n" if only else
+                f"Git revision {rev}.\n"),
              table(df[cols]), ""]
-    for name in names:
+    for name in dict.fromkeys(df.engine):
         b = se.exponent(df, name)
         if math.isfinite(b):
             lines.append(f"- {name}: cost per disk-step ~ N^{b:.2f} for N >= 1000 (least squares on log-log).")
@@ -171,6 +175,11 @@ def cmd_engines(args: argparse.Namespace) -> int:
                  f"run ({worst.engine}, N = {int(worst.n)}).")
     if missing:
         lines.append(f"- not measured here (library not installed): {', '.join(missing)}.")
+    for name in dict.fromkeys(kept.engine) if not kept.empty else ():
+        absent = sorted(set(se.NS) - set(kept[kept.engine == name].n))
+        if absent:
+            lines.append(f"- {name} has no row at N = {', '.join(map(str, absent))}: not run in the run its rows "
+                         "come from.")
     for name, n, est in se.skipped:
         lines.append(f"- {name} at N = {n} not run: its settling alone is estimated at {est:.0f} s "
                      f"(more than {se.SKIP_ABOVE_S:.0f} s, from the registry's cost per disk-step).")
@@ -188,9 +197,7 @@ def cmd_scaling(args: argparse.Namespace) -> int:
     t0 = time.perf_counter()
     load0 = machine_note()
     q = args.quick
-    paper = paper_dish(args.repeats, ns=(1, 10) if q else PAPER_NS, sim_seconds=0.02 if q else 0.2)
-    big = big_dishes(args.repeats, ns=(42, 100) if q else BIG_NS, sim_seconds=0.002 if q else 0.02)
-    sizes = pd.concat([paper, big], ignore_index=True)
+    sizes = paper_dish(args.repeats, ns=(1, 10) if q else PAPER_NS, sim_seconds=0.02 if q else 0.2)
     sizes.to_csv(out / f"{prefix}_n.csv", index=False)
     bat = batched(batch_sizes=(1, 4) if q else (1, 2, 4, 8, 16, 42, 84, 168), repeats=args.repeats,
                      steps=100 if q else 1000)
@@ -201,7 +208,8 @@ def cmd_scaling(args: argparse.Namespace) -> int:
         plot_scaling(sizes, bat, out / f"{prefix}.png")
     elapsed = time.perf_counter() - t0
     write_scaling_md(out / f"{prefix}.md", args, sizes, bat, sp, elapsed, load0, machine_note())
-    cmd_engines(args)
+    if getattr(args, "only", "all") == "all":
+        cmd_engines(args)
     print(f"wrote {out / prefix}.* in {elapsed:.0f} s", file=sys.stderr)
     return 0
 
@@ -212,16 +220,14 @@ def plot_scaling(sizes: pd.DataFrame, bat: pd.DataFrame, path: Path) -> None:
     plt = use_agg()
 
     fig, (a, b) = plt.subplots(1, 2, figsize=(12, 4.8))
-    for (dish, engine, cfg), g in sizes.groupby(["dish", "engine", "config"], sort=False):
+    for (engine, cfg), g in sizes.groupby(["engine", "config"], sort=False):
         g = g.sort_values("n")
         a.errorbar(g.n, g.us_per_step, yerr=[g.us_per_step - g.us_min, g.us_max - g.us_per_step], fmt="o-" if
-                   dish == "paper" else "s--", capsize=2, label=f"{engine} {cfg}, {dish} dish")
-    nn = np.array([40, 2000])
-    a.plot(nn, 2.0 * nn, "k:", label="~ N (2 us per disk)")
+                   cfg == "default" else "s--", capsize=2, label=f"{engine} {cfg}")
     a.set_xscale("log")
     a.set_yscale("log")
-    a.set_xlabel("N disks")
-    a.set_ylabel("CPU us per step (one system, median)")
+    a.set_xlabel("N disks (paper dish, R = 4.5 cm; N = 42 ... 10^4: bench_scaling_engines.png)")
+    a.set_ylabel("CPU us per step (one system, median; bars: min-max)")
     a.legend(fontsize=7)
     a.grid(True, which="both", alpha=0.3)
     b.plot(bat.batch, bat.system_steps_per_s, "o-", label="system-steps / s")
@@ -233,30 +239,30 @@ def plot_scaling(sizes: pd.DataFrame, bat: pd.DataFrame, path: Path) -> None:
     b2.plot(bat.batch, bat.us_per_system_step, "s--", color="C1", label="us per system-step")
     b2.set_ylabel("us per system-step", color="C1")
     b.grid(True, which="both", alpha=0.3)
-    fig.suptitle("swirl bench scaling")
+    fig.suptitle("swirl bench scaling --only paper: one system in the paper's dish, batched soft-disk ensembles")
     fig.tight_layout()
     fig.savefig(path, dpi=90)
     plt.close(fig)
 
 
 def write_scaling_md(path, args, sizes, bat, sp, elapsed, load0, load1) -> None:
-    cmd = command("scaling" + (" --quick" if args.quick else "") + f" --repeats {args.repeats}")
+    cmd = command("scaling" + (" --only paper" if getattr(args, "only", "all") == "paper" else "")
+                  + (" --quick" if args.quick else "") + f" --repeats {args.repeats}")
+    from studies.table import git_revision
+
     L = [f"# Cost against size (`{cmd}`)\n",
          f"Produced by `{cmd}` (bench_scaling_n.csv, bench_scaling_batch.csv, bench_scaling_ensemble.csv, "
-         f"bench_scaling.png), {elapsed:.0f} s wall. Machine: {load0} at start, {load1} at the end (shared; "
+         f"bench_scaling.png) at git revision {git_revision()}, {elapsed:.0f} s wall. Machine: {load0} at start, "
+         f"{load1} at the end (shared; "
          f"medians of {args.repeats} repeats, min/max in the CSVs). One process, so one core: numpy's "
          "element-wise kernels are single-threaded (OMP_NUM_THREADS=1 pins BLAS too).\n",
-         "## One system: cost per step against N\n",
-         f"Paper dish (R = 4.5 cm) N = 1..42 from rest-in-dish placements; larger dishes at the packing fraction "
-         f"of N = 32 in the paper dish (phi = {PHI:.3f}), placed on a lattice.\n",
+         "## One system in the paper's dish: cost per step against N\n",
+         "Paper dish (R = 4.5 cm) N = 1..42 from the placement (seed 0), each study engine at its default config "
+         "(the soft disks on their default backend: compiled when numba imports) and its cost baseline. Cost "
+         "against N in larger dishes, to 10^4 and for every engine: bench_scaling_engines.md.\n",
          table(sizes[["dish", "engine", "config", "n", "dish_radius", "dt", "us_per_step", "us_min", "us_max",
                           "s_per_sim_s", "wall_us_per_step"]]), "",
          "(us_per_step, min, max: process CPU time; wall_us_per_step: wall time, inflated by the other users.)\n"]
-    if (sizes.n >= 100).sum() >= 2:
-        big = sizes[sizes.dish != "paper"]
-        for engine in big.engine.unique():
-            L.append(f"- {engine}: cost ~ N^{exponent(big, engine):.2f} for N >= 100 (least squares on log-log).")
-        L.append("")
     b42 = bat[bat.batch == 42].iloc[0] if (bat.batch == 42).any() else sp[sp.case.str.contains("batched")].iloc[0]
     L += ["## Reference engine: batched ensembles (CPU time)\n",
           table(bat[["batch", "mean_n", "disks", "us_per_step", "us_per_system_step", "system_steps_per_s",

@@ -251,9 +251,8 @@ def add_arguments(ap: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     only = [s.strip() for s in args.only.split(",") if s.strip()]
-    bad = sorted(set(only) - set(SECTIONS))
-    if bad:
-        raise ValueError(f"--only {args.only}: unknown section(s) {bad}; choose from {', '.join(SECTIONS)}")
+    if not only or set(only) - set(SECTIONS):
+        raise ValueError(f"--only: choose from {','.join(SECTIONS)}, got {args.only!r}")
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     t0, load0 = time.perf_counter(), machine_note()

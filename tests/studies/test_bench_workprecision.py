@@ -66,7 +66,9 @@ def test_scaling_per_step_and_batch_tiny():
     assert r["us_per_step"] > 0
     b = scaling.batched(batch_sizes=(2,), repeats=1, steps=20)
     assert b.us_per_system_step.iloc[0] > 0
-    assert scaling.big_scene(100).dish_radius > 4.5
+    from studies.bench.scaling_engines import scene_for
+
+    assert scene_for(100).dish_radius > 4.5 and scene_for(42).dish_radius == 4.5
 
 
 def test_bench_commands_registered():
