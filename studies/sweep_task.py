@@ -33,7 +33,8 @@ BASE_COLUMNS = [
 SNAPSHOT_PERIODS = 2.0
 #: Largest estimated cost [CPU s, Engine.cost] of one batched task. An interruption loses the tasks in
 #: progress, so this bounds the loss to about ``jobs`` x 20 CPU s whatever ``--batch-disks`` says; the price is
-#: throughput (bench_scaling_batch.csv: 0.30 us per disk-step in a 318-disk batch, 0.18 in a 903-disk one).
+#: throughput (bench_scaling_batch.csv, compiled backend: 0.040 us per disk-step in a 318-disk batch, 0.034 in a
+#: 903-disk one).
 MAX_TASK_S = 20.0
 
 Point = tuple[int, int]  # (N, seed)

@@ -41,7 +41,7 @@ def cmd_profile(args: argparse.Namespace) -> int:
     """profile_<engine>_<case>.txt in --out for each engine of ``--engines``: cProfile of its stepping, sorted
     by own time. Cases: ``n37`` (the paper's dish, N = 37, ``STEPS_N37`` steps), ``batch42`` (the N = 1..42
     ensemble in one call, ``STEPS_BATCH`` steps; batched engines only), ``n1000`` (``STEPS_BIG`` steps)."""
-    from .scaling import big_scene
+    from .scaling_engines import scene_for
 
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -53,7 +53,7 @@ def cmd_profile(args: argparse.Namespace) -> int:
         pos, vel = initial_state(scene, seed)
         return {"pos": pos, "vel": vel}
 
-    paper, big = Scene(n=37), big_scene(1000)
+    paper, big = Scene(n=37), scene_for(1000)
     i37, i1000 = init(paper), init(big)
     batch = [Scene(n=n) for n in range(1, 43)]
     ib = [init(sc, sc.n) for sc in batch]

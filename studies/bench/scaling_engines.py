@@ -187,8 +187,10 @@ def plot(df: pd.DataFrame, path) -> None:  # noqa: ANN001
         ax.set_xlabel("N disks (paper dish at 42, packing fraction 0.591 above)")
         ax.grid(True, which="both", alpha=0.3)
         ax.legend(fontsize=7)
+    runs = df["git_rev"].fillna("unrecorded").nunique() if "git_rev" in df else 1
     fig.suptitle("swirl bench scaling --only engines: cost against N, every registered engine (shared 2-core "
-                 "machine, short runs)")
+                 "machine, short runs" + (";\nrows from more than one run at different loads: see the table's git_rev"
+                                         if runs > 1 else "") + ")")
     fig.tight_layout()
     fig.savefig(path, dpi=90)
     plt.close(fig)

@@ -29,7 +29,14 @@ def _dem() -> dict:
     return {"lo": num(g.min(), ".0f"), "hi": num(g.max(), ".0f")}
 
 
+def _exponent() -> dict:
+    from studies.bench.scaling_engines import exponent
+
+    return {"b": num(exponent(_table(), "pymunk"), ".2f")}
+
+
 CLAIMS = [
+    ("the pymunk engine's cost per disk-step grows as N^{b} for N ≥ 1000 in this table", _exponent),
     ("measured for {engines} from N = 42 to {nmax}", _setup),
     ("set-up (placement and building the engine's state) is at most {share} % of a 65-period run "
      "({engine}, N = {n})", _setup),

@@ -303,7 +303,7 @@ CLAIMS: list[tuple[str, Callable[[], dict]]] = [
     ("measured {ratios} at N = {ns}", _ratio_list),
     ("throughput rising to {t}·10⁵ system-steps/s at a batch of {b} systems",
      lambda: {"t": num(csv("bench_scaling_batch.csv")["system_steps_per_s"].max() / 1e5, ".1f"),
-              "b": int(csv("bench_scaling_batch.csv")["batch"].max())}),
+              "b": int(csv("bench_scaling_batch.csv").set_index("batch")["system_steps_per_s"].idxmax())}),
     ("the bench's own runs find pymunk lower by {d32} rad/s at N = 32 ({s32} σ) and {d37} rad/s at N = 37 "
      "({s37} σ); the main study finds {m32} ({g32} σ) and {m37} rad/s ({g37} σ)", _bench_vs_reference),
     ("From t_c/100 → default → 1e-4 s the impact error goes {e0} % → {e1} % → {e2} % at a cost of {c0} → {c1} → {c2} "
