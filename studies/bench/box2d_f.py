@@ -11,8 +11,8 @@ setting and N), ``bench_box2d_f_pareto.csv`` (one row a setting), ``bench_box2d_
 * Reference ("converged"): dt = 1.25e-4 s with 16 velocity iterations (Box2D's iterations and dt both 2x
   finer than anything in the grid's cheaper half); its agreement with dt = 2.5e-4 s at 16 iterations is in
   the table too.
-* Agreement: |f - f_ref| <= 2 sigma, sigma the two seed means' standard errors combined (the measured
-  spread over seeds, which includes the chaos of each run).
+* Agreement: |f - f_ref| <= 2 sigma, sigma the two seed means' errors combined; a seed mean's error is the
+  larger of its runs' block errors combined and the seed scatter / sqrt(k) (as workprecision.combine_seeds).
 * Cost: median CPU seconds per simulated second of the runs at N = 37 (process time: the shared machine's
   other users do not count, its memory contention does).
 * Pareto default: the cheapest setting that agrees at both N.
@@ -106,17 +106,22 @@ def summarise(runs: pd.DataFrame) -> tuple[pd.DataFrame, pd.DataFrame]:
     runs["cpu_per_sim_s"] = runs.cpu_s / runs.sim_s
     ok = runs[runs.status.eq("ok")]
     g = ok.groupby(SETTING + ["n"], dropna=False)
-    comb = g.agg(seeds=("f", "size"), f=("f", "mean"), f_sd=("f", "std"), omega_l=("omega_l", "mean"),
+    comb = g.agg(seeds=("f", "size"), f=("f", "mean"), f_sd=("f", "std"),
+                 f_block=("f_err", lambda e: float(np.sqrt((e**2).sum())) / len(e)), omega_l=("omega_l", "mean"),
                  us_per_step=("us_per_step", "median"), cpu_per_sim_s=("cpu_per_sim_s", "median")).reset_index()
     fails = runs[~runs.status.eq("ok")].groupby(SETTING + ["n"], dropna=False).size().rename("failed")
     comb = comb.merge(fails.reset_index(), on=SETTING + ["n"], how="left").fillna({"failed": 0})
-    comb["f_sem"] = comb.f_sd / np.sqrt(comb.seeds)
+    # The seed mean's error as the other work-precision tables (workprecision.combine_seeds): the larger of the
+    # runs' block errors combined and the seed scatter / sqrt(k) (4 seeds: the scatter alone is itself uncertain
+    # by ~40 %, and some settings' seeds happen to agree far better than their runs' own errors allow).
+    comb["f_scatter"] = comb.f_sd / np.sqrt(comb.seeds)
+    comb["f_err"] = np.fmax(comb.f_block, comb.f_scatter)
     dt, v, p = REFERENCE
     ref = comb[(comb.engine == ENGINE) & np.isclose(comb.dt, dt) & (comb.velocity_iterations == v)
                & (comb.position_iterations == p)].set_index("n")
     comb["f_ref"] = comb.n.map(ref.f)
     comb["diff"] = comb.f - comb.f_ref
-    comb["sigma"] = np.hypot(comb.f_sem, comb.n.map(ref.f_sem))
+    comb["sigma"] = np.hypot(comb.f_err, comb.n.map(ref.f_err))
     comb["z"] = comb["diff"] / comb.sigma
     comb["agrees"] = comb["diff"].abs() <= 2 * comb.sigma
     comb = comb.sort_values(["engine", "n", "dt", "velocity_iterations", "position_iterations"],
@@ -127,7 +132,7 @@ def summarise(runs: pd.DataFrame) -> tuple[pd.DataFrame, pd.DataFrame]:
         at = s.set_index("n")
         row = dict(zip(SETTING, key, strict=True))
         for n in NS:
-            for c in ("f", "f_sem", "diff", "z", "seeds", "failed"):
+            for c in ("f", "f_err", "diff", "z", "seeds", "failed"):
                 row[f"{c}_{n}"] = at[c].get(n, math.nan)
         row["cost_37"] = at.cpu_per_sim_s.get(37, math.nan)
         row["us_per_step_37"] = at.us_per_step.get(37, math.nan)
@@ -164,27 +169,27 @@ def plot(comb: pd.DataFrame, path: Path, title: str) -> None:
         ref = box[np.isclose(box.dt, REFERENCE[0])]
         if len(ref):
             r = ref.iloc[0]
-            ax.axhspan(r.f - 2 * r.f_sem, r.f + 2 * r.f_sem, color="0.85",
-                       label=f"reference dt = {REFERENCE[0]:g} s, {REFERENCE[1]} it: ±2 s.e.")
+            ax.axhspan(r.f - 2 * r.f_err, r.f + 2 * r.f_err, color="0.85",
+                       label=f"reference dt = {REFERENCE[0]:g} s, {REFERENCE[1]} it: ±2 errors")
         for k, (v, h) in enumerate(box[box.position_iterations == POSITION_ITERATIONS]
                                    .groupby("velocity_iterations")):
             h = h.sort_values("cpu_per_sim_s")
-            ax.errorbar(h.cpu_per_sim_s, h.f, yerr=h.f_sem, fmt=markers.get(int(v), "s") + "-", color=f"C{k}",
+            ax.errorbar(h.cpu_per_sim_s, h.f, yerr=h.f_err, fmt=markers.get(int(v), "s") + "-", color=f"C{k}",
                         capsize=3, label=f"Box2D, {int(v)} velocity it. (3 position it.)")
             for r in h.itertuples():
                 ax.annotate(f"{r.dt * 1e3:g}", (r.cpu_per_sim_s, r.f), textcoords="offset points", xytext=(4, 4),
                             fontsize=7, color=f"C{k}")
         pv = box[box.position_iterations != POSITION_ITERATIONS]
         for k, r in enumerate(pv.itertuples()):
-            ax.errorbar(r.cpu_per_sim_s, r.f, yerr=r.f_sem, fmt="x", color=f"C{k + 4}", capsize=3,
+            ax.errorbar(r.cpu_per_sim_s, r.f, yerr=r.f_err, fmt="x", color=f"C{k + 4}", capsize=3,
                         label=f"Box2D dt = {r.dt:g} s, 8 velocity / {int(r.position_iterations)} position it.")
         pm = g[g.engine == beside()]
         if len(pm):
-            ax.errorbar(pm.cpu_per_sim_s, pm.f, yerr=pm.f_sem, fmt="*", ms=10, color="k", capsize=3,
+            ax.errorbar(pm.cpu_per_sim_s, pm.f, yerr=pm.f_err, fmt="*", ms=10, color="k", capsize=3,
                         label=f"{beside()} default (dt = {pm.dt.iloc[0]:g} s)")
         ax.set_xscale("log")
         ax.set_xlabel("CPU s per simulated s (median of the seeds' runs; labels: dt in ms)")
-        ax.set_ylabel("f [rad/s] (mean of 4 seeds ± standard error)")
+        ax.set_ylabel("f [rad/s] (mean of the seeds ± error of the mean)")
         ax.set_title(f"N = {n}")
         ax.grid(True, which="both", alpha=0.3)
         ax.legend(fontsize=7)
@@ -224,13 +229,14 @@ def run(out: Path, jobs: int, quick: bool) -> str:
         pick = "none agrees at both N"
     else:
         c = choice.iloc[0]
-        pick = (f"dt = {c.dt:g} s, {int(c.velocity_iterations)} velocity / {int(c.position_iterations)} "
+        pick = (f"dt = {c['dt']:g} s, {int(c.velocity_iterations)} velocity / {int(c.position_iterations)} "
                 "position iterations")
-    cols = ["engine", "dt", "velocity_iterations", "position_iterations", "f_26", "f_sem_26", "z_26", "f_37",
-            "f_sem_37", "z_37", "cost_37", "us_per_step_37", "agrees_both", "pareto", "default_choice"]
+    cols = ["engine", "dt", "velocity_iterations", "position_iterations", "f_26", "f_err_26", "z_26", "f_37",
+            "f_err_37", "z_37", "cost_37", "us_per_step_37", "agrees_both", "pareto", "default_choice"]
     md = [f"## Work-precision of f (settle {settle:g}, record {periods:g} periods, seeds {seeds})\n",
           f"Reference: dt = {REFERENCE[0]:g} s, {REFERENCE[1]} velocity / {REFERENCE[2]} position iterations. "
-          "z = (f - f_ref) / sigma, sigma = both seed means' standard errors combined; agrees = |z| <= 2 at "
+          "z = (f - f_ref) / sigma, sigma = both seed means' errors combined (each the larger of the runs' block "
+          "errors combined and the seed scatter / sqrt(k)); agrees = |z| <= 2 at "
           "N = 26 and 37 and no failed run. cost_37 = median CPU s per simulated s at N = 37 (process time). "
           f"Rows: {stem}_runs.csv (one a run, resumable); {stem}.csv (per setting and N); {stem}_pareto.csv; "
           f"figure {stem}.png.\n",

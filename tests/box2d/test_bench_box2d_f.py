@@ -18,8 +18,8 @@ def _runs(f_of: dict, cost_of: dict, spread: float = 0.01) -> pd.DataFrame:
             for s, d in enumerate((-1.5, -0.5, 0.5, 1.5)):
                 rows.append({"engine": "box2d", "n": n, "seed": s, "settle": 10.0, "periods": 40.0, "dt": dt,
                              "velocity_iterations": v, "position_iterations": p, "status": "ok",
-                             "f": f + spread * d, "omega_l": f, "cpu_s": cost_of[(dt, v, p)] * 50 * 0.4,
-                             "us_per_step": 1.0})
+                             "f": f + spread * d, "f_err": spread / 10, "omega_l": f,
+                             "cpu_s": cost_of[(dt, v, p)] * 50 * 0.4, "us_per_step": 1.0})
     return pd.DataFrame(rows)
 
 
