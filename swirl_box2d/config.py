@@ -38,13 +38,18 @@ class Box2DConfig(Record):
     """Numerical set-up of the Box2D engine (sequential impulses, warm starting, position correction, float32).
 
     Attributes:
-        dt: time step [s]. Default 5e-4 s (800 steps a drive period), pymunk's measured default; Box2D's own
-            work-precision of f (``swirl bench box2d --only f``) is not committed yet. Forced runs survive up to
-            2e-3 s (studies/results/bench_box2d_stress.csv).
+        dt: time step [s]. Default 5e-4 s (800 steps a drive period): Box2D's own work-precision of f
+            (``swirl bench box2d --only f``, studies/results/bench_box2d_f.md: dt 1e-3 ... 1.25e-4 s x 4, 8, 16
+            velocity iterations at N = 26 and 37, 4 seeds) makes it the cheapest setting whose f agrees with
+            the converged one (dt = 1.25e-4 s, 16 iterations) within 2 sigma at both N; every larger dt, and
+            fewer or more iterations at this dt, leaves f at N = 37 outside. The agreement is not exactness:
+            f(37) still rises with dt (about +0.03 rad/s here against the reference). Forced runs survive up
+            to 2e-3 s (studies/results/bench_box2d_stress.csv).
         velocity_iterations: sequential-impulse sweeps over the contacts per step [-]. Default 8 (Box2D's
-            recommended value).
+            recommended value; the Pareto choice of the same benchmark at dt = 5e-4 s).
         position_iterations: sweeps of the position (overlap) correction per step [-]. Default 3 (Box2D's
-            recommended value); the correction moves positions only (no velocity, so no energy).
+            recommended value); the correction moves positions only (no velocity, so no energy). 1, 3 and 8
+            give the same f at dt = 5e-4 s (Box2D stops the sweeps once every overlap is within its slop).
         length_unit: centimetres per Box2D length unit [cm]. Default 1.0 (Box2D works in cm): the disks
             (r = 0.61) and the dish (R = 4.5) are inside Box2D's recommended size range 0.1-10 u, and its
             compiled constants become linear slop 0.005 cm (0.8 % of a disk radius), chain skin 0.01 cm,

@@ -161,7 +161,9 @@ def plot(comb: pd.DataFrame, path: Path, title: str) -> None:
     from studies.figures import use_agg
 
     plt = use_agg()
-    fig, axes = plt.subplots(1, len(NS), figsize=(12, 4.6))
+    from matplotlib.ticker import FormatStrFormatter
+
+    fig, axes = plt.subplots(1, len(NS), figsize=(12, 5.2))
     markers = {4: "v", 8: "o", 16: "^"}
     for ax, n in zip(axes, NS, strict=True):
         g = comb[comb.n == n]
@@ -188,13 +190,16 @@ def plot(comb: pd.DataFrame, path: Path, title: str) -> None:
             ax.errorbar(pm.cpu_per_sim_s, pm.f, yerr=pm.f_err, fmt="*", ms=10, color="k", capsize=3,
                         label=f"{beside()} default (dt = {pm.dt.iloc[0]:g} s)")
         ax.set_xscale("log")
+        ax.xaxis.set_major_formatter(FormatStrFormatter("%g"))
+        ax.xaxis.set_minor_formatter(FormatStrFormatter("%g"))
         ax.set_xlabel("CPU s per simulated s (median of the seeds' runs; labels: dt in ms)")
         ax.set_ylabel("f [rad/s] (mean of the seeds ± error of the mean)")
         ax.set_title(f"N = {n}")
         ax.grid(True, which="both", alpha=0.3)
-        ax.legend(fontsize=7)
+    handles, labels = axes[-1].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="lower center", ncol=4, fontsize=7.5)
     fig.suptitle(title, fontsize=9)
-    fig.tight_layout()
+    fig.tight_layout(rect=(0, 0.1, 1, 1))
     fig.savefig(path, dpi=90)
     plt.close(fig)
 
@@ -222,8 +227,9 @@ def run(out: Path, jobs: int, quick: bool) -> str:
     per.to_csv(out / f"{stem}_pareto.csv", index=False)
     settle, periods = todo[0]["settle"], todo[0]["periods"]
     seeds = sorted({t["seed"] for t in todo})
+    revs = ", ".join(sorted({str(r)[:7] for r in runs.git_rev.dropna()}))
     plot(comb, out / f"{stem}.png", f"swirl bench box2d --only f: f against CPU cost, Box2D dt x iterations "
-         f"(settle {settle:g} + {periods:g} periods, seeds {seeds}; git {git_revision()})")
+         f"(settle {settle:g} + {periods:g} periods, seeds {seeds}; runs made at git {revs})")
     choice = per[per.default_choice]
     if choice.empty:
         pick = "none agrees at both N"
@@ -239,6 +245,6 @@ def run(out: Path, jobs: int, quick: bool) -> str:
           "errors combined and the seed scatter / sqrt(k)); agrees = |z| <= 2 at "
           "N = 26 and 37 and no failed run. cost_37 = median CPU s per simulated s at N = 37 (process time). "
           f"Rows: {stem}_runs.csv (one a run, resumable); {stem}.csv (per setting and N); {stem}_pareto.csv; "
-          f"figure {stem}.png.\n",
+          f"figure {stem}.png. Runs made at git revision(s) {revs}.\n",
           table(per[cols]), "", f"Pareto default (cheapest setting that agrees at both N): {pick}.", ""]
     return "\n".join(md)

@@ -71,6 +71,7 @@ class Box2DEngine(Engine):
         )
 
     def bench_family(self):
+        from studies.bench import box2d_f
         from studies.bench.families import Family, snap
         from swirl_box2d import Box2DConfig
         from swirl_box2d.impacts import errors
@@ -81,7 +82,10 @@ class Box2DEngine(Engine):
                                "wall_segments": c.wall_segments},
             impact_errors=errors,
             reference_config=lambda: Box2DConfig(dt=snap(3.125e-5), velocity_iterations=32),
-            obs_reference=lambda quick: Box2DConfig() if quick else Box2DConfig(dt=1.25e-4),
+            # The converged setting of Box2D's own f work-precision (studies/results/bench_box2d_f.md).
+            obs_reference=lambda quick: Box2DConfig() if quick else Box2DConfig(
+                dt=box2d_f.REFERENCE[0], velocity_iterations=box2d_f.REFERENCE[1],
+                position_iterations=box2d_f.REFERENCE[2]),
             describe_reference=lambda c: f"dt = {c.dt:g} s, {c.velocity_iterations} velocity iterations",
             short_runs=True,
             anchor_at_default=True,
@@ -100,17 +104,21 @@ class Box2DEngine(Engine):
 
 
 def bench_settings(quick: bool = False) -> list:
+    """The accuracy benchmark's Box2D settings: the dt ladder and iterations of Box2D's own f work-precision
+    (studies/bench/box2d_f.py), each varied alone around the default that benchmark chose."""
+    from studies.bench import box2d_f
     from studies.bench.families import Setting, snap
     from swirl_box2d import Box2DConfig
 
     d = Box2DConfig()
     name = BOX2D.name
-    dts = [1e-3, 7.5e-4, 5e-4, 2.5e-4] if not quick else [d.dt]
+    dts = list(box2d_f.DTS) if not quick else [d.dt]
     out = [Setting(name, f"dt (it={d.velocity_iterations})", f"dt={dt:g}", d.replace(dt=snap(dt)),
                    d.replace(dt=snap(dt)) == d) for dt in dts]
     if not quick:
         out += [Setting(name, f"velocity iterations (dt={d.dt:g})", f"velocity_iterations={v}",
-                        d.replace(velocity_iterations=v)) for v in (4, 16, 32)]
+                        d.replace(velocity_iterations=v)) for v in box2d_f.VELOCITY_ITERATIONS
+                if v != d.velocity_iterations]
         out += [Setting(name, f"position iterations (dt={d.dt:g})", f"position_iterations={p}",
                         d.replace(position_iterations=p)) for p in (1, 8)]
     return out

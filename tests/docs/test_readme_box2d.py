@@ -4,6 +4,7 @@ the main study's box2d rows), the way tests/docs/test_readme_numbers.py does for
 
 from __future__ import annotations
 
+import math
 import re
 
 import pytest
@@ -56,7 +57,59 @@ def _stress() -> dict:
             "dt42": f"{by_n.loc[42][by_n.loc[42] > 0].index.min():g}"}
 
 
+def _wp() -> dict:
+    """Box2D's f work-precision (bench_box2d_f_pareto.csv, one row a setting)."""
+    from studies.bench import box2d_f
+    from swirl_box2d import Box2DConfig
+
+    w = csv("bench_box2d_f_pareto.csv")
+    box = w[w.engine == "box2d"]
+    (chosen,) = box[box.default_choice].itertuples()
+    d = Box2DConfig()
+    # the documented claim: the chosen setting is the default, and no cheaper setting agrees at both N
+    assert (chosen.dt, chosen.velocity_iterations, chosen.position_iterations) == (
+        d.dt, d.velocity_iterations, d.position_iterations)
+    assert not box[box.agrees_both & (box.cost_37 < chosen.cost_37) & ~box.reference].shape[0]
+
+    def at(dt, v=8, p=3):
+        return box[(box.dt == dt) & (box.velocity_iterations == v) & (box.position_iterations == p)].iloc[0]
+
+    ref = at(*box2d_f.REFERENCE)
+    larger = box[box.dt > d.dt]
+    same_dt_other_v = box[(box.dt == d.dt) & (box.velocity_iterations != d.velocity_iterations)]
+    pos = box[(box.dt == d.dt) & (box.velocity_iterations == d.velocity_iterations)]
+    assert pos.f_37.nunique() == 1 and pos.f_26.nunique() == 1  # position iterations change nothing
+    runs = csv("bench_box2d_f_runs.csv")
+    pym = w[w.engine != "box2d"].iloc[0]
+    # "its own converged value, which is pymunk's": the reference and pymunk's default agree within 2 sigma
+    assert abs(ref.f_37 - pym.f_37) < 2 * math.hypot(ref.f_err_37, pym.f_err_37)
+    # "most of it at N = 37": the default's distance from the reference is over half the main study's gap there
+    from tests.docs.readme_tables import at as study_at
+
+    assert chosen.f_37 - ref.f_37 > 0.5 * (study_at("box2d", "f", 37) - study_at("pymunk", "f", 37)) > 0
+    return {"z26": num(chosen.z_26, "+.1f"), "z37": num(chosen.z_37, "+.1f"),
+            "zmin_larger": num(larger.z_37.abs().min(), ".1f"),
+            "zmin_v": num(same_dt_other_v.z_37.abs().min(), ".1f"),
+            "f1e3": num(at(1e-3).f_37, ".2f"), "f5e4": num(chosen.f_37, ".3f"), "f25e4": num(at(2.5e-4).f_37, ".3f"),
+            "fref": num(ref.f_37, ".3f"), "p37": num(pym.f_37, ".3f"),
+            "err26": num(box.f_err_26.min(), ".2f") + "–" + num(box.f_err_26.max(), ".2f"),
+            "runs": len(runs), "cpu": num(runs.cpu_s.sum() / 60, ".1f"),
+            "gap37": num(chosen.f_37 - ref.f_37, "+.3f")}
+
+
 CLAIMS: list[tuple[str, object]] = [
+    ("the default dt = 5·10⁻⁴ s with 8 velocity and 3 position iterations is the cheapest setting whose f agrees with "
+     "the reference within 2σ at both N (z = {z26} at N = 26, {z37} at N = 37)", _wp),
+    ("every larger dt leaves f(37) outside (|z| ≥ {zmin_larger}), and so do 4 or 16 velocity iterations at "
+     "5·10⁻⁴ s (|z| ≥ {zmin_v})", _wp),
+    ("f(37) = {f1e3} rad/s at dt = 10⁻³ s, {f5e4} at 5·10⁻⁴ s, {f25e4} at 2.5·10⁻⁴ s and {fref} at the reference; "
+     "pymunk's default gives {p37} in the same runs", _wp),
+    ("At N = 26 the errors of the seed means ({err26} rad/s)", _wp),
+    ("with 16 iterations; {runs} runs, {cpu} CPU-minutes)", _wp),
+    ("at N = 37 Box2D's default f lies {gap37} rad/s above its own converged value, inside the 2σ", _wp),
+    ("assigns most of it at N = 37 to Box2D's time step: at N = 37 Box2D's default f lies {gap37} rad/s above its own "
+     "converged value, which is pymunk's (f(37) = {fref} at the reference; pymunk's default gives {p37} in the same "
+     "runs)", _wp),
     ("the largest sideways kick is {kick_chain} of the impact speed with the chain against {kick_edges} with edges "
      "at M = 96 (the facet tilt alone allows sin(π/M)(1 + e) = {kick_bound})", _wall),
     ("(trailing angle {lag_edges384} rad against {lag_chain384} with the chain)", _wall),
