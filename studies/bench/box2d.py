@@ -40,7 +40,7 @@ from studies.executor import run_tasks
 from studies.options import JOBS, out_folder_path
 from studies.table import git_revision
 
-from .common import RESULTS, machine_note, table
+from .common import RESULTS, machine_note, table, write_keeping_notes
 
 
 def _box2d():
@@ -273,7 +273,7 @@ def run(args: argparse.Namespace) -> int:
             f"{' --quick' if args.quick else ''}`; git revision {git_revision()}; {machine_note()}; "
             f"{time.perf_counter() - t0:.0f} s.\n"]
     stem = "bench_box2d_quick" if args.quick else "bench_box2d_" + "_".join(sorted(only))
-    (args.out / f"{stem}.md").write_text("\n".join(head + parts) + "\n")
+    write_keeping_notes(args.out / f"{stem}.md", "\n".join(head + parts) + "\n")
     print(f"wrote {args.out / (stem + '.md')}", file=sys.stderr)
     return 0
 
