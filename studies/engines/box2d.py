@@ -1,7 +1,7 @@
 """Box2D 2.3 through pybox2d (``swirl_box2d``, optional extra ``box2d``): a kinematic ring wall (one closed
 chain with ghost vertices) and sequential-impulse contacts. Everything the studies know about the engine:
 legend style, the stress test's dt list, the work-precision family, the faceted wall of the oblique-impact
-table, its own benchmark (``studies.bench.box2d``). The registry loads without the package; running says in
+table, its own benchmark (``studies.engines.box2d_bench``). The registry loads without the package; running says in
 one line how to install it. CGS units.
 """
 
@@ -28,7 +28,7 @@ class Box2DEngine(Engine):
     code = "swirl_box2d"
     batched = False
     style = {"color": "#8e44ad", "marker": "D"}
-    benches = ("studies.bench.box2d",)
+    benches = ("studies.engines.box2d_bench",)
     #: Measured: 44.8 us of CPU a step at N = 37, dt = 5e-4 s, 1.68x pymunk's (studies/results/bench_box2d_cost.csv);
     #: a study task also pays placement, reads and observables: ~2e-6 s per disk-step.
     cost_per_disk_step = 2.0e-6

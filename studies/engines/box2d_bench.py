@@ -1,10 +1,11 @@
-"""Benchmark and default-choosing study of the Box2D engine (issue 21). CGS units.
+"""Benchmark and default-choosing study of the Box2D engine (issue 21), beside its adapter (listed by the entry's
+``benches``). CGS units.
 
 ``swirl bench box2d [--only f,cost,wall,unit,stress] [--jobs 2] [--quick] [--out studies/results]``
 
 * f: work-precision of the paper's f at N = 26 and 37 against dt x velocity iterations (and position
   iterations at one dt), 4 seeds, 10 + 40 periods, each setting's CPU cost from the same runs, pymunk's
-  default beside it, the Pareto default (studies/bench/box2d_f.py). Each finished run is written at once to
+  default beside it, the Pareto default (studies/engines/box2d_bench_f.py). Each finished run is written at once to
   bench_box2d_f_runs.csv and skipped when the benchmark is run again (it resumes); bench_box2d_f.csv,
   bench_box2d_f_pareto.csv, bench_box2d_f.png and bench_box2d_f.md are rewritten from the rows.
 * cost: CPU microseconds per step, Box2D's default beside pymunk's at N = 10, 37 (paper dish) and 300 (a
@@ -35,12 +36,12 @@ import pandas as pd
 
 from reference_dem import Scene, SimulationError, initial_state
 from reference_dem import observables as obs
-from studies.engines.box2d import BOX2D
+from studies.bench.common import RESULTS, machine_note, table
 from studies.executor import run_tasks
 from studies.options import JOBS, out_folder_path
 from studies.table import git_revision
 
-from .common import RESULTS, machine_note, table
+from .box2d import BOX2D
 
 
 def _box2d():
@@ -50,9 +51,9 @@ def _box2d():
 
 
 def run_f(out: Path, jobs: int, quick: bool) -> str:
-    from . import box2d_f
+    from . import box2d_bench_f
 
-    return box2d_f.run(out, jobs, quick)
+    return box2d_bench_f.run(out, jobs, quick)
 
 
 def _time_steps(build, run, repeats: int, steps: int) -> float:

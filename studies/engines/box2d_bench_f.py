@@ -31,11 +31,11 @@ import pandas as pd
 from reference_dem import Scene, SimulationError
 from reference_dem import observables as obs
 from studies import engines
-from studies.engines.box2d import BOX2D
+from studies.bench.common import table
 from studies.executor import run_tasks
 from studies.table import ResultTable, git_revision
 
-from .common import table
+from .box2d import BOX2D
 
 NS = (26, 37)
 ENGINE = BOX2D.name
@@ -139,7 +139,7 @@ def summarise(runs: pd.DataFrame) -> tuple[pd.DataFrame, pd.DataFrame]:
     box = per.engine.eq(ENGINE)
     is_ref = box & np.isclose(per.dt, dt) & per.velocity_iterations.eq(v) & per.position_iterations.eq(p)
     cand = box & ~is_ref
-    from .workprecision import pareto_mask
+    from studies.bench.workprecision import pareto_mask
 
     per["pareto"] = False
     per.loc[cand, "pareto"] = pareto_mask(per.loc[cand, "cost_37"].to_numpy(),
