@@ -71,8 +71,8 @@ class Box2DEngine(Engine):
         )
 
     def bench_family(self):
-        from studies.engines import box2d_bench_f as box2d_f
         from studies.bench.families import Family, snap
+        from studies.engines import box2d_bench_f as box2d_f
         from swirl_box2d import Box2DConfig
         from swirl_box2d.impacts import errors
 
@@ -106,8 +106,8 @@ class Box2DEngine(Engine):
 def bench_settings(quick: bool = False) -> list:
     """The accuracy benchmark's Box2D settings: the dt ladder and iterations of Box2D's own f work-precision
     (studies/engines/box2d_bench_f.py), each varied alone around the default that benchmark chose."""
-    from studies.engines import box2d_bench_f as box2d_f
     from studies.bench.families import Setting, snap
+    from studies.engines import box2d_bench_f as box2d_f
     from swirl_box2d import Box2DConfig
 
     d = Box2DConfig()
