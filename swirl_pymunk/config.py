@@ -81,7 +81,7 @@ class PymunkConfig(Record):
             speed before the step's gravity is added: in the lab frame it includes the wall's velocity change
             of the step, |a_d| dt = 0.16 cm/s at the paper's drive and dt = 5e-4 s, in the dish frame not) and
             the order in which the solver visits contacts; measured against each other in
-            studies/results/bench_pymunk_frame.md.
+            studies/results/bench_pymunk_cost.md.
         force: turn the per-step-travel refusal in validate() into a RuntimeWarning (the sanity checks
             still run) [-]. Default False.
     """
