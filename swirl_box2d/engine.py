@@ -22,6 +22,7 @@ from typing import Any
 
 import numpy as np
 
+from reference_dem.accumulate import Recorder, RunAccumulator, check_frames_fit
 from reference_dem.cells import close_pairs
 from reference_dem.errors import SimulationError, StabilityError
 from reference_dem.placement import initial_state
@@ -123,6 +124,7 @@ def simulate(
     fields: Sequence[str] = OPTIONAL_FIELDS,
     initial: dict[str, Any] | None = None,
     progress: Callable[[float], None] | None = None,
+    keep_frames: int | None = None,
 ) -> Trajectory:
     """Run the swirled dish in Box2D and return the sampled frames (as ``swirl_pymunk.simulate``).
 
@@ -136,6 +138,8 @@ def simulate(
         initial: optional lab-frame state at t = 0: dict with "pos" (N, 2) [cm], "vel" (N, 2) [cm/s] and
             optional "angle" (N,) [rad], "spin" (N,) [rad/s].
         progress: optional callable(fraction_done), called at most about 200 times.
+        keep_frames: None (default) keeps every frame; an integer k >= 1 keeps the last k and accumulates the
+            observables while the run goes (``info["summary"]``; memory independent of the run's length).
 
     Raises:
         ImportError: the box2d package is not installed (one line saying how to install it).
@@ -156,15 +160,24 @@ def simulate(
     b2 = box2d()
     config.validate(scene)
     sched = make_schedule(scene.period, config.dt, periods, settle, sample_every)
-    wall0 = time.perf_counter()
+    if keep_frames is None:
+        check_frames_fit(sched.n_frames, scene.n, fields)
+    setup0 = time.perf_counter()
     pos, vel, angle, spin = _initial(scene, config, seed, initial)
     system = build_world(scene, config, pos, vel, angle, spin, t0=0.0)
+    # wall_s times the stepping loop (checks and recording included), as every engine reports it; the
+    # placement and the world's construction are setup_s.
+    wall0 = time.perf_counter()
 
     frame_steps = sched.settle_steps + sched.sample_every * np.arange(sched.n_frames)
     total = int(frame_steps[-1])
     n_t, n, dt = sched.n_frames, scene.n, config.dt
-    out = {name: np.empty((n_t, n, 2) if name in ("pos", "vel") else (n_t, n)) for name in ("pos", *fields)}
-    dish_pos = np.empty((n_t, 2))
+    acc = None if keep_frames is None else RunAccumulator(scene, sched, keep_frames, engine=ENGINE_NAME,
+                                                          config=config.to_dict(), seed=int(seed), fields=fields)
+    rec = Recorder(n_t, np.array([0, n]), fields, None if acc is None else [acc], dish=True)
+    out = {name: arr for name, arr in (("pos", rec.pos), ("vel", rec.vel), ("angle", rec.angle),
+                                       ("spin", rec.spin)) if arr is not None}
+    dish_pos = rec.dish
     dish_err = 0.0
     stops = np.union1d(np.arange(0, total + 1, config.check_every), frame_steps)
     every = max(1, -(-len(stops) // 200))  # ceil: at most ~200 progress calls
@@ -178,6 +191,7 @@ def simulate(
         check_state(system, rows, t)
         j = frame_of.get(k)
         if j is not None:
+            j = rec.row(j)
             c = COLUMNS["pos"]
             dish_pos[j] = rows[0, c : c + 2]
             dish_err = max(dish_err, float(np.hypot(*(dish_pos[j] - scene.dish_position(t)))))
@@ -187,6 +201,21 @@ def simulate(
         if progress is not None and (i_stop % every == 0 or i_stop == len(stops) - 1):
             progress(k / total if total else 1.0)
 
+    rec.flush(n_t - rec.base)
+    wall_s = time.perf_counter() - wall0
+    info = {
+        "wall_s": wall_s,
+        "setup_s": wall0 - setup0,
+        "steps": total,
+        "dt": dt,
+        "box2d_version": b2.__version__,
+        "wall_radius_error": system.wall_radius_error,
+        "dish_position_error": dish_err,
+        "initial": "given" if initial is not None else "placement",
+    }
+    if acc is not None:
+        acc.meta["info"] = info
+        return acc.tail()
     t_frames = sched.frame_times()
     return Trajectory(
         t=t_frames,
@@ -200,13 +229,5 @@ def simulate(
         engine=ENGINE_NAME,
         config=config.to_dict(),
         seed=int(seed),
-        info={
-            "wall_s": time.perf_counter() - wall0,
-            "steps": total,
-            "dt": dt,
-            "box2d_version": b2.__version__,
-            "wall_radius_error": system.wall_radius_error,
-            "dish_position_error": dish_err,
-            "initial": "given" if initial is not None else "placement",
-        },
+        info=info,
     )

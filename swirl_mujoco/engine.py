@@ -15,6 +15,7 @@ from typing import Any
 
 import numpy as np
 
+from reference_dem.accumulate import Recorder, RunAccumulator, check_frames_fit
 from reference_dem.errors import SimulationError
 from reference_dem.placement import initial_state
 from reference_dem.scene import Scene
@@ -139,6 +140,7 @@ def simulate(
     fields: Sequence[str] = OPTIONAL_FIELDS,
     initial: dict[str, Any] | None = None,
     progress: Callable[[float], None] | None = None,
+    keep_frames: int | None = None,
 ) -> Trajectory:
     """Run the swirled dish in MuJoCo and return the sampled frames (as ``swirl_pymunk.simulate``).
 
@@ -152,6 +154,8 @@ def simulate(
         initial: optional lab-frame state at t = 0: dict with "pos" (N, 2) [cm], "vel" (N, 2) [cm/s] and
             optional "angle" (N,) [rad], "spin" (N,) [rad/s].
         progress: optional callable(fraction_done), called at most about 200 times.
+        keep_frames: None (default) keeps every frame; an integer k >= 1 keeps the last k and accumulates the
+            observables while the run goes (``info["summary"]``; memory independent of the run's length).
 
     Raises:
         SimulationError: NaN or infinite initial state; NaN, a disk outside the dish or a deep penetration
@@ -170,19 +174,23 @@ def simulate(
         raise ValueError(f"unknown field(s) {sorted(unknown)}; choose from {OPTIONAL_FIELDS}")
     config.validate(scene)
     sched = make_schedule(scene.period, config.dt, periods, settle, sample_every)
-    wall0 = time.perf_counter()
+    if keep_frames is None:
+        check_frames_fit(sched.n_frames, scene.n, fields)
+    setup0 = time.perf_counter()
     pos, vel, angle, spin = _initial(scene, seed, initial)
     system = MujocoSystem(scene, config)
     system.set(pos, vel, angle, spin, 0.0)
+    # wall_s times the stepping loop (checks and recording included), as every engine reports it; the
+    # placement and the model's construction are setup_s.
+    wall0 = time.perf_counter()
 
     frame_steps = sched.settle_steps + sched.sample_every * np.arange(sched.n_frames)
     total = int(frame_steps[-1])
     n_t, n, dt = sched.n_frames, scene.n, config.dt
-    out_pos = np.empty((n_t, n, 2))
-    out_vel = np.empty((n_t, n, 2)) if "vel" in fields else None
-    out_angle = np.empty((n_t, n)) if "angle" in fields else None
-    out_spin = np.empty((n_t, n)) if "spin" in fields else None
-    dish_pos = np.empty((n_t, 2))
+    acc = None if keep_frames is None else RunAccumulator(scene, sched, keep_frames, engine=ENGINE_NAME,
+                                                          config=config.to_dict(), seed=int(seed), fields=fields)
+    rec = Recorder(n_t, np.array([0, n]), fields, None if acc is None else [acc], dish=True)
+    out_pos, out_vel, out_angle, out_spin, dish_pos = rec.pos, rec.vel, rec.angle, rec.spin, rec.dish
     dish_err = 0.0
     stops = np.union1d(np.arange(0, total + 1, config.check_every), frame_steps)
     every = max(1, -(-len(stops) // 200))
@@ -196,6 +204,7 @@ def simulate(
         system.check(t)
         j = frame_of.get(k)
         if j is not None:
+            j = rec.row(j)
             xy, vxy, ang, spn = system.planar()
             dish_pos[j] = data.qpos[:DISK0]
             dish_err = max(dish_err, float(np.hypot(*(dish_pos[j] - scene.dish_position(t)))))
@@ -212,6 +221,25 @@ def simulate(
 
     import mujoco
 
+    rec.flush(n_t - rec.base)
+    info = {
+        "wall_s": time.perf_counter() - wall0,
+        "setup_s": wall0 - setup0,
+        "steps": total,
+        "dt": dt,
+        "mujoco_version": mujoco.__version__,
+        "wall_radius_error": system.wall_radius_error,
+        "dish_position_error": dish_err,
+        "stiffness_disk": system.params["disk"][0],
+        "stiffness_wall": system.params["wall"][0],
+        "damping_disk": system.params["disk"][1],
+        "damping_wall": system.params["wall"][1],
+        "initial": "given" if initial is not None else "placement",
+        "floor": config.floor,
+    }
+    if acc is not None:
+        acc.meta["info"] = info
+        return acc.tail()
     t_frames = sched.frame_times()
     return Trajectory(
         t=t_frames,
@@ -225,20 +253,7 @@ def simulate(
         engine=ENGINE_NAME,
         config=config.to_dict(),
         seed=int(seed),
-        info={
-            "wall_s": time.perf_counter() - wall0,
-            "steps": total,
-            "dt": dt,
-            "mujoco_version": mujoco.__version__,
-            "wall_radius_error": system.wall_radius_error,
-            "dish_position_error": dish_err,
-            "stiffness_disk": system.params["disk"][0],
-            "stiffness_wall": system.params["wall"][0],
-            "damping_disk": system.params["disk"][1],
-            "damping_wall": system.params["wall"][1],
-            "initial": "given" if initial is not None else "placement",
-            "floor": config.floor,
-        },
+        info=info,
     )
 
 

@@ -32,6 +32,8 @@ class Box2DEngine(Engine):
     #: Measured: 44.8 us of CPU a step at N = 37, dt = 5e-4 s, 1.68x pymunk's (studies/results/bench_box2d_cost.csv);
     #: a study task also pays placement, reads and observables: ~2e-6 s per disk-step.
     cost_per_disk_step = 2.0e-6
+    #: keep_frames: the observables accumulate while the run goes (memory independent of its length).
+    streams = True
     #: Box2D has Coulomb friction but no tangential viscous force (tests/studies/test_engine_scene_fields.py).
     unused_scene_fields = ("gamma_t",)
 
@@ -41,12 +43,13 @@ class Box2DEngine(Engine):
 
         return Box2DConfig
 
-    def _run(self, scenes, config, *, seeds, states, periods, settle, sample_every, fields, progress):
+    def _run(self, scenes, config, *, seeds, states, periods, settle, sample_every, fields, progress,
+             keep_frames=None):
         from swirl_box2d import simulate
         from swirl_box2d.world import box2d
 
         box2d()  # one line saying how to install it, before any work
-        kw = dict(periods=periods, settle=settle, sample_every=sample_every, fields=fields)
+        kw = dict(periods=periods, settle=settle, sample_every=sample_every, fields=fields, keep_frames=keep_frames)
         # swirl_box2d reads its initial state as a dict of the State's arrays.
         return self.one_at_a_time(lambda sc, seed, state, progress: simulate(sc, config, seed=seed,
                                                                              initial=state.to_dict(),

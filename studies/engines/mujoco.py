@@ -25,6 +25,8 @@ class MujocoEngine(Engine):
     cost_per_disk_step = 4e-6
     #: A regularised friction cone: no tangential viscous rate.
     unused_scene_fields = ("gamma_t",)
+    #: keep_frames: the observables accumulate while the run goes (memory independent of its length).
+    streams = True
 
     @property
     def config_class(self) -> type:  # type: ignore[override]
@@ -32,11 +34,12 @@ class MujocoEngine(Engine):
 
         return MujocoConfig
 
-    def _run(self, scenes, config, *, seeds, states, periods, settle, sample_every, fields, progress):
+    def _run(self, scenes, config, *, seeds, states, periods, settle, sample_every, fields, progress,
+             keep_frames=None):
         from swirl_mujoco import require, simulate
 
         require()
-        kw = dict(periods=periods, settle=settle, sample_every=sample_every, fields=fields)
+        kw = dict(periods=periods, settle=settle, sample_every=sample_every, fields=fields, keep_frames=keep_frames)
         # swirl_mujoco reads its initial state as a dict of the State's arrays.
         return self.one_at_a_time(lambda sc, seed, state, progress: simulate(sc, config, seed=seed,
                                                                              initial=state.to_dict(),
