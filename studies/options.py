@@ -14,6 +14,7 @@ turns the API spelling of a few engine messages (``force=True``) into the option
 from __future__ import annotations
 
 import argparse
+import functools
 import math
 import re
 import warnings
@@ -39,9 +40,11 @@ _INTERNAL = re.compile(r" ?\((?:[^()]*?)(?:\b(?:studies|reference_dem|swirl_pymu
                        r"[^()]*\)")
 
 
+@functools.lru_cache(maxsize=1024)
 def help_text(doc: str) -> str:
     """A docstring as ``--help`` text: reST markup (````x````, ``:func:`x```) shown as plain text, and
-    parentheses pointing into the source (``(studies.sweep)``, ``(formerly python -m ...)``) left out."""
+    parentheses pointing into the source (``(studies.sweep)``, ``(formerly python -m ...)``) left out. Cached:
+    a process that builds the parser again (tests, scripts) does not redo the regular expressions."""
     doc = re.sub(r":(?:func|class|meth|data|mod|attr|obj):`~?([^`]+)`", r"\1", doc)
     doc = re.sub(r"``([^`]+)``", r"\1", doc)
     doc = _INTERNAL.sub("", doc)

@@ -92,12 +92,14 @@ def test_continuation_is_exact_up_to_rotation():
     cfg = dem.default_config().replace(backend="numpy")
     scene = Scene(n=20)
     every = 37  # frames at a phase that is no multiple of the period
-    orig = dem.simulate_one(scene, cfg, periods=0.6, settle=0.0, seed=2, sample_every=every)
+    # The original runs past the continuation's last frame (frame 9 + 0.1 periods: 1130 of its 1600 steps).
+    orig = dem.simulate_one(scene, cfg, periods=0.2, settle=0.0, seed=2, sample_every=every)
     j = 9
     cont = dem.simulate_one(scene, cfg, periods=0.1, settle=0.0, seed=2, sample_every=every,
                             initial=starts.continue_state(orig, j))
     phase = -scene.sense * scene.omega * orig.t[j]
     rot = np.array([[np.cos(phase), -np.sin(phase)], [np.sin(phase), np.cos(phase)]])
+    assert j + cont.n_frames <= orig.n_frames
     for m in range(cont.n_frames):
         want = (orig.pos[j + m] - orig.dish_pos[j + m]) @ rot.T
         np.testing.assert_allclose(cont.pos[m] - cont.dish_pos[m], want, atol=1e-8)

@@ -231,29 +231,32 @@ def test_pair_that_separates_and_meets_again_starts_afresh():
     np.testing.assert_array_equal(f(21 * dt, q_again, v), fresh(21 * dt, q_again, v))
 
 
-def _energy(forces: ContactForces, scene: Scene, q, v, k_t: float) -> float:
-    """Kinetic + normal-spring (pairs and wall, static dish at 0) + tangential-spring energy [erg] of one state:
-    q, v (n, 3) rows (x, y, angle) and their rates."""
+def _energies(scene: Scene, q: np.ndarray, v: np.ndarray, zeta_sq: np.ndarray, k_t: float) -> np.ndarray:
+    """Kinetic + normal-spring (pairs and wall, static dish at 0) + tangential-spring energy [erg] of T states:
+    q, v (T, n, 3) rows (x, y, angle) and their rates; zeta_sq (T,) the sum of the squared spring lengths."""
     m, inertia, r = scene.mass, scene.inertia, scene.disk_radius
-    e = 0.5 * m * (v[:, :2] ** 2).sum() + 0.5 * inertia * (v[:, 2] ** 2).sum()
-    i, j = np.triu_indices(len(q), 1)
-    xi_pair = 2 * r - np.linalg.norm(q[i, :2] - q[j, :2], axis=1)
-    xi_wall = np.linalg.norm(q[:, :2], axis=1) - (scene.dish_radius - r)
-    springs = (np.maximum(xi_pair, 0.0) ** 2).sum() + (np.maximum(xi_wall, 0.0) ** 2).sum()
-    return float(e + 0.5 * scene.stiffness * springs + 0.5 * k_t * float((forces.tangential.zeta ** 2).sum()))
+    e = 0.5 * m * (v[:, :, :2] ** 2).sum((1, 2)) + 0.5 * inertia * (v[:, :, 2] ** 2).sum(1)
+    i, j = np.triu_indices(q.shape[1], 1)
+    xi_pair = 2 * r - np.linalg.norm(q[:, i, :2] - q[:, j, :2], axis=-1)
+    xi_wall = np.linalg.norm(q[:, :, :2], axis=-1) - (scene.dish_radius - r)
+    springs = (np.maximum(xi_pair, 0.0) ** 2).sum(1) + (np.maximum(xi_wall, 0.0) ** 2).sum(1)
+    return e + 0.5 * scene.stiffness * springs + 0.5 * k_t * zeta_sq
 
 
 def _energy_run(scene, cfg, q0, v0, t_end):
+    """Verlet steps to ``t_end`` [s] from (q0, v0); the energy of every state (T,) and the contact forces."""
     forces = ContactForces([scene], cfg)
     integ = make_integrator("verlet", forces, cfg.dt)
     integ.start(0.0, q0, v0)
     k_t = cfg.tangential_stiffness_ratio * scene.stiffness
-    energies = [_energy(forces, scene, integ.q, integ.v, k_t)]
+    qs, vs, zeta_sq = [integ.q.copy()], [integ.v.copy()], [float((forces.tangential.zeta ** 2).sum())]
     for _ in range(int(round(t_end / cfg.dt))):
         integ.step()
         forces.commit()
-        energies.append(_energy(forces, scene, integ.q, integ.v, k_t))
-    return np.array(energies), forces
+        qs.append(integ.q.copy())
+        vs.append(integ.v.copy())
+        zeta_sq.append(float((forces.tangential.zeta ** 2).sum()))
+    return _energies(scene, np.array(qs), np.array(vs), np.array(zeta_sq), k_t), forces
 
 
 def test_energy_conserved_with_persistent_sticking_contacts():

@@ -5,21 +5,28 @@ from __future__ import annotations
 import subprocess
 import sys
 
+import pytest
 
-def _loaded_after(statement: str) -> set[str]:
-    code = f"import sys; {statement}; print(' '.join(sorted(sys.modules)))"
+
+@pytest.fixture(scope="module")
+def loaded():
+    """The modules one fresh interpreter has loaded after importing the core, then after also importing
+    swirl_pymunk (one subprocess for both tests: the core is what swirl_pymunk imports first anyway)."""
+    code = ("import sys; import reference_dem, reference_dem.observables, reference_dem.cells; "
+            "print(' '.join(sorted(sys.modules))); import swirl_pymunk; print(' '.join(sorted(sys.modules)))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
-    return set(out.split())
+    core, pymunk_engine = out.splitlines()
+    return {"core": set(core.split()), "swirl_pymunk": set(pymunk_engine.split())}
 
 
-def test_pymunk_engine_imports_only_the_core():
-    mods = _loaded_after("import swirl_pymunk")
-    assert "reference_dem.scene" in mods
+def test_pymunk_engine_imports_only_the_core(loaded):
+    mods = loaded["swirl_pymunk"]
+    assert "reference_dem.scene" in mods and "pymunk" in mods
     assert not any(m == "reference_dem.dem" or m.startswith("reference_dem.dem.") for m in mods)
 
 
-def test_core_does_not_load_pymunk_or_the_soft_engine():
-    mods = _loaded_after("import reference_dem, reference_dem.observables, reference_dem.cells")
+def test_core_does_not_load_pymunk_or_the_soft_engine(loaded):
+    mods = loaded["core"]
     assert "pymunk" not in mods
     assert "reference_dem.dem" not in mods
 
