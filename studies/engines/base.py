@@ -82,7 +82,13 @@ from reference_dem.placement import initial_state
 from reference_dem.state import State
 
 from .arguments import field_list, scene_list, seed_list, state_list
-from .defaults import WALL_ANGLE, Defaults, StressProfile, bisect_guard, validates
+
+# WALL_ANGLE, StressProfile, bisect_guard, validates: re-exported (adapters and studies import them from here).
+from .defaults import WALL_ANGLE as WALL_ANGLE
+from .defaults import Defaults
+from .defaults import StressProfile as StressProfile
+from .defaults import bisect_guard as bisect_guard
+from .defaults import validates as validates
 
 #: Optional Trajectory fields recorded by default.
 DEFAULT_FIELDS = ("vel", "angle", "spin")
@@ -258,6 +264,3 @@ class Engine(Defaults):
         """Largest dt [s] that ``config.validate(scene)`` accepts (inf if none)."""
         raise NotImplementedError
 
-
-__all__ = ["DEFAULT_FIELDS", "WALL_ANGLE", "Defaults", "Engine", "Progress", "Result", "StressProfile", "bisect_guard",
-           "validates"]
