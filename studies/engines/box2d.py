@@ -1,7 +1,7 @@
 """Box2D 2.3 through pybox2d (``swirl_box2d``, optional extra ``box2d``): a kinematic ring wall (one closed
 chain with ghost vertices) and sequential-impulse contacts. Everything the studies know about the engine:
 legend style, the stress test's dt list, the work-precision family, the faceted wall of the oblique-impact
-table, its own benchmark (``studies.bench.box2d``). The registry loads without the package; running says in
+table, its own benchmark (``studies.engines.box2d_bench``). The registry loads without the package; running says in
 one line how to install it. CGS units.
 """
 
@@ -28,10 +28,12 @@ class Box2DEngine(Engine):
     code = "swirl_box2d"
     batched = False
     style = {"color": "#8e44ad", "marker": "D"}
-    benches = ("studies.bench.box2d",)
+    benches = ("studies.engines.box2d_bench",)
     #: Measured: 44.8 us of CPU a step at N = 37, dt = 5e-4 s, 1.68x pymunk's (studies/results/bench_box2d_cost.csv);
     #: a study task also pays placement, reads and observables: ~2e-6 s per disk-step.
     cost_per_disk_step = 2.0e-6
+    #: keep_frames: the observables accumulate while the run goes (memory independent of its length).
+    streams = True
     #: Box2D has Coulomb friction but no tangential viscous force (tests/studies/test_engine_scene_fields.py).
     unused_scene_fields = ("gamma_t",)
 
@@ -41,12 +43,13 @@ class Box2DEngine(Engine):
 
         return Box2DConfig
 
-    def _run(self, scenes, config, *, seeds, states, periods, settle, sample_every, fields, progress):
+    def _run(self, scenes, config, *, seeds, states, periods, settle, sample_every, fields, progress,
+             keep_frames=None):
         from swirl_box2d import simulate
         from swirl_box2d.world import box2d
 
         box2d()  # one line saying how to install it, before any work
-        kw = dict(periods=periods, settle=settle, sample_every=sample_every, fields=fields)
+        kw = dict(periods=periods, settle=settle, sample_every=sample_every, fields=fields, keep_frames=keep_frames)
         # swirl_box2d reads its initial state as a dict of the State's arrays.
         return self.one_at_a_time(lambda sc, seed, state, progress: simulate(sc, config, seed=seed,
                                                                              initial=state.to_dict(),
@@ -72,6 +75,7 @@ class Box2DEngine(Engine):
 
     def bench_family(self):
         from studies.bench.families import Family, snap
+        from studies.engines import box2d_bench_f as box2d_f
         from swirl_box2d import Box2DConfig
         from swirl_box2d.impacts import errors
 
@@ -81,7 +85,10 @@ class Box2DEngine(Engine):
                                "wall_segments": c.wall_segments},
             impact_errors=errors,
             reference_config=lambda: Box2DConfig(dt=snap(3.125e-5), velocity_iterations=32),
-            obs_reference=lambda quick: Box2DConfig() if quick else Box2DConfig(dt=1.25e-4),
+            # The converged setting of Box2D's own f work-precision (studies/results/bench_box2d_f.md).
+            obs_reference=lambda quick: Box2DConfig() if quick else Box2DConfig(
+                dt=box2d_f.REFERENCE[0], velocity_iterations=box2d_f.REFERENCE[1],
+                position_iterations=box2d_f.REFERENCE[2]),
             describe_reference=lambda c: f"dt = {c.dt:g} s, {c.velocity_iterations} velocity iterations",
             short_runs=True,
             anchor_at_default=True,
@@ -100,17 +107,21 @@ class Box2DEngine(Engine):
 
 
 def bench_settings(quick: bool = False) -> list:
+    """The accuracy benchmark's Box2D settings: the dt ladder and iterations of Box2D's own f work-precision
+    (studies/engines/box2d_bench_f.py), each varied alone around the default that benchmark chose."""
     from studies.bench.families import Setting, snap
+    from studies.engines import box2d_bench_f as box2d_f
     from swirl_box2d import Box2DConfig
 
     d = Box2DConfig()
     name = BOX2D.name
-    dts = [1e-3, 7.5e-4, 5e-4, 2.5e-4] if not quick else [d.dt]
+    dts = list(box2d_f.DTS) if not quick else [d.dt]
     out = [Setting(name, f"dt (it={d.velocity_iterations})", f"dt={dt:g}", d.replace(dt=snap(dt)),
                    d.replace(dt=snap(dt)) == d) for dt in dts]
     if not quick:
         out += [Setting(name, f"velocity iterations (dt={d.dt:g})", f"velocity_iterations={v}",
-                        d.replace(velocity_iterations=v)) for v in (4, 16, 32)]
+                        d.replace(velocity_iterations=v)) for v in box2d_f.VELOCITY_ITERATIONS
+                if v != d.velocity_iterations]
         out += [Setting(name, f"position iterations (dt={d.dt:g})", f"position_iterations={p}",
                         d.replace(position_iterations=p)) for p in (1, 8)]
     return out
