@@ -166,6 +166,72 @@ CLAIMS += [
 ]
 
 
+# ---- the dense study's box2d rows (docs/results/dense.md, "Box2D"): studies/results/dense_box2d/ -----------------
+PROTOCOLS = ("compress", "crystal", "pour", "remove")
+
+
+def _dense_box2d() -> dict:
+    import json
+
+    from tests.docs.readme_tables import RESULTS, dense_table
+
+    folder = RESULTS / "dense_box2d"
+    st = json.loads((folder / "settings.json").read_text())
+    assert list(st["engines"]) == ["box2d"]
+    runs = dense_table("runs.csv", "dense_box2d")
+    longs = dense_table("long.csv", "dense_box2d")
+    s = dense_table("summary.csv", "dense_box2d").set_index(["start", "n"])
+    pym = dense_table("summary.csv").query("engine == 'pymunk'").set_index(["start", "n"])
+    nc = dense_table("nc.csv", "dense_box2d").query("observable == 'f'").set_index("start")
+    nc_p = dense_table("nc.csv").query("engine == 'pymunk' and observable == 'f'").set_index("start")
+    invs = [e for e in json.loads((folder / "provenance.json").read_text()) if e.get("runs", 0) > 0]
+
+    def pm(t, start, n, col="f", spec=".2f"):
+        r = t.loc[(start, n)]
+        return f"{num(r[col], spec)} ± {num(r[col + '_err'], spec)}"
+
+    def sig(t, a, b, n, col="f"):
+        ra, rb = t.loc[(a, n)], t.loc[(b, n)]
+        return (ra[col] - rb[col]) / math.hypot(ra[col + "_err"], rb[col + "_err"])
+
+    cmp = s.reset_index()
+    cmp = cmp[(cmp.start != "crystal") & cmp.f_sigma.notna() & ~cmp.n.isin([40, 41])]
+    lw = longs[longs.status == "ok"]
+    co = runs[(runs.start == "compress") & (runs.n == 40)].sort_values("seed")
+    assert len(co) == 2 and abs(co.f.iloc[1] - co.omega_l.iloc[1]) < 0.02  # "with f = Omega_L"
+    return {"seeds": len(st["seeds"]), "settle": f"{st['settle']:g}", "periods": f"{st['periods']:g}",
+            "runs": int((runs.status == "ok").sum()), "long": len(lw.groupby("start")),
+            "lp": f"{st['long']['periods']:g}", "wall": num(sum(e["wall_s"] for e in invs) / 60, ".0f"),
+            "nc": " / ".join(num(nc.loc[p, "N_c"], ".2f") for p in PROTOCOLS),
+            "ncp": " / ".join(num(nc_p.loc[p, "N_c"], ".2f") for p in PROTOCOLS),
+            "within": num(100 * (cmp.f_sigma.abs() < 2).mean(), ".0f"), "count": len(cmp),
+            "worst": num(cmp.f_sigma.abs().max(), ".1f"),
+            "cr40": pm(s, "crystal", 40), "po40": pm(s, "pour", 40), "re40": pm(s, "remove", 40),
+            "co40": pm(s, "compress", 40),
+            "pr": num(s.loc[("pour", 40), "f"] - s.loc[("remove", 40), "f"], ".2f"),
+            "prs": num(sig(s, "pour", "remove", 40), ".1f"),
+            "prp": num(pym.loc[("pour", 40), "f"] - pym.loc[("remove", 40), "f"], ".2f"),
+            "ol40": " / ".join(num(s.loc[(p, 40), "omega_l"], ".2f") for p in PROTOCOLS),
+            "co_a": num(co.omega_l.iloc[0], ".2f"), "co_b": num(co.omega_l.iloc[1], ".2f"),
+            "lf_lo": num(lw.f.min(), ".2f"), "lf_hi": num(lw.f.max(), ".2f"),
+            "lo_lo": num(lw.omega_l.min(), ".2f"), "lo_hi": num(lw.omega_l.max(), ".2f")}
+
+
+CLAIMS += [
+    ("the same protocols, N = 30…42, {settle} + {periods} periods and {lp}-period long runs as above, but "
+     "{seeds} seeds per protocol instead of 4 ({runs} runs and {long} long runs, {wall} min wall", _dense_box2d),
+    ("the first + to − crossing of f is {nc} (compress, crystal, pour, remove; pymunk {ncp}); for N = 30–39 and 42, "
+     "{within} % of the {count} protocol-vs-crystal comparisons of f lie within 2σ, the largest {worst}σ",
+     _dense_box2d),
+    ("f(40) = {cr40} (crystal), {po40} (pour), {re40} (remove) and {co40} (compress) rad/s; pour minus remove {pr} "
+     "rad/s ({prs}σ; pymunk {prp})", _dense_box2d),
+    ("Ω_L(40) = {ol40} (compress, crystal, pour, remove; the two compress seeds give {co_a} and {co_b}, the second a "
+     "slowly turning disordered pack with f = Ω_L)", _dense_box2d),
+    ("f in 10-period windows within [{lf_lo}, {lf_hi}] rad/s in all four, Ω_L within [{lo_lo}, {lo_hi}]", _dense_box2d),
+]
+
+
+
 @pytest.mark.parametrize("phrase, compute", CLAIMS, ids=[re.sub(r"\W+", "_", p[:40]) for p, _ in CLAIMS])
 def test_docs_quote_the_box2d_tables(phrase, compute):
     expected = " ".join(phrase.format(**compute()).split())
@@ -178,3 +244,6 @@ def fill(text: str) -> str:
     for _, compute in CLAIMS:
         values.update(compute())
     return re.sub(r"\{(\w+)\}", lambda m: values.get(m.group(1), m.group(0)), text)
+
+if __name__ == "__main__":
+    print(_dense_box2d())
