@@ -36,8 +36,9 @@ MAX_SEEDS = 10_000
 
 #: A parenthesis that points into the source (a module path, a .py file, a former script name): for the
 #: developer reading the docstring, not for the user reading ``--help``.
-_INTERNAL = re.compile(r" ?\((?:[^()]*?)(?:\b(?:studies|reference_dem|swirl_pymunk)\.[\w.]+|\b[\w/]+\.py\b|formerly)"
-                       r"[^()]*\)")
+#: The project's packages, whose dotted names in a parenthesis point into the source.
+PACKAGES = r"(?:studies|reference_dem|swirl_pymunk|swirl_box2d|swirl_mujoco)"
+_INTERNAL = re.compile(r"[ \n]?\((?:[^()]*?)(?:\b" + PACKAGES + r"\.[\w.]+|\b[\w/]+\.py\b|formerly)[^()]*\)")
 
 
 @functools.lru_cache(maxsize=1024)

@@ -217,7 +217,8 @@ def test_help_texts_have_no_markup_or_source_references():
     for words, parser in LEAVES:
         text = parser.format_help()
         assert "``" not in text and not re.search(r":(func|class|meth|mod):`", text), words
-        assert not re.search(r"\b(studies|reference_dem|swirl_pymunk)\.[a-z_]+", text), (words, text)
+        assert not re.search(r"\b(studies|reference_dem|swirl_pymunk|swirl_box2d|swirl_mujoco)\.[a-z_]+", text), (
+            words, text)
 
 
 def test_version(capsys):
