@@ -42,8 +42,10 @@ def alive(pid: int) -> bool:
 
 
 def start_study(out: Path, *extra: str) -> subprocess.Popen:
+    # 100 periods: ~2 s a run, so seconds of study are left after the first row for the signal to land in
+    # (at 12 periods the rest could finish in under a second after it: a race under load).
     argv = [sys.executable, "-m", "studies.cli", "study", "reversal", "--engines", "pymunk", "--n", "4-11", "--seeds",
-            "1", "--periods", "12", "--settle", "0", "--jobs", "2", "--n-boot", "10", "--out", str(out), *extra]
+            "1", "--periods", "100", "--settle", "0", "--jobs", "2", "--n-boot", "10", "--out", str(out), *extra]
     return subprocess.Popen(argv, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
 
 

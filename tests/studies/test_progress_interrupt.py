@@ -111,8 +111,10 @@ def test_default_batches_bound_what_an_interruption_loses(tmp_path):
 @pytest.mark.slow
 def test_ctrl_c_keeps_finished_runs_and_prints_no_worker_traceback(tmp_path):
     out = tmp_path / "study"
+    # 300 periods: each run takes ~1-2 s once compiled, so the study is still going seconds after its first row
+    # (at 6 periods the other 15 runs could all finish between that row and the signal: a race under load).
     argv = [sys.executable, "-m", "studies.cli", "study", "reversal", "--engines", "dem", "--n", "2-9", "--seeds",
-            "2", "--periods", "6", "--settle", "0", "--jobs", "2", "--batch-disks", "8", "--n-boot", "10", "--out",
+            "2", "--periods", "300", "--settle", "0", "--jobs", "2", "--batch-disks", "8", "--n-boot", "10", "--out",
             str(out)]  # fmt: skip
     proc = subprocess.Popen(argv, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                             start_new_session=True)  # fmt: skip
