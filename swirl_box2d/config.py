@@ -14,6 +14,7 @@ import math
 import warnings
 from dataclasses import dataclass
 
+from reference_dem.dish_frame import FRAMES
 from reference_dem.errors import StabilityError
 from reference_dem.records import Record
 from reference_dem.scene import Scene
@@ -71,6 +72,16 @@ class Box2DConfig(Record):
         check_every: steps between safety checks (NaN, disk outside the dish, deep overlap) [-]. Default
             50; frames are always checked too.
         force: turn the dt refusal of validate() into a RuntimeWarning [-]. Default False.
+        frame: the frame Box2D integrates in [-], "lab" or "dish". Default "lab": the dish is a kinematic body
+            driven on its circle every step (the paper's set-up as built). "dish": the wall is a static body
+            at Box2D's origin and every disk gets the uniform fictitious force -m a_d as a per-step
+            ``world.gravity`` (in Box2D units: cm/s^2 divided by ``length_unit``), a_d the dish's discrete
+            acceleration (x_d(t_{k+1}) - 2 x_d(t_k) + x_d(t_{k-1})) / dt^2 (the dish translates without
+            rotating, so there is no other fictitious force); the Trajectory is transformed back to the lab
+            (engine module docstring, "Dish frame"). Box2D integrates gravity before it builds its contact
+            constraints, so the bounce target is the same in both frames (pymunk's is not); the frames differ
+            in float32 rounding (in the dish frame the coordinates are relative to the static wall's centre,
+            within the dish radius) and in the order in which the solver visits contacts.
     """
 
     dt: float = 5.0e-4
@@ -83,6 +94,7 @@ class Box2DConfig(Record):
     max_overlap_fraction: float = 0.2
     check_every: int = 50
     force: bool = False
+    frame: str = "lab"
 
     def __post_init__(self) -> None:
         for name in ("dt", "length_unit", "max_overlap_fraction"):
@@ -105,6 +117,8 @@ class Box2DConfig(Record):
                 raise ValueError(f"Box2DConfig.{name} must be an integer >= {low}, got {value!r}")
         if self.wall not in WALLS:
             raise ValueError(f"Box2DConfig.wall must be one of {WALLS}, got {self.wall!r}")
+        if self.frame not in FRAMES:
+            raise ValueError(f"Box2DConfig.frame must be one of {FRAMES}, got {self.frame!r}")
         for name in ("continuous", "force"):
             if not isinstance(getattr(self, name), bool):
                 raise ValueError(f"Box2DConfig.{name} must be a bool, got {getattr(self, name)!r}")

@@ -9,6 +9,20 @@
   separate position correction (``position_iterations`` sweeps) that moves positions, not velocities;
   restitution only for approaches faster than the velocity threshold (1 Box2D unit/s); float32 throughout.
 * State is read body by body at checks and frames only.
+* **Dish frame** (``Box2DConfig.frame = "dish"``): the dish translates without rotating, so in its frame the
+  wall is static and the only fictitious force is the uniform -m a_d(t). Box2D's step k integrates the
+  velocities (gravity included), solves the contacts, then moves the positions with the solved velocities;
+  in the lab the wall moves with the chord u_k = (x_d(t_{k+1}) - x_d(t_k)) / dt during the step. So a
+  disk's dish-frame state at t_k is (x - x_d(t_k), v - u_{k-1}) and step k gets the gravity -(u_k -
+  u_{k-1}) / dt = -(x_d(t_{k+1}) - 2 x_d(t_k) + x_d(t_{k-1})) / dt^2 (``reference_dem.dish_frame``, lag
+  1): the solver starts from the lab's relative velocities, and the free flight and the relative
+  positions are the lab's. Unlike Chipmunk, Box2D computes the bounce target (and the restitution
+  threshold's test) from the velocities after gravity, so restitution is frame independent too. What
+  differs: float32 rounding (dish-frame coordinates are relative to the static wall's centre; the lab's to
+  a fixed anchor the dish moves round), the dish's position (exact in the dish frame; the lab's kinematic
+  body lands on x_d to float32 rounding) and possibly the order in which the solver visits contacts (Box2D
+  builds its islands around a kinematic and a static body differently). Frames are transformed back with the
+  same x_d and u.
 """
 
 from __future__ import annotations
@@ -24,6 +38,7 @@ import numpy as np
 
 from reference_dem.accumulate import Recorder, RunAccumulator, check_frames_fit
 from reference_dem.cells import close_pairs
+from reference_dem.dish_frame import to_lab_frame
 from reference_dem.errors import SimulationError, StabilityError
 from reference_dem.placement import initial_state
 from reference_dem.scene import Scene
@@ -31,7 +46,7 @@ from reference_dem.schedule import make_schedule
 from reference_dem.trajectory import OPTIONAL_FIELDS, Trajectory
 
 from .config import Box2DConfig
-from .world import COLUMNS, Box2DSystem, box2d, build_world
+from .world import COLUMNS, LAG, Box2DSystem, box2d, build_world
 
 ENGINE_NAME = "box2d"
 
@@ -178,7 +193,8 @@ def simulate(
     out = {name: arr for name, arr in (("pos", rec.pos), ("vel", rec.vel), ("angle", rec.angle),
                                        ("spin", rec.spin)) if arr is not None}
     dish_pos = rec.dish
-    dish_err = 0.0
+    dish_err = 0.0  # the lab's kinematic dish against x_d(t); the dish frame's wall does not move
+    dish_frame = config.frame == "dish"
     stops = np.union1d(np.arange(0, total + 1, config.check_every), frame_steps)
     every = max(1, -(-len(stops) // 200))  # ceil: at most ~200 progress calls
     frame_of = {int(s): j for j, s in enumerate(frame_steps)}
@@ -193,8 +209,14 @@ def simulate(
         if j is not None:
             j = rec.row(j)
             c = COLUMNS["pos"]
-            dish_pos[j] = rows[0, c : c + 2]
-            dish_err = max(dish_err, float(np.hypot(*(dish_pos[j] - scene.dish_position(t)))))
+            if dish_frame:  # back to the lab with the x_d and u the start was transformed with
+                cv = COLUMNS["vel"]
+                rows[1:, c : c + 2], rows[1:, cv : cv + 2] = to_lab_frame(
+                    scene, dt, t, rows[1:, c : c + 2], rows[1:, cv : cv + 2], LAG)
+                dish_pos[j] = scene.dish_position(t)
+            else:
+                dish_pos[j] = rows[0, c : c + 2]
+                dish_err = max(dish_err, float(np.hypot(*(dish_pos[j] - scene.dish_position(t)))))
             for name, arr in out.items():
                 col = COLUMNS[name]
                 arr[j] = rows[1:, col : col + 2] if name in ("pos", "vel") else rows[1:, col]
@@ -211,6 +233,7 @@ def simulate(
         "box2d_version": b2.__version__,
         "wall_radius_error": system.wall_radius_error,
         "dish_position_error": dish_err,
+        "frame": config.frame,
         "initial": "given" if initial is not None else "placement",
     }
     if acc is not None:

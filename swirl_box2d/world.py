@@ -20,7 +20,12 @@
   further than ~9 cm from it (resolution < 1e-6 cm); a disk near the wall of a 1e4 cm dish (the oblique
   table) sees its nearby edges with small coordinates instead of ~1e4 cm ones (resolution 1e-3 cm, a
   tenth of a step's travel).
-* No gravity, no damping, no sleeping.
+* **Dish frame** (``Box2DConfig.frame == "dish"``): the ring is a static body whose centre is Box2D's origin
+  and the disks start at the core's dish-frame state (``reference_dem.dish_frame``, lag 1: Box2D solves
+  step k with the wall moving over [t_k, t_{k+1}]); ``world.gravity`` carries the fictitious force, set
+  before every step. Coordinates then stay within the dish radius R of the origin (in the lab frame the
+  dish carries the disks round the fixed anchor, up to about R + 2 A from it).
+* No gravity in the lab frame, no damping, no sleeping.
 """
 
 from __future__ import annotations
@@ -32,6 +37,7 @@ from typing import Any
 
 import numpy as np
 
+from reference_dem.dish_frame import fictitious_gravity, to_dish_frame
 from reference_dem.scene import Scene
 from reference_dem.state import initial_arrays
 
@@ -40,6 +46,9 @@ from .config import Box2DConfig
 _CAT_DISK = 0x0001
 _CAT_DISK_WALL = 0x0002
 _CAT_WALL = 0x0004
+
+#: The dish frame's chord lag (reference_dem.dish_frame): Box2D integrates velocities, then positions.
+LAG = 1
 
 #: Columns of :meth:`Box2DSystem.read` rows ("pos"/"vel": the x column, y follows).
 COLUMNS = {"angle": 0, "pos": 1, "vel": 3, "spin": 5}
@@ -120,8 +129,9 @@ def add_disk(world: Any, scene: Scene, config: Box2DConfig, pos, vel=(0.0, 0.0),
 class Box2DSystem:
     """A built world: the dish body and the disk bodies (in disk order).
 
-    Box2D's world coordinates are lab coordinates minus ``origin`` [cm], in Box2D units; the dish body's
-    position is x_d(t) - x_d(t0) there (its local frame is anchored at ``origin``).
+    Lab frame: Box2D's world coordinates are lab coordinates minus ``origin`` [cm], in Box2D units; the dish
+    body's position is x_d(t) - x_d(t0) there (its local frame is anchored at ``origin``). Dish frame: they
+    are dish-frame coordinates (``origin`` and ``dish0`` zero, the static wall's centre at the origin).
     """
 
     world: Any
@@ -133,8 +143,14 @@ class Box2DSystem:
     origin: tuple[float, float] = (0.0, 0.0)
     dish0: tuple[float, float] = (0.0, 0.0)
 
+    @property
+    def frame(self) -> str:
+        """The frame the world is integrated in, "lab" (kinematic dish) or "dish" (static wall)."""
+        return self.config.frame
+
     def read(self) -> np.ndarray:
-        """All bodies' [angle, x, y, vx, vy, spin] rows (N+1, 6) in CGS (lab frame), row 0 the dish centre."""
+        """All bodies' [angle, x, y, vx, vy, spin] rows (N+1, 6) in CGS, row 0 the dish centre, in the world's
+        frame (:attr:`frame`; in the dish frame row 0 is the static wall's, all zeros)."""
         rows = []
         for b in [self.dish, *self.disks]:
             p, v = b.position, b.linearVelocity
@@ -146,12 +162,22 @@ class Box2DSystem:
         return out
 
     def run(self, k0: int, k1: int) -> None:
-        """Advance from step k0 (t = k0 dt) to step k1: before each step the dish gets the velocity that
-        carries it from where it is (float32) to x_d(t_{k+1}), so its position never drifts off the circle;
-        the contacts of the step are solved with the wall moving at that velocity."""
+        """Advance from step k0 (t = k0 dt) to step k1. Lab frame: before each step the dish gets the velocity
+        that carries it from where it is (float32) to x_d(t_{k+1}), so its position never drifts off the
+        circle; the contacts of the step are solved with the wall moving at that velocity. Dish frame: before
+        each step the world's gravity is set to the step's fictitious force (the wall does not move)."""
         if k1 <= k0:
             return
         cfg, scene = self.config, self.scene
+        if cfg.frame == "dish":  # the static wall; the fictitious force of each step as the world's gravity
+            g = (fictitious_gravity(scene, cfg.dt, k0, k1, LAG) / cfg.length_unit).tolist()
+            world, step = self.world, self.world.Step
+            set_gravity = type(world).gravity.fset
+            vi, pi = cfg.velocity_iterations, cfg.position_iterations
+            for gk in g:
+                set_gravity(world, gk)
+                step(cfg.dt, vi, pi)
+            return
         # Box2D integrates with the float32 time step: aim with the same h.
         h = float(np.float32(cfg.dt))
         x = scene.dish_position(np.arange(k0 + 1, k1 + 1) * cfg.dt) - np.asarray(self.dish0)
@@ -165,10 +191,15 @@ class Box2DSystem:
 
 
 def build_world(scene: Scene, config: Box2DConfig, pos: np.ndarray, vel: np.ndarray,
-                angle: np.ndarray | None = None, spin: np.ndarray | None = None, t0: float = 0.0) -> Box2DSystem:
+                angle: np.ndarray | None = None, spin: np.ndarray | None = None, t0: float = 0.0,
+                origin: np.ndarray | None = None) -> Box2DSystem:
     """A world with the dish at x_d(t0) and disks at ``pos`` [cm] / ``vel`` [cm/s] (N, 2) (lab frame).
 
-    Raises SimulationError (naming the field and disk) on a NaN or infinite initial state.
+    In the dish frame (``config.frame == "dish"``) the wall is a static body centred on Box2D's origin and the
+    disks start at the core's :func:`~reference_dem.dish_frame.to_dish_frame` of the given state (lag
+    :data:`LAG`). ``origin`` [cm] (2,): the lab point Box2D's origin is put at in the lab frame (default the
+    mean initial disk position; another one changes only float32 rounding). Raises SimulationError (naming
+    the field and disk) on a NaN or infinite initial state.
     """
     n = scene.n
     pos, vel, angle, spin = initial_arrays(n, pos, vel, angle, spin, t0)
@@ -176,8 +207,15 @@ def build_world(scene: Scene, config: Box2DConfig, pos: np.ndarray, vel: np.ndar
     world = new_world(config)
     r_v, _, err = ring_geometry(scene, config)
     m = config.wall_segments
+    if config.frame == "dish":
+        pos, vel = to_dish_frame(scene, config.dt, t0, pos, vel, LAG)
+        verts = [(r_v * math.cos(2 * math.pi * k / m) / u, r_v * math.sin(2 * math.pi * k / m) / u) for k in range(m)]
+        dish = world.CreateStaticBody(position=(0.0, 0.0))
+        add_ring(dish, verts, scene, config)
+        disks = [add_disk(world, scene, config, pos[i], vel[i], angle[i], spin[i]) for i in range(n)]
+        return Box2DSystem(world, dish, disks, scene, config, err)
     x0 = scene.dish_position(t0)
-    origin = pos.mean(axis=0)
+    origin = pos.mean(axis=0) if origin is None else np.asarray(origin, dtype=float)
     a = origin - x0  # the anchor in the dish frame
     verts = [((r_v * math.cos(2 * math.pi * k / m) - a[0]) / u, (r_v * math.sin(2 * math.pi * k / m) - a[1]) / u)
              for k in range(m)]

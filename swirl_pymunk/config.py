@@ -12,6 +12,7 @@ import math
 import warnings
 from dataclasses import dataclass
 
+from reference_dem.dish_frame import FRAMES
 from reference_dem.errors import StabilityError
 from reference_dem.records import Record
 from reference_dem.scene import Scene
@@ -23,8 +24,6 @@ PLAUSIBLE_SPEED_FACTOR = 3.0
 TRAVEL_FRACTION = 0.25
 
 SPATIAL_INDEXES = ("bbtree", "hash")
-#: Frames the engine can integrate in: the lab (kinematic dish) or the dish's own (static wall, fictitious force).
-FRAMES = ("lab", "dish")
 
 
 @dataclass(frozen=True)

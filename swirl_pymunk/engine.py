@@ -38,6 +38,7 @@ import pymunk
 
 from reference_dem.accumulate import Recorder, RunAccumulator, check_frames_fit
 from reference_dem.arguments import check_seed
+from reference_dem.dish_frame import fictitious_gravity
 from reference_dem.errors import StabilityError
 from reference_dem.placement import initial_state
 from reference_dem.scene import Scene
@@ -79,10 +80,9 @@ def dish_schedule(scene: Scene, dt: float, k0: int, k1: int) -> tuple[list, list
 
 def gravity_schedule(scene: Scene, dt: float, k0: int, k1: int) -> list:
     """Per-step fictitious gravity [cm/s^2] of the dish frame for steps k0..k1-1 (module docstring: "Dish
-    frame"): -(x_d(t_{k+2}) - 2 x_d(t_{k+1}) + x_d(t_k)) / dt^2, a list of k1 - k0 (x, y) tuples."""
-    x = scene.dish_position(np.arange(k0, k1 + 2, dtype=float) * dt)
-    g = -((x[2:] - x[1:-1]) - (x[1:-1] - x[:-2])) / (dt * dt)
-    return list(map(tuple, g.tolist()))
+    frame"): -(x_d(t_{k+2}) - 2 x_d(t_{k+1}) + x_d(t_k)) / dt^2 (the core's
+    :func:`reference_dem.dish_frame.fictitious_gravity` with lag 0), a list of k1 - k0 (x, y) tuples."""
+    return list(map(tuple, fictitious_gravity(scene, dt, k0, k1).tolist()))
 
 
 #: Steps of dish settings computed at a time (two lists of tuples, ~0.2 MB): one numpy call per chunk, not per stop.

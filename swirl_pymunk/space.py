@@ -23,6 +23,8 @@ import numpy as np
 import pymunk
 import pymunk.batch as pb
 
+from reference_dem.dish_frame import chord_velocity as wall_velocity  # noqa: F401 - the lab wall's chord, re-exported
+from reference_dem.dish_frame import to_dish_frame, to_lab_frame  # noqa: F401 - the engine re-exports them
 from reference_dem.scene import Scene
 from reference_dem.state import initial_arrays
 
@@ -217,24 +219,6 @@ class PymunkSystem:
         x1 = self.scene.dish_position(t + dt)
         self.dish.position = (float(x0[0]), float(x0[1]))
         self.dish.velocity = (float((x1[0] - x0[0]) / dt), float((x1[1] - x0[1]) / dt))
-
-
-def wall_velocity(scene: Scene, dt: float, t: np.ndarray | float) -> np.ndarray:
-    """The lab frame's wall velocity over [t, t + dt]: the chord (x_d(t + dt) - x_d(t)) / dt [cm/s], shape
-    ``t.shape + (2,)`` -- what the kinematic dish moves with from t (engine module docstring)."""
-    t = np.asarray(t, dtype=float)
-    return (scene.dish_position(t + dt) - scene.dish_position(t)) / dt
-
-
-def to_dish_frame(scene: Scene, dt: float, t: float, pos: np.ndarray, vel: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Lab-frame disk positions [cm] and velocities [cm/s] (N, 2) at time t [s] in the dish frame: x - x_d(t),
-    v - u(t) with u the wall's chord velocity (:func:`wall_velocity`); :func:`to_lab_frame` inverts it."""
-    return pos - scene.dish_position(t), vel - wall_velocity(scene, dt, t)
-
-
-def to_lab_frame(scene: Scene, dt: float, t: float, pos: np.ndarray, vel: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Inverse of :func:`to_dish_frame` (the same x_d(t) and u(t), so a round trip is exact to one rounding)."""
-    return pos + scene.dish_position(t), vel + wall_velocity(scene, dt, t)
 
 
 #: Column of each field in the rows of :meth:`PymunkSystem.read` ("pos"/"vel": the x column, y follows).
