@@ -1,6 +1,6 @@
 """The swirled dish in pymunk (Chipmunk2D): a kinematic ring of segments and dynamic disks. CGS units.
 
-Design (issue 4):
+Design:
 
 * **Dish, disks, materials**: the space is built by ``swirl_pymunk/space.py`` (kinematic ring of M
   segments, shape materials whose products are the Scene's, see its docstring).

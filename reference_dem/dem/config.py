@@ -68,7 +68,7 @@ class DemConfig(Record):
             LAMMPS gran/hooke/history and Luding 2008): the total trial force spring + dashpot is tested
             against mu |F_N| and, when over it, the spring is reset so that the total equals the bound;
             ``"spring_only"``: the spring alone is held at the bound, then spring + dashpot is clamped (the
-            rule before issue 19). A config dict with ``tangential="spring"`` written without this field
+            earlier rule). A config dict with ``tangential="spring"`` written without this field
             loads as ``"spring_only"`` (the rule those rows were made with, :meth:`upgrade_dict`).
         backend: how the engine computes, not what: ``"numba"`` (the compiled kernel of
             reference_dem/dem/compiled: the same laws, 5-50x faster (studies/results/bench_backend.md);

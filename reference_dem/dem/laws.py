@@ -79,7 +79,7 @@ def cundall_strack(vt, disp, fn, xi, vn, zeta, touch, dt, k_t, c_t, mu):  # noqa
 
 
 def cundall_strack_spring_only(vt, disp, fn, xi, vn, zeta, touch, dt, k_t, c_t, mu):  # noqa: ANN001, ANN201
-    """The same with the rule before issue 19 (``tangential_coulomb="spring_only"``): the spring *alone* is
+    """The same with the earlier rule (``tangential_coulomb="spring_only"``): the spring *alone* is
     held at mu |F_N| (zeta rescaled to sign(zeta) cap / k_t), then spring + dashpot is clamped to the cap."""
     z = zeta + disp * np.maximum(touch, xi / np.maximum(vn * -dt, xi))  # as in cundall_strack
     cap = mu * np.abs(fn)
@@ -234,7 +234,7 @@ class CundallStrack(Law):
         dashpot alone exceeds the bound (m_eff gamma_t |v_rel| ~ 1e4 dyn against mu F_N ~ 4e3 dyn early in
         an impact), the reset loads the spring against the dashpot, so the contact's energy (kinetic +
         spring) can grow by a little during a step (tests/dem/test_cundall_strack.py measures it);
-      - ``"spring_only"`` (the rule before issue 19, kept by name: the committed tables made before it
+      - ``"spring_only"`` (the earlier rule, kept by name: the committed tables made before it
         read back as this rule): the spring alone is held at the bound (if k_t |zeta| > mu |F_N|, zeta =
         sign(zeta) mu |F_N| / k_t), then spring + dashpot is clamped to [-mu |F_N|, mu |F_N|]; the
         contact's energy never grows (its rate is v_rel (F_T + k_t zeta) <= 0), but during a sticking

@@ -189,8 +189,8 @@ def write_coulomb(out_dir: str | Path, argv: Sequence[str] | None = None) -> pd.
         f"mu = {scene.mu_wall:g}, no initial spin; means over {len(PHASES)} contact-onset phases within a step. "
         "`total` (the default): the total trial force spring + dashpot is tested against mu |F_N| and the "
         "spring reset so the total equals the cap (LAMMPS gran/hooke/history, Luding 2008); `spring_only`: "
-        "the spring alone held at the cap, then the total clamped (the rule before issue 19, which the "
-        "committed dem-spring tables made before it used). `slip_ratio`: the contact point's relative surface "
+        "the spring alone held at the cap, then the total clamped (the earlier rule, which the "
+        "committed dem-spring tables made before the change used). `slip_ratio`: the contact point's relative surface "
         "velocity after/before (negative: thrown back); `sticking_slip_ratio`: the closed form for mu -> inf, "
         "where the rules coincide.",
         "",

@@ -1,4 +1,4 @@
-"""Cost in the paper's dish for the study engines, and the soft-disk engine's batched throughput (issue 6). CGS units.
+"""Cost in the paper's dish for the study engines, and the soft-disk engine's batched throughput. CGS units.
 
 * paper dish (R = 4.5 cm), N = 1...42: time per step and per simulated second of one system alone, each
   default study engine at its default config and its cost baseline (pymunk's "straightforward" set-up);

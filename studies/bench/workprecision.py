@@ -1,4 +1,4 @@
-"""Work-precision of both engines: wall time against three kinds of error (issue 6). CGS units.
+"""Work-precision of both engines: wall time against three kinds of error. CGS units.
 
 For every setting that trades cost for accuracy (reference: integrator x dt from t_c/100 up to the
 stability limit; pymunk: dt, solver iterations, wall segments, spatial index) this module measures

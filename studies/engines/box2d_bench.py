@@ -1,4 +1,4 @@
-"""Benchmark and default-choosing study of the Box2D engine (issue 21), beside its adapter (listed by the entry's
+"""Benchmark and default-choosing study of the Box2D engine, beside its adapter (listed by the entry's
 ``benches``). CGS units.
 
 ``swirl bench box2d [--only f,cost,wall,unit,stress] [--jobs 2] [--quick] [--out studies/results]``

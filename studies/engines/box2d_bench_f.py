@@ -1,5 +1,5 @@
 """Box2D's work-precision of f: f against dt x solver iterations at N = 26 and 37, and the Pareto default
-(``swirl bench box2d --only f``; issue 21). CGS units.
+(``swirl bench box2d --only f``). CGS units.
 
 Every run (engine, N, seed, dt, velocity and position iterations, settle, periods) is one row of
 ``bench_box2d_f_runs.csv``, written and synced as soon as it finishes (studies.table.ResultTable); a run

@@ -1,4 +1,4 @@
-"""``swirl bench mujoco``: the MuJoCo engine's contact mapping and work-precision (issue 22). CGS units.
+"""``swirl bench mujoco``: the MuJoCo engine's contact mapping and work-precision. CGS units.
 
 Sections (``--only impacts,friction,dt``; all by default):
 

@@ -1,4 +1,4 @@
-"""``swirl bench pymunk``: benchmark and default-choosing study of the pymunk engine (issue 4). CGS units.
+"""``swirl bench pymunk``: benchmark and default-choosing study of the pymunk engine. CGS units.
 
 Sections (all by default; ``--only speed,split,index,dt,iter`` to pick):
 

@@ -36,7 +36,7 @@ def signals_held() -> Iterator[None]:
 
     Why: a signal's Python handler runs at the next Python bytecode, and a numba kernel runs Python while it
     boxes its results (numba's ``_numba_unpickle``): a KeyboardInterrupt raised there crashed the process
-    (issue 20: rc -11 on Ctrl-C, or a SystemError). Held back, the signal is handled in this driver's Python
+    (rc -11 on Ctrl-C, or a SystemError). Held back, the signal is handled in this driver's Python
     code between two chunks of steps, and the KeyboardInterrupt reaches the caller. Where the platform has
     no ``pthread_sigmask`` nothing is held.
     """
