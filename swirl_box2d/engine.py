@@ -182,7 +182,7 @@ def simulate(
     system = build_world(scene, config, pos, vel, angle, spin, t0=0.0)
     # wall_s times the stepping loop (checks and recording included), as every engine reports it; the
     # placement and the world's construction are setup_s.
-    wall0 = time.perf_counter()
+    wall0, cpu0 = time.perf_counter(), time.process_time()
 
     frame_steps = sched.settle_steps + sched.sample_every * np.arange(sched.n_frames)
     total = int(frame_steps[-1])
@@ -225,8 +225,10 @@ def simulate(
 
     rec.flush(n_t - rec.base)
     wall_s = time.perf_counter() - wall0
+    cpu_s = time.process_time() - cpu0
     info = {
         "wall_s": wall_s,
+        "cpu_s": cpu_s,  # process time of the same loop: the benchmarks' ratios on a shared machine
         "setup_s": wall0 - setup0,
         "steps": total,
         "dt": dt,

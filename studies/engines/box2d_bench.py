@@ -1,7 +1,7 @@
 """Benchmark and default-choosing study of the Box2D engine, beside its adapter (listed by the entry's
 ``benches``). CGS units.
 
-``swirl bench box2d [--only f,cost,wall,unit,stress] [--jobs 2] [--quick] [--out studies/results]``
+``swirl bench box2d [--only f,cost,wall,unit,stress,frame] [--jobs 2] [--quick] [--out studies/results]``
 
 * f: work-precision of the paper's f at N = 26 and 37 against dt x velocity iterations (and position
   iterations at one dt), 4 seeds, 10 + 40 periods, each setting's CPU cost from the same runs, pymunk's
@@ -18,6 +18,12 @@
   bench_box2d_unit.csv.
 * stress: failures (SimulationError) of forced runs past the guard's dt, N = 10, 37, 42, 4 seeds x 20
   periods. bench_box2d_stress.csv.
+* frame: the engine's CPU time per step in the lab and in the dish frame (``Box2DConfig.frame``) at N = 37
+  in the paper's dish and at N = 300, 1000 and 3000 in dishes at the paper's N = 32 area fraction; each N's start
+  is the placement (seed 0) run 4 periods (N = 37) or 0.25 periods in the lab frame (untimed); then the two
+  frames alternate, the first one rotating, a gc.collect() before each, 7 repeats; ``dish_vs_lab`` is the
+  median of the per-repeat ratios (< 1: the dish frame is cheaper). Each finished N is written to
+  bench_box2d_frame.csv at once and skipped when the benchmark is run again (delete the file to start over).
 
 Every .md names the command and the git revision. Timings are process CPU time (a shared machine).
 """
@@ -25,6 +31,7 @@ Every .md names the command and the git revision. Timings are process CPU time (
 from __future__ import annotations
 
 import argparse
+import gc
 import math
 import statistics
 import sys
@@ -36,6 +43,7 @@ import pandas as pd
 
 from reference_dem import Scene, SimulationError, initial_state
 from reference_dem import observables as obs
+from reference_dem.starts import continue_state
 from studies.bench.common import RESULTS, machine_note, table, write_keeping_notes
 from studies.executor import run_tasks
 from studies.options import JOBS, out_folder_path
@@ -236,10 +244,58 @@ def run_stress(out: Path, jobs: int, quick: bool) -> str:
                       table(summ.reset_index()), ""])
 
 
+#: The frame section's N, timed steps a run (about 0.1-0.5 s of CPU) and untimed lab periods before.
+FRAME_STEPS = {37: 1600, 300: 400, 1000: 160, 3000: 64}
+FRAME_SETTLE = {37: 4.0}
+FRAME_SETTLE_BIG = 0.25
+
+
+def _frame_row(n: int, repeats: int, steps: int) -> dict:
+    """One row of bench_box2d_frame.csv: lab against dish frame at N = ``n`` (module docstring, "frame")."""
+    box_cfg, _, simulate = _box2d()
+    scene = Scene(n=n) if n <= 42 else big_scene(n)
+    pos, vel = initial_state(scene, 0)
+    lab, dish = box_cfg(), box_cfg(frame="dish")
+    start = continue_state(simulate(scene, lab, periods=FRAME_SETTLE.get(n, FRAME_SETTLE_BIG), fields=("vel",),
+                                    initial={"pos": pos, "vel": vel}, keep_frames=1))
+    initial = {"pos": np.asarray(start.pos), "vel": np.asarray(start.vel)}
+
+    def cpu(cfg) -> float:
+        tr = simulate(scene, cfg, periods=steps * cfg.dt / scene.period, initial=initial, fields=())
+        return float(tr.info["cpu_s"])
+
+    t: dict[str, list[float]] = {"lab": [], "dish": []}
+    for r in range(repeats):
+        for name in (("lab", "dish") if r % 2 == 0 else ("dish", "lab")):
+            gc.collect()
+            t[name].append(cpu(lab if name == "lab" else dish))
+    q = [d / a for a, d in zip(t["lab"], t["dish"], strict=True)]
+    return {"n": n, "dish_radius": scene.dish_radius, "steps": steps, "repeats": repeats,
+            "lab_us_per_step": statistics.median(t["lab"]) / steps * 1e6,
+            "dish_us_per_step": statistics.median(t["dish"]) / steps * 1e6,
+            "dish_vs_lab": statistics.median(q), "dish_vs_lab_min": min(q), "dish_vs_lab_max": max(q)}
+
+
+def run_frame(out: Path, quick: bool) -> str:
+    path = out / ("bench_box2d_frame_quick.csv" if quick else "bench_box2d_frame.csv")
+    done = pd.read_csv(path) if path.exists() else pd.DataFrame()
+    for n, steps in FRAME_STEPS.items():
+        if quick and n > 42:
+            continue
+        if not done.empty and n in set(done.n):
+            continue
+        row = _frame_row(n, 2 if quick else 7, 100 if quick else steps)
+        done = pd.concat([done, pd.DataFrame([row])], ignore_index=True)
+        done.to_csv(path, index=False)  # each finished N at once: a rerun resumes
+    return "\n".join(["## Lab against dish frame (CPU us per step of the engine's loop; dish_vs_lab < 1: the dish "
+                      "frame is cheaper)\n", table(done), ""])
+
+
 #: ``swirl bench box2d``
 COMMAND = "box2d"
-HELP = "Box2D: work-precision of f, cost beside pymunk, chain against edges, length unit, dt past the guard"
-SECTIONS = ("f", "cost", "wall", "unit", "stress")
+HELP = ("Box2D: work-precision of f, cost beside pymunk, chain against edges, length unit, dt past the guard, "
+        "lab against dish frame")
+SECTIONS = ("f", "cost", "wall", "unit", "stress", "frame")
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -264,7 +320,8 @@ def run(args: argparse.Namespace) -> int:
     parts = []
     sections = {"f": lambda: run_f(args.out, args.jobs, args.quick), "cost": lambda: run_cost(args.out, args.quick),
                 "wall": lambda: run_wall(args.out, args.quick), "unit": lambda: run_unit(args.out),
-                "stress": lambda: run_stress(args.out, args.jobs, args.quick)}
+                "stress": lambda: run_stress(args.out, args.jobs, args.quick),
+                "frame": lambda: run_frame(args.out, args.quick)}
     for name, fn in sections.items():
         if name in only:
             parts.append(fn())

@@ -7,6 +7,7 @@ import json
 import math
 
 import numpy as np
+import pandas as pd
 import pytest
 
 from reference_dem import Scene, initial_state
@@ -131,3 +132,18 @@ def test_cli_runs_the_dish_frame_and_says_so(capsys, tmp_path):
     assert saved.config["frame"] == "dish" and saved.info["frame"] == "dish"
     assert cli.main([*args, "--json"]) == 0
     assert json.loads(capsys.readouterr().out)["settings"] == {}
+
+
+def test_bench_frame_section_writes_each_row_and_resumes(tmp_path, monkeypatch):
+    from studies.engines import box2d_bench
+
+    md = box2d_bench.run_frame(tmp_path, quick=True)
+    rows = pd.read_csv(tmp_path / "bench_box2d_frame_quick.csv")
+    assert list(rows.n) == [37] and (rows.dish_vs_lab > 0).all() and "dish_vs_lab" in md
+    assert (rows.dish_vs_lab_min <= rows.dish_vs_lab).all() and (rows.dish_vs_lab <= rows.dish_vs_lab_max).all()
+
+    def no_rerun(*args):
+        raise AssertionError("a finished N was run again")
+
+    monkeypatch.setattr(box2d_bench, "_frame_row", no_rerun)
+    box2d_bench.run_frame(tmp_path, quick=True)  # resumes: nothing left to run
