@@ -33,6 +33,15 @@ def _cost() -> dict:
             "cont": num(100 * (c.loc[(37, "continuous=True"), "ratio_to_default"] - 1), ".0f")}
 
 
+def _frame() -> dict:
+    f = csv("bench_box2d_frame.csv").set_index("n")
+    big = f.loc[[300, 1000, 3000]]
+    return {"r37": num(f.loc[37, "dish_vs_lab"], ".2f"), "r300": num(f.loc[300, "dish_vs_lab"], ".2f"),
+            "r1000": num(f.loc[1000, "dish_vs_lab"], ".2f"), "r3000": num(f.loc[3000, "dish_vs_lab"], ".2f"),
+            "lo": num(big.dish_vs_lab_min.min(), ".2f"), "hi": num(big.dish_vs_lab_max.max(), ".2f"),
+            "repeats": int(f.repeats.min())}
+
+
 def _unit() -> dict:
     u = csv("bench_box2d_unit.csv")
     above = u[u.v_approach > u.velocity_threshold_cm_s]
@@ -119,6 +128,8 @@ CLAIMS: list[tuple[str, object]] = [
     ("relative error at most {e_err} in the unit table above the threshold", _unit),
     ("{r10}× pymunk's at N = 10, {r37}× at N = 37, {r300}× at N = 300", _cost),
     ("would add {cont} % at N = 37", _cost),
+    ("medians of {repeats} alternating pairs): the dish frame costs {r37}× the lab frame at N = 37 in the paper's "
+     "dish, and {r300}, {r1000}, {r3000}× at N = 300, 1000, 3000 (single pairs {lo}–{hi} there)", _frame),
     ("`validate()` refuses dt above {guard} s in one line naming dt", _stress),
     ("every run survives up to dt = {dt_ok} s; the first fail at {dt_first} s ({n_first} of 12 runs: overlaps deeper "
      "than the guard), the jammed N = 42 only at {dt42} s", _stress),
