@@ -17,6 +17,9 @@
   constant impedance, the wall geoms with priority 1 so a disk-wall contact takes the wall's parameters
   and friction mu_wall, disk-disk ones the disks' (mu_disk). With ``friction_damping`` the contacts are
   explicit <pair> elements instead (geom contacts switched off), as MuJoCo sets solreffriction only there.
+* **Arena**: MuJoCo's collision broad phase takes about 2 ngeom^2 bytes of its arena twice (measured: 200 MB
+  requested at N = 10^4), more than its default arena holds beyond N of a few thousand, so the model asks
+  for :func:`arena_bytes` (``<size memory>``); the size does not change the dynamics.
 """
 
 from __future__ import annotations
@@ -71,6 +74,12 @@ def dish_state(scene: Scene, t: float, dt: float) -> tuple[np.ndarray, np.ndarra
     return x0, (x0 - scene.dish_position(t - dt)) / dt
 
 
+def arena_bytes(n_geoms: int) -> int:
+    """MuJoCo arena [bytes] for ``n_geoms`` geoms: 32 MiB for contacts and constraints plus 6 ngeom^2 for the
+    broad phase (which allocates ~2 ngeom^2 bytes twice; N = 10^4 failed at 200 MiB and ran at 800 MiB)."""
+    return (32 << 20) + 6 * n_geoms * n_geoms
+
+
 def _fmt(values) -> str:
     return " ".join(f"{float(v):.17g}" for v in values)
 
@@ -94,6 +103,7 @@ def mjcf(scene: Scene, config: MujocoConfig, params: dict[str, tuple[float, floa
         f'impratio="{config.impratio:.17g}">',
         '    <flag energy="disable" frictionloss="disable" limit="disable" equality="disable" actuation="disable"/>',
         "  </option>",
+        f'  <size memory="{arena_bytes(n + m + int(config.floor))}"/>',
         "  <worldbody>",
         '    <body name="dish">',
         f'      <inertial pos="0 0 0" mass="{dish_mass(scene):.17g}" diaginertia="1 1 1"/>',
