@@ -147,3 +147,19 @@ def test_bench_frame_section_writes_each_row_and_resumes(tmp_path, monkeypatch):
 
     monkeypatch.setattr(box2d_bench, "_frame_row", no_rerun)
     box2d_bench.run_frame(tmp_path, quick=True)  # resumes: nothing left to run
+
+
+@pytest.mark.parametrize("unit", [1.0, 0.1])
+def test_free_flight_in_the_dish_frame_is_free_flight_in_the_lab(unit):
+    # A disk away from the wall feels no force in the lab: the dish frame's gravity (in Box2D units, cm/s^2 over
+    # length_unit) must give back x0 + v0 t. 200 steps (a quarter period), the disk within 1.5 cm of the dish
+    # centre (no contact). Measured: 6e-7 cm and 4e-6 / 7e-6 cm/s (float32) in both units.
+    scene, cfg = Scene(n=1), Box2DConfig(frame="dish", length_unit=unit)
+    pos, vel = np.array([[0.3, -0.2]]), np.array([[2.0, 1.0]])
+    system = build_world(scene, cfg, pos, vel)
+    system.run(0, 200)
+    rows = system.read()
+    t = 200 * cfg.dt
+    p, v = to_lab_frame(scene, cfg.dt, t, rows[1:, C:C + 2], rows[1:, CV:CV + 2], LAG)
+    assert np.abs(p - (pos + vel * t)).max() < 1e-5
+    assert np.abs(v - vel).max() < 1e-4
