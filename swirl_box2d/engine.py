@@ -20,9 +20,10 @@
   threshold's test) from the velocities after gravity, so restitution is frame independent too. What
   differs: float32 rounding (dish-frame coordinates are relative to the static wall's centre; the lab's to
   a fixed anchor the dish moves round), the dish's position (exact in the dish frame; the lab's kinematic
-  body lands on x_d to float32 rounding) and possibly the order in which the solver visits contacts (Box2D
-  builds its islands around a kinematic and a static body differently). Frames are transformed back with the
-  same x_d and u.
+  body lands on x_d to float32 rounding) and the order in which the solver visits contacts (Box2D 2.3's island
+  search stops at static bodies only: in the lab every disk touching the kinematic ring is in one island with
+  it, in the dish frame the disks' islands meet at the static ring but do not join). Frames are transformed
+  back with the same x_d and u.
 """
 
 from __future__ import annotations
