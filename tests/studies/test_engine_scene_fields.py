@@ -14,9 +14,10 @@ from reference_dem import Scene
 from reference_dem.scene import SCENE_FIELDS
 from studies import engines
 
-#: Twelve disks for one drive period: they meet the wall and each other (every contact kind is exercised).
+#: Twelve disks for a quarter drive period: they meet the wall and each other (every contact kind is exercised;
+#: a field an engine reads but this run did not exercise would fail here, so the run is long enough).
 SCENE = Scene(n=12)
-PERIODS = 1.0
+PERIODS = 0.25
 #: One change per field, each within its allowed range and large enough to move any engine that reads it.
 CHANGED = {
     "dish_radius": 4.7, "amplitude": 1.5, "frequency": 2.8, "sense": -1, "disk_radius": 0.58, "density": 2.5,

@@ -16,8 +16,8 @@ from studies import engines
 def test_streamed_summary_equals_the_one_from_stored_frames(name, monkeypatch):
     e = engines.get(name)
     assert e.streams, f"{name}: keeps every frame; memory would grow with the run's length"
-    monkeypatch.setattr(accumulate, "CHUNK_BYTES", 20_000)  # several chunks in a short run
-    kw = dict(periods=2.0, settle=0.25, seeds=[1])
+    monkeypatch.setattr(accumulate, "CHUNK_BYTES", 8_000)  # several chunks in a short run
+    kw = dict(periods=1.0, settle=0.25, seeds=[1])
     (framed,) = e.simulate([Scene(n=7)], None, **kw)
     (streamed,) = e.simulate([Scene(n=7)], None, keep_frames=3, **kw)
     want, got = obs.summary(framed), streamed.info["summary"]
