@@ -60,11 +60,12 @@ def _lab_states(scene, config, pos, vel, steps, origin=None):
 def test_one_disk_runs_the_same_dynamics_in_both_frames_to_float32_round_off(monkeypatch, bounce):
     # N = 1 on the wall for 2 periods (1600 steps). Box2D is float32: the lab frame against itself with Box2D's
     # origin moved by a few cm (only the rounding changes) differs by up to 1.9e-4 cm, and the dish frame
-    # against the lab by 1.5e-4 cm without bounce, 0.9e-4 cm with the Scene's restitution (measured; the
-    # lab's wall velocity carries float32 noise of a coordinate's rounding over dt, ~2e-4 cm/s, the dish
-    # frame's wall none). Box2D adds gravity before it builds its contact constraints, so restitution does not
-    # break the agreement (pymunk's does, tests/pymunk/test_pymunk_frame.py). A one-step error in the
-    # gravity's timing (lag 0 instead of 1) gives 1.9e-2 cm.
+    # against the lab by 1.5e-4 cm without bounce, 0.9e-4 cm with the Scene's restitution (measured). The
+    # lab's wall velocity carries float32 noise, a coordinate's rounding over dt: it departs from the chord
+    # by up to 2.4e-4 cm/s (median 7e-5) over these steps; the dish frame's wall does not move. Box2D adds
+    # gravity before it builds its contact constraints, so restitution does not break the agreement (pymunk's
+    # does, tests/pymunk/test_pymunk_frame.py). A one-step error in the gravity's timing (lag 0 instead of 1)
+    # gives 1.9e-2 cm.
     if not bounce:
         monkeypatch.setattr(Scene, "restitution_disk", property(lambda self: 0.0))
         monkeypatch.setattr(Scene, "restitution_wall", property(lambda self: 0.0))
