@@ -39,7 +39,7 @@ import numpy as np
 
 from reference_dem.accumulate import Recorder, RunAccumulator, check_frames_fit
 from reference_dem.cells import close_pairs
-from reference_dem.dish_frame import to_lab_frame
+from reference_dem.dish_frame import fictitious_gravity, to_lab_frame
 from reference_dem.errors import SimulationError, StabilityError
 from reference_dem.placement import initial_state
 from reference_dem.scene import Scene
@@ -127,6 +127,33 @@ def _initial(scene: Scene, config: Box2DConfig, seed: int, initial: dict[str, An
             raise ValueError(f"initial[{name!r}] must have shape {shape}, got {np.shape(arr)}")
     _check_initial_travel(scene, config, vel)
     return pos, vel, angle, spin
+
+
+def plain_loop(scene: Scene, config: Box2DConfig, pos: np.ndarray, vel: np.ndarray, steps: int) -> float:
+    """Wall seconds of ``steps`` steps of a plain Box2D script on the world :func:`simulate` builds (same scene,
+    dt, iterations, wall, frame): ``dish.linearVelocity = u; world.Step(dt, vi, pi)`` with the drive's chord
+    velocities computed before (dish frame: ``world.gravity = g``), no aiming from the dish's float32
+    position, no checks, no recording, no reads -- the cost floor the engine is benchmarked against
+    (``swirl bench scaling``). ``pos`` [cm], ``vel`` [cm/s] (N, 2): the start, lab frame."""
+    system = build_world(scene, config, pos, vel)
+    world, dt = system.world, config.dt
+    step, vi, pi = world.Step, config.velocity_iterations, config.position_iterations
+    if config.frame == "dish":
+        g = (fictitious_gravity(scene, dt, 0, steps, LAG) / config.length_unit).tolist()
+        set_gravity = type(world).gravity.fset
+        t0 = time.perf_counter()
+        for gk in g:
+            set_gravity(world, gk)
+            step(dt, vi, pi)
+        return time.perf_counter() - t0
+    x = scene.dish_position(np.arange(steps + 1) * dt)
+    u = (np.diff(x, axis=0) / dt / config.length_unit).tolist()
+    dish = system.dish
+    t0 = time.perf_counter()
+    for uk in u:
+        dish.linearVelocity = uk
+        step(dt, vi, pi)
+    return time.perf_counter() - t0
 
 
 def simulate(

@@ -56,6 +56,11 @@ class Box2DEngine(Engine):
                                                                              progress=progress, **kw),
                                   scenes, seeds, states, progress)
 
+    def plain_loop(self, scene, config, initial, steps):
+        from swirl_box2d.engine import plain_loop
+
+        return plain_loop(scene, config, initial["pos"], initial["vel"], steps)
+
     def guard_limit(self, scene, config):
         return bisect_guard(lambda dt: validates(config.replace(dt=dt, force=False), scene))
 

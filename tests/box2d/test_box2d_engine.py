@@ -187,3 +187,18 @@ def test_overlap_guard_finds_the_deepest_pair_without_all_pairs(n, monkeypatch):
     with pytest.raises(SimulationError, match=f"between disks {a} and {b} deeper") as info:
         check_state(system, rows, 1.5)
     assert info.value.disk == a and info.value.time == 1.5
+
+
+@pytest.mark.parametrize("frame", ["lab", "dish"])
+def test_plain_loop_reference_runs_the_same_world(frame):
+    """The benchmarks' cost floor (swirl bench scaling's plain-loop column): a bare Box2D loop on the world
+    simulate builds, in either frame; the registry entry offers it."""
+    from reference_dem.placement import initial_state
+    from studies import engines
+    from swirl_box2d import Box2DConfig
+
+    scene = Scene(n=10)
+    pos, vel = initial_state(scene, 0)
+    cfg = Box2DConfig(frame=frame)
+    secs = engines.get("box2d").plain_loop(scene, cfg, {"pos": pos, "vel": vel}, 200)
+    assert isinstance(secs, float) and 0 < secs < 60
