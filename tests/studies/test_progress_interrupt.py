@@ -116,8 +116,11 @@ def test_ctrl_c_keeps_finished_runs_and_prints_no_worker_traceback(tmp_path):
     argv = [sys.executable, "-m", "studies.cli", "study", "reversal", "--engines", "dem", "--n", "2-9", "--seeds",
             "2", "--periods", "300", "--settle", "0", "--jobs", "2", "--batch-disks", "8", "--n-boot", "10", "--out",
             str(out)]  # fmt: skip
+    # SIG_DFL in the child: a runner started in the background (`cmd &` in a script) hands its children SIGINT
+    # ignored, and a Python started so keeps ignoring Ctrl-C, as it should; this test wants the terminal's case.
     proc = subprocess.Popen(argv, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                            start_new_session=True)  # fmt: skip
+                            start_new_session=True,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))  # fmt: skip
     runs = out / "runs.csv"
     deadline = time.time() + 120
     while time.time() < deadline and proc.poll() is None:
