@@ -1,5 +1,5 @@
 """The performance page's cost-against-N numbers, recomputed from studies/results/bench_scaling_engines.csv
-(``swirl bench scaling --only engines``; issue 23)."""
+(``swirl bench scaling --only engines``)."""
 
 from __future__ import annotations
 
@@ -24,6 +24,11 @@ def _plain() -> dict:
     return {"ratios": ", ".join(num(x, ".2f") for x in g.vs_plain), "ns": ", ".join(str(int(n)) for n in g.n)}
 
 
+def _plain_box2d() -> dict:
+    g = _table().query("engine == 'box2d'").sort_values("n")
+    return {"ratios": ", ".join(num(x, ".2f") for x in g.vs_plain), "ns": ", ".join(str(int(n)) for n in g.n)}
+
+
 def _dem() -> dict:
     g = _table().query("engine == 'dem'").set_index("n")["ns_per_disk_step"]
     return {"lo": num(g.min(), ".0f"), "hi": num(g.max(), ".0f")}
@@ -42,6 +47,8 @@ CLAIMS = [
      "({engine}, N = {n})", _setup),
     ("the pymunk engine costs {ratios} times a plain pymunk loop of the same space at N = {ns}", _plain),
     ("the soft-disk engine {lo}–{hi} ns per disk-step", _dem),
+    ("The Box2D engine costs {ratios} times a plain Box2D loop (`dish.linearVelocity = u; world.Step`) at N = {ns}",
+     _plain_box2d),
 ]
 
 
