@@ -95,3 +95,27 @@ def assert_labelled(fig, legend: tuple[str, ...] = (), min_series: int = 1, unit
     missing = [want for want in legend if want not in text]
     assert not missing, (missing, c["legend"])
     return c
+
+
+def assert_frames_agree(simulate, config_class, n: int, periods: float = 8, settle: float = 4) -> None:  # noqa: ANN001
+    """The dish-frame agreement test of an impulse engine (``simulate(scene, config, ...)`` with a config class
+    that has ``frame``): per frame, 4 seeds (6 at N = 37) of ``periods`` after ``settle``; f, Omega_L and the
+    wall layer's angular velocity [rad/s] have the same regime (sign) in both frames' seed means, and the two
+    means lie within 4 combined standard errors of the seed mean."""
+    import math
+
+    from reference_dem import observables as obs
+
+    fns = (("f", obs.f), ("omega_l", obs.omega_l), ("omega_wall", obs.omega_wall))
+    seeds = list(range(6 if n == 37 else 4))
+    values = {}
+    for frame in ("lab", "dish"):
+        trajs = [simulate(Scene(n=n), config_class(frame=frame), periods=periods, settle=settle, seed=s,
+                          fields=("vel",)) for s in seeds]
+        values[frame] = {k: np.array([fn(t).value for t in trajs]) for k, fn in fns}
+    sign = 1.0 if n < 32 else -1.0  # co-rotation below N_c, counter-rotation above (both frames)
+    for key, _ in fns:
+        a, b = values["lab"][key], values["dish"][key]
+        assert sign * a.mean() > 0 and sign * b.mean() > 0, (key, a, b)
+        sigma = math.hypot(a.std(ddof=1), b.std(ddof=1)) / math.sqrt(len(seeds))
+        assert abs(a.mean() - b.mean()) < 4 * sigma, (key, a, b)

@@ -4,16 +4,15 @@ with the lab frame to float32 round-off for one disk, and the swirl's observable
 from __future__ import annotations
 
 import json
-import math
 
 import numpy as np
 import pandas as pd
 import pytest
 
 from reference_dem import Scene, initial_state
-from reference_dem import observables as obs
 from reference_dem.dish_frame import to_lab_frame
 from swirl_box2d import Box2DConfig
+from tests.helpers import assert_frames_agree
 
 pytest.importorskip("Box2D", reason="the box2d engine needs the optional package box2d: pip install 'swirl[box2d]'")
 
@@ -98,24 +97,12 @@ def test_dish_frame_trajectory_is_in_the_lab_with_the_exact_dish():
 #           -0.32 +- 0.02
 # (|z| <= 1.11 everywhere). The test, as pymunk's: the same regime (sign) in every seed mean, and the seed
 # means within 4 combined standard errors.
-OBSERVABLES = (("f", obs.f), ("omega_l", obs.omega_l), ("omega_wall", obs.omega_wall))
 
 
 # N = 10 and 26 take 3 and 5 s (4 seeds x 2 frames x 12 periods); N = 37 (6 seeds) 10 s: slow.
 @pytest.mark.parametrize("n", [10, 26, pytest.param(37, marks=pytest.mark.slow)])
 def test_dish_frame_gives_the_lab_frame_swirl(n):
-    seeds = list(range(6 if n == 37 else 4))
-    values = {}
-    for frame in ("lab", "dish"):
-        trajs = [simulate(Scene(n=n), Box2DConfig(frame=frame), periods=8, settle=4, seed=s, fields=("vel",))
-                 for s in seeds]
-        values[frame] = {k: np.array([fn(t).value for t in trajs]) for k, fn in OBSERVABLES}
-    sign = 1.0 if n < 32 else -1.0  # co-rotation below N_c, counter-rotation above (both frames)
-    for key, _ in OBSERVABLES:
-        a, b = values["lab"][key], values["dish"][key]
-        assert sign * a.mean() > 0 and sign * b.mean() > 0, (key, a, b)
-        sigma = math.hypot(a.std(ddof=1), b.std(ddof=1)) / math.sqrt(len(seeds))
-        assert abs(a.mean() - b.mean()) < 4 * sigma, (key, a, b)
+    assert_frames_agree(simulate, Box2DConfig, n)
 
 
 def test_cli_runs_the_dish_frame_and_says_so(capsys, tmp_path):

@@ -4,17 +4,16 @@ two frames run the same discrete dynamics, and agreement of the swirl's observab
 from __future__ import annotations
 
 import dataclasses
-import math
 
 import numpy as np
 import pytest
 
 from reference_dem import Scene, initial_state
-from reference_dem import observables as obs
 from swirl_pymunk import PymunkConfig, build_space, simulate
 from swirl_pymunk import space as pm_space
 from swirl_pymunk.engine import gravity_schedule
 from swirl_pymunk.space import to_dish_frame, to_lab_frame
+from tests.helpers import assert_frames_agree
 
 
 def test_frame_is_a_checked_setting_and_lab_is_the_default():
@@ -87,7 +86,6 @@ def test_without_bounce_a_converged_solve_is_frame_independent_at_n37(monkeypatc
 # (|z| <= 1.3 everywhere). The test: the same regime (sign) in every seed mean, and the seed means within 4
 # combined standard errors -- the soft-disk laws' real 20 % gap at N = 10 (tests/studies/test_agreement.py)
 # is 4-7 of these sigma.
-OBSERVABLES = (("f", obs.f), ("omega_l", obs.omega_l), ("omega_wall", obs.omega_wall))
 
 
 # Slow: an agreement run, 8 simulations of 12 periods each (4 seeds x 2 frames; 77 000 steps at N = 26); the
@@ -95,18 +93,7 @@ OBSERVABLES = (("f", obs.f), ("omega_l", obs.omega_l), ("omega_wall", obs.omega_
 @pytest.mark.slow
 @pytest.mark.parametrize("n", [10, 26, 37])
 def test_dish_frame_gives_the_lab_frame_swirl(n):
-    seeds = list(range(6 if n == 37 else 4))
-    values = {}
-    for frame in ("lab", "dish"):
-        trajs = [simulate(Scene(n=n), PymunkConfig(frame=frame), periods=8, settle=4, seed=s, fields=("vel",))
-                 for s in seeds]
-        values[frame] = {k: np.array([fn(t).value for t in trajs]) for k, fn in OBSERVABLES}
-    sign = 1.0 if n < 32 else -1.0  # co-rotation below N_c, counter-rotation above (both frames)
-    for key, _ in OBSERVABLES:
-        a, b = values["lab"][key], values["dish"][key]
-        assert sign * a.mean() > 0 and sign * b.mean() > 0, (key, a, b)
-        sigma = math.hypot(a.std(ddof=1), b.std(ddof=1)) / math.sqrt(len(seeds))
-        assert abs(a.mean() - b.mean()) < 4 * sigma, (key, a, b)
+    assert_frames_agree(simulate, PymunkConfig, n)
 
 
 def test_cli_runs_the_dish_frame_and_says_so(capsys):
