@@ -99,8 +99,10 @@ def test_dish_frame_trajectory_is_in_the_lab_with_the_exact_dish():
 # means within 4 combined standard errors.
 
 
-# N = 10 and 26 take 3 and 5 s (4 seeds x 2 frames x 12 periods); N = 37 (6 seeds) 10 s: slow.
-@pytest.mark.parametrize("n", [10, 26, pytest.param(37, marks=pytest.mark.slow)])
+# Slow, as pymunk's: an agreement run, 8 simulations of 12 periods (4 seeds x 2 frames; 6 seeds at N = 37), 3, 5
+# and 10 s; the fast tier keeps the deterministic frame tests above.
+@pytest.mark.slow
+@pytest.mark.parametrize("n", [10, 26, 37])
 def test_dish_frame_gives_the_lab_frame_swirl(n):
     assert_frames_agree(simulate, Box2DConfig, n)
 
