@@ -13,8 +13,8 @@ study runs ``swirl study reversal`` for each setting into studies/results/mujoco
 * ``mu0.5_dt2e-4``: mu_floor = 0.5 at N = 26 and 37 at the default dt = 2e-4 s, the work-precision check of the
   study's dt = 3e-4 s (:data:`DT`).
 
-All at :data:`N` (a subset of 1..42 concentrated on the reversal, plus :data:`EXTRA_N`: a floor run costs 2-3x
-a planar one per period in a settled pack, cost.csv), 4 seeds, :data:`SETTLE` + :data:`PERIODS` drive periods.
+All at every N = 1..42 (:data:`N`), 4 seeds, :data:`SETTLE` + :data:`PERIODS` drive periods (shorter than the
+full study's 15 + 50: a floor run costs 2-3x a planar one per period in a settled pack, cost.csv).
 
 Run (or resume) them, or the named settings, in that order: ``python -m studies.engines.mujoco_floor run
 [SETTING ...]``. The start check, ``python -m studies.engines.mujoco_floor start``, reruns the mu_floor = 0.5 packs
@@ -37,13 +37,11 @@ from studies.bench.common import RESULTS
 from .mujoco_scan import ENGINE, _curve
 
 FLOOR = RESULTS / "mujoco_floor"
-#: N values of the study: the plateau at a few N and every second or third N through the reversal.
-N = "1,10,20,26,30,33,35,37,40"
+#: N values of the study: every N of the paper. (The first pass ran 1,10,20,26,30,33,35,37,40, plus 22,24 at
+#: mu_floor 0.5; the folders resumed with the rest, so each row's git_rev says which pass made it.)
+N = "1-42"
 #: Floor frictions [-], in the order they run.
 MU_FLOORS = (0.0, 0.5, 0.03, 0.1)
-#: More N where a setting's f crosses zero between two of :data:`N` (added after its first pass; the study
-#: resumes with the extended N).
-EXTRA_N = {0.5: "22,24"}
 #: Time step [s]: 3e-4 (inside the guard dt <= 3.2e-4 s) costs 1.5-2x less than the default 2e-4; checked by
 #: the mu0.5_dt2e-4 rows.
 DT = 3.0e-4
@@ -63,8 +61,7 @@ def commands() -> list[tuple[str, list[str]]]:
     out = []
     for mu in MU_FLOORS:
         mu_arg = ["--set-mujoco", f"mu_floor={mu:g}"]
-        ns = N + ("," + EXTRA_N[mu] if mu in EXTRA_N else "")
-        out.append((_label(mu), [*base, "--n", ns, "--dt-mujoco", f"{DT:g}", *floor, *mu_arg]))
+        out.append((_label(mu), [*base, "--n", N, "--dt-mujoco", f"{DT:g}", *floor, *mu_arg]))
         if mu == 0.5:
             out.append(("mu0.5_dt2e-4", [*base, "--n", "26,37", *floor, "--set-mujoco", "mu_floor=0.5"]))
         if mu == 0.03:
