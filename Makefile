@@ -49,15 +49,21 @@ bench: $(STAMP)
 	$(BIN)/swirl bench accuracy --jobs $(JOBS) --out studies/results
 	$(BIN)/swirl bench scaling --out studies/results
 
+# The tests run with Python's bytecode cache on even where PYTHONDONTWRITEBYTECODE is set (as in some sandboxes
+# and CI images): without it pytest rewrites every test module's asserts again and each of the suite's Python
+# subprocesses recompiles the project, ~8 s a session on 2 cores. The caches are the usual __pycache__ folders
+# (git-ignored).
+PYTEST := env -u PYTHONDONTWRITEBYTECODE $(BIN)/python -m pytest
+
 ## make test: install, lint, run every test (CI)
 test: $(STAMP)
 	$(BIN)/ruff check reference_dem swirl_pymunk swirl_box2d swirl_mujoco studies tests examples docs/conf.py
-	$(BIN)/python -m pytest -q
+	$(PYTEST) -q
 
 ## make test-fast: lint and the tests not marked slow (no study reruns, committed-figure redraws, long runs)
 test-fast: $(STAMP)
 	$(BIN)/ruff check reference_dem swirl_pymunk swirl_box2d swirl_mujoco studies tests examples docs/conf.py
-	$(BIN)/python -m pytest -q -m "not slow"
+	$(PYTEST) -q -m "not slow"
 
 ## make docs: the documentation site in docs/_build/html (warnings are errors, as in the tests)
 docs: $(STAMP)

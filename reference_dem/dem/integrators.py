@@ -17,6 +17,7 @@ computed with exactly the same floating-point operations as the same element run
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 
 import numpy as np
@@ -29,6 +30,8 @@ Accel = Callable[[float, np.ndarray, np.ndarray], np.ndarray]
 #: which is what ``gear5`` uses. ``gear5_316`` keeps 3/16 for comparison.
 GEAR5_C_VELOCITY = (3.0 / 20.0, 251.0 / 360.0, 1.0, 11.0 / 18.0, 1.0 / 6.0, 1.0 / 60.0)
 GEAR5_C_POSITION = (3.0 / 16.0, 251.0 / 360.0, 1.0, 11.0 / 18.0, 1.0 / 6.0, 1.0 / 60.0)
+#: Gear's predictor on the scaled derivatives r_0..r_5: P[k, m] = C(m, k) for m >= k (a Taylor step).
+_PASCAL = np.array([[math.comb(m, k) for m in range(6)] for k in range(6)], dtype=float)
 
 
 class Integrator:
@@ -136,18 +139,22 @@ class Gear5(Integrator):
     def v(self):
         return self.R[1] / self.dt
 
+    @property
+    def _c(self) -> np.ndarray:
+        return np.asarray(self.coefficients, dtype=float)
+
     def step(self):
         R = self.R
-        # Pascal-matrix predictor by repeated synthetic division: r_k <- sum_{m>=k} C(m, k) r_m.
-        for j in range(5):
-            for k in range(4, j - 1, -1):
-                R[k] += R[k + 1]
+        # Pascal-matrix predictor r_k <- sum_{m>=k} C(m, k) r_m, and the corrector r_k += c_k (a dt^2/2 - r_2),
+        # each as one array operation over the 6 derivatives (the numpy path is bound by per-call overhead at
+        # the small N it serves: 15 + 6 separate row updates cost more than the force evaluation's arithmetic).
+        flat = R.reshape(6, -1)
+        flat[...] = _PASCAL @ flat
         self.k += 1
         dt = self.dt
         a = self.accel(self.t, R[0], R[1] * (1.0 / dt))
         corr = (0.5 * dt * dt) * a - R[2]
-        for k, c in enumerate(self.coefficients):
-            R[k] += c * corr
+        flat += np.multiply.outer(self._c, corr.reshape(-1))
 
 
 class Gear5Position(Gear5):
