@@ -27,6 +27,11 @@ STABILITY_FRACTION = 0.5
 #: stuck impact overshoots through zero within a step and the sliding rebound turns erratic
 #: (studies/results/bench_mujoco_friction.csv: sliding e_n 0.76, 0.92, 0.79, 1.25 at 0.6, 1.0, 1.4, 1.8).
 FRICTION_DAMPING_DT_MAX = 0.6
+#: Most disks friction_damping accepts [-]: MuJoCo sets solreffriction only on explicit <pair> elements, which
+#: skip its broad phase, so the option builds and tests every disk-disk and disk-wall pair each step
+#: (n(n-1)/2 + n M: 1128 + 4608 at 48 disks). It stops where the soft-disk engine's brute-force kernels stop
+#: (reference_dem.dem.compiled.pairs.BRUTE_MAX_N): no all-pairs work above the paper's N.
+FRICTION_DAMPING_MAX_N = 48
 
 
 @dataclass(frozen=True)
@@ -58,8 +63,9 @@ class MujocoConfig(Record):
             exp(-friction_damping t)). Default None: MuJoCo's geom contacts, whose friction rows take the
             normal damping b; a number makes every disk-disk and disk-wall pair an explicit MuJoCo
             <pair> with solreffriction = (0, -friction_damping) (the only way MuJoCo sets it), cone
-            elliptic only; :meth:`validate` refuses friction_damping * dt > FRICTION_DAMPING_DT_MAX (0.6: 3000
-            1/s at the default dt). Measured effect (oblique wall impacts, v_n = 10 cm/s): the slip a stuck
+            elliptic only, at most FRICTION_DAMPING_MAX_N = 48 disks (explicit pairs are all pairs, tested every
+            step); :meth:`validate` refuses friction_damping * dt > FRICTION_DAMPING_DT_MAX (0.6: 3000 1/s at
+            the default dt). Measured effect (oblique wall impacts, v_n = 10 cm/s): the slip a stuck
             impact leaves falls from 0.69 (300 1/s) to 0.31 (default, b ~ 890) to 0.003 (3000) of the incoming
             slip, and a sliding impact's normal rebound rises from 0.62 to 0.65 to 0.76 (head-on 0.557): the
             soft cone turns tangential demand into normal push. The paper's viscous law has a slip rate of
@@ -156,7 +162,11 @@ class MujocoConfig(Record):
 
     def validate(self, scene: Scene) -> None:
         """Refuse a dt past :meth:`dt_limit` (StabilityError naming dt and the limit; with ``force``: warn) and a
-        wall too thick for the dish (ValueError)."""
+        wall too thick for the dish, and friction_damping above FRICTION_DAMPING_MAX_N disks (ValueError)."""
+        if self.friction_damping is not None and scene.n > FRICTION_DAMPING_MAX_N:
+            raise ValueError(f"MujocoConfig.friction_damping needs N <= {FRICTION_DAMPING_MAX_N} disks, got "
+                             f"Scene.n={scene.n}: it makes every disk-disk and disk-wall pair an explicit MuJoCo "
+                             f"<pair> (all pairs, tested every step); leave friction_damping=None")
         if self.wall_thickness / 2.0 >= 0.5 * scene.dish_radius:
             raise ValueError(f"MujocoConfig.wall_thickness={self.wall_thickness} cm is too thick for a dish of "
                              f"radius {scene.dish_radius} cm (needs < {scene.dish_radius} cm)")

@@ -41,6 +41,25 @@ def test_guard_refuses_too_large_dt_in_one_line_naming_the_option():
     assert engines.get("mujoco").guard_limit(scene, CFG) == pytest.approx(limit)
 
 
+def test_friction_damping_pairs_are_all_pairs_so_only_up_to_48_disks():
+    """MuJoCo sets solreffriction only on explicit pairs: n(n-1)/2 + n M of them (tested every step, no broad
+    phase). At N = 48 (the soft-disk engine's brute-force limit) that is the model; above it, one line naming the
+    option, before any work."""
+    from swirl_mujoco.config import FRICTION_DAMPING_MAX_N
+    from swirl_mujoco.model import mjcf
+
+    cfg = MujocoConfig(friction_damping=300.0)
+    n, m = FRICTION_DAMPING_MAX_N, cfg.wall_segments
+    wide = Scene(n=n, dish_radius=8.0)
+    cfg.validate(wide)
+    text = mjcf(wide, cfg, {"disk": (1.0, 1.0), "wall": (1.0, 1.0)})
+    assert text.count("<pair ") == n * (n - 1) // 2 + n * m
+    assert mjcf(wide, CFG, {"disk": (1.0, 1.0), "wall": (1.0, 1.0)}).count("<pair ") == 0  # geom contacts
+    with pytest.raises(ValueError, match=r"MujocoConfig\.friction_damping needs N <= 48 disks, got Scene\.n=49") as e:
+        cfg.validate(Scene(n=49, dish_radius=8.0))
+    assert "\n" not in str(e.value)
+
+
 def test_registry_loads_and_says_how_to_install_without_mujoco(monkeypatch):
     monkeypatch.setitem(sys.modules, "mujoco", None)  # import mujoco now raises ImportError
     eng = engines.get("mujoco")
