@@ -23,6 +23,9 @@ class MujocoEngine(Engine):
     #: Measured at dt = 2e-4 s (studies/results/bench_mujoco_dt.md, CPU time): 56 us a step at N = 26 and 142 at
     #: N = 37, ~4e-6 s per disk-step in the dense packs near N_c (the elliptic-cone Newton solve dominates).
     cost_per_disk_step = 4e-6
+    #: A run on the floor (spheres, 6 dof each, the floor's contact rows) per planar run at the same dt:
+    #: 2.3x (mu_floor = 0) and 3.3x (0.5) in a settled pack at N = 37 (studies/results/mujoco_floor/cost.csv).
+    floor_cost_factor = 3.0
     #: A regularised friction cone: no tangential viscous rate.
     unused_scene_fields = ("gamma_t",)
     #: keep_frames: the observables accumulate while the run goes (memory independent of its length).
@@ -45,6 +48,9 @@ class MujocoEngine(Engine):
                                                                              initial=state.to_dict(),
                                                                              progress=progress, **kw),
                                   scenes, seeds, states, progress)
+
+    def disk_step_cost(self, config):
+        return self.cost_per_disk_step * (self.floor_cost_factor if config.floor else 1.0)
 
     def guard_limit(self, scene, config):
         return float(config.dt_limit(scene))

@@ -69,3 +69,18 @@ def test_floor_study_commands_parse_and_label_the_physics():
         assert ("floor=true" in ns.set_mujoco) == (name != "planar")
         if name.startswith("mu") and "_" not in name:
             assert f"mu_floor={name[2:]}" in ns.set_mujoco
+
+
+def test_the_cost_estimate_counts_the_floor():
+    """A study's time estimate on the floor is the measured per-period ratio (cost.csv: 2.3-3.3x planar at
+    N = 37) times the planar one, not the planar one."""
+    import pandas as pd
+
+    from studies import engines
+    from studies.bench.common import RESULTS
+
+    engine = engines.get("mujoco")
+    scene, cfg = Scene(n=37), MujocoConfig()
+    ratio = engine.cost(scene, MujocoConfig(floor=True), 15, 10) / engine.cost(scene, cfg, 15, 10)
+    measured = pd.read_csv(RESULTS / "mujoco_floor" / "cost.csv").query("n == 37").cost_vs_planar
+    assert measured.min() - 1 < ratio < measured.max() + 1 and ratio > 2
