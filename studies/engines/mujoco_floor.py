@@ -201,6 +201,21 @@ def figure(table: pd.DataFrame, cs: dict[str, pd.DataFrame], diffs: pd.DataFrame
         a.errorbar(c.index, c.f, yerr=c.err, marker="o", ms=4, capsize=2, color=colours[row.setting],
                    ls="--" if row.setting == "planar" else "-", label=f"{what}: {nc}")
     a.axhline(0, color="k", lw=0.8)
+    # The reversal itself is a fraction of a rad/s against the plateau's 16: a zoom on it, where the plateau
+    # has left the axes empty (below the legend).
+    z = a.inset_axes([0.71, 0.31, 0.28, 0.30])
+    for row in order.itertuples():
+        if row.setting in colours:
+            c = cs[row.setting].loc[28:]
+            z.errorbar(c.index, c.f, yerr=c.err, marker="o", ms=2.5, capsize=1.5, lw=1, color=colours[row.setting],
+                       ls="--" if row.setting == "planar" else "-")
+    z.axhline(0, color="k", lw=0.8)
+    z.set_xlim(27.5, 42.5)
+    z.set_ylim(-1.0, 1.6)
+    z.set_xticks([30, 35, 40])
+    z.tick_params(labelsize=7)
+    z.set_title("zoom on the reversal", fontsize=7)
+    a.indicate_inset_zoom(z, edgecolor="0.5")
     a.set_xlabel("number of spheres N")
     a.set_ylabel("cluster angular velocity f [rad/s]")
     p = table.iloc[0]

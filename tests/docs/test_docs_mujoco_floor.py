@@ -27,18 +27,25 @@ def _study() -> dict:
     floors = s[s.floor]
     assert set(floors.seeds) == {4} and set(floors.periods) == {15.0} and set(floors.settle) == {10.0}
     mu0, planar = _f("mu0"), _f("planar")
+    main = s.loc[["mu0", "mu0.03", "mu0.1", "mu0.5", "planar"]]
+    assert set(main.n_values) == {42} and list(mu0.index) == list(range(1, 43))  # every N of the paper
     d = (mu0.f - planar.f).dropna()
     z = d / (mu0.err**2 + planar.err**2).pow(0.5).loc[d.index]
+    dn = int(d.abs().idxmax())
     out = {"nc0": _nc("mu0"), "ncp": _nc("planar"), "nc003": _nc("mu0.03"), "nc01": _nc("mu0.1"),
-           "nc05": _nc("mu0.5"), "dmax": f"{d.abs().max():.2f}", "zmax": f"{z.abs().max():.1f}",
-           "zn": f"{int(z.abs().idxmax())}"}
+           "nc05": _nc("mu0.5"), "dmax": f"{d.abs().max():.2f}", "dn": f"{dn}", "dz": f"{abs(z.loc[dn]):.1f}",
+           "nd": f"{len(d)}", "chi2": f"{(z**2).mean():.2f}", "n2": f"{int((z.abs() > 2).sum())}",
+           "zmax": f"{z.abs().max():.1f}", "zn": f"{int(z.abs().idxmax())}",
+           "nc05lo": f"{s.loc['mu0.5', 'ci_low']:.1f}"}
     for name in ("mu0", "mu0.03", "mu0.1", "mu0.5", "planar"):
         c = _f(name)
-        for n in (10, 20, 37):
+        for n in (2, 10, 15, 16, 20, 23, 37, 39, 40, 41):
             out[f"{name.replace('.', '')}_{n}"] = f"{c.f.loc[n]:.2f}".replace("-", "−")
     m05 = _f("mu0.5")
     out["min05"] = f"{m05.f.min():.2f}".replace("-", "−")
     out["min05n"] = f"{int(m05.f.idxmin())}"
+    full = csv("full/runs.csv").query("engine == 'mujoco' and status == 'ok' and n == 40")
+    out["full40"] = f"{full.f.mean():.2f}".replace("-", "−")
     return out
 
 
@@ -81,13 +88,19 @@ def _start() -> dict:
 
 
 CLAIMS = [
-    ("frictionless floor reproduces the planar model with sphere inertia: f differs by at most {dmax} rad/s "
-     "(largest {zmax}σ, at N = {zn})", _study),
+    ("Against planar spheres at the same dt, f differs by at most {dmax} rad/s (at N = {dn}, {dz}σ). Over the {nd} "
+     "N values χ²/dof = {chi2}, with {n2} beyond 2σ (largest {zmax}σ, at N = {zn})", _study),
     ("N_c = {nc0} on the frictionless floor against {ncp} for planar spheres", _study),
     ("N_c = {nc003} at μ_floor = 0.03, {nc01} at 0.1 and {nc05} at 0.5", _study),
     ("f(10) = {mu0_10}, {mu003_10}, {mu01_10} and {mu05_10} rad/s at μ_floor = 0, 0.03, 0.1 and 0.5", _study),
     ("f(37) = {mu0_37}, {mu003_37}, {mu01_37} and {mu05_37} rad/s", _study),
     ("fastest at N = {min05n} (f = {min05} rad/s)", _study),
+    ("f falls from {mu05_2} rad/s at N = 2 to {mu05_15} at N = 15", _study),
+    ("the first crossing's interval reaches down to N = {nc05lo}", _study),
+    ("(μ_floor = 0.1) f is not monotonic: {mu01_16} rad/s at N = 16, {mu01_23} at N = 23", _study),
+    ("Between f(39) ≈ {mu0_39} and f(41) ≈ {mu0_41} rad/s, N = 40 gives f(40) = {mu0_40}, {mu003_40}, {mu01_40} and "
+     "{mu05_40} rad/s at μ_floor = 0, 0.03, 0.1 and 0.5, {planar_40} for planar spheres and {full40} for planar disks "
+     "in the main study", _study),
     ("turned rigidly at {spin} rad/s about the dish centre relative to the dish) the rolling floor ends in the same "
      "state: f(10) = {s10} against {r10} rad/s from rest (both far below the frictionless floor's {mu0_10}), "
      "f(26) = {s26} against {r26}", lambda: _start() | _study()),
