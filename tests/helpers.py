@@ -119,3 +119,26 @@ def assert_frames_agree(simulate, config_class, n: int, periods: float = 8, sett
         assert sign * a.mean() > 0 and sign * b.mean() > 0, (key, a, b)
         sigma = math.hypot(a.std(ddof=1), b.std(ddof=1)) / math.sqrt(len(seeds))
         assert abs(a.mean() - b.mean()) < 4 * sigma, (key, a, b)
+
+
+def count_cell_pairs(monkeypatch, *modules) -> list[int]:  # noqa: ANN001
+    """Count the candidate pairs of every ``cell_pairs`` call (in ``reference_dem.cells`` and in ``modules``,
+    which imported it by name) and refuse any all-pairs index array (``np.triu_indices``). Returns the list the
+    calls' pair counts are appended to."""
+    from reference_dem import cells
+
+    calls: list[int] = []
+    real = cells.cell_pairs
+
+    def counting(*args, **kwargs):  # noqa: ANN002, ANN003, ANN202
+        a, b = real(*args, **kwargs)
+        calls.append(len(a))
+        return a, b
+
+    def refuse(*args, **kwargs):  # noqa: ANN002, ANN003, ANN202
+        raise AssertionError("an all-pairs index array was built")
+
+    for module in (cells, *modules):
+        monkeypatch.setattr(module, "cell_pairs", counting)
+    monkeypatch.setattr(np, "triu_indices", refuse)
+    return calls

@@ -5,7 +5,7 @@ import pytest
 
 from reference_dem import Scene
 from reference_dem import observables as obs
-from tests.helpers import make_traj, rigid_rotation
+from tests.helpers import count_cell_pairs, make_traj, rigid_rotation
 
 
 def test_rigid_rotation_gives_omega_and_no_diffusion():
@@ -214,7 +214,7 @@ def test_cell_list_observables_equal_all_pairs(n, dish):
 
 def test_observables_count_O_N_pairs_at_N_2000(monkeypatch):
     """No all-pairs work: at N = 2000 (1 999 000 pairs a frame) the summary evaluates O(N) pairs a frame."""
-    from reference_dem import cells, placement
+    from reference_dem import placement
 
     n = 2000
     scene = Scene(n=n, dish_radius=scene_r(n))
@@ -224,19 +224,7 @@ def test_observables_count_O_N_pairs_at_N_2000(monkeypatch):
     rng = np.random.default_rng(0)
     pos = scene.dish_position(t)[:, None, :] + x[None] + rng.normal(scale=0.01, size=(frames, n, 2))
     traj = make_traj(scene, t, pos, rng.normal(size=pos.shape))
-    evaluated = []
-    real = cells.cell_pairs
-
-    def counting(*args, **kwargs):
-        a, b = real(*args, **kwargs)
-        evaluated.append(len(a))
-        return a, b
-
-    def refuse(*args, **kwargs):
-        raise AssertionError("an all-pairs index array was built")
-
-    monkeypatch.setattr(obs, "cell_pairs", counting)
-    monkeypatch.setattr(np, "triu_indices", refuse)
+    evaluated = count_cell_pairs(monkeypatch, obs)
     summary = obs.summary(traj)
     per_frame = sum(evaluated) / frames
     assert 0 < per_frame < 60 * n, per_frame  # all pairs would be n (n - 1) / 2 = 1999000

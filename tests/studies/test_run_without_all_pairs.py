@@ -7,13 +7,14 @@ from __future__ import annotations
 
 import json
 import math
+import sys
 import tracemalloc
 
-import numpy as np
 import pytest
 
 from reference_dem import cells
 from studies import cli, engines
+from tests.helpers import count_cell_pairs
 
 N = 2000
 #: A dish holding N paper disks at the packing fraction of N = 32 in the paper's dish [cm].
@@ -33,21 +34,9 @@ def _engines() -> list[str]:
 
 @pytest.mark.parametrize("engine", _engines())
 def test_swirl_run_at_2000_disks_builds_no_all_pairs_array(engine, monkeypatch, capsys):
-    calls = []
-    real = cells.cell_pairs
+    calls = count_cell_pairs(monkeypatch, *(m for m in list(sys.modules.values())
+                                            if getattr(m, "cell_pairs", None) is cells.cell_pairs))
 
-    def counting(*args, **kwargs):
-        a, b = real(*args, **kwargs)
-        calls.append(len(a))
-        return a, b
-
-    def refuse(*args, **kwargs):
-        raise AssertionError("an all-pairs index array was built")
-
-    for module in [cells, *(m for m in __import__("sys").modules.values()
-                            if getattr(m, "cell_pairs", None) is real)]:
-        monkeypatch.setattr(module, "cell_pairs", counting)
-    monkeypatch.setattr(np, "triu_indices", refuse)
     def run(n: int, dish: float) -> int:
         # 0.04 periods: 3 frames at every engine's default dt (--sample-every = steps / 2).
         steps = round(0.04 * 0.4 / engines.get(engine).default_config().dt)
