@@ -97,6 +97,17 @@ def assert_labelled(fig, legend: tuple[str, ...] = (), min_series: int = 1, unit
     return c
 
 
+def assert_frame_is_a_checked_setting(config_class) -> None:  # noqa: ANN001
+    """An impulse engine's ``frame`` setting: "lab" by default, "dish" survives the config's round trip, and any
+    other value is refused naming the field and its choices."""
+    import pytest
+
+    assert config_class().frame == "lab"
+    assert config_class.from_dict(config_class(frame="dish").to_dict()).frame == "dish"
+    with pytest.raises(ValueError, match=rf"{config_class.__name__}.frame must be one of \('lab', 'dish'\)"):
+        config_class(frame="disk")
+
+
 def assert_frames_agree(simulate, config_class, n: int, periods: float = 8, settle: float = 4) -> None:  # noqa: ANN001
     """The dish-frame agreement test of an impulse engine (``simulate(scene, config, ...)`` with a config class
     that has ``frame``): per frame, 4 seeds (6 at N = 37) of ``periods`` after ``settle``; f, Omega_L and the

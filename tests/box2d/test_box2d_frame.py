@@ -12,7 +12,7 @@ import pytest
 from reference_dem import Scene, initial_state
 from reference_dem.dish_frame import to_lab_frame
 from swirl_box2d import Box2DConfig
-from tests.helpers import assert_frames_agree
+from tests.helpers import assert_frame_is_a_checked_setting, assert_frames_agree
 
 pytest.importorskip("Box2D", reason="the box2d engine needs the optional package box2d: pip install 'swirl[box2d]'")
 
@@ -23,10 +23,7 @@ C, CV = COLUMNS["pos"], COLUMNS["vel"]
 
 
 def test_frame_is_a_checked_setting_and_lab_is_the_default():
-    assert Box2DConfig().frame == "lab"
-    assert Box2DConfig.from_dict(Box2DConfig(frame="dish").to_dict()).frame == "dish"
-    with pytest.raises(ValueError, match=r"Box2DConfig.frame must be one of \('lab', 'dish'\)"):
-        Box2DConfig(frame="disk")
+    assert_frame_is_a_checked_setting(Box2DConfig)
 
 
 def test_static_wall_is_row_zero_and_disks_start_in_the_dish_frame():

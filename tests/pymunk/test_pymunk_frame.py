@@ -13,14 +13,11 @@ from swirl_pymunk import PymunkConfig, build_space, simulate
 from swirl_pymunk import space as pm_space
 from swirl_pymunk.engine import gravity_schedule
 from swirl_pymunk.space import to_dish_frame, to_lab_frame
-from tests.helpers import assert_frames_agree
+from tests.helpers import assert_frame_is_a_checked_setting, assert_frames_agree
 
 
 def test_frame_is_a_checked_setting_and_lab_is_the_default():
-    assert PymunkConfig().frame == "lab"
-    assert PymunkConfig.from_dict(PymunkConfig(frame="dish").to_dict()).frame == "dish"
-    with pytest.raises(ValueError, match=r"PymunkConfig.frame must be one of \('lab', 'dish'\)"):
-        PymunkConfig(frame="disk")
+    assert_frame_is_a_checked_setting(PymunkConfig)
 
 
 def test_round_trip_and_gravity_is_minus_the_dish_acceleration():
