@@ -223,7 +223,7 @@ class DemEngine(SoftDiskEngine):
     contact_model = "soft spring-dashpot, viscous tangential (paper)"
     in_default_studies = True
     style = {"color": "#1f4e9c", "marker": "o"}
-    benches = ("studies.bench.dem_bench", "studies.bench.dem_backend")
+    benches = ("studies.bench.dem_bench", "studies.bench.dem_backend", "studies.bench.kernel_bench")
 
     def stress_profile(self) -> StressProfile:
         return StressProfile(
