@@ -11,8 +11,9 @@ generated from the pointwise functions' *signatures*:
   tangential law: also ``vt`` v_rel [cm/s], ``fn`` F_N [dyn], ``disp`` the contact point's tangential
   displacement since the last accepted step [cm], ``touch`` 1.0 if the row touched then), one of the law's
   ``state_names`` (its per-row state, committed at the last accepted step), or one of its ``params``
-  (read from the coefficient array at the index the law's own ``params`` order gives) -- so there is no
-  second parameter order to keep in sync, no law code and no fixed parameter count;
+  (read from the coefficient array at the index the law's own ``params`` order gives, once per system and
+  kind into a tuple: ``normal_coef`` / ``tangential_coef``) -- so there is no second parameter order to
+  keep in sync, no law code and no fixed parameter count;
 * a stateful law returns ``(F_T, *new_state)``, stored when the evaluation is the accepted step's.
 
 A law registered in ``laws.NORMAL_LAWS`` / ``laws.TANGENTIAL_LAWS`` therefore runs compiled with no edit
@@ -56,7 +57,13 @@ def law_layout(law: Any) -> dict[str, Any]:
     return {"fn": fn, "params": params, "state": state, "names": names, "disp": "disp" in names}
 
 
-def _arguments(law: Any, layout: dict[str, Any], inputs: dict[str, str], coef: str) -> str:
+def _coef_tuple(array: str, params: tuple[str, ...]) -> str:
+    """The expression of a row's coefficient tuple (the law's ``params`` order; loaded once per system)."""
+    items = [f"{array}[k, {p}, i]" for p in range(len(params))]
+    return f"({items[0]},)" if len(items) == 1 else f"({', '.join(items)})"
+
+
+def _arguments(law: Any, layout: dict[str, Any], inputs: dict[str, str]) -> str:
     params, state = layout["params"], layout["state"]
     args = []
     for name in layout["names"]:
@@ -67,7 +74,7 @@ def _arguments(law: Any, layout: dict[str, Any], inputs: dict[str, str], coef: s
         elif name == "touch" and law.stateful:
             args.append(f"st[r, {len(state)}]")
         elif name in params:
-            args.append(f"{coef}[k, {params.index(name)}, i]")
+            args.append(f"c[{params.index(name)}]")
         else:
             raise TypeError(
                 f"law {law.name!r}: its pointwise function {layout['fn'].__name__}() takes {name!r}, which is "
@@ -88,19 +95,30 @@ def law_block(normal: Any, tangential: Any) -> str:
         f"NEEDS_DISP = {t['disp']}",
         f"STATEFUL = {bool(tangential.stateful)}",
         "jit = _JIT",
+        "inline = _INLINE",
         "NORMAL = _LAW_JIT(_NORMAL_PY)",
         "TANGENTIAL = _LAW_JIT(_TANGENTIAL_PY)",
         "",
         "",
         "@_INLINE",
-        "def normal_row(xi, vn, cn, k, i):",
-        f"    return NORMAL({_arguments(normal, n, NORMAL_INPUTS, 'cn')})",
+        "def normal_coef(cn, k, i):",
+        f"    return {_coef_tuple('cn', n['params'])}",
         "",
         "",
         "@_INLINE",
-        "def tangential_row(vt, disp, fn, xi, vn, st, r, ct, k, i, write):",
+        "def normal_row(xi, vn, c):",
+        f"    return NORMAL({_arguments(normal, n, NORMAL_INPUTS)})",
+        "",
+        "",
+        "@_INLINE",
+        "def tangential_coef(ct, k, i):",
+        f"    return {_coef_tuple('ct', t['params'])}",
+        "",
+        "",
+        "@_INLINE",
+        "def tangential_row(vt, disp, fn, xi, vn, st, r, c, write):",
     ]
-    call = f"TANGENTIAL({_arguments(tangential, t, TANGENTIAL_INPUTS, 'ct')})"
+    call = f"TANGENTIAL({_arguments(tangential, t, TANGENTIAL_INPUTS)})"
     if tangential.stateful:
         new = [f"s{j}" for j in range(len(state))]
         lines += [f"    ft, {', '.join(new)} = {call}" if new else f"    ft = {call}",
@@ -153,7 +171,7 @@ def kernels_for(normal: Any, tangential: Any) -> ModuleType:
     # error_model="numpy": a division by zero gives inf/nan as in numpy (the laws' numpy path).
     mod.__dict__.update(_NORMAL_PY=normal.pointwise, _TANGENTIAL_PY=tangential.pointwise,
                         _JIT=numba.njit(cache=cacheable, error_model="numpy"),
-                        _LAW_JIT=numba.njit(error_model="numpy"),
+                        _LAW_JIT=numba.njit(error_model="numpy", inline="always"),
                         _INLINE=numba.njit(cache=cacheable, error_model="numpy", inline="always"))
     sys.modules[spec.name] = mod
     spec.loader.exec_module(mod)

@@ -21,7 +21,9 @@ else 2; ``system`` (M,) int; ``offsets`` (S + 1,) int; per-disk float arrays rad
 R_d - r, escape2 = R_d^2, max_depth; ``drive`` (S, 4) = (A, sense A, -A w, sense A w) and ``omega`` (S,);
 law coefficients ``cn`` (2, P_n, M) and ``ct`` (2, P_t, M): [kind (0 disk, 1 wall), parameter in the law's
 ``params`` order, disk]; pair arrays pi, pj (P_cap,), law state ``pstate`` (P_cap, S_t + 1) and ``wstate``
-(M, S_t + 1) (the tangential law's ``state_names``, then touching), scratch ``fbuf`` (P_cap, 4).
+(M, S_t + 1) (the tangential law's ``state_names``, then touching), scratch ``fbuf`` (P_cap, 4). Per-disk
+arrays are per system in fact (a Scene has one disk size, mass and set of coefficients; the row loop reads
+them at the system's first disk).
 """
 
 from __future__ import annotations

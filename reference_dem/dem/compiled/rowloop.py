@@ -1,12 +1,19 @@
 """The row loop of the compiled soft-disk engine, a template for one (normal law, tangential law) pair. CGS.
 
 HOOMD's evaluator pattern: :mod:`.build` writes one module per law pair made of this file's text with the
-block between the ``# ---- laws`` markers replaced by the pair's evaluators (``normal_row``,
-``tangential_row``, generated from the laws' pointwise functions and declared parameters) and its two flags,
-then compiles it with numba (cached on disk). This file itself is never run as a kernel: its evaluators are
-stubs. Everything outside the law block mirrors the numpy path operation for operation (see
-:mod:`.kernels` for the conventions and array layout; ``cn`` (2, P_n, M) and ``ct`` (2, P_t, M) hold each
-law's coefficients in its ``params`` order, per kind 0 disk / 1 wall).
+block between the ``# ---- laws`` markers replaced by the pair's evaluators (``normal_coef``/``normal_row``,
+``tangential_coef``/``tangential_row``, generated from the laws' pointwise functions and declared
+parameters) and its flags, then compiles it with numba (cached on disk). This file itself is never run as a
+kernel: its evaluators are stubs. Everything outside the law block mirrors the numpy path operation for
+operation (see :mod:`.kernels` for the conventions and array layout; ``cn`` (2, P_n, M) and ``ct``
+(2, P_t, M) hold each law's coefficients in its ``params`` order, per kind 0 disk / 1 wall).
+
+Where the time goes (issue 32, ``swirl bench kernel``, studies/results/bench/dem/bench_kernel.md): the force
+loop is inlined into its drivers (its call, with this many array arguments, cost ~80 ns, a third of a 2-disk
+evaluation), runs one system at a time with the system's radius, coefficients (a tuple loaded once) and dish
+in scalars, takes the sqrt only for rows that can touch, and keeps the touching rows' j shares in a compact
+list for the second pass that bincount's order needs (that pass keeps the numpy path's sums bit for bit; a
+one-pass variant measured ~10 % faster at N = 37).
 """
 
 from __future__ import annotations
@@ -22,17 +29,31 @@ from reference_dem.dem.compiled.kernels import BRUTE_MAX_N, build_pairs, dish_al
 NEEDS_DISP = False
 #: The tangential law keeps per-contact state (pstate / wstate columns: its state, then touching).
 STATEFUL = False
+#: numba.njit(inline="always") in the generated module (the force loop is inlined into each driver).
+inline = jit
 
 
 @jit
-def normal_row(xi, vn, cn, k, i):  # pragma: no cover - stub
-    """F_N [dyn] of a row of kind k (0 disk, 1 wall) of disk i."""
+def normal_coef(cn, k, i):  # pragma: no cover - stub
+    """The normal law's coefficients of a row of kind k (0 disk, 1 wall) of disk i, a tuple in its params order."""
+    return (0.0,)
+
+
+@jit
+def normal_row(xi, vn, c):  # pragma: no cover - stub
+    """F_N [dyn] of a row with coefficients ``c`` (:func:`normal_coef`)."""
     return 0.0
 
 
 @jit
-def tangential_row(vt, disp, fn, xi, vn, st, r, ct, k, i, write):  # pragma: no cover - stub
-    """F_T [dyn] of row r (state st[r]) of kind k of disk i; ``write``: store the new state."""
+def tangential_coef(ct, k, i):  # pragma: no cover - stub
+    """The tangential law's coefficients of a row of kind k of disk i, a tuple in its params order."""
+    return (0.0,)
+
+
+@jit
+def tangential_row(vt, disp, fn, xi, vn, st, r, c, write):  # pragma: no cover - stub
+    """F_T [dyn] of row r (state st[r]) with coefficients ``c``; ``write``: store the new state."""
     return 0.0
 # ---- end laws ----
 
@@ -51,10 +72,18 @@ def accel(t, q, v, out, system, offsets, radius, uniform_r, inv_m, inv_i, inner,
     ContactForces). ``write_state``: this evaluation is the
     accepted step's: store the law state and qc, dc. Returns (pi, pj, pstate, fbuf), new after a rebuild.
     """
+    dish = np.empty((len(offsets) - 1, 4))
+    return accel_into(t, q, v, out, system, offsets, radius, uniform_r, inv_m, inv_i, inner, drive, omega, cn, ct,
+                      skin, ref, nl, pi, pj, pstate, wstate, fbuf, qc, dc, write_state, dish)
+
+
+@inline
+def accel_into(t, q, v, out, system, offsets, radius, uniform_r, inv_m, inv_i, inner, drive, omega,
+               cn, ct, skin, ref, nl, pi, pj, pstate, wstate, fbuf, qc, dc, write_state, dish):
+    """:func:`accel` with the dish scratch (S, 4) given (the Verlet loop allocates it once, not per step)."""
     m, dim = q.shape[0], q.shape[1]
     fric = dim == 3
     n_sys = len(offsets) - 1
-    dish = np.empty((n_sys, 4))
     dish_all(t, drive, omega, dish)
     track = NEEDS_DISP and fric  # positions at the last accepted evaluation, for the displacement
     stateful = STATEFUL and fric
@@ -69,11 +98,15 @@ def accel(t, q, v, out, system, offsets, radius, uniform_r, inv_m, inv_i, inner,
         rebuild = nl[2] == 0
         if not rebuild:
             lim2 = (0.5 * skin) ** 2
-            for i in range(m):
-                dx = q[i, 0] - dish[system[i], 0] - ref[i, 0]
-                dy = q[i, 1] - dish[system[i], 1] - ref[i, 1]
-                if dx * dx + dy * dy > lim2:
-                    rebuild = True
+            for s in range(n_sys):
+                xd, yd = dish[s, 0], dish[s, 1]
+                for i in range(offsets[s], offsets[s + 1]):
+                    dx = q[i, 0] - xd - ref[i, 0]
+                    dy = q[i, 1] - yd - ref[i, 1]
+                    if dx * dx + dy * dy > lim2:
+                        rebuild = True
+                        break
+                if rebuild:
                     break
         if rebuild:
             for i in range(m):
@@ -87,101 +120,128 @@ def accel(t, q, v, out, system, offsets, radius, uniform_r, inv_m, inv_i, inner,
             pi, pj = ni, nj
             nl[0], nl[2] = nn, 1
             nl[1] += 1
-    outf = out.reshape(out.size)
-    for e in range(outf.size):
-        outf[e] = 0.0
-    # ---- pair rows: the force on i (accumulated now) and kept for j ----
-    r0 = radius[0]
-    for p in range(nl[0]):
-        i, j = pi[p], pj[p]
-        dx = q[i, 0] - q[j, 0]
-        dy = q[i, 1] - q[j, 1]
-        dist = math.sqrt(dx * dx + dy * dy)
-        xi = 2.0 * radius[i] - dist
-        if not xi > 0:
-            if stateful and write_state:
-                for c in range(pstate.shape[1]):
-                    pstate[p, c] = 0.0
-            fbuf[p, 3] = 0.0  # not touching: pass 2 skips it
-            continue
-        nx, ny = dx / dist, dy / dist
-        dvx, dvy = v[i, 0] - v[j, 0], v[i, 1] - v[j, 1]
-        vn = dvx * nx + dvy * ny
-        fn = normal_row(xi, vn, cn, 0, i)
+    for i in range(m):  # (not through a flat view: reshape costs ~20 ns a call, a tenth of a 2-disk evaluation)
+        out[i, 0] = 0.0
+        out[i, 1] = 0.0
         if fric:
-            if uniform_r:
-                vt = dvy * nx - dvx * ny - r0 * (v[i, 2] + v[j, 2])
-            else:
-                vt = dvy * nx - dvx * ny - (radius[i] * v[i, 2] + radius[j] * v[j, 2])
-            disp = 0.0
-            if NEEDS_DISP:
-                ddx = (q[i, 0] - qc[i, 0]) - (q[j, 0] - qc[j, 0])
-                ddy = (q[i, 1] - qc[i, 1]) - (q[j, 1] - qc[j, 1])
-                if uniform_r:
-                    turn = r0 * ((q[i, 2] - qc[i, 2]) + (q[j, 2] - qc[j, 2]))
-                else:
-                    turn = radius[i] * (q[i, 2] - qc[i, 2]) + radius[j] * (q[j, 2] - qc[j, 2])
-                disp = ddy * nx - ddx * ny - turn
-            ft = tangential_row(vt, disp, fn, xi, vn, pstate, p, ct, 0, i, write_state)
-            px = fn * nx - ft * ny
-            py = fn * ny + ft * nx
-            out[i, 2] += (-radius[i]) * ft
-            fbuf[p, 2] = (-radius[j]) * ft
-        else:
-            px = fn * nx
-            py = fn * ny
-            fbuf[p, 2] = 0.0
-        out[i, 0] += px
-        out[i, 1] += py
-        fbuf[p, 0], fbuf[p, 1], fbuf[p, 3] = px, py, 1.0
-    for p in range(nl[0]):
-        if fbuf[p, 3] != 0.0:  # touching
-            j = pj[p]
-            out[j, 0] += -fbuf[p, 0]
-            out[j, 1] += -fbuf[p, 1]
-            if fric:
-                out[j, 2] += fbuf[p, 2]
-    # ---- wall rows: partner the dish (infinitely heavy, moving with v_d, no spin) ----
-    for i in range(m):
-        s = system[i]
-        dx = dish[s, 0] - q[i, 0]
-        dy = dish[s, 1] - q[i, 1]
-        dist = math.sqrt(dx * dx + dy * dy)
-        xi = dist - inner[i]
-        if xi > 0:
+            out[i, 2] = 0.0
+    # One system at a time: its disks share radius, mass and law coefficients (Layout fills them per Scene),
+    # so they are read once per system, as a specialised loop would have them (HOOMD's per-type parameters).
+    n_pairs = nl[0]
+    p0 = 0
+    for s in range(n_sys):
+        lo, hi = offsets[s], offsets[s + 1]
+        if hi == lo:
+            continue
+        r = radius[lo]
+        reach = 2.0 * r
+        # The sqrt only for rows that can touch: d2 >= fl(reach^2) gives |d| >= reach (sqrt is monotonic and
+        # sqrt(fl(x * x)) == x), i.e. xi <= 0, so the numpy path's test xi > 0 decides the same rows.
+        reach2 = reach * reach
+        c_n, c_t = normal_coef(cn, 0, lo), tangential_coef(ct, 0, lo)
+        # ---- pair rows (i < j, sorted by i: this system's are rows p0..p1): the force on i now, j's
+        # share of each touching row kept in fbuf[:nt] = (px, py, torque on j, j) for after every i's ----
+        p1 = n_pairs  # the last system's rows are the rest (no scan: a lone system is the common case)
+        if s < n_sys - 1:
+            p1 = p0
+            while p1 < n_pairs and pi[p1] < hi:
+                p1 += 1
+        nt = 0
+        for p in range(p0, p1):
+            i, j = pi[p], pj[p]
+            dx = q[i, 0] - q[j, 0]
+            dy = q[i, 1] - q[j, 1]
+            d2 = dx * dx + dy * dy
+            xi = dist = -1.0
+            if d2 < reach2:
+                dist = math.sqrt(d2)
+                xi = reach - dist
+            if not xi > 0:
+                if stateful and write_state:
+                    for c in range(pstate.shape[1]):
+                        pstate[p, c] = 0.0
+                continue
             nx, ny = dx / dist, dy / dist
-            dvx, dvy = v[i, 0] - dish[s, 2], v[i, 1] - dish[s, 3]
+            dvx, dvy = v[i, 0] - v[j, 0], v[i, 1] - v[j, 1]
             vn = dvx * nx + dvy * ny
-            fn = normal_row(xi, vn, cn, 1, i)
+            fn = normal_row(xi, vn, c_n)
             if fric:
+                # r (w_i + w_j) where the batch has one radius, r w_i + r w_j else: the numpy path's rounding
                 if uniform_r:
-                    vt = dvy * nx - dvx * ny - r0 * (v[i, 2] + 0.0)
+                    vt = dvy * nx - dvx * ny - r * (v[i, 2] + v[j, 2])
                 else:
-                    vt = dvy * nx - dvx * ny - (radius[i] * v[i, 2] + 0.0)
+                    vt = dvy * nx - dvx * ny - (r * v[i, 2] + r * v[j, 2])
                 disp = 0.0
                 if NEEDS_DISP:
-                    # the partner is the dish: its displacement since the last accepted step, no turn
-                    ddx = (q[i, 0] - qc[i, 0]) - (dish[s, 0] - dc[s, 0])
-                    ddy = (q[i, 1] - qc[i, 1]) - (dish[s, 1] - dc[s, 1])
+                    ddx = (q[i, 0] - qc[i, 0]) - (q[j, 0] - qc[j, 0])
+                    ddy = (q[i, 1] - qc[i, 1]) - (q[j, 1] - qc[j, 1])
                     if uniform_r:
-                        turn = r0 * ((q[i, 2] - qc[i, 2]) + 0.0)
+                        turn = r * ((q[i, 2] - qc[i, 2]) + (q[j, 2] - qc[j, 2]))
                     else:
-                        turn = radius[i] * (q[i, 2] - qc[i, 2]) + 0.0
+                        turn = r * (q[i, 2] - qc[i, 2]) + r * (q[j, 2] - qc[j, 2])
                     disp = ddy * nx - ddx * ny - turn
-                ft = tangential_row(vt, disp, fn, xi, vn, wstate, i, ct, 1, i, write_state)
-                out[i, 0] += fn * nx - ft * ny
-                out[i, 1] += fn * ny + ft * nx
-                out[i, 2] += (-radius[i]) * ft
+                ft = tangential_row(vt, disp, fn, xi, vn, pstate, p, c_t, write_state)
+                px = fn * nx - ft * ny
+                py = fn * ny + ft * nx
+                out[i, 2] += (-r) * ft
+                fbuf[p0 + nt, 2] = (-r) * ft
             else:
-                out[i, 0] += fn * nx
-                out[i, 1] += fn * ny
-        elif stateful and write_state:
-            for c in range(wstate.shape[1]):
-                wstate[i, c] = 0.0
-        out[i, 0] *= inv_m[i]  # disk i's sum is complete (pairs as i, as j, then its wall row)
-        out[i, 1] *= inv_m[i]
-        if fric:
-            out[i, 2] *= inv_i[i]
+                px = fn * nx
+                py = fn * ny
+            out[i, 0] += px
+            out[i, 1] += py
+            fbuf[p0 + nt, 0], fbuf[p0 + nt, 1], fbuf[p0 + nt, 3] = px, py, j  # j as a float: exact below 2^53
+            nt += 1
+        # j's shares after every i's (numpy's bincount order: a disk's rows as i, then as j, then its wall row)
+        for c in range(p0, p0 + nt):
+            j = int(fbuf[c, 3])
+            out[j, 0] += -fbuf[c, 0]
+            out[j, 1] += -fbuf[c, 1]
+            if fric:
+                out[j, 2] += fbuf[c, 2]
+        p0 = p1
+        # ---- wall rows: partner the dish (infinitely heavy, moving with v_d, no spin) ----
+        xd, yd, vxd, vyd = dish[s, 0], dish[s, 1], dish[s, 2], dish[s, 3]
+        c_n, c_t = normal_coef(cn, 1, lo), tangential_coef(ct, 1, lo)
+        rim = inner[lo]
+        rim2 = rim * rim  # d2 <= fl(rim^2) gives xi <= 0, as for the pairs
+        im, ii = inv_m[lo], inv_i[lo]
+        for i in range(lo, hi):
+            dx = xd - q[i, 0]
+            dy = yd - q[i, 1]
+            d2 = dx * dx + dy * dy
+            xi = dist = -1.0
+            if d2 > rim2:
+                dist = math.sqrt(d2)
+                xi = dist - rim
+            if xi > 0:
+                nx, ny = dx / dist, dy / dist
+                dvx, dvy = v[i, 0] - vxd, v[i, 1] - vyd
+                vn = dvx * nx + dvy * ny
+                fn = normal_row(xi, vn, c_n)
+                if fric:
+                    vt = dvy * nx - dvx * ny - r * (v[i, 2] + 0.0)
+                    disp = 0.0
+                    if NEEDS_DISP:
+                        # the partner is the dish: its displacement since the last accepted step, no turn
+                        ddx = (q[i, 0] - qc[i, 0]) - (xd - dc[s, 0])
+                        ddy = (q[i, 1] - qc[i, 1]) - (yd - dc[s, 1])
+                        turn = r * ((q[i, 2] - qc[i, 2]) + 0.0)
+                        disp = ddy * nx - ddx * ny - turn
+                    ft = tangential_row(vt, disp, fn, xi, vn, wstate, i, c_t, write_state)
+                    out[i, 0] += fn * nx - ft * ny
+                    out[i, 1] += fn * ny + ft * nx
+                    out[i, 2] += (-r) * ft
+                else:
+                    out[i, 0] += fn * nx
+                    out[i, 1] += fn * ny
+            elif stateful and write_state:
+                for c in range(wstate.shape[1]):
+                    wstate[i, c] = 0.0
+            out[i, 0] *= im  # disk i's sum is complete (pairs as i, as j, then its wall row)
+            out[i, 1] *= im
+            if fric:
+                out[i, 2] *= ii
     if track and write_state:
         for i in range(m):
             qc[i, 0], qc[i, 1], qc[i, 2] = q[i, 0], q[i, 1], q[i, 2]
@@ -205,6 +265,7 @@ def run_verlet(k0, k1, dt, q, v, a, system, offsets, radius, uniform_r, inv_m, i
     hd = 0.5 * dt
     vp = np.empty_like(v)
     a_new = np.empty_like(a)
+    dish = np.empty((len(offsets) - 1, 4))
     want_vel, want_ang, want_spin = rec_vel.shape[0] > 0, rec_ang.shape[0] > 0, rec_spin.shape[0] > 0
     # Flat views for the elementwise updates (4x faster than (i, c) loops over a short, runtime-sized dim).
     qf, vf, af, vpf, anf = q.reshape(q.size), v.reshape(v.size), a.reshape(a.size), vp.reshape(vp.size), \
@@ -214,9 +275,9 @@ def run_verlet(k0, k1, dt, q, v, a, system, offsets, radius, uniform_r, inv_m, i
             qf[e] = qf[e] + (dt * vf[e] + h * af[e])
             vpf[e] = vf[e] + dt * af[e]
         t = k * dt
-        pi, pj, pstate, fbuf = accel(t, q, vp, a_new, system, offsets, radius, uniform_r, inv_m, inv_i, inner,
-                                     drive, omega, cn, ct, skin, ref, nl, pi, pj, pstate, wstate, fbuf, qc,
-                                     dc, True)
+        pi, pj, pstate, fbuf = accel_into(t, q, vp, a_new, system, offsets, radius, uniform_r, inv_m, inv_i,
+                                          inner, drive, omega, cn, ct, skin, ref, nl, pi, pj, pstate, wstate, fbuf,
+                                          qc, dc, True, dish)
         for e in range(qf.size):
             vf[e] = vf[e] + hd * (af[e] + anf[e])
             af[e] = anf[e]
@@ -246,7 +307,9 @@ def run_verlet(k0, k1, dt, q, v, a, system, offsets, radius, uniform_r, inv_m, i
 def repeat_accel(reps, t, q, v, out, system, offsets, radius, uniform_r, inv_m, inv_i, inner, drive, omega, cn,
                  ct, skin, ref, nl, pi, pj, pstate, wstate, fbuf, qc, dc):
     """``reps`` trial force evaluations at one state (the list check included, no rebuild after the first)."""
+    dish = np.empty((len(offsets) - 1, 4))
     for _ in range(reps):
-        pi, pj, pstate, fbuf = accel(t, q, v, out, system, offsets, radius, uniform_r, inv_m, inv_i, inner, drive,
-                                     omega, cn, ct, skin, ref, nl, pi, pj, pstate, wstate, fbuf, qc, dc, False)
+        pi, pj, pstate, fbuf = accel_into(t, q, v, out, system, offsets, radius, uniform_r, inv_m, inv_i, inner,
+                                          drive, omega, cn, ct, skin, ref, nl, pi, pj, pstate, wstate, fbuf, qc, dc,
+                                          False, dish)
     return out[0, 0]
