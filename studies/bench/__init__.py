@@ -9,6 +9,7 @@
     swirl bench oblique [--out DIR]         # oblique-impact tables: every engine; the spring's rules
     swirl bench pymunk-wall [--only facets,toi,f] [...] # pymunk: the faceted wall and the missing time of impact
     swirl bench backend [--quick] [--no-study] [...]    # soft disks: compiled (numba) backend against numpy
+    swirl bench kernel [--quick] [--ns 37,1000,10000]  # soft disks: compiled step against a minimal numba loop
 
 Each family's committed tables live in their own folder, ``studies/results/bench/<family>/`` (accuracy,
 scaling, profile, oblique, dem, pymunk, box2d, mujoco, cost, timing); a command writes there only when ``--out``
@@ -18,7 +19,8 @@ Modules: ``families`` (the vocabulary of the engines' settings families), ``work
 (cost and the three kinds of error of one setting), ``accuracy`` and ``accuracy_notes`` (the accuracy
 command, its CSVs, notes and figures), ``scaling``, ``profile``, ``oblique``; ``common`` (the results folder,
 machine note, notes-keeping writer). The engines' own benchmarks live here too, listed by their adapters'
-``Engine.benches``: ``dem`` and ``backend`` (``dem_bench.py``, ``dem_backend.py``), ``pymunk``,
+``Engine.benches``: ``dem``, ``backend`` and ``kernel`` (``dem_bench.py``, ``dem_backend.py``,
+``kernel_bench.py`` with its yardstick ``kernel_minimal.py``), ``pymunk``,
 ``pymunk-wall`` and ``pymunk-cost`` (``pymunk_bench.py``, ``pymunk_wall.py``, ``pymunk_cost.py``), ``box2d``
 (``box2d_bench.py``, ``box2d_bench_f.py``), ``mujoco`` (``mujoco_bench.py``); ``cost_bench`` measures every
 engine's cost table (``python -m studies.bench.cost_bench``).

@@ -52,7 +52,7 @@ COMMAND = "kernel"
 HELP = "soft-disk engine: the compiled step and force evaluation against a minimal hand-written numba loop"
 DEM = _ENTRY.name
 NS, QUICK_NS = (37, 1000, 10000), (37, 300)
-LAWS = ("viscous",)
+LAWS = ("viscous", "spring")
 #: Issue 32's scalar arithmetic floor of the paper's law [ns per disk-step].
 FLOOR_NS = 10.0
 #: CPU seconds aimed at per timed call, and the bounds of its length.
@@ -118,12 +118,12 @@ class Project:
 
 
 class Minimal:
-    """The minimal loop (:mod:`.kernel_minimal`) at the same start."""
+    """The minimal loop (:mod:`.kernel_minimal`) of ``law`` at the same start."""
 
     def __init__(self, scene, cfg, st, law: str) -> None:  # noqa: ANN001
         from reference_dem.dem.laws import TANGENTIAL_LAWS
 
-        self.law = law
+        self.spring = law == "spring"
         self.c = KM.coefficients(scene, cfg, lambda kind: TANGENTIAL_LAWS[law].coefficients(scene, cfg, kind))
         self.n = n = scene.n
         self.s0 = [np.ascontiguousarray(a, dtype=float) for a in (st.pos[:, 0], st.pos[:, 1], st.angle,
@@ -135,28 +135,43 @@ class Minimal:
         xd, yd, _, _ = KM._dish(0.0, self.c)
         self.np0 = KM.build(x, y, xd, yd, self.c, self.refx, self.refy, self.pi, self.pj)
         assert self.np0 >= 0, "pair capacity"
+        # the spring's state at the start: no contact has history; positions accepted at t = 0 (as the engine)
+        self.hist0 = (np.zeros((self.cap, 2)), np.zeros((n, 2)), x.copy(), y.copy(), self.s0[2].copy(),
+                      np.array([xd, yd]))
         self.a0 = self._accel(*self.s0)
 
+    def _list(self) -> tuple:
+        return self.refx.copy(), self.refy.copy(), self.pi.copy(), self.pj.copy(), self.np0
+
+    def _hist(self) -> tuple:
+        return tuple(a.copy() for a in self.hist0)
+
     def _accel(self, x, y, th, vx, vy, w):  # noqa: ANN001, ANN202
-        ax, ay, aw = np.empty(self.n), np.empty(self.n), np.empty(self.n)
-        KM.viscous_forces(0.0, x, y, vx, vy, w, ax, ay, aw, self.c, self.refx.copy(), self.refy.copy(),
-                          self.pi.copy(), self.pj.copy(), self.np0)
-        return ax, ay, aw
+        a = (np.empty(self.n), np.empty(self.n), np.empty(self.n))
+        if self.spring:
+            KM.spring_forces(0.0, x, y, th, vx, vy, w, *a, self.c, *self._list(), *self._hist(), False)
+        else:
+            KM.viscous_forces(0.0, x, y, vx, vy, w, *a, self.c, *self._list())
+        return a
 
     def forces(self) -> np.ndarray:
         return np.stack(self._accel(*self.s0), axis=1)
 
     def force_reps(self, reps: int) -> None:
-        x, y, _, vx, vy, w = self.s0
-        n = self.n
-        KM.viscous_repeat(reps, 0.0, x, y, vx, vy, w, np.empty(n), np.empty(n), np.empty(n), self.c,
-                          self.refx.copy(), self.refy.copy(), self.pi.copy(), self.pj.copy(), self.np0)
+        x, y, th, vx, vy, w = self.s0
+        a = (np.empty(self.n), np.empty(self.n), np.empty(self.n))
+        if self.spring:
+            KM.spring_repeat(reps, 0.0, x, y, th, vx, vy, w, *a, self.c, *self._list(), *self._hist())
+        else:
+            KM.viscous_repeat(reps, 0.0, x, y, vx, vy, w, *a, self.c, *self._list())
 
     def steps(self, k1: int) -> np.ndarray:
         x, y, th, vx, vy, w = (a.copy() for a in self.s0)
         ax, ay, aw = (a.copy() for a in self.a0)
-        KM.viscous_run(0, k1, x, y, th, vx, vy, w, ax, ay, aw, self.c, self.refx.copy(), self.refy.copy(),
-                       self.pi.copy(), self.pj.copy(), self.np0)
+        if self.spring:
+            KM.spring_run(0, k1, x, y, th, vx, vy, w, ax, ay, aw, self.c, *self._list(), *self._hist())
+        else:
+            KM.viscous_run(0, k1, x, y, th, vx, vy, w, ax, ay, aw, self.c, *self._list())
         return np.stack([x, y], axis=1)
 
 
@@ -266,14 +281,14 @@ def _int_list(text: str) -> tuple[int, ...]:
     except ValueError:
         ns = ()
     if not ns or any(n < 2 or n > 10**5 for n in ns):
-        raise argparse.ArgumentTypeError(f"--ns must be a comma list of integers in 2..100000, got {text!r}")
+        raise argparse.ArgumentTypeError(f"a comma list of integers in 2..100000, got {text!r}")
     return ns
 
 
 def _laws(text: str) -> tuple[str, ...]:
     laws = tuple(text.split(","))
     if not laws or any(law not in LAWS for law in laws):
-        raise argparse.ArgumentTypeError(f"--laws must be a comma list of {', '.join(LAWS)}, got {text!r}")
+        raise argparse.ArgumentTypeError(f"a comma list of {', '.join(LAWS)}, got {text!r}")
     return laws
 
 

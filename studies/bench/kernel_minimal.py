@@ -183,3 +183,147 @@ def viscous_repeat(reps, t, x, y, vx, vy, w, ax, ay, aw, c, refx, refy, pi, pj, 
     for _ in range(reps):
         npairs = viscous_forces(t, x, y, vx, vy, w, ax, ay, aw, c, refx, refy, pi, pj, npairs)
     return npairs
+
+
+# ---- Cundall-Strack (``spring``, the "total" Coulomb rule) ------------------------------------------------
+@jit
+def _spring(vt, disp, fn, xi, vn, zeta, touch, dt, kt, ct, mu):
+    """reference_dem.dem.laws.cundall_strack written out: (F_T, new zeta)."""
+    z = zeta + disp * max(touch, xi / max(vn * -dt, xi))
+    cap = mu * abs(fn)
+    dash = ct * vt
+    z = min(max(z, (-cap - dash) / kt), (cap - dash) / kt)
+    return min(max(-kt * z - dash, -cap), cap), z
+
+
+@jit
+def spring_remap(n, pi, pj, npairs, st, ni, nj, nnew, nst):
+    """The state rows (zeta, touching) of the old pairs carried to the new list by (i, j); new pairs get 0.
+    Both lists are grouped by i in increasing order (the cell list's loop), so each disk's old rows are a run."""
+    start = np.full(n + 1, -1, np.int64)
+    for p in range(npairs - 1, -1, -1):
+        start[pi[p]] = p
+    for b in range(nnew):
+        nst[b, 0], nst[b, 1] = 0.0, 0.0
+        p = start[ni[b]]
+        if p >= 0:
+            while p < npairs and pi[p] == ni[b]:
+                if pj[p] == nj[b]:
+                    nst[b, 0], nst[b, 1] = st[p, 0], st[p, 1]
+                    break
+                p += 1
+
+
+@jit
+def spring_forces(t, x, y, th, vx, vy, w, ax, ay, aw, c, refx, refy, pi, pj, npairs, st, wst, xc, yc, thc,
+                  dcur, write):
+    """Accelerations of the spring-dashpot normal law and Cundall-Strack's tangential law; ``st`` (P, 2) /
+    ``wst`` (N, 2) the pairs' / walls' committed (zeta, touching), ``xc, yc, thc`` and ``dcur`` = (xd, yd) the
+    positions at the last accepted evaluation; ``write``: this evaluation is accepted (state and positions
+    stored). Returns the pair count; the pair and state arrays are refilled in place at a rebuild."""
+    xd, yd, vxd, vyd = _dish(t, c)
+    n = len(x)
+    if _stale(x, y, xd, yd, refx, refy, (0.5 * c[SKIN]) ** 2):
+        oi, oj, ost = pi[:npairs].copy(), pj[:npairs].copy(), st[:npairs].copy()
+        nn = build(x, y, xd, yd, c, refx, refy, pi, pj)
+        spring_remap(n, oi, oj, npairs, ost, pi, pj, nn, st)
+        npairs = nn
+    r, yy, cn, ct, mu, kt, dt = c[R], c[Y], c[CN_D], c[CT_D], c[MU_D], c[KT], c[DT]
+    touch2 = 4.0 * r * r
+    for i in range(n):
+        ax[i], ay[i], aw[i] = 0.0, 0.0, 0.0
+    for p in range(npairs):
+        i, j = pi[p], pj[p]
+        dx, dy = x[i] - x[j], y[i] - y[j]
+        d2 = dx * dx + dy * dy
+        xi = -1.0
+        if d2 < touch2:
+            dist = math.sqrt(d2)
+            xi = 2.0 * r - dist
+        if xi > 0:
+            nx, ny = dx / dist, dy / dist
+            dvx, dvy = vx[i] - vx[j], vy[i] - vy[j]
+            vn = dvx * nx + dvy * ny
+            fn = yy * xi - cn * vn
+            vt = dvy * nx - dvx * ny - r * (w[i] + w[j])
+            ddx, ddy = (x[i] - xc[i]) - (x[j] - xc[j]), (y[i] - yc[i]) - (y[j] - yc[j])
+            disp = ddy * nx - ddx * ny - r * ((th[i] - thc[i]) + (th[j] - thc[j]))
+            ft, z = _spring(vt, disp, fn, xi, vn, st[p, 0], st[p, 1], dt, kt, ct, mu)
+            if write:
+                st[p, 0], st[p, 1] = z, 1.0
+            fx, fy = fn * nx - ft * ny, fn * ny + ft * nx
+            ax[i] += fx
+            ay[i] += fy
+            ax[j] -= fx
+            ay[j] -= fy
+            aw[i] += (-r) * ft
+            aw[j] += (-r) * ft
+        elif write:
+            st[p, 0], st[p, 1] = 0.0, 0.0
+    cn, ct, mu, inner = c[CN_W], c[CT_W], c[MU_W], c[INNER]
+    for i in range(n):
+        dx, dy = xd - x[i], yd - y[i]
+        d2 = dx * dx + dy * dy
+        xi = -1.0
+        if d2 > inner * inner:
+            dist = math.sqrt(d2)
+            xi = dist - inner
+        if xi > 0:
+            nx, ny = dx / dist, dy / dist
+            dvx, dvy = vx[i] - vxd, vy[i] - vyd
+            vn = dvx * nx + dvy * ny
+            fn = yy * xi - cn * vn
+            vt = dvy * nx - dvx * ny - r * w[i]
+            ddx, ddy = (x[i] - xc[i]) - (xd - dcur[0]), (y[i] - yc[i]) - (yd - dcur[1])
+            disp = ddy * nx - ddx * ny - r * (th[i] - thc[i])
+            ft, z = _spring(vt, disp, fn, xi, vn, wst[i, 0], wst[i, 1], dt, kt, ct, mu)
+            if write:
+                wst[i, 0], wst[i, 1] = z, 1.0
+            ax[i] += fn * nx - ft * ny
+            ay[i] += fn * ny + ft * nx
+            aw[i] += (-r) * ft
+        elif write:
+            wst[i, 0], wst[i, 1] = 0.0, 0.0
+        ax[i] *= c[INV_M]
+        ay[i] *= c[INV_M]
+        aw[i] *= c[INV_I]
+    if write:
+        for i in range(n):
+            xc[i], yc[i], thc[i] = x[i], y[i], th[i]
+        dcur[0], dcur[1] = xd, yd
+    return npairs
+
+
+@jit
+def spring_run(k0, k1, x, y, th, vx, vy, w, ax, ay, aw, c, refx, refy, pi, pj, npairs, st, wst, xc, yc, thc,
+               dcur):
+    """Velocity-Verlet steps k0+1..k1 of the spring law (every step accepted). Returns the pair count."""
+    n = len(x)
+    dt = c[DT]
+    h, hd = 0.5 * dt * dt, 0.5 * dt
+    pvx, pvy, pw = np.empty(n), np.empty(n), np.empty(n)
+    bx, by, bw = np.empty(n), np.empty(n), np.empty(n)
+    for k in range(k0 + 1, k1 + 1):
+        for i in range(n):
+            x[i] += dt * vx[i] + h * ax[i]
+            y[i] += dt * vy[i] + h * ay[i]
+            th[i] += dt * w[i] + h * aw[i]
+            pvx[i], pvy[i], pw[i] = vx[i] + dt * ax[i], vy[i] + dt * ay[i], w[i] + dt * aw[i]
+        npairs = spring_forces(k * dt, x, y, th, pvx, pvy, pw, bx, by, bw, c, refx, refy, pi, pj, npairs, st, wst,
+                               xc, yc, thc, dcur, True)
+        for i in range(n):
+            vx[i] += hd * (ax[i] + bx[i])
+            vy[i] += hd * (ay[i] + by[i])
+            w[i] += hd * (aw[i] + bw[i])
+            ax[i], ay[i], aw[i] = bx[i], by[i], bw[i]
+    return npairs
+
+
+@jit
+def spring_repeat(reps, t, x, y, th, vx, vy, w, ax, ay, aw, c, refx, refy, pi, pj, npairs, st, wst, xc, yc, thc,
+                  dcur):
+    """``reps`` trial force evaluations (state not written) at one state."""
+    for _ in range(reps):
+        npairs = spring_forces(t, x, y, th, vx, vy, w, ax, ay, aw, c, refx, refy, pi, pj, npairs, st, wst, xc, yc,
+                               thc, dcur, False)
+    return npairs
