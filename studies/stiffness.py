@@ -50,6 +50,7 @@ from .critical import NC_COLUMNS, PAPER_NC, curve_row, nc_text, seed_means, tag
 from .derived import stored_or, write_derived
 from .figures import engine_style, figures_dir, interval_bar, read_runs, use_agg
 from .grid import add_grid_options, grid_settings, run_grid, select_cells
+from .labels import run_settings, settings_text
 from .study_options import PRESET_RULE, chosen_preset
 from .sweep import Cell
 
@@ -233,7 +234,20 @@ def _reference_runs(reference: Path) -> str:
     return f" (N = {ref['n'].min()}..{ref['n'].max()}, {periods} periods)"
 
 
-def _panel_nc(ax: Any, line: pd.DataFrame, reference: Path) -> None:
+def _other_settings(configs: Any, reference: Path) -> dict[str, Any]:
+    """The settings of the reference study's ENGINE rows that differ from this study's rows (``configs``), the
+    varied FIELD aside: the star drawn beside 2/7 is the same law only where this is empty (the committed
+    reversal study's rows run the Coulomb rule ``total``, this study's the earlier ``spring_only``)."""
+    ref = _reference_table(reference)
+    if ref is None or "config" not in ref:
+        return {}
+    mine, theirs = run_settings(ENGINE, configs), run_settings(ENGINE, ref[ref["engine"] == ENGINE]["config"])
+    default = engines.get(ENGINE).default_config()
+    return {k: theirs.get(k, getattr(default, k, None)) for k in dict.fromkeys([*mine, *theirs]) if k != FIELD
+            and theirs.get(k, getattr(default, k, None)) != mine.get(k, getattr(default, k, None))}
+
+
+def _panel_nc(ax: Any, line: pd.DataFrame, reference: Path, configs: Any = ()) -> None:
     for engine, r in _reference_nc(reference):
         st = engine_style(engine)
         ax.axhspan(r["ci_low"], r["ci_high"], color=st["color"], alpha=0.18, lw=0,
@@ -246,10 +260,12 @@ def _panel_nc(ax: Any, line: pd.DataFrame, reference: Path) -> None:
         t = t[t["observable"] == "f"]
         if not t.empty and np.isfinite(t["N_c"].iloc[0]):
             r = t.iloc[0]
+            other = _other_settings(configs, reference)
+            rule = f", with {settings_text(other)}" if other else ""
             interval_bar(ax, float(Fraction(2, 7)) * 1.06, r["N_c"], r["ci_low"], r["ci_high"], horizontal=False,
                          marker="*", ms=10, color="0.35", capsize=2,
-                         label=f"{ENGINE}, k_t/Y = 2/7, reversal study{_reference_runs(reference)}: N_c "
-                        "(drawn right of 2/7)")
+                                  label=f"{ENGINE}, k_t/Y = 2/7, reversal study{_reference_runs(reference)}{rule}: N_c "
+                         "(drawn right of 2/7)")
     g = line[line["observable"] == "f"].sort_values("kt_ratio")
     st = engine_style(ENGINE)
     ok = np.isfinite(g["N_c"]).to_numpy()
@@ -311,10 +327,14 @@ def plot_stiffness(folder: Path, out: Path | None = None, reference: Path = REFE
     line = stored_or(folder, "nc_line.csv", lambda: nc_line(folder, write=False))
     out = figures_dir(folder, out)
     fig, axes = plt.subplots(1, 2, figsize=(13, 6.6))
-    _panel_nc(axes[0], line, Path(reference))
+    _panel_nc(axes[0], line, Path(reference), df["config"])
     _panel_f(plt, axes[1], df, Path(reference))
     periods = ", ".join(f"{p:g}" for p in sorted(df["periods"].unique()))
-    fig.suptitle(f"Cundall–Strack law ({ENGINE}) at the paper's set-up: N_c against the tangential spring "
+    # Every setting of the rows that is not today's default, the varied k_t aside (the committed rows: the
+    # earlier Coulomb rule), so the figure is not read as today's default law's.
+    other = {k: v for k, v in run_settings(ENGINE, df["config"]).items() if k != FIELD}
+    fig.suptitle(f"Cundall–Strack law ({ENGINE}{', ' + settings_text(other) if other else ''}) at the paper's "
+                 "set-up: N_c against the tangential spring "
                  f"({int(line['seeds'].min())} seeds, {periods} measured periods per run)", fontsize=10)
     fig.tight_layout()
     path = out / "fig_stiffness.png"
