@@ -204,6 +204,8 @@ def cmd_floor(args: argparse.Namespace) -> int:
 
 # ---- figure ------------------------------------------------------------------------------------------
 
+#: The N_c panel's marker per rolling resistance (0: none).
+ROLL_MARKERS = {0.0: "o", 0.002: "s", 0.01: "D"}
 #: One colour per floor friction; line style per rolling resistance.
 MU_COLORS = {0.0: "tab:blue", 0.05: "tab:green", 0.1: "tab:orange", 0.2: "tab:purple", 0.5: "tab:red"}
 #: The committed main study (planar disks, I = m r^2/2): the figure's reference curve per engine.
@@ -230,8 +232,11 @@ def plot_floor(folder: Path, out: Path | None = None) -> list[Path]:
     out = figures_dir(folder, out)
     table = stored_or(folder, "summary.csv", lambda: summaries(folder, write=False)[0])
     names = engine_order(df["engine"])
-    fig, axs = plt.subplots(len(names), 3, figsize=(16, 4.6 * len(names)), squeeze=False,
+    # Each row's f(N) key sits below its panel (inside, it hid the planar curve's first points): room for it.
+    keys = max(1 + len(df[df["engine"] == e].groupby(["mu_floor", "mu_roll"])) for e in names)
+    fig, axs = plt.subplots(len(names), 3, figsize=(16, (4.6 + 0.16 * keys) * len(names)), squeeze=False,
                             gridspec_kw={"width_ratios": [1.4, 1.1, 0.9]})
+    n_run = sorted(df["n"].unique())
     for i, engine in enumerate(names):
         a, z, b = axs[i]
         ref = _planar(engine)
@@ -261,30 +266,38 @@ def plot_floor(folder: Path, out: Path | None = None) -> list[Path]:
         seeds = int(g_e["seed"].nunique())
         a.set_title(f"{engine} ({engine_style(engine)['label']}) run as spheres on the floor, I = 2/5 m r², "
                     f"dt = {g_e['dt'].iloc[0]:g} s\nseed mean of {seeds} seeds, {g_e['settle'].iloc[0]:g} + "
-                    f"{g_e['periods'].iloc[0]:g} periods; error bars: its error", fontsize=9.5)
+                    f"{g_e['periods'].iloc[0]:g} periods; error bars: the seed mean's error", fontsize=9.5)
         z.set_title("zoom on the reversal (dotted line: the paper's N_c = 32)", fontsize=9.5)
-        a.legend(fontsize=7, loc="upper right")
+        a.legend(fontsize=7, loc="upper left", bbox_to_anchor=(0, -0.13), frameon=False)
         t = table[table["engine"] == engine]
+        # Points only, one marker per rolling resistance, side by side at a shared mu_floor: a line joined cells
+        # across ones the series did not run (mu_roll = 0.01 from 0.1 to 0.5 over 0.2), a trend not measured.
+        rolls = {mu: sorted(g["mu_roll"]) for mu, g in t.groupby("mu_floor")}  # the series run at each mu_floor
+        said: set[str] = set()
         for roll, g in t.groupby("mu_roll", sort=True):
             ok = np.isfinite(g["N_c"]).to_numpy()
             lo = np.where(np.isfinite(g["ci_low"]), g["N_c"] - g["ci_low"], 0)
             hi = np.where(np.isfinite(g["ci_high"]), g["ci_high"] - g["N_c"], 0)
-            b.errorbar(g["mu_floor"][ok], g["N_c"][ok], yerr=[lo[ok], hi[ok]], marker="o", capsize=3,
-                       ls=ROLL_STYLES.get(roll, "-."), color="k",
+            x = g["mu_floor"] + [0.015 * (rolls[mu].index(roll) - (len(rolls[mu]) - 1) / 2) for mu in g["mu_floor"]]
+            b.errorbar(x[ok], g["N_c"][ok], yerr=[lo[ok], hi[ok]], marker=ROLL_MARKERS.get(roll, "P"), capsize=3,
+                       ls="", color="k",
                        label="no rolling resistance" if not roll else f"μ_roll = {roll:g} ({rolling})")
             # no crossing: f <= 0 already at the smallest N run (N_c below it) or > 0 up to the largest
-            for _, r in g[~ok].iterrows():
+            for (_, r), xr in zip(g[~ok].iterrows(), x[~ok], strict=True):
                 below = r["f_at_n_min"] <= 0
-                y = r["n_min"] if below else r["n_max"]
-                b.plot([r["mu_floor"]], [y], marker="v" if below else "^", color="k", mfc="none", ms=8, ls="",
-                       label=f"no crossing: f ≤ 0 from N = {r['n_min']:g} (N_c < {r['n_min']:g})" if below
-                       else f"no crossing: f > 0 up to N = {r['n_max']:g}")
-        b.set_xticks(sorted(set(t["mu_floor"])))
+                # The series' own marker, open: which series has no crossing stays readable where two share a cell.
+                text = (f"open marker: no crossing, f ≤ 0 from N = {r['n_min']:g} (N_c < {r['n_min']:g})" if below
+                        else f"open marker: no crossing, f > 0 up to N = {r['n_max']:g} (N_c > {r['n_max']:g})")
+                b.plot([xr], [r["n_min"] if below else r["n_max"]], marker=ROLL_MARKERS.get(roll, "P"), color="k",
+                       mfc="none", ms=7, ls="", label=None if text in said else text)
+                said.add(text)
+        b.set_xticks(sorted(set(t["mu_floor"])), [f"{m:g}" for m in sorted(set(t["mu_floor"]))], fontsize=8)
+        b.set_ylim(n_run[0] - 1.5, n_run[-1] + 1.5)  # every row on the N range run, so the rows compare
         b.axhline(PAPER_NC, color="gold", lw=2, label="paper: N_c ≈ 32")
         b.set_xlabel("floor friction μ_floor")
         b.set_ylabel("N_c (first + to − crossing of f) [spheres]")
         b.set_title("N_c with its 95 % bootstrap interval", fontsize=9.5)
-        b.legend(fontsize=7)
+        b.legend(fontsize=7, loc="upper left", bbox_to_anchor=(0, -0.13), frameon=False)
     fig.tight_layout()
     path = out / "fig_floor.png"
     save_figure(fig, path, dpi=120)
