@@ -31,7 +31,6 @@ Every .md names the command and the git revision. Timings are process CPU time (
 from __future__ import annotations
 
 import argparse
-import gc
 import math
 import statistics
 import sys
@@ -45,7 +44,7 @@ from reference_dem import Scene, SimulationError, initial_state
 from reference_dem import observables as obs
 from reference_dem.atomic import save_csv
 from reference_dem.starts import continue_state
-from studies.bench.common import bench_folder, machine_note, out_help, table, write_keeping_notes
+from studies.bench.common import bench_folder, interleaved, machine_note, out_help, table, write_keeping_notes
 from studies.engines.box2d import BOX2D
 from studies.executor import run_tasks
 from studies.options import JOBS, out_folder_path
@@ -264,11 +263,7 @@ def _frame_row(n: int, repeats: int, steps: int) -> dict:
         tr = simulate(scene, cfg, periods=steps * cfg.dt / scene.period, initial=initial, fields=())
         return float(tr.info["cpu_s"])
 
-    t: dict[str, list[float]] = {"lab": [], "dish": []}
-    for r in range(repeats):
-        for name in (("lab", "dish") if r % 2 == 0 else ("dish", "lab")):
-            gc.collect()
-            t[name].append(cpu(lab if name == "lab" else dish))
+    t = interleaved({"lab": lambda: cpu(lab), "dish": lambda: cpu(dish)}, repeats)  # lab first in even repeats
     q = [d / a for a, d in zip(t["lab"], t["dish"], strict=True)]
     return {"n": n, "dish_radius": scene.dish_radius, "steps": steps, "repeats": repeats,
             "lab_us_per_step": statistics.median(t["lab"]) / steps * 1e6,

@@ -1,8 +1,11 @@
-"""What every benchmark shares: the results folder, the machine note, the notes-keeping writer."""
+"""What every benchmark shares: the results folder, the machine note, the notes-keeping writer, the interleaved
+timer."""
 
 from __future__ import annotations
 
+import gc
 import os
+from collections.abc import Callable, Mapping
 from pathlib import Path
 
 import pandas as pd
@@ -45,6 +48,19 @@ def machine_note() -> str:
         return f"{os.cpu_count()} cores, load average {load[0]:.2f} / {load[1]:.2f} / {load[2]:.2f} (1/5/15 min)"
     except OSError:  # pragma: no cover
         return f"{os.cpu_count()} cores"
+
+
+def interleaved(runs: Mapping[str, Callable[[], float]], repeats: int) -> dict[str, list[float]]:
+    """Each callable of ``runs`` (one timed run each, returning its seconds) ``repeats`` times: in round r the
+    order starts at the r-th callable and wraps round, a ``gc.collect()`` before each call, so a slow phase of a
+    shared machine falls on every variant alike. name -> the ``repeats`` times, in the order they were taken."""
+    out: dict[str, list[float]] = {k: [] for k in runs}
+    keys = list(runs)
+    for r in range(repeats):
+        for k in keys[r % len(keys):] + keys[: r % len(keys)]:
+            gc.collect()
+            out[k].append(runs[k]())
+    return out
 
 
 def command(argv_tail: str) -> str:

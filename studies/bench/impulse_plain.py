@@ -23,7 +23,6 @@ the table's header); all variants of one N in one process.
 from __future__ import annotations
 
 import argparse
-import gc
 import statistics
 import sys
 import time
@@ -36,7 +35,7 @@ import pandas as pd
 from reference_dem import initial_state
 from reference_dem.atomic import save_csv
 from reference_dem.starts import continue_state
-from studies.bench.common import BENCH, command, machine_note, table, write_keeping_notes
+from studies.bench.common import BENCH, command, interleaved, machine_note, table, write_keeping_notes
 from studies.options import REPEATS, out_folder_path
 
 #: ``swirl bench impulse-plain``
@@ -97,17 +96,6 @@ def timers(engine: str, n: int, st: dict) -> dict[str, Callable[[], float]]:
 
     return {"engine": run_engine(False), "plain": run_plain(False), "engine_mu0": run_engine(True),
             "plain_mu0": run_plain(True)}
-
-
-def interleaved(runs: dict[str, Callable[[], float]], repeats: int) -> dict[str, list[float]]:
-    """Each callable ``repeats`` times, the order rotating within each round, a gc.collect() before each."""
-    out: dict[str, list[float]] = {k: [] for k in runs}
-    keys = list(runs)
-    for r in range(repeats):
-        for k in keys[r % len(keys):] + keys[: r % len(keys)]:
-            gc.collect()
-            out[k].append(runs[k]())
-    return out
 
 
 def row(engine: str, n: int, repeats: int) -> dict:

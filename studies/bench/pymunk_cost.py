@@ -28,7 +28,6 @@ from __future__ import annotations
 
 import argparse
 import contextlib
-import gc
 import math
 import statistics
 import sys
@@ -42,7 +41,7 @@ import pandas as pd
 from reference_dem import initial_state
 from reference_dem.atomic import save_csv
 from reference_dem.starts import continue_state
-from studies.bench.common import bench_folder, command, machine_note, out_help, table, write_keeping_notes
+from studies.bench.common import bench_folder, command, interleaved, machine_note, out_help, table, write_keeping_notes
 from studies.options import REPEATS, out_folder_path
 
 #: ``swirl bench pymunk-cost``
@@ -125,17 +124,6 @@ def threaded_spaces(threads: int = 2):  # noqa: ANN201
         yield
     finally:
         sp.new_space = real
-
-
-def interleaved(runs: dict[str, Callable[[], float]], repeats: int) -> dict[str, list[float]]:
-    """Each callable ``repeats`` times, the order rotating within each repeat, a gc.collect() before each."""
-    out: dict[str, list[float]] = {k: [] for k in runs}
-    keys = list(runs)
-    for r in range(repeats):
-        for k in keys[r % len(keys):] + keys[: r % len(keys)]:
-            gc.collect()
-            out[k].append(runs[k]())
-    return out
 
 
 def _ratio(a: list[float], b: list[float]) -> tuple[float, float, float]:
