@@ -159,40 +159,33 @@ def run(args: argparse.Namespace) -> int:
     out.mkdir(parents=True, exist_ok=True)
     cmd = f"swirl bench mujoco --only {','.join(sorted(only))} --jobs {args.jobs}"
     parts = [f"# swirl bench mujoco\n\nCommand: `{cmd}`; git revision {_revision()}; {machine_note()}.\n"]
+
+    def section(name: str, heading: str, df: pd.DataFrame) -> None:
+        """bench_mujoco_<name>.csv, and ``df`` under ``heading`` in the .md and on the terminal."""
+        save_csv(df, out / f"bench_mujoco_{name}.csv", index=False)
+        parts.append(f"## {heading}\n\n" + table(df, 4))
+        print(table(df, 4))
+
     if "impacts" in only:
-        df = impacts_table()
-        save_csv(df, out / "bench_mujoco_impacts.csv", index=False)
-        parts.append("## Head-on restitution against dt (16 impact phases)\n\n" + table(df, 4))
-        print(table(df, 4))
+        section("impacts", "Head-on restitution against dt (16 impact phases)", impacts_table())
     if "friction" in only:
-        df = friction_table()
-        save_csv(df, out / "bench_mujoco_friction.csv", index=False)
-        parts.append("## Oblique wall impacts against the friction settings (v_n = 10 cm/s; slip 40 or 1 cm/s)\n\n"
-                     + table(df, 4))
-        print(table(df, 4))
+        section("friction", "Oblique wall impacts against the friction settings (v_n = 10 cm/s; slip 40 or 1 cm/s)",
+                friction_table())
     if "dt" in only:
         df, runs = dt_table(args.jobs)
-        save_csv(df, out / "bench_mujoco_dt.csv", index=False)
         save_csv(runs, out / "bench_mujoco_dt_runs.csv", index=False)
-        parts.append(f"## Work-precision: f against dt ({len(WP_SEEDS)} seeds, {WP_SETTLE:g} + {WP_PERIODS:g} periods; "
-                     f"reference dt = {min(DTS):g} s; CPU time of this process)\n\n" + table(df, 4))
-        print(table(df, 4))
+        section("dt", f"Work-precision: f against dt ({len(WP_SEEDS)} seeds, {WP_SETTLE:g} + {WP_PERIODS:g} periods; "
+                f"reference dt = {min(DTS):g} s; CPU time of this process)", df)
     if "condim" in only:
         from studies.bench.mujoco_setup import condim_table
 
-        df = condim_table()
-        save_csv(df, out / "bench_mujoco_condim.csv", index=False)
-        parts.append("## condim 1 against 3 at mu = 0 (CPU time per step, medians of interleaved pairs; ratio: "
-                     "median of the pairs' condim 1 / condim 3)\n\n" + table(df, 4))
-        print(table(df, 4))
+        section("condim", "condim 1 against 3 at mu = 0 (CPU time per step, medians of interleaved pairs; ratio: "
+                "median of the pairs' condim 1 / condim 3)", condim_table())
     if "compile" in only:
         from studies.bench.mujoco_setup import compile_table
 
-        df = compile_table()
-        save_csv(df, out / "bench_mujoco_compile.csv", index=False)
-        parts.append("## Building the model at N disks (CPU s; vs_engine: total over the engine's from_xml_string; "
-                     "identical: every MjModel array equal to the XML-built one's)\n\n" + table(df, 4))
-        print(table(df, 4))
+        section("compile", "Building the model at N disks (CPU s; vs_engine: total over the engine's "
+                "from_xml_string; identical: every MjModel array equal to the XML-built one's)", compile_table())
     write_keeping_notes(out / ("bench_mujoco.md" if only == set(sections)
                                else f"bench_mujoco_{'_'.join(sorted(only))}.md"), "\n\n".join(parts))
     return 0
