@@ -113,3 +113,25 @@ def test_the_stiffness_figure_names_the_rule_its_rows_and_its_reference_ran(tmp_
     legends = [t.get_text() for ax in fig.axes if ax.get_legend() for t in ax.get_legend().get_texts()]
     (star,) = [t for t in legends if "reversal study (N =" in t]
     assert "tangential_coulomb = total" in star
+
+
+def _same(cell: str, value) -> bool:  # noqa: ANN001
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        return cell == str(value)
+    try:
+        return float(cell) == float(value)
+    except ValueError:
+        return False
+
+
+@pytest.mark.parametrize("path", ALL_TABLES, ids=[str(p.parent.relative_to(RESULTS)) for p in ALL_TABLES])
+def test_each_committed_rows_setting_columns_are_its_configs(path):
+    # A column named as a config field (dt, mu_floor, ...) is a label of the row: it says what its config ran.
+    wrong = []
+    for line, row in enumerate(_rows(path), start=2):
+        entry = engines.get(row["engine"])
+        config = entry.config_from_dict(json.loads(row["config"])).to_dict()
+        for name in set(row) & set(config):
+            if config[name] is not None and row[name] != "" and not _same(row[name], config[name]):
+                wrong.append(f"line {line}: {name} = {row[name]}, config {config[name]!r}")
+    assert not wrong, f"{path}: " + "; ".join(wrong[:5])
