@@ -42,6 +42,22 @@ def rigid_rotation(n: int = 7, omega: float = 3.0, periods: float = 6.0, frames:
     return make_traj(scene, t, pos, vel)
 
 
+def assert_slides_at_the_coulomb_cap(tr: Trajectory, mu: float, g: float) -> None:
+    """A lone sphere on the swirled floor below its rolling threshold (mu < (2/7) A w^2 / g), over the run's
+    second half: the contact point keeps slipping (> 1 cm/s, against 1e-3 when it rolls) and the floor's force
+    is the Coulomb cap, |dv/dt| = mu g (finite differences of the frames; 2e-3 relative). Shared by the floor
+    proofs of every engine with a floor mode (tests/dem/test_floor.py, tests/bullet/test_bullet_floor.py)."""
+    import pytest
+
+    scene = tr.scene
+    last = tr.t > 0.5 * scene.period
+    r, w = scene.disk_radius, tr.spin_xyz[:, 0]
+    slip = tr.vel[:, 0] - tr.dish_vel - r * np.stack([w[:, 1], -w[:, 0]], axis=1)
+    assert np.linalg.norm(slip[last], axis=1).min() > 1.0
+    acc = np.gradient(tr.vel[:, 0], tr.t, axis=0)
+    assert np.linalg.norm(acc[last], axis=1) == pytest.approx(mu * g, rel=2e-3)
+
+
 # ---- figures: what a test asserts about a drawn figure (its content, not its file size) ----------------------
 
 

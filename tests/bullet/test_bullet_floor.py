@@ -20,6 +20,7 @@ pytest.importorskip("pybullet")
 
 from swirl_bullet import BulletConfig, simulate  # noqa: E402
 from swirl_bullet.floor import GRAVITY, RESTING_PENETRATION  # noqa: E402
+from tests.helpers import assert_slides_at_the_coulomb_cap  # noqa: E402
 
 G = GRAVITY
 K = 0.4
@@ -83,13 +84,7 @@ def test_sphere_on_swirled_floor_slides_below_threshold():
     cap: |dv/dt| = mu g (finite differences of the 4-step frames: measured within 3e-5; 2e-3 allowed)."""
     mu = 0.08
     assert mu < THRESHOLD
-    tr = lone(floor(mu_floor=mu), SWIRLED, 1.0)
-    last = tr.t > 0.5 * SWIRLED.period
-    r, w = SWIRLED.disk_radius, tr.spin_xyz[:, 0]
-    slip = tr.vel[:, 0] - tr.dish_vel - r * np.stack([w[:, 1], -w[:, 0]], axis=1)
-    assert np.linalg.norm(slip[last], axis=1).min() > 1.0
-    acc = np.gradient(tr.vel[:, 0], tr.t, axis=0)
-    assert np.linalg.norm(acc[last], axis=1) == pytest.approx(mu * G, rel=2e-3)
+    assert_slides_at_the_coulomb_cap(lone(floor(mu_floor=mu), SWIRLED, 1.0), mu, G)
 
 
 # ---- (c) resting spheres, hops and penetration ---------------------------------------------------------------
@@ -151,16 +146,27 @@ def test_frictionless_floor_collision_is_the_planar_modes(case):
     assert np.abs(tr.spin_xyz[..., :2]).max() < 1e-12
 
 
+#: Bullet's rolling-friction coefficient of the rolling tests [cm]: 2 % of the radius.
+MU_R = 0.02 * STATIC.disk_radius
+
+
+def rolling_sphere(v0: float, direction, periods: float) -> Trajectory:  # noqa: ANN001
+    """A lone sphere rolling without slip at ``v0`` [cm/s] along the unit vector ``direction`` on the static
+    floor (mu_floor = 0.5, rolling friction MU_R), run ``periods`` periods."""
+    dx, dy = direction
+    r = STATIC.disk_radius
+    return lone(floor(mu_floor=0.5, floor_rolling_friction=MU_R), STATIC, periods, vel=(v0 * dx, v0 * dy),
+                spin_xyz=[[-v0 * dy / r, v0 * dx / r, 0.0]])
+
+
 # ---- (e) Bullet's rolling friction ------------------------------------------------------------------------
 def test_rolling_friction_decelerates_at_five_sevenths_mu_r_g_over_r():
     """A sphere rolling slowly (0.4 cm/s: less than the breaking threshold 1e-4 cm a step, so its floor
     manifold keeps one point) on a static floor: Bullet's rows cap the torque at mu_r |F_N| and the sliding
     friction keeps v = R w, so v falls at (5/7) mu_r g / R (1e-9; measured 2e-16), its line reaching 0 at the
     closed form's t = 7 v0 R / (5 mu_r g) (1e-6 s), and it rests afterwards (the rows hold it, no creep)."""
-    r, v0 = STATIC.disk_radius, 0.4
-    mu_r = 0.02 * r
-    tr = lone(floor(mu_floor=0.5, floor_rolling_friction=mu_r), STATIC, 0.2, vel=(v0, 0.0),
-              spin_xyz=[[0.0, v0 / r, 0.0]])
+    r, v0, mu_r = STATIC.disk_radius, 0.4, MU_R
+    tr = rolling_sphere(v0, (1.0, 0.0), 0.2)
     v = tr.vel[:, 0, 0]
     t_stop = 7 * v0 * r / (5 * mu_r * G)
     rolling = (tr.t > 0.001) & (tr.t < 0.9 * t_stop)
@@ -175,11 +181,9 @@ def test_rolling_friction_is_capped_per_axis_a_box():
     """Bullet caps the torque about each in-plane axis (x and y on a level floor: btPlaneSpace1 of e_z) at
     mu_r |F_N| on its own, so a sphere rolling along (0.6, 0.8) decelerates along its path at (0.6 + 0.8) x
     the closed form while both rows are capped (1e-9): the box, not the disk, of Bullet's model."""
-    r, v0 = STATIC.disk_radius, 0.4
-    mu_r = 0.02 * r
+    r, v0, mu_r = STATIC.disk_radius, 0.4, MU_R
     d = np.array([0.6, 0.8])
-    tr = lone(floor(mu_floor=0.5, floor_rolling_friction=mu_r), STATIC, 0.05, vel=tuple(v0 * d),
-              spin_xyz=[[-v0 * d[1] / r, v0 * d[0] / r, 0.0]])
+    tr = rolling_sphere(v0, d, 0.05)
     along = tr.vel[:, 0] @ d
     early = (tr.t > 0.001) & (tr.t < 0.008)
     assert -np.polyfit(tr.t[early], along[early], 1)[0] == pytest.approx(1.4 * 5 / 7 * mu_r * G / r, rel=1e-9)
@@ -193,10 +197,8 @@ def test_fast_rolling_sphere_feels_every_manifold_point():
     deceleration over its first 0.1 s is measured 1.110x the one-point closed form at dt = 2e-4 s (1.087x over
     0.2 s). Bullet's model as it runs, so the study's rolling cells are read with it: more than 1.02x, less
     than 1.15x."""
-    r, v0 = STATIC.disk_radius, 4.0
-    mu_r = 0.02 * r
-    tr = lone(floor(mu_floor=0.5, floor_rolling_friction=mu_r), STATIC, 0.25, vel=(v0, 0.0),
-              spin_xyz=[[0.0, v0 / r, 0.0]])
+    r, v0, mu_r = STATIC.disk_radius, 4.0, MU_R
+    tr = rolling_sphere(v0, (1.0, 0.0), 0.25)
     v = tr.vel[:, 0, 0]
     t_stop = 7 * v0 * r / (5 * mu_r * G)
     rolling = tr.t > 0.05 * t_stop  # 0.014 .. 0.1 s, t_stop = 0.29 s

@@ -19,6 +19,7 @@ from reference_dem.dem import DemConfig, simulate
 from reference_dem.dem.floor import GRAVITY
 from reference_dem.placement import initial_state
 from reference_dem.trajectory import Trajectory
+from tests.helpers import assert_slides_at_the_coulomb_cap
 
 G = GRAVITY
 K = 0.4  # I / (m R^2) of a solid sphere
@@ -88,13 +89,7 @@ def test_sphere_on_swirled_floor_slides_below_threshold(law):
     force is the Coulomb cap: |dv/dt| = mu g (finite differences of the 4-step frames: 2e-3 relative)."""
     mu = 0.08
     assert mu < THRESHOLD
-    tr = lone(floor(mu_floor=mu, tangential=law), SWIRLED, 1.0)
-    last = tr.t > 0.5 * SWIRLED.period
-    r, w = SWIRLED.disk_radius, tr.spin_xyz[:, 0]
-    slip = tr.vel[:, 0] - tr.dish_vel - r * np.stack([w[:, 1], -w[:, 0]], axis=1)
-    assert np.linalg.norm(slip[last], axis=1).min() > 1.0
-    acc = np.gradient(tr.vel[:, 0], tr.t, axis=0)
-    assert np.linalg.norm(acc[last], axis=1) == pytest.approx(mu * G, rel=2e-3)
+    assert_slides_at_the_coulomb_cap(lone(floor(mu_floor=mu, tangential=law), SWIRLED, 1.0), mu, G)
 
 
 # ---- (c) resting spheres -------------------------------------------------------------------------------
