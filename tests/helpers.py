@@ -58,6 +58,16 @@ def assert_slides_at_the_coulomb_cap(tr: Trajectory, mu: float, g: float) -> Non
     assert np.linalg.norm(acc[last], axis=1) == pytest.approx(mu * g, rel=2e-3)
 
 
+def assert_floor_fields_survive_a_file(tr: Trajectory, folder) -> Trajectory:  # noqa: ANN001
+    """A floor run's heights z (T, N) and spin vectors spin_xyz (T, N, 3) come back from its npz file in
+    ``folder`` bit for bit, and the planar spin is spin_xyz's z component; returns the loaded trajectory."""
+    back = Trajectory.load(tr.save(folder / "floor.npz"))
+    np.testing.assert_array_equal(back.z, tr.z)
+    np.testing.assert_array_equal(back.spin_xyz, tr.spin_xyz)
+    np.testing.assert_array_equal(back.spin, tr.spin_xyz[..., 2])
+    return back
+
+
 # ---- figures: what a test asserts about a drawn figure (its content, not its file size) ----------------------
 
 

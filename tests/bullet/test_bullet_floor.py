@@ -20,7 +20,7 @@ pytest.importorskip("pybullet")
 
 from swirl_bullet import BulletConfig, simulate  # noqa: E402
 from swirl_bullet.floor import GRAVITY, RESTING_PENETRATION  # noqa: E402
-from tests.helpers import assert_slides_at_the_coulomb_cap  # noqa: E402
+from tests.helpers import assert_floor_fields_survive_a_file, assert_slides_at_the_coulomb_cap  # noqa: E402
 
 G = GRAVITY
 K = 0.4
@@ -238,10 +238,7 @@ def test_planar_stepper_refuses_a_floor_config_and_old_dicts_load():
 
 def test_trajectory_keeps_z_and_spin_vector_through_a_file(tmp_path):
     tr = lone(floor(mu_floor=0.3), STATIC, 0.05, vel=(5.0, 0.0))
-    back = Trajectory.load(tr.save(tmp_path / "floor.npz"))
-    np.testing.assert_array_equal(back.z, tr.z)
-    np.testing.assert_array_equal(back.spin_xyz, tr.spin_xyz)
-    np.testing.assert_array_equal(back.spin, tr.spin_xyz[..., 2])
+    assert_floor_fields_survive_a_file(tr, tmp_path)
     assert tr.engine == "bullet" and tr.config["floor"] is True
     flat = simulate(STATIC, BulletConfig(), periods=0.05, sample_every=10)
     assert flat.z is None and "floor" not in flat.info

@@ -19,7 +19,7 @@ from reference_dem.dem import DemConfig, simulate
 from reference_dem.dem.floor import GRAVITY
 from reference_dem.placement import initial_state
 from reference_dem.trajectory import Trajectory
-from tests.helpers import assert_slides_at_the_coulomb_cap
+from tests.helpers import assert_floor_fields_survive_a_file, assert_slides_at_the_coulomb_cap
 
 G = GRAVITY
 K = 0.4  # I / (m R^2) of a solid sphere
@@ -229,10 +229,7 @@ def test_floor_stability_limits_are_guarded():
 
 def test_trajectory_keeps_z_and_spin_vector_through_a_file(tmp_path):
     tr = lone(floor(mu_floor=0.3), STATIC, 0.05, vel=(5.0, 0.0))
-    back = Trajectory.load(tr.save(tmp_path / "floor.npz"))
-    np.testing.assert_array_equal(back.z, tr.z)
-    np.testing.assert_array_equal(back.spin_xyz, tr.spin_xyz)
-    np.testing.assert_array_equal(back.spin, tr.spin_xyz[..., 2])
+    back = assert_floor_fields_survive_a_file(tr, tmp_path)
     assert back.slice(1, 3).z.shape == (2, 1)
     flat = simulate(STATIC, DemConfig(backend="numpy"), periods=0.05, sample_every=10)
     assert flat.z is None and flat.spin_xyz is None and "floor" not in flat.info
