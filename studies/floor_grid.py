@@ -10,3 +10,5 @@ MU_FLOORS = (0.0, 0.05, 0.1, 0.2, 0.5)
 MU_ROLLS = (0.002, 0.01)
 #: Line style per rolling resistance (0: none).
 ROLL_STYLES = {0.0: "-", 0.002: "--", 0.01: ":"}
+#: Marker fill per rolling resistance (0: none), where points stand without a line (fig_floor_plane.png).
+ROLL_FILLS = {0.0: "full", 0.002: "left", 0.01: "none"}

@@ -151,27 +151,34 @@ def _plane(ax: Any, t: pd.DataFrame, mus: list[float], rolls: list[float], possi
 
 
 def _curves(b: Any, c: Any, t: pd.DataFrame) -> None:
-    from .floor_grid import MU_FLOORS, ROLL_STYLES
+    from .floor_grid import MU_FLOORS, ROLL_FILLS, ROLL_STYLES
 
+    rolls = {mu: sorted(g["mu_roll"]) for mu, g in t.groupby("mu_floor")}  # the series run at each mu_floor
     for roll, g in t.groupby("mu_roll", sort=True):
         g = g.sort_values("mu_floor")
         what = "no rolling resistance" if not roll else f"μ_roll = {roll:g}"
         ok = np.isfinite(g["N_c"]).to_numpy()
-        lo = (g["N_c"] - g["ci_low"]).to_numpy()
-        hi = (g["ci_high"] - g["N_c"]).to_numpy()
-        ls = ROLL_STYLES.get(roll, "-.")
+        # On the whole mu_floor grid: a cell this series did not run (or without a crossing) is a gap in its
+        # line, which joined 0.1 to 0.5 over an unrun 0.2 (a trend not measured). Where points stand alone, the
+        # marker's fill tells the series, and the series stand side by side (they sat on one another).
+        line = g.set_index("mu_floor").reindex(sorted({*MU_FLOORS, *g["mu_floor"]}))
+        x = line.index + [0.012 * (rolls[mu].index(roll) - (len(rolls[mu]) - 1) / 2) if roll in rolls.get(mu, ())
+                          else 0.0 for mu in line.index]
+        style = {"ls": ROLL_STYLES.get(roll, "-."), "fillstyle": ROLL_FILLS.get(roll, "none"), "capsize": 3}
         if ok.any():
-            b.errorbar(g["mu_floor"][ok], g["N_c"][ok], yerr=[lo[ok], hi[ok]], marker="o", capsize=3, ls=ls,
-                       color="k", label=f"N_c, {what}")
-        for _, r in g[~ok].iterrows():
+            b.errorbar(x, line["N_c"], yerr=[line["N_c"] - line["ci_low"], line["ci_high"] - line["N_c"]],
+                       marker="o", color="k", label=f"N_c, {what}", **style)
+        said: set[str] = set()
+        for (_, r), xr in zip(g[~ok].iterrows(), x[line.index.isin(g["mu_floor"][~ok])], strict=True):
             below = r["f_at_n_min"] <= 0
-            b.plot([r["mu_floor"]], [r["n_min"] if below else r["n_max"]], marker="v" if below else "^",
-                   color="k", mfc="none", ms=8, ls="",
-                   label=(f"no crossing, {what}: f ≤ 0 from N = {r['n_min']:g}" if below
-                          else f"no crossing, {what}: f > 0 up to N = {r['n_max']:g}"))
+            text = (f"no crossing, {what}: f ≤ 0 from N = {r['n_min']:g}" if below
+                    else f"no crossing, {what}: f > 0 up to N = {r['n_max']:g}")
+            b.plot([xr], [r["n_min"] if below else r["n_max"]], marker="v" if below else "^", color="k", ms=8,
+                   ls="", fillstyle=style["fillstyle"], label=None if text in said else text)  # in the key once
+            said.add(text)
         for n, color in ((26, "tab:blue"), (37, "tab:red")):
-            c.errorbar(g["mu_floor"], g[f"f_{n}"], yerr=g[f"f_{n}_err"], marker="o" if n == 26 else "s",
-                       capsize=3, ls=ls, color=color, label=f"f({n}), {what}")
+            c.errorbar(x, line[f"f_{n}"], yerr=line[f"f_{n}_err"], marker="o" if n == 26 else "s", color=color,
+                       label=f"f({n}), {what}", **style)
     b.axhspan(PAPER_NC - NC_NEAR, PAPER_NC + NC_NEAR, color="gold", alpha=0.3,
               label=f"paper: N_c ≈ {PAPER_NC} (± {NC_NEAR:g})")
     b.set_xlabel("floor friction μ_floor (dimensionless)")

@@ -15,10 +15,11 @@ FLOOR = Path(__file__).resolve().parents[2] / "studies" / "results" / "floor"
 def test_the_floor_figure_keys_say_each_entry_once_and_join_no_cells_not_run(tmp_path, monkeypatch):
     figures = keep_figures_unrendered(monkeypatch)
     plot_floor(FLOOR, out=tmp_path)
-    fig = figures[0]
-    panels = [ax for ax in fig.axes if ax.get_title().startswith("N_c with")]
-    assert panels
-    for ax in fig.axes:
+    axes = [ax for fig in figures for ax in fig.axes]  # fig_floor.png and fig_floor_plane.png
+    panels = [ax for ax in axes if ax.get_title().startswith("N_c with") or " against floor friction" in
+              ax.get_title() or "f at the paper's N" in ax.get_title()]
+    assert len(figures) == 2 and panels
+    for ax in axes:
         if ax.get_legend() is not None:
             texts = [t.get_text() for t in ax.get_legend().get_texts()]
             assert len(texts) == len(set(texts)), texts
