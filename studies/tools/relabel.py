@@ -91,7 +91,8 @@ def folders(names: Sequence[str]) -> list[Path]:
         path = RESULTS / name if (RESULTS / name).is_dir() else Path(name)
         found = sorted(p.parent for p in path.rglob("runs.csv"))
         if not found:
-            raise SystemExit(f"relabel: {name}: no runs.csv in it or below it")
+            raise ValueError(f"{name}: no runs.csv in it or below it (a results folder, or a folder name below "
+                             "studies/results)")
         out += found
     return out
 
@@ -103,11 +104,15 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = p.parse_args(argv)
     command = " ".join(["python -m studies.tools.relabel", *(sys.argv[1:] if argv is None else argv)])
     any_change = False
-    for folder in folders(args.folders):
-        changed = relabel(folder, command, check=args.check)
-        any_change |= bool(changed)
-        for (old, now), k in changed.items():
-            print(f"{folder}: {k} rows {'would say' if args.check else 'now say'} {now!r} (was {old!r})")
+    try:
+        for folder in folders(args.folders):
+            changed = relabel(folder, command, check=args.check)
+            any_change |= bool(changed)
+            for (old, now), k in changed.items():
+                print(f"{folder}: {k} rows {'would say' if args.check else 'now say'} {now!r} (was {old!r})")
+    except (ValueError, OSError) as exc:  # a folder without a table, locked, or unreadable: one line, no traceback
+        print(f"relabel: {exc}", file=sys.stderr)
+        return 2
     return 1 if args.check and any_change else 0
 
 

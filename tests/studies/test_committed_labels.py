@@ -135,3 +135,9 @@ def test_each_committed_rows_setting_columns_are_its_configs(path):
             if config[name] is not None and row[name] != "" and not _same(row[name], config[name]):
                 wrong.append(f"line {line}: {name} = {row[name]}, config {config[name]!r}")
     assert not wrong, f"{path}: " + "; ".join(wrong[:5])
+
+
+def test_relabel_names_a_folder_without_a_table_in_one_line(tmp_path, capsys):
+    assert relabel.main([str(tmp_path / "nothing_here")]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "nothing_here: no runs.csv" in err
