@@ -19,6 +19,7 @@ from reference_dem.dem import DemConfig, simulate
 from reference_dem.dem.floor import GRAVITY
 from reference_dem.placement import initial_state
 from reference_dem.trajectory import Trajectory
+from tests.helpers import assert_floor_fields_survive_a_file, assert_slides_at_the_coulomb_cap
 
 G = GRAVITY
 K = 0.4  # I / (m R^2) of a solid sphere
@@ -88,13 +89,7 @@ def test_sphere_on_swirled_floor_slides_below_threshold(law):
     force is the Coulomb cap: |dv/dt| = mu g (finite differences of the 4-step frames: 2e-3 relative)."""
     mu = 0.08
     assert mu < THRESHOLD
-    tr = lone(floor(mu_floor=mu, tangential=law), SWIRLED, 1.0)
-    last = tr.t > 0.5 * SWIRLED.period
-    r, w = SWIRLED.disk_radius, tr.spin_xyz[:, 0]
-    slip = tr.vel[:, 0] - tr.dish_vel - r * np.stack([w[:, 1], -w[:, 0]], axis=1)
-    assert np.linalg.norm(slip[last], axis=1).min() > 1.0
-    acc = np.gradient(tr.vel[:, 0], tr.t, axis=0)
-    assert np.linalg.norm(acc[last], axis=1) == pytest.approx(mu * G, rel=2e-3)
+    assert_slides_at_the_coulomb_cap(lone(floor(mu_floor=mu, tangential=law), SWIRLED, 1.0), mu, G)
 
 
 # ---- (c) resting spheres -------------------------------------------------------------------------------
@@ -234,10 +229,7 @@ def test_floor_stability_limits_are_guarded():
 
 def test_trajectory_keeps_z_and_spin_vector_through_a_file(tmp_path):
     tr = lone(floor(mu_floor=0.3), STATIC, 0.05, vel=(5.0, 0.0))
-    back = Trajectory.load(tr.save(tmp_path / "floor.npz"))
-    np.testing.assert_array_equal(back.z, tr.z)
-    np.testing.assert_array_equal(back.spin_xyz, tr.spin_xyz)
-    np.testing.assert_array_equal(back.spin, tr.spin_xyz[..., 2])
+    back = assert_floor_fields_survive_a_file(tr, tmp_path)
     assert back.slice(1, 3).z.shape == (2, 1)
     flat = simulate(STATIC, DemConfig(backend="numpy"), periods=0.05, sample_every=10)
     assert flat.z is None and flat.spin_xyz is None and "floor" not in flat.info
