@@ -21,6 +21,7 @@ import numba
 import numpy as np
 
 jit = numba.njit(cache=True, error_model="numpy", fastmath=False)
+inline = numba.njit(cache=True, error_model="numpy", inline="always")
 
 #: The coefficient vector's entries, in order (see :func:`coefficients`).
 COEF = ("r", "inner", "inv_m", "inv_i", "y", "cn_d", "cn_w", "ct_d", "ct_w", "mu_d", "mu_w", "kt", "dt", "skin",
@@ -154,26 +155,37 @@ def viscous_forces(t, x, y, vx, vy, w, ax, ay, aw, c, refx, refy, pi, pj, npairs
     return npairs
 
 
+@inline
+def _drift(x, y, th, vx, vy, w, ax, ay, aw, pvx, pvy, pw, dt):
+    """Verlet's first half: q += dt v + dt^2/2 a and the predicted velocity v + dt a (the engine's expressions)."""
+    h = 0.5 * dt * dt
+    for i in range(len(x)):
+        x[i] += dt * vx[i] + h * ax[i]
+        y[i] += dt * vy[i] + h * ay[i]
+        th[i] += dt * w[i] + h * aw[i]
+        pvx[i], pvy[i], pw[i] = vx[i] + dt * ax[i], vy[i] + dt * ay[i], w[i] + dt * aw[i]
+
+
+@inline
+def _kick(vx, vy, w, ax, ay, aw, bx, by, bw, dt):
+    """Verlet's second half: v += dt/2 (a + a_new), a = a_new."""
+    hd = 0.5 * dt
+    for i in range(len(vx)):
+        vx[i] += hd * (ax[i] + bx[i])
+        vy[i] += hd * (ay[i] + by[i])
+        w[i] += hd * (aw[i] + bw[i])
+        ax[i], ay[i], aw[i] = bx[i], by[i], bw[i]
+
+
 @jit
 def viscous_run(k0, k1, x, y, th, vx, vy, w, ax, ay, aw, c, refx, refy, pi, pj, npairs):
     """Velocity-Verlet steps k0+1..k1 (a holds a(t_k0) on entry, as in the engine). Returns the pair count."""
-    n = len(x)
-    dt = c[DT]
-    h, hd = 0.5 * dt * dt, 0.5 * dt
-    pvx, pvy, pw = np.empty(n), np.empty(n), np.empty(n)
-    bx, by, bw = np.empty(n), np.empty(n), np.empty(n)
+    n, dt = len(x), c[DT]
+    pvx, pvy, pw, bx, by, bw = np.empty(n), np.empty(n), np.empty(n), np.empty(n), np.empty(n), np.empty(n)
     for k in range(k0 + 1, k1 + 1):
-        for i in range(n):
-            x[i] += dt * vx[i] + h * ax[i]
-            y[i] += dt * vy[i] + h * ay[i]
-            th[i] += dt * w[i] + h * aw[i]
-            pvx[i], pvy[i], pw[i] = vx[i] + dt * ax[i], vy[i] + dt * ay[i], w[i] + dt * aw[i]
+        _drift(x, y, th, vx, vy, w, ax, ay, aw, pvx, pvy, pw, dt)
         npairs = viscous_forces(k * dt, x, y, pvx, pvy, pw, bx, by, bw, c, refx, refy, pi, pj, npairs)
-        for i in range(n):
-            vx[i] += hd * (ax[i] + bx[i])
-            vy[i] += hd * (ay[i] + by[i])
-            w[i] += hd * (aw[i] + bw[i])
-            ax[i], ay[i], aw[i] = bx[i], by[i], bw[i]
+        _kick(vx, vy, w, ax, ay, aw, bx, by, bw, dt)
     return npairs
 
 
@@ -298,24 +310,13 @@ def spring_forces(t, x, y, th, vx, vy, w, ax, ay, aw, c, refx, refy, pi, pj, npa
 def spring_run(k0, k1, x, y, th, vx, vy, w, ax, ay, aw, c, refx, refy, pi, pj, npairs, st, wst, xc, yc, thc,
                dcur):
     """Velocity-Verlet steps k0+1..k1 of the spring law (every step accepted). Returns the pair count."""
-    n = len(x)
-    dt = c[DT]
-    h, hd = 0.5 * dt * dt, 0.5 * dt
-    pvx, pvy, pw = np.empty(n), np.empty(n), np.empty(n)
-    bx, by, bw = np.empty(n), np.empty(n), np.empty(n)
+    n, dt = len(x), c[DT]
+    pvx, pvy, pw, bx, by, bw = np.empty(n), np.empty(n), np.empty(n), np.empty(n), np.empty(n), np.empty(n)
     for k in range(k0 + 1, k1 + 1):
-        for i in range(n):
-            x[i] += dt * vx[i] + h * ax[i]
-            y[i] += dt * vy[i] + h * ay[i]
-            th[i] += dt * w[i] + h * aw[i]
-            pvx[i], pvy[i], pw[i] = vx[i] + dt * ax[i], vy[i] + dt * ay[i], w[i] + dt * aw[i]
+        _drift(x, y, th, vx, vy, w, ax, ay, aw, pvx, pvy, pw, dt)
         npairs = spring_forces(k * dt, x, y, th, pvx, pvy, pw, bx, by, bw, c, refx, refy, pi, pj, npairs, st, wst,
                                xc, yc, thc, dcur, True)
-        for i in range(n):
-            vx[i] += hd * (ax[i] + bx[i])
-            vy[i] += hd * (ay[i] + by[i])
-            w[i] += hd * (aw[i] + bw[i])
-            ax[i], ay[i], aw[i] = bx[i], by[i], bw[i]
+        _kick(vx, vy, w, ax, ay, aw, bx, by, bw, dt)
     return npairs
 
 
