@@ -1,6 +1,6 @@
-"""The performance page's soft-kernel numbers, recomputed from studies/results/bench/dem/bench_kernel.csv and
-bench_kernel_before.csv (``swirl bench kernel``; issue 32, target 3): the compiled step and force evaluation
-against a minimal hand-written numba loop, and against the arithmetic floor."""
+"""The performance page's soft-kernel numbers, recomputed from studies/results/bench/dem/bench_kernel.csv,
+bench_kernel_before.csv and bench_kernel_spring.csv (``swirl bench kernel``; issue 32, target 3): the compiled
+step and force evaluation against a minimal hand-written numba loop, and against the arithmetic floor."""
 
 from __future__ import annotations
 
@@ -9,8 +9,8 @@ import pytest
 from tests.docs.readme_tables import csv, num, user_text
 
 
-def _ratios(name: str, part: str) -> str:
-    g = csv(f"bench/dem/{name}.csv").query("impl == 'project' and law == 'viscous' and part == @part")
+def _ratios(name: str, part: str, law: str = "viscous") -> str:
+    g = csv(f"bench/dem/{name}.csv").query("impl == 'project' and law == @law and part == @part")
     return ", ".join(num(x, ".2f") for x in g.sort_values("n").project_over_minimal)
 
 
@@ -38,6 +38,9 @@ CLAIMS = [
     ("the whole step is {after} times the floor (the minimal loop {mini})",
      lambda: {"after": _floor("bench_kernel", "project"), "mini": _floor("bench_kernel", "minimal")}),
     ("its forces equal the engine's to {rel} relative", _same),
+    ("the force evaluation costs {force} times its minimal loop and the whole step {step}:",
+     lambda: {"force": _ratios("bench_kernel_spring", "force evaluation", "spring"),
+              "step": _ratios("bench_kernel_spring", "whole step", "spring")}),
 ]
 
 
