@@ -153,7 +153,8 @@ def cmd_engines(args: argparse.Namespace) -> int:
     elapsed = time.perf_counter() - t0
     cmd = command("scaling --only engines" + (f" --engines {','.join(only)}" if only else "")
                   + (" --quick" if args.quick else "") + f" --repeats {args.repeats}")
-    cols = ["engine", "n", "dt", "steps", "ns_per_disk_step", "ns_min", "ns_max", "s_per_sim_s", "place_s",
+    ran = [c for c in ("backend", "frame") if c in df]  # what ran (older tables lack them)
+    cols = ["engine", *ran, "n", "dt", "steps", "ns_per_disk_step", "ns_min", "ns_max", "s_per_sim_s", "place_s",
             "setup_s", "setup_share", "teardown_s"] + [c for c in ("plain_ns_per_disk_step", "vs_plain", "git_rev")
                                                        if c in df]
     lines = [f"# Cost against N for every registered engine (`{cmd}`)\n",

@@ -12,7 +12,14 @@ engine's own run from the placement, untimed), then ``repeats`` short runs from 
 * ``teardown_s``: the rest of the ``simulate`` call (freeing the engine's state, building the Trajectory);
 * ``plain_ns_per_disk_step`` / ``vs_plain``: for an engine with a plain-script reference
   (``Engine.plain_loop``: the same scene, dt and solver settings stepped by a bare loop), the same repeats
-  interleaved, so the ratio is from one run on the same machine state.
+  interleaved, so the ratio is from one run on the same machine state;
+* ``backend``: what computed the steps, as the run reports it: the soft disks' ``info["backend"]`` (``numba``,
+  the compiled kernel, or ``numpy``: ``backend="auto"`` runs numpy past the compiled kernel's size limit),
+  else the engine's library and version from its ``info`` (``pymunk 7.4.0``);
+* ``frame``: the frame the engine integrates in, as the run reports it (``info["frame"]`` or the config's
+  ``frame``: ``lab``, a moving wall, or ``dish``, a static wall under the fictitious gravity); an engine that
+  reports none moves its wall in the lab (the soft disks' wall has the dish's velocity in the contact law,
+  MuJoCo's dish is a body on slide joints), so ``lab``.
 
 Medians of the repeats; wall time (the machine is shared: the load average is in the notes). Runs are
 short on purpose (a few hundred steps at most), so the numbers carry the noise of a busy machine.
@@ -78,6 +85,23 @@ def _swirled(engine: engines.Engine, cfg, scene: Scene) -> tuple[dict, float]:
     return init, place_s
 
 
+def _backend(info: dict) -> str:
+    """What computed a run's steps (see the module docstring): ``info["backend"]``, else ``<library> <version>``
+    from the first ``<library>_version`` (or ``<library>_api``) entry, else ``"unreported"``."""
+    if info.get("backend"):
+        return str(info["backend"])
+    for suffix in ("_version", "_api"):
+        for key, value in info.items():
+            if key.endswith(suffix):
+                return f"{key[: -len(suffix)]} {value}"
+    return "unreported"
+
+
+def _frame(info: dict, cfg) -> str:  # noqa: ANN001
+    """The frame a run integrated in (see the module docstring)."""
+    return str(info.get("frame") or getattr(cfg, "frame", None) or "lab")
+
+
 def measure(name: str, n: int, repeats: int, budget: float = RUN_BUDGET_S) -> dict:
     """One row: the engine's default config at N (see the module docstring)."""
     engine = engines.get(name)
@@ -93,6 +117,7 @@ def measure(name: str, n: int, repeats: int, budget: float = RUN_BUDGET_S) -> di
         if isinstance(tr, Exception):
             raise tr
         wall, setup = float(tr.info["wall_s"]), float(tr.info.get("setup_s", math.nan))
+        ran = {"backend": _backend(tr.info), "frame": _frame(tr.info, cfg)}
         steps_run = int(tr.info["steps"])
         del tr  # the engine's state is freed inside simulate; the Trajectory (positions only) here
         total = time.perf_counter() - t0
@@ -110,7 +135,7 @@ def measure(name: str, n: int, repeats: int, budget: float = RUN_BUDGET_S) -> di
            "repeats": repeats, "ns_per_disk_step": wall / (steps_run * n) * 1e9,
            "ns_min": min(walls) / (steps_run * n) * 1e9, "ns_max": max(walls) / (steps_run * n) * 1e9,
            "s_per_sim_s": per_sim_s, "place_s": place_s, "setup_s": setup, "setup_share": setup / (setup + run_s),
-           "teardown_s": statistics.median(downs)}
+           "teardown_s": statistics.median(downs), **ran}
     if plains:
         plain = statistics.median(plains)
         row.update(plain_ns_per_disk_step=plain / (steps_run * n) * 1e9,
