@@ -15,8 +15,18 @@ def _table():
 def _setup() -> dict:
     df = _table()
     worst = df.loc[df.setup_share.idxmax()]
+    top = df.groupby("engine", sort=False).n.max()
+    short = "".join(f"; {name} to N = {int(n)}" for name, n in top.items() if n < df.n.max())
     return {"share": num(100 * df.setup_share.max(), ".2g"), "engine": worst.engine, "n": int(worst.n),
-            "nmax": int(df.n.max()), "engines": ", ".join(dict.fromkeys(df.engine))}
+            "nmax": int(df.n.max()), "engines": ", ".join(dict.fromkeys(df.engine)), "short": short}
+
+
+def _backends() -> dict:
+    """What the soft-disk rows ran on (the backend column, issue 32 target 7)."""
+    g = _table().query("engine.str.startswith('dem')")
+    words = {"numba": "the compiled kernel", "numpy": "the reference numpy path"}
+    used = sorted(set(g.backend))
+    return {"backends": " and ".join(used), "what": ", ".join(words.get(b, b) for b in used)}
 
 
 def _plain() -> dict:
@@ -42,7 +52,8 @@ def _exponent() -> dict:
 
 CLAIMS = [
     ("the pymunk engine's cost per disk-step grows as N^{b} for N ≥ 1000 in this table", _exponent),
-    ("measured for {engines} from N = 42 to {nmax}", _setup),
+    ("measured for {engines} from N = 42 to {nmax}{short}", _setup),
+    ("soft-disk rows ran on the {backends} backend ({what})", _backends),
     ("set-up (placement and building the engine's state) is at most {share} % of a 65-period run "
      "({engine}, N = {n})", _setup),
     ("the pymunk engine costs {ratios} times a plain pymunk loop of the same space at N = {ns}", _plain),
