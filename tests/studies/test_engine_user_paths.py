@@ -124,7 +124,11 @@ def test_swirl_bench_profile_on_the_engine(name, tmp_path, capsys):
 @pytest.mark.parametrize("name", NAMES)
 def test_swirl_bench_scaling_on_the_engine(name, tmp_path, capsys):
     _swirl(["bench", "scaling", "--quick", "--only", "engines", "--engines", name, "--out", str(tmp_path)], capsys)
-    assert name in set(pd.read_csv(tmp_path / "bench_scaling_engines_quick.csv").engine)
+    df = pd.read_csv(tmp_path / "bench_scaling_engines_quick.csv")
+    assert name in set(df.engine)
+    # every row names what ran (issue 32, target 7): a backend word and the lab or dish frame
+    assert df.backend.notna().all() and not (df.backend == "unreported").any()
+    assert set(df.frame) <= {"lab", "dish"}
 
 
 #: Known failures, each named: strict, so a fix shows as an unexpected pass and the mark goes.
