@@ -110,14 +110,33 @@ def upgrade_cells(stored: dict[str, Any]) -> dict[str, Any]:
 
 def _upgrade_configs(stored: dict[str, Any]) -> dict[str, Any]:
     out = dict(stored)
+    scenes = _stored_scenes(stored)
     for key in ("engines", "configs"):  # the reversal study's and the grids' name for the engine configs
         block = stored.get(key)
         if isinstance(block, dict):
-            out[key] = {name: engines.get(name).config_class.upgrade_dict(cfg)
-                        if name in engines.ENGINES and isinstance(cfg, dict)
-                        and hasattr(engines.get(name).config_class, "upgrade_dict") else cfg
+            out[key] = {name: _upgrade_config(engines.get(name).config_class, cfg, scenes)
+                        if name in engines.ENGINES and isinstance(cfg, dict) else cfg
                         for name, cfg in block.items()}
     return out
+
+
+def _upgrade_config(cls: type, cfg: dict[str, Any], scenes: list[Scene] | None) -> dict[str, Any]:
+    # A class whose old default differs from today's only on some Scenes (MuJoCo's condim at mu = 0) reads the
+    # request with the sweep's Scenes (upgrade_request), so a resume is refused only where the physics differ.
+    if scenes is not None and hasattr(cls, "upgrade_request"):
+        return cls.upgrade_request(cfg, scenes)
+    return cls.upgrade_dict(cfg) if hasattr(cls, "upgrade_dict") else cfg
+
+
+def _stored_scenes(stored: dict[str, Any]) -> list[Scene] | None:
+    """The Scenes of a stored sweep's cells (its --scene over each cell's scene), None where one cannot be
+    built (a hand-edited file: the configs are then upgraded as rows are)."""
+    base = stored.get("scene") if isinstance(stored.get("scene"), dict) else {}
+    cells = stored.get("cells") if isinstance(stored.get("cells"), list) else [{}]
+    try:
+        return [Scene(**{**base, **(c.get("scene") or {})}) for c in cells]
+    except (AttributeError, TypeError, ValueError):
+        return None
 
 
 # ---- the sweep ---------------------------------------------------------------------------------------

@@ -10,6 +10,7 @@ from __future__ import annotations
 import math
 import warnings
 from dataclasses import dataclass
+from typing import Any
 
 from reference_dem.errors import StabilityError
 from reference_dem.records import Record
@@ -32,6 +33,9 @@ FRICTION_DAMPING_DT_MAX = 0.6
 #: (n(n-1)/2 + n M: 1128 + 4608 at 48 disks). It stops where the soft-disk engine's brute-force kernels stop
 #: (reference_dem.dem.compiled.pairs.BRUTE_MAX_N): no all-pairs work above the paper's N.
 FRICTION_DAMPING_MAX_N = 48
+#: The condim of a stored planar config without the field: what every run made before it existed ran (condim 3
+#: with MuJoCo's least friction at mu = 0; :meth:`MujocoConfig.upgrade_dict`).
+LEGACY_CONDIM = 3
 
 
 @dataclass(frozen=True)
@@ -79,7 +83,8 @@ class MujocoConfig(Record):
             studies/results/bench/mujoco/bench_mujoco_compile_condim.md); 1: frictionless contacts, refused by
             :meth:`validate` where mu_disk or mu_wall > 0. What ran is recorded in Trajectory.info (condim_disk,
             condim_wall). The floor model keeps condim 3 for these contacts and its own floor condim
-            (:meth:`floor_condim`): condim must be None with floor=True.
+            (:meth:`floor_condim`): condim must be None with floor=True. A stored planar config without the
+            field (written before it existed) reads back as 3, what it ran (:meth:`upgrade_dict`).
         impratio: MuJoCo's ratio of friction to normal impedance [-]. Default 1 (MuJoCo's).
         solver: MuJoCo's constraint solver, "Newton" (default), "CG" or "PGS".
         iterations: solver iterations per step [-]. Default 100 (MuJoCo's); Newton converges in a few.
@@ -217,12 +222,41 @@ class MujocoConfig(Record):
         if given and self.floor is not True:
             raise ValueError(f"MujocoConfig.{given[0]} is used with floor=True only, got floor={self.floor!r}")
 
-    def contact_condims(self, scene: Scene) -> dict[str, int]:
-        """{"disk": condim of the disk-disk contacts, "wall": of the disk-wall ones} as built (see ``condim``)."""
+    @classmethod
+    def upgrade_dict(cls, data: dict[str, Any]) -> dict[str, Any]:
+        """A stored config dict in today's shape: a planar config written before ``condim`` existed (commit
+        d5eaf95) ran condim 3 for every disk-disk and disk-wall contact, MuJoCo's least friction (mjMINMU = 1e-5)
+        at mu = 0, so it reads back as condim 3, not as today's automatic choice (condim 1 at mu = 0). A floor
+        config keeps None: the floor model has always run condim 3 for these contacts, and refuses the field."""
+        data = dict(data)
+        if "condim" not in data and data.get("floor") is not True:
+            data["condim"] = LEGACY_CONDIM
+        return data
+
+    @classmethod
+    def upgrade_request(cls, data: dict[str, Any], scenes: list[Scene]) -> dict[str, Any]:
+        """A sweep's stored config (its settings.json, the request its rows were run with) in today's shape, given
+        the Scenes of the sweep's cells: as :meth:`upgrade_dict`, except where every Scene has mu_disk and
+        mu_wall > 0, where the old condim 3 and today's automatic choice build the same model, so a resume with
+        today's default is no change (the key is left out, i.e. added with today's value, as any new field)."""
+        if "condim" not in data and scenes and all(s.mu_disk > 0 and s.mu_wall > 0 for s in scenes):
+            return dict(data)
+        return cls.upgrade_dict(data)
+
+    def fixed_condims(self) -> dict[str, int] | None:
+        """:meth:`contact_condims` where the config alone decides them (the floor model, friction_damping, an
+        explicit condim); None where the Scene's friction coefficients do (condim None, planar)."""
         if self.floor or self.friction_damping is not None:
             return {"disk": 3, "wall": 3}  # the floor model as it always ran; explicit pairs damp friction rows
         if self.condim is not None:
             return {"disk": self.condim, "wall": self.condim}
+        return None
+
+    def contact_condims(self, scene: Scene) -> dict[str, int]:
+        """{"disk": condim of the disk-disk contacts, "wall": of the disk-wall ones} as built (see ``condim``)."""
+        fixed = self.fixed_condims()
+        if fixed is not None:
+            return fixed
         return {"disk": 1 if scene.mu_disk == 0 else 3, "wall": 1 if scene.mu_wall == 0 else 3}
 
     def floor_condim(self) -> int:
