@@ -226,7 +226,9 @@ def cmd_run(args: argparse.Namespace) -> int:
             bar.close()
     wall = time.perf_counter() - t0
     summary = observables.run_summary(traj)
-    contact = labels.describe_contact(config)  # the law as run (a non-default k_t is named, not "default")
+    from studies.sweep_task import described_contact
+
+    contact = described_contact(labels, config, scene)  # the law as run (a non-default k_t is named, not "default")
     values = {
         "engine": traj.engine, "engine_code": traj.engine_code, "contact_model": contact, "n": scene.n,
         "seed": args.seed, **summary,

@@ -80,11 +80,38 @@ def fill_engine_code(rows: Sequence[dict[str, Any]]) -> None:
             row["engine_code"] = engines.get(name).code if name in engines.ENGINES else legacy_engine_code(name)
 
 
-def contact_words(engine: str, config: Mapping[str, Any]) -> str:
-    """The ``contact_model`` cell of a row of ``engine`` run with ``config`` (its ``to_dict()``): the law as run
-    (``Engine.describe_contact``), so a non-default law parameter is never labelled as the default's."""
+def contact_words(engine: str, config: Mapping[str, Any], scene: Scene | None = None) -> str:
+    """The ``contact_model`` cell of a row of ``engine`` run with ``config`` (its ``to_dict()``) on ``scene``
+    (None: not known): the law as run (``Engine.describe_contact_in``), so a non-default law parameter is never
+    labelled as the default's, nor MuJoCo's frictionless condim 1 at mu = 0 as its friction cone."""
     entry = engines.get(engine)
-    return entry.describe_contact(entry.config_from_dict(dict(config)))
+    return described_contact(entry, entry.config_from_dict(dict(config)), scene)
+
+
+def described_contact(entry: Any, config: Any, scene: Scene | None = None) -> str:
+    """``entry``'s contact words of a run of the config object ``config`` on ``scene`` (None: not known)."""
+    # Only an entry whose words depend on the Scene has describe_contact_in (MuJoCo); the base class is left
+    # unchanged, and with it the code fingerprint (studies.physics) of every engine that imports it.
+    in_scene = getattr(entry, "describe_contact_in", None)
+    return entry.describe_contact(config) if in_scene is None else in_scene(config, scene)
+
+
+def contact_words_need_scene(engine: str, config: Mapping[str, Any]) -> bool:
+    """True where the ``contact_model`` words of a row of ``engine`` with ``config`` depend on its Scene
+    (MuJoCo's planar model with condim None: condim 1 where a friction coefficient is 0), so they cannot be
+    remade from the row's config alone: the row's own words, written with its Scene, are its record."""
+    entry = engines.get(engine)
+    need = getattr(entry, "contact_words_need_scene", None)
+    return need is not None and bool(need(entry.config_from_dict(dict(config))))
+
+
+def task_scene(task: Task, n: int) -> Scene | None:
+    """The Scene of ``task``'s system of N = ``n`` (its contact words may depend on it), None where it cannot be
+    built (that row is an error row whatever its words)."""
+    try:
+        return Scene(n=n, **task.scene)
+    except (TypeError, ValueError):
+        return None
 
 
 def _row(task: Task, point: Point, result: Trajectory | Exception, wall: float | None) -> dict[str, Any]:
@@ -97,7 +124,7 @@ def _row(task: Task, point: Point, result: Trajectory | Exception, wall: float |
     row.update(task.tags)
     row.update(
         engine=task.engine, engine_code=engines.get(task.engine).code,
-        contact_model=contact_words(task.engine, task.config), n=point[0], seed=point[1],
+        contact_model=contact_words(task.engine, task.config, task_scene(task, point[0])), n=point[0], seed=point[1],
         status="ok" if ok else f"error: {result}", periods=task.periods, settle=task.settle,
         dt=info.get("dt", task.config.get("dt")), wall_s=info.get("wall_s", math.nan) if wall is None else wall,
         steps=info.get("steps", ""), config=json.dumps(dict(task.config), sort_keys=True), git_rev=task.git_rev,

@@ -155,11 +155,11 @@ def run_chain(chain: Chain, report: Callable[[float], None] | None = None) -> li
 def _error_row(task: Task, n: int, seed: int, exc: Exception) -> dict[str, Any]:
     """An "error: ..." row for a step that could not start (the same columns as run_task's rows)."""
     from ..sweep import BASE_COLUMNS
-    from ..sweep_task import contact_words
+    from ..sweep_task import contact_words, task_scene
 
     row: dict[str, Any] = {c: math.nan for c in BASE_COLUMNS}
     row.update(engine=task.engine, engine_code=engines.get(task.engine).code,
-               contact_model=contact_words(task.engine, task.config), n=n, seed=seed,
+               contact_model=contact_words(task.engine, task.config, task_scene(task, n)), n=n, seed=seed,
                status=f"error: {exc}", periods=task.periods, settle=task.settle, dt=task.config.get("dt"),
                wall_s=0.0, steps="", config=json.dumps(dict(task.config), sort_keys=True), git_rev=task.git_rev,
                start=task.start)  # fmt: skip

@@ -34,6 +34,36 @@ class MujocoEngine(Engine):
     streams = True
     bytes_per_disk = 20e3  # measured 26 kB a disk at N = 1e4 (32 kB at 5e3)
 
+    #: The words of each contact kind by its MuJoCo condim: 3 is the regularised cone (at mu = 0 with MuJoCo's
+    #: least coefficient, 1e-5), 1 the normal row alone (MujocoConfig.condim).
+    CONDIM_WORDS = {3: "regularised friction cone", 1: "frictionless (condim 1: no friction rows)"}
+
+    def describe_contact(self, config):
+        """The contact model as ``config`` runs it where the config alone decides its condims; else the rule
+        (:meth:`describe_contact_in` with the Scene names the kinds' condims)."""
+        return self.describe_contact_in(config, None)
+
+    def describe_contact_in(self, config, scene):
+        """The words of the condims that ran (``MujocoConfig.contact_condims``): the cone words of
+        :attr:`contact_model` where both kinds ran condim 3 (the floor model always: its floor contact is named by
+        its settings), "frictionless (condim 1 ...)" where both ran 1, each kind named where they differ. With
+        condim None on the planar model and no ``scene``, the rule itself (1 where a coefficient is 0)."""
+        condims = config.fixed_condims() if scene is None else config.contact_condims(scene)
+        if condims is None:
+            return ("soft constraints, regularised friction cone where the friction coefficient is > 0, "
+                    "frictionless (condim 1: no friction rows) where it is 0, no tangential spring (MuJoCo)")
+        disk, wall = condims["disk"], condims["wall"]
+        if disk == wall == 3:
+            return self.contact_model
+        if disk == wall:
+            return f"soft constraints, {self.CONDIM_WORDS[disk]}, no tangential spring (MuJoCo)"
+        return (f"soft constraints, disk-disk {self.CONDIM_WORDS[disk]}, disk-wall {self.CONDIM_WORDS[wall]}, "
+                "no tangential spring (MuJoCo)")
+
+    def contact_words_need_scene(self, config):
+        """The planar model with condim None: its condims follow the Scene's mu_disk and mu_wall."""
+        return config.fixed_condims() is None
+
     @property
     def config_class(self) -> type:  # type: ignore[override]
         from swirl_mujoco.config import MujocoConfig

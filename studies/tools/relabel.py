@@ -35,9 +35,10 @@ RESULTS = Path(__file__).resolve().parents[1] / "results"
 def relabelled(text: str) -> tuple[str, Counter[tuple[str, str]]]:
     """``text`` (a runs.csv) with every ``contact_model`` cell made from its row's ``config`` by today's label
     function, and the count of rows changed per (old words, new words). Rows of an engine outside the registry,
-    or with an empty or unreadable config, are left as they are (nothing recorded says what they ran)."""
+    or with an empty or unreadable config, are left as they are (nothing recorded says what they ran), and so are
+    rows whose words depend on their Scene (``contact_words_need_scene``: MuJoCo's condim None)."""
     from studies import engines
-    from studies.sweep_task import contact_words
+    from studies.sweep_task import contact_words, contact_words_need_scene
 
     rows = list(csv.reader(io.StringIO(text, newline="")))
     changed: Counter[tuple[str, str]] = Counter()
@@ -48,7 +49,10 @@ def relabelled(text: str) -> tuple[str, Counter[tuple[str, str]]]:
         if len(row) != len(rows[0]) or row[at["engine"]] not in engines.ENGINES or not row[at["config"]].strip():
             continue
         try:
-            words = contact_words(row[at["engine"]], json.loads(row[at["config"]]))
+            config = json.loads(row[at["config"]])
+            if contact_words_need_scene(row[at["engine"]], config):
+                continue  # its words were made with its Scene, which the row does not record: they are its record
+            words = contact_words(row[at["engine"]], config)
         except (ValueError, TypeError):
             continue
         if words != row[at["contact_model"]]:

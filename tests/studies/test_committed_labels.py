@@ -13,8 +13,9 @@ from pathlib import Path
 
 import pytest
 
+from reference_dem import Scene
 from studies import engines
-from studies.sweep_task import contact_words
+from studies.sweep_task import contact_words, contact_words_need_scene
 from studies.tools import relabel
 
 RESULTS = Path(__file__).resolve().parents[2] / "studies" / "results"
@@ -36,7 +37,16 @@ def test_each_committed_rows_contact_model_is_the_label_of_its_own_config(path):
     wrong = {}
     for line, row in enumerate(rows, start=2):
         assert row["engine"] in engines.ENGINES and row["config"].strip(), f"{path}:{line}: nothing says what ran"
-        want = contact_words(row["engine"], json.loads(row["config"]))
+        config = json.loads(row["config"])
+        if contact_words_need_scene(row["engine"], config):
+            # Its words were written with its Scene (MuJoCo's condim None), which the row does not keep: they must
+            # be the words of one of the condims it can have run.
+            want = sorted({contact_words(row["engine"], config, Scene(mu_disk=a, mu_wall=b))
+                           for a in (0.0, 0.5) for b in (0.0, 0.5)})
+            if row["contact_model"] not in want:
+                wrong.setdefault((row["contact_model"], " or ".join(want)), []).append(line)
+            continue
+        want = contact_words(row["engine"], config)
         if row["contact_model"] != want:
             wrong.setdefault((row["contact_model"], want), []).append(line)
     assert not wrong, "\n".join(f"{path} lines {v[:3]}... ({len(v)} rows) say {old!r}, their config ran {new!r}"

@@ -9,9 +9,11 @@ import matplotlib.pyplot
 import pandas as pd
 import pytest
 
+from reference_dem import Scene
 from studies import engines
 from studies.cli import main
 from studies.labels import run_label, run_settings
+from studies.sweep_task import contact_words
 from tests.helpers import keep_figures_unrendered
 
 SPRING = "dem-spring"
@@ -28,8 +30,9 @@ def stiff_spring(tmp_path_factory):
 
 def test_every_entry_describes_its_default_contact_law_as_before():
     # The committed rows' contact_model words are today's words at the defaults (no table reads as changed).
+    # At the paper's Scene: MuJoCo's words follow the Scene's friction (condim 1 where a coefficient is 0).
     for entry in engines.ENGINES.values():
-        assert entry.describe_contact(entry.default_config()) == entry.contact_model
+        assert contact_words(entry.name, entry.default_config().to_dict(), Scene()) == entry.contact_model
         assert entry.changed_settings(entry.default_config()) == {}
 
 
