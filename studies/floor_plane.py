@@ -13,17 +13,21 @@ The paper's experiment shows the cluster co-rotating at N = 26 and counter-rotat
     "undecided"       neither sign settled at 26 or 37 (within 2 errors of 0), or that N was not run
 
 The models are the engines of ``DIR/summary.csv`` and of every sibling floor study folder ``DIR_*`` (e.g.
-``studies/results/floor_bullet``, the Bullet engine's rows of the same study): one row of panels each, named
-with its folder. Per model: (a) the plane as a grid of cells coloured by verdict, each cell printing N_c with
-its interval and f(26) with its error; (b) N_c against mu_floor with its 95 % interval, one line per mu_roll;
-(c) f(26) and f(37) against mu_floor with their errors. Cells a model cannot run (MuJoCo's floor has no rolling
-resistance in this study) are marked "not in this model", cells not run yet "not run".
+``studies/results/floor_bullet``, the Bullet engine's rows of the same study, or
+``studies/results/floor_mujoco_impratio10``, MuJoCo with another setting): one row of panels each, named with its
+folder and the engine settings in which the folder differs from the engine's defaults (:func:`changed_settings`), so
+a controlled test's rows are never read as the default model's. Per model: (a) the plane as a grid of cells coloured
+by verdict, each cell printing N_c with its interval and f(26) with its error; (b) N_c against mu_floor with its 95
+% interval, one line per mu_roll; (c) f(26) and f(37) against mu_floor with their errors. Cells a model cannot run
+(MuJoCo's floor has no rolling resistance in this study) are marked "not in this model", cells not run yet "not
+run".
 
 Units: f in rad/s (positive: with the drive), N_c in spheres, mu_floor and mu_roll dimensionless.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import json
 from collections.abc import Callable
 from pathlib import Path
@@ -80,6 +84,26 @@ def model_folders(folder: Path) -> list[Path]:
         if study == "floor" and (sib / "runs.csv").exists():
             out.append(sib)
     return out
+
+
+def changed_settings(folder: Path, engine: str) -> dict[str, Any]:
+    """The settings of ``engine`` in ``folder/settings.json`` that differ from the engine's defaults, leaving out
+    the fields the cells set (floor, mu_floor, rolling resistance): what makes a sibling folder's model another
+    physics than the engine's default floor (e.g. ``{"impratio": 10.0}``). {} where the folder names none."""
+    from . import engines
+
+    try:
+        settings = json.loads((Path(folder) / "settings.json").read_text())
+    except (OSError, ValueError):
+        return {}
+    config = (settings.get("configs") or {}).get(engine)
+    entry = engines.ENGINES.get(engine)
+    if not config or entry is None:
+        return {}
+    cell_keys = {k for c in settings.get("cells") or [] for k in (c.get("config") or {}).get(engine, {})}
+    fields = {f.name for f in dataclasses.fields(entry.config_class)}
+    changed = entry.changed_settings(entry.config_class(**{k: v for k, v in config.items() if k in fields}))
+    return {k: v for k, v in changed.items() if k not in cell_keys}
 
 
 def plane_table(folders: list[Path], summarize: Callable[[Path], pd.DataFrame] | None = None) -> pd.DataFrame:
@@ -191,6 +215,7 @@ def plot_plane(folder: Path, out: Path, summarize: Callable[[Path], pd.DataFrame
     from reference_dem.atomic import save_figure
 
     from . import engines
+    from .engines.defaults import settings_text
     from .figures import engine_order, engine_style, use_agg
     from .floor_grid import MU_FLOORS, MU_ROLLS
 
@@ -211,8 +236,10 @@ def plot_plane(folder: Path, out: Path, summarize: Callable[[Path], pd.DataFrame
         _plane(a, g, mus, rolls, possible)
         _curves(b, c, g)
         seeds = ", ".join(sorted({f"{s:g}" for s in g["seeds"]}))
+        changed = changed_settings(Path(folder).parent / name, engine)
+        setting = f"settings: {settings_text(changed)}" if changed else "the engine's default settings"
         a.set_title(f"{engine} ({engine_style(engine)['label']}) run as solid spheres on its floor, rows of "
-                    f"{name}/, {seeds} seeds per N\n"
+                    f"{name}/, {seeds} seeds per N\n{setting}; "
                     f"colour: the cell against the experiment (signs by > {SIGMAS:g} errors)", fontsize=9)
         b.set_title(f"{engine}: N_c against floor friction", fontsize=9)
         c.set_title(f"{engine}: f at the paper's N = 26 (circles) and 37 (squares)", fontsize=9)

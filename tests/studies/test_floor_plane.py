@@ -27,9 +27,9 @@ def test_verdict_asks_both_signs_beyond_two_errors_and_nc_near_32():
     assert verdict(_row(1.0, np.nan, np.nan, np.nan, np.nan)) == "undecided"  # N = 37 not run
 
 
-def _folder(path: Path, engine: str, rows: list[dict]) -> Path:
+def _folder(path: Path, engine: str, rows: list[dict], settings: dict | None = None) -> Path:
     path.mkdir()
-    (path / "settings.json").write_text(json.dumps({"study": "floor"}))
+    (path / "settings.json").write_text(json.dumps({"study": "floor", **(settings or {})}))
     (path / "runs.csv").write_text("")
     base = {"cell": "", "mu_roll": 0.0, "engine": engine, "seeds": 2, "n_min": 10, "f_at_n_min": 5.0, "n_max": 40,
             "f_at_n_max": -0.1}
@@ -59,3 +59,21 @@ def test_the_plane_draws_every_model_of_the_folder_and_of_its_floor_siblings(tmp
     assert "floor/" in titles and "floor_bullet/" in titles and "bullet" in titles
     texts = " | ".join(t.get_text() for ax in fig.axes for t in ax.texts)
     assert "N_c 33.2\n[32.9, 33.5]" in texts and "f(26) −1.10 ± 0.10".replace("−", "-") in texts
+
+
+def test_a_sibling_folder_with_other_engine_settings_is_titled_with_them(tmp_path, monkeypatch):
+    """A controlled test's folder (MuJoCo with impratio = 10) is not drawn as the default model: its panels name
+    the setting; the cells' own fields (floor, mu_floor) are not named, and a folder at the defaults says so."""
+    main = _folder(tmp_path / "floor", "mujoco", [{**_row(0.7, -0.5, 30.7, 30.3, 30.9), "mu_floor": 0.2}],
+                   {"configs": {"mujoco": {"impratio": 1.0}}})
+    cells = [{"config": {"mujoco": {"floor": True, "mu_floor": 0.2}}}]
+    _folder(tmp_path / "floor_mujoco_impratio10", "mujoco", [{**_row(0.5, -0.5, 30.0, 29.5, 30.5), "mu_floor": 0.2}],
+            {"configs": {"mujoco": {"impratio": 10.0, "floor": True, "mu_floor": 0.0}}, "cells": cells})
+    figs = capture_figures(monkeypatch)
+    plot_plane(main, tmp_path)
+    titles = [ax.get_title() for ax in figs["fig_floor_plane.png"].axes if "floor/" in ax.get_title()
+              or "impratio10/" in ax.get_title()]
+    assert len(titles) == 2
+    main_title, sibling = sorted(titles, key=lambda t: "impratio10/" in t)
+    assert "settings: impratio = 10" in sibling and "floor =" not in sibling and "mu_floor" not in sibling
+    assert "the engine's default settings" in main_title and "impratio" not in main_title
