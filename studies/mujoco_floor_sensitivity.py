@@ -108,12 +108,14 @@ def run() -> int:
 AIR_SETTLE, AIR_SAMPLES, AIR_EVERY = 3, 400, 5
 
 
-def _airborne(name: str, k_factor: float, b_factor: float, mu: float, n: int) -> dict:
-    from reference_dem import Scene
+def floor_contact_sample(scene, cfg) -> dict:
+    """How often MuJoCo's spheres touch the floor in ``scene`` run with ``cfg`` (a floor MujocoConfig): from the
+    crystal placement of seed 0, after AIR_SETTLE periods, AIR_SAMPLES samples AIR_EVERY steps apart, the fraction
+    of sphere-samples without a floor contact and the centre's height above touching [cm] (mean, 99th percentile,
+    max)."""
     from reference_dem.placement import initial_state
     from swirl_mujoco.engine import MujocoSystem
 
-    scene, cfg = Scene(n=n, inertia_factor=0.4), config(mu, k_factor, b_factor)
     system = MujocoSystem(scene, cfg)
     system.set(*initial_state(scene, 0))
     system.step(round(AIR_SETTLE * scene.period / cfg.dt))
@@ -123,12 +125,18 @@ def _airborne(name: str, k_factor: float, b_factor: float, mu: float, n: int) ->
         system.step(AIR_EVERY)
         geoms = np.asarray(system.data.contact.geom[: system.data.ncon]).reshape(-1, 2)
         touching = geoms[(geoms == floor).any(axis=1)].max(axis=1)  # the sphere's geom of each floor contact
-        air.append(1.0 - len(set(system.model.geom_bodyid[touching].tolist())) / n)
+        air.append(1.0 - len(set(system.model.geom_bodyid[touching].tolist())) / scene.n)
         height.append(system.disks()[0][:, 2] - scene.disk_radius)
     h = np.array(height)
-    return {"setting": name, "mu_floor": mu, "n": n, "seed": 0, "airborne_fraction": float(np.mean(air)),
-            "mean_height": float(h.mean()), "height_p99": float(np.quantile(h, 0.99)), "max_height": float(h.max()),
-            "git_rev": git_revision()}
+    return {"airborne_fraction": float(np.mean(air)), "mean_height": float(h.mean()),
+            "height_p99": float(np.quantile(h, 0.99)), "max_height": float(h.max())}
+
+
+def _airborne(name: str, k_factor: float, b_factor: float, mu: float, n: int) -> dict:
+    from reference_dem import Scene
+
+    sample = floor_contact_sample(Scene(n=n, inertia_factor=0.4), config(mu, k_factor, b_factor))
+    return {"setting": name, "mu_floor": mu, "n": n, "seed": 0, **sample, "git_rev": git_revision()}
 
 
 def airborne() -> int:
