@@ -24,6 +24,7 @@ import pandas as pd
 
 from reference_dem.atomic import save_csv
 from studies.table import git_revision
+from swirl_mujoco.engine import ENGINE_NAME
 
 KEY = ["cell", "n"]
 
@@ -32,10 +33,11 @@ def folder_config(folder: Path, cell: str) -> tuple[dict, float]:
     """The MuJoCo config (``to_dict`` fields) the folder's rows of ``cell`` ran with (the folder's stored engine
     config with the cell's floor fields, ``settings.json``) and the cell's mu_floor [-]."""
     settings = json.loads((Path(folder) / "settings.json").read_text())
-    cells = [c for c in settings["cells"] if c["tags"]["cell"] == cell and "mujoco" in c["config"]]
+    cells = [c for c in settings["cells"] if c["tags"]["cell"] == cell and ENGINE_NAME in c["config"]]
     if not cells:
         raise ValueError(f"{folder}: no MuJoCo cell {cell!r} in settings.json")
-    return {**settings["configs"]["mujoco"], **cells[0]["config"]["mujoco"]}, float(cells[0]["tags"]["mu_floor"])
+    config = {**settings["configs"][ENGINE_NAME], **cells[0]["config"][ENGINE_NAME]}
+    return config, float(cells[0]["tags"]["mu_floor"])
 
 
 def sample(folder: Path, cell: str, ns: list[int]) -> pd.DataFrame:
