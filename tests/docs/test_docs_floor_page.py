@@ -116,9 +116,9 @@ def _dem() -> dict:
     return out
 
 
-def _lone() -> dict:
-    n1 = csv("floor/n1.csv").query("engine == 'dem' and mu_roll == 0").set_index(["mu_floor", "start"])
-    runs = csv("floor/runs.csv").query("engine == 'dem' and n == 1")
+def _lone(engine: str = "dem") -> dict:
+    n1 = csv("floor/n1.csv").query("engine == @engine and mu_roll == 0").set_index(["mu_floor", "start"])
+    runs = csv("floor/runs.csv").query("engine == @engine and n == 1")
     scene = Scene(n=1)
     gap = (scene.dish_radius - scene.disk_radius - runs.com_radius).abs().max()
     out = {"gap": f"{math.ceil(gap * 1000) / 1000:.3f}", "omega": f"{scene.omega:.2f}",
@@ -184,19 +184,93 @@ def _sens() -> dict:
     t = csv("mujoco_floor_sensitivity/summary.csv").query("mu_floor == 0.5 and n == 26").set_index("setting")
     order = t.loc[["damping x3", "default", "damping x0.3"]]
     assert order.airborne_fraction.is_monotonic_increasing and order.f.is_monotonic_increasing
+    soft = t.loc["stiffness x0.1"]  # fewer spheres off the floor than damping x3, yet f(26) near the default's
+    assert soft.airborne_fraction < order.airborne_fraction.iloc[0] and soft.f > order.f.iloc[0]
     return {f"{k}{i}": v for i, (_, r) in enumerate(order.iterrows())
-            for k, v in (("air", f"{100 * r.airborne_fraction:.0f}"), ("f", num(r.f, "+.2f")))}
+            for k, v in (("air", f"{100 * r.airborne_fraction:.0f}"), ("f", num(r.f, "+.2f")))} | {
+        "airs": f"{100 * soft.airborne_fraction:.0f}", "fs": num(soft.f, "+.2f")}
+
+
+def _n_text(ns: list[int]) -> str:
+    """The N a cell ran at, as the page says it: "every N of the pass" or "N = 20–37 only"."""
+    preset = json.loads((RESULTS / "floor" / "settings.json").read_text())["n"]
+    if set(ns) >= set(preset) - {1}:
+        return "every N of the pass"
+    return f"N = {min(ns)}–{max(ns)} only" if ns == [n for n in preset if min(ns) <= n <= max(ns)] else \
+        "N = " + _list([str(n) for n in ns]) + " only"
 
 
 def _mj02() -> dict:
-    """MuJoCo's mu0.2 cell (N = 20-37 only) and its verdict."""
+    """MuJoCo's mu0.2 cell and its verdict."""
     t = plane_table([RESULTS / "floor"]).query("engine == 'mujoco' and mu_floor == 0.2 and mu_roll == 0")
     r = t.iloc[0]
-    runs = csv("floor/runs.csv").query("engine == 'mujoco' and cell == 'mu0.2'")
-    assert sorted(runs.n.unique()) == [20, 26, 30, 32, 34, 37] and runs.seed.nunique() == 2
+    runs = csv("floor/runs.csv").query("engine == 'mujoco' and cell == 'mu0.2' and n > 1")
+    assert runs.seed.nunique() == 2
     d = _summary("dem").loc[(0.2, 0.0)]
     assert r.verdict == "experiment" and d.f_26 + 2 * d.f_26_err < 0  # where the page says the models part
-    return {"m26": _pm(r, 26), "m37": _pm(r, 37), "mnc": _nc(r), "verdict": r.verdict}
+    return {"m26": _pm(r, 26), "m37": _pm(r, 37), "mnc": _nc(r), "verdict": r.verdict,
+            "nrange": _n_text(sorted(runs.n.unique()))}
+
+
+def _mj_low() -> dict:
+    """MuJoCo's cells at mu_floor 0, 0.05 and 0.1 of the floor study, with their verdicts and N run."""
+    t = plane_table([RESULTS / "floor"]).query("engine == 'mujoco' and mu_roll == 0").set_index("mu_floor")
+    runs = csv("floor/runs.csv").query("engine == 'mujoco' and n > 1")
+    out = {}
+    for m in (0.0, 0.05, 0.1):
+        k = f"{m:g}".replace(".", "")
+        r = t.loc[m]
+        out |= {f"nc_{k}": _nc(r), f"f26_{k}": _pm(r, 26), f"f37_{k}": _pm(r, 37), f"v_{k}": r.verdict}
+    ns = {tuple(sorted(g.n.unique())) for _, g in runs[runs.mu_floor < 0.15].groupby("mu_floor")}
+    assert len(ns) == 1  # the three cells ran at the same N
+    out["nrange"] = _n_text(sorted(runs[runs.mu_floor == 0.0].n.unique()))
+    return out
+
+
+def _sibling(folder: str, engine: str = "mujoco") -> pd.Series:
+    t = csv(f"{folder}/summary.csv").query("engine == @engine and mu_floor == 0.2 and mu_roll == 0")
+    assert len(t) == 1 and t.seeds.iloc[0] == 2
+    return t.iloc[0]
+
+
+def _air(folder: str) -> pd.DataFrame:
+    return csv(f"{folder}/airborne.csv").query("cell == 'mu0.2'").set_index("n")
+
+
+def _controlled() -> dict:
+    """The controlled tests at mu_floor = 0.2 (N = 26, 37): MuJoCo with impratio 10 and with floor damping 4000 1/s
+    (sibling folders), the soft engine's Cundall-Strack law, and how often MuJoCo's spheres touch the floor."""
+    m = _summary("mujoco").loc[(0.2, 0.0)]
+    d = _summary("dem").loc[(0.2, 0.0)]
+    p = _summary("dem-spring").loc[(0.2, 0.0)]
+    imp, damp = _sibling("floor_mujoco_impratio10"), _sibling("floor_mujoco_floordamping4000")
+    settings = json.loads((RESULTS / "floor_mujoco_floordamping4000" / "settings.json").read_text())["configs"]
+    b_f, dt = settings["mujoco"]["floor_damping"], settings["mujoco"]["dt"]
+    ip = json.loads((RESULTS / "floor_mujoco_impratio10" / "settings.json").read_text())["configs"]["mujoco"]
+    assert ip["impratio"] == 10 and ip["floor_damping"] is None and settings["mujoco"]["impratio"] == 1
+    b0 = csv("floor/airborne.csv").config.map(json.loads)  # the default floor's damping is fitted at run time
+    assert all(c["floor_damping"] is None for c in b0)
+    # within 2 errors: impratio does not move f; the floor damping and the spring law do
+    assert abs(imp.f_26 - m.f_26) < 2 * math.hypot(imp.f_26_err, m.f_26_err)
+    assert damp.f_26 + 2 * damp.f_26_err < m.f_26 - 2 * m.f_26_err and damp.f_26 - 2 * damp.f_26_err > 0
+    assert p.f_26 - 2 * p.f_26_err > d.f_26 and abs(p.f_26) < 2 * p.f_26_err
+    air = {k: _air(f) for k, f in (("", "floor"), ("h", "floor_mujoco_floordamping4000"),
+                                   ("i", "floor_mujoco_impratio10"))}
+    return {"i26": _pm(imp, 26), "i37": _pm(imp, 37), "m26": _pm(m, 26), "m37": _pm(m, 37),
+            "h26": _pm(damp, 26), "h37": _pm(damp, 37), "bf": f"{b_f:g}", "bdt": f"{b_f * dt:.1f}",
+            "hshift": f"{m.f_26 - damp.f_26:.2f}", "p26": _pm(p, 26), "p37": _pm(p, 37), "v26": _pm(d, 26),
+            "v37": _pm(d, 37), "pshift": f"{p.f_26 - d.f_26:.2f}", "gap": f"{m.f_26 - d.f_26:.2f}",
+            **{f"{k}a{n}": f"{100 * a.loc[n, 'airborne_fraction']:.0f}" for k, a in air.items() for n in (26, 37)},
+            "hmean": _sci(air[""].loc[26, "mean_height"]), "hp99": f"{air[''].loc[26, 'height_p99']:.3f}"}
+
+
+def _experiment_cells() -> dict:
+    """Per model of the floor folder and floor_bullet (no rolling resistance): the mu_floor whose verdict is
+    "experiment"."""
+    t = plane_table([RESULTS / "floor", RESULTS / "floor_bullet"]).query("mu_roll == 0 and verdict == 'experiment'")
+    mus = {e: [f"{m:g}" for m in sorted(t[t.engine == e].mu_floor)] for e in ("dem", "bullet", "mujoco")}
+    assert all(mus.values())
+    return {e: _list(m) if len(m) > 1 else m[0] for e, m in mus.items()}
 
 
 def _bullet() -> dict:
@@ -256,6 +330,8 @@ def _compare() -> dict:
     pen = csv("mujoco_floor_sensitivity/runs.csv").query("setting == 'default'").resting_penetration
     assert pen.nunique() == 1 and air.resting_penetration.nunique() == 1
     return {"d_nc01": f"{d.loc[(0.1, 0.0)].N_c:.1f}", "o_nc01": f"{own.loc['mu0.1'].N_c:.1f}",
+            "m_nc01": f"{m.loc[(0.1, 0.0)].N_c:.1f}", "m_nc0": f"{m.loc[(0.0, 0.0)].N_c:.1f}",
+            "later": f"{m.loc[(0.0, 0.0)].N_c - d.loc[(0.0, 0.0)].N_c:.1f}",
             "o_nc0": f"{own.loc['mu0'].N_c:.1f}", "d_nc0": f"{d.loc[(0.0, 0.0)].N_c:.1f}",
             "wlo": f"{math.floor(w.min() * 10) / 10:.1f}", "whi": f"{math.ceil(w.max() * 10) / 10:.1f}",
             "m10": num(m05.f_10, "+.2f"), "d10": num(d05.f_10, "+.2f"), "m26": num(m05.f_26, "+.2f"),
@@ -288,10 +364,30 @@ SENTENCES = [
      "{a26_b} % and {a37_b} % on the bouncier floor, against {m26} % and {m37} % in MuJoCo", _bounce),
     ("At μ_floor = 0.5 MuJoCo's floor counter-rotates at N = 26 as well: f(26) = {m26_05} and f(37) = {m37_05} "
      "rad/s, N_c = {mnc_05}, while its loose pack still co-rotates, f(10) = {m10_05} rad/s", _mj),
-    ("At μ_floor = 0.2 (N = 20–37 only) MuJoCo gives f(26) = {m26} and f(37) = {m37} rad/s, N_c = {mnc}: "
+    ("At μ_floor = 0.2 ({nrange}) MuJoCo gives f(26) = {m26} and f(37) = {m37} rad/s, N_c = {mnc}: "
      "\"{verdict}\"", _mj02),
+    ("At μ_floor = 0, 0.05 and 0.1 ({nrange}) MuJoCo reverses at N_c = {nc_0}, {nc_005} and {nc_01}, with f(26) = "
+     "{f26_0}, {f26_005} and {f26_01} and f(37) = {f37_0}, {f37_005} and {f37_01} rad/s: {v_0}, {v_005} and "
+     "{v_01}", _mj_low),
+    ("MuJoCo's lone sphere does the same (`n1.csv`, 2 seeds): at the wall from both starts (within {gap} cm of "
+     "R − r), going round with the drive on the frictionless floor (Ω_wall = {w0} rad/s) and opposite the inertial "
+     "force at μ_floor ≥ 0.1 (Ω_wall = {wlo}–{whi} rad/s, phase lag within {lag} rad of ±π, every seed); at 0.05 "
+     "its two seeds end at {w005} rad/s; the locked start stays locked at every μ_floor (Ω_wall = {llo}–{lhi} "
+     "rad/s, phase lag within {llag} rad of 0)", lambda: _lone("mujoco")),
+    ("`impratio` = 10 (`studies/results/floor_mujoco_impratio10/`) f(26) = {i26} and f(37) = {i37} rad/s, "
+     "against {m26} and {m37} at MuJoCo's default impratio 1", _controlled),
+    ("The floor contact's damping raised to b_f = {bf} s⁻¹ (b_f dt = {bdt}; "
+     "`studies/results/floor_mujoco_floordamping4000/`) gives f(26) = {h26} and f(37) = {h37} rad/s: {hshift} "
+     "rad/s towards the soft engine, still co-rotating", _controlled),
+    ("the Cundall–Strack law (`dem-spring`) at μ_floor = 0.2 gives f(26) = {p26} and f(37) = {p37} rad/s against "
+     "{v26} and {v37} for the viscous law: {pshift} rad/s towards MuJoCo", _controlled),
+    ("of the gap of {gap} rad/s at N = 26", _controlled),
+    ("{a26} % and {a37} % of the sphere-samples without a floor contact at N = 26 and 37 on the default floor, "
+     "{ha26} % and {ha37} % with b_f = {bf} s⁻¹, {ia26} % and {ia37} % with impratio 10; the mean height above "
+     "touching is {hmean} cm (99th percentile {hp99} cm) at N = 26", _controlled),
     ("its own floor study gives f(26) = {o26_05} and f(37) = {o37_05} rad/s there, N_c = {onc_05}", _mj),
-    ("MuJoCo's own floor study reverses at N_c = {onc_0}, {onc_003} and {onc_01} at μ_floor = 0, 0.03 and 0.1, with "
+    ("own floor study, at its other dt and run length, reverses at N_c = {onc_0}, {onc_003} and {onc_01} at "
+     "μ_floor = 0, 0.03 and 0.1, with "
      "f(26) = {o26_0}, {o26_003} and {o26_01} rad/s", _mj),
     ("judged as the cells above: {v_0}, {v_003}, {v_01} and {v_05} at μ_floor = 0, 0.03, 0.1 and 0.5",
      _own_verdicts),
@@ -299,22 +395,31 @@ SENTENCES = [
      "{d26_01} and {d26_05}, N_c = {bnc0} and {bnc01} at 0 and 0.1 against {dnc0} and {dnc01}", _bullet),
     ("the Cundall–Strack law at μ_floor = 0.5 gives f(26) = {p26} rad/s against {v26} for the viscous law, and "
      "f(37) = {p37} against {v37}", _spring),
-    ("(μ_floor = 0.1: soft engine N_c = {d_nc01}, MuJoCo's own study {o_nc01})", _compare),
+    ("(μ_floor = 0.1: soft engine N_c = {d_nc01}, MuJoCo {m_nc01}, MuJoCo's own study {o_nc01})", _compare),
     ("going round at Ω_wall ≈ {wlo}–{whi} rad/s opposite the inertial force at μ_floor = 0.1 and 0.5 in both models",
      _compare),
     ("(f(10) = {m10} against {d10} rad/s for the soft engine) and its N = 26 counter-rotates at a third of the soft "
      "engine's rate ({m26} against {d26} rad/s)", _compare),
     ("(its planar N_c is {mjp} in the main study", _compare),
+    ("on the frictionless floor MuJoCo reverses at N_c = {m_nc0} against the soft engine's {d_nc0}, {later} spheres "
+     "later", _compare),
     ("That moves the soft engine's N = 26 by {shift} rad/s towards MuJoCo's, against a gap of {gap}", _compare),
     ("the soft engine at μ_floor = 0.2 gives f(26) = {d26_02} rad/s, near MuJoCo's {m26e} at 0.5", _compare),
     ("(resting penetration {mjpen} cm against the soft floor's {dpen} cm)", _compare),
     ("its counterpart is the frictionless floor (soft engine N_c = {d_nc0})", _compare),
     ("At μ_floor = 0.2 MuJoCo still gives the experiment's picture (f(26) = {m26} rad/s) where the soft engine's "
      "N = 26 already counter-rotates ({d26})", lambda: _mj02() | {"d26": _pm(_summary("dem").loc[(0.2, 0.0)], 26)}),
+    ("With N_c near 32 as well (the verdict \"experiment\"): the soft engine at μ_floor = {dem}, Bullet at {bullet}, "
+     "MuJoCo at {mujoco}", _experiment_cells),
+    ("MuJoCo's loose pack co-rotates at every μ_floor, f(10) = {m10} rad/s at μ_floor = 0, 0.05, 0.1, 0.2 and 0.5, "
+     "against the soft engine's {d10}", lambda: {
+         "m10": _list([_pm(_summary("mujoco").loc[(m, 0.0)], 10) for m in MUS]),
+         "d10": _list([_pm(_summary("dem").loc[(m, 0.0)], 10) for m in MUS])}),
     ("one model (MuJoCo, μ_floor = 0.2: N_c = {nc}) gives the experiment's picture",
      lambda: {"nc": f"{_summary('mujoco').loc[(0.2, 0.0)].N_c:.1f}"}),
     ("its damping ×3 ({air0} % of sphere-samples off the floor at N = 26, μ_floor = 0.5) gives f(26) = {f0} rad/s, "
      "the default ({air1} %) {f1}, damping ×0.3 ({air2} %) {f2}", _sens),
+    ("nor for the stiffness scan at 0.5 (stiffness ×0.1: {airs} % off the floor, f(26) = {fs} rad/s)", _sens),
 ]
 
 

@@ -102,6 +102,22 @@ RESUME = {
                      "--only", "mu0.5"],
     "dem_floor_bounce": ["study", "floor", "--reduced", "--engines", "dem", "--set-dem", "backend=numba",
                          "--set-dem", "floor_damping_ratio=0.1826", "--only", "mu0.5,mu0.1", "--n", "26,37"],
+    # The third pass (MuJoCo's low-friction cells and N = 1, dem-spring at mu0.2; the folder's README) and the
+    # controlled tests' sibling folders.
+    "floor-mujoco-low": ["study", "floor", "--reduced", "--engines", "mujoco", "--set-dem", "backend=numba",
+                         "--allow-mixed-physics", "--only", "mu0,mu0.05,mu0.1", "--n", "26,30,32,34,37"],
+    "floor-mujoco-loose": ["study", "floor", "--reduced", "--engines", "mujoco", "--set-dem", "backend=numba",
+                           "--allow-mixed-physics", "--only", "mu0,mu0.05,mu0.1,mu0.2", "--n", "10,20"],
+    "floor-mujoco-n1": ["study", "floor", "--reduced", "--engines", "mujoco", "--set-dem", "backend=numba",
+                        "--allow-mixed-physics", "--only", "mu0,mu0.05,mu0.1,mu0.2,mu0.5,mu0_locked,mu0.05_locked,"
+                        "mu0.1_locked,mu0.2_locked,mu0.5_locked", "--n", "1"],
+    "floor-spring02": ["study", "floor", "--reduced", "--engines", "dem-spring", "--set-dem", "backend=numba",
+                       "--allow-mixed-physics", "--only", "mu0.2", "--n", "26,37"],
+    "floor_mujoco_impratio10": ["study", "floor", "--reduced", "--engines", "mujoco", "--set-dem", "backend=numba",
+                                "--set-mujoco", "impratio=10", "--only", "mu0.2", "--n", "26,37"],
+    "floor_mujoco_floordamping4000": ["study", "floor", "--reduced", "--engines", "mujoco", "--set-dem",
+                                      "backend=numba", "--set-mujoco", "floor=true", "--set-mujoco",
+                                      "floor_damping=4000", "--only", "mu0.2", "--n", "26,37"],
 }
 
 
