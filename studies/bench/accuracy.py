@@ -28,21 +28,31 @@ from studies.options import engine_list
 
 from . import workprecision as wp
 from .common import machine_note, output
-from .workprecision import family
+from .workprecision import IMPACT_KEYS, family
 
-IMPACT_KEYS = ("e_disk", "e_wall", "tc_disk", "tc_wall", "spin_wall", "wall_kick")
 OBS_NS = (10, 20, 32, 37)
 
 
+PLAN_KEYS = ("ns", "seeds", "settle", "periods", "ref_seeds", "ref_periods")
+
+
 def obs_plan(quick: bool) -> dict:
-    """Seeds, settle and recorded periods of the observable level, its N, and per engine the converged
-    reference config (``refs``) with its seeds and periods."""
+    """Seeds, settle and recorded periods of the observable level, its N, per engine the converged reference
+    config (``refs``) and per engine the plan it runs (``engines``: the common one, or in the full benchmark
+    with its family's ``obs_plan`` overrides, a dict of PLAN_KEYS, for an engine too dear for the common plan)."""
     refs = {name: family(name).obs_reference(quick) for name in engines.names()}
     if quick:
-        return {"seeds": 1, "settle": 0.5, "periods": 1.0, "ref_seeds": 1, "ref_periods": 1.5, "ns": (10,),
-                "refs": refs}
-    return {"seeds": 4, "settle": 5.0, "periods": 25.0, "ref_seeds": 6, "ref_periods": 40.0, "ns": OBS_NS,
-            "refs": refs}
+        plan = {"seeds": 1, "settle": 0.5, "periods": 1.0, "ref_seeds": 1, "ref_periods": 1.5, "ns": (10,)}
+    else:
+        plan = {"seeds": 4, "settle": 5.0, "periods": 25.0, "ref_seeds": 6, "ref_periods": 40.0, "ns": OBS_NS}
+    # A family's own plan: an ``obs_plan`` attribute (a Family subclass's field; not a Family field, which would
+    # change the code fingerprint of every engine whose adapter imports studies.bench.families).
+    own = {name: {} if quick else dict(getattr(family(name), "obs_plan", {})) for name in engines.names()}
+    for name, extra in own.items():
+        if set(extra) - set(PLAN_KEYS):  # a family's typo would otherwise be ignored silently
+            raise ValueError(f"{name}: bench family obs_plan keys {sorted(set(extra) - set(PLAN_KEYS))}; "
+                             f"choose from {', '.join(PLAN_KEYS)}")
+    return {**plan, "refs": refs, "engines": {name: {**plan, **extra} for name, extra in own.items()}}
 
 
 #: Columns of bench_accuracy_obs_runs.csv (a contract), taken from the sweep runner's rows.
@@ -89,22 +99,23 @@ def run_observables(settings, plan: dict, jobs: int, obs_labels: dict[str, set[s
     engine's converged reference, on ``jobs`` processes; one row per run."""
     from studies.executor import run_tasks
 
-    ref_seeds = list(range(plan["ref_seeds"]))
     tasks, weights = [], []
     for s in settings:
         fam = family(s.engine)
         subset = obs_labels.get(s.engine)
         if subset is not None and s.label not in subset:
             continue
+        own = plan["engines"][s.engine]
         extra = fam.extra_seeds if (s.default or s.label in fam.extra_seed_labels) else 0
-        t, w = _obs_tasks(s.engine, s.label, s.config, plan, list(range(plan["seeds"] + extra)), plan["periods"],
+        t, w = _obs_tasks(s.engine, s.label, s.config, own, list(range(own["seeds"] + extra)), own["periods"],
                           fam.cost_factor(s.label))
         tasks += t
         weights += w
     for engine in dict.fromkeys(s.engine for s in settings):
-        for n in plan["ns"]:  # references: one N a task (they are the longest runs)
-            t, w = _obs_tasks(engine, "reference", plan["refs"][engine], {**plan, "ns": [n]}, ref_seeds,
-                              plan["ref_periods"])
+        own = plan["engines"][engine]
+        for n in own["ns"]:  # references: one N a task (they are the longest runs)
+            t, w = _obs_tasks(engine, "reference", plan["refs"][engine], {**own, "ns": [n]},
+                              list(range(own["ref_seeds"])), own["ref_periods"])
             tasks += t
             weights += w
     order = np.argsort(weights)[::-1]  # longest first, for load balance

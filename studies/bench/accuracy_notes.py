@@ -12,7 +12,7 @@ from reference_dem.atomic import save_figure
 from studies import engines as registry
 
 from .common import command, table, write_keeping_notes
-from .workprecision import PLOT_OBS_NS, family, obs_pass_table
+from .workprecision import IMPACT_KEYS, PLOT_OBS_NS, family, obs_pass_table
 
 
 def plot_accuracy(kinds: pd.DataFrame, obs_err: pd.DataFrame, out: Path) -> list[Path]:
@@ -83,13 +83,45 @@ def plot_accuracy(kinds: pd.DataFrame, obs_err: pd.DataFrame, out: Path) -> list
     return paths
 
 
+def _plan_text(plan: dict, names: list[str]) -> str:
+    """The observable plan in words: the common one, then each engine that runs its own (its family's obs_plan)."""
+
+    def one(p: dict) -> str:
+        return (f"N = {', '.join(str(n) for n in p['ns'])}, {p['seeds']} seeds, settle {p['settle']:g} + "
+                f"{p['periods']:g} periods; converged run {p['ref_seeds']} seeds x {p['ref_periods']:g} periods")
+
+    own = {name: p for name, p in plan.get("engines", {}).items() if name in names
+           and any(p[k] != plan[k] for k in ("ns", "seeds", "settle", "periods", "ref_seeds", "ref_periods"))}
+    extra = [f"{name} {' and '.join(['default', *family(name).extra_seed_labels])} +{family(name).extra_seeds} seeds"
+             for name in names if family(name).extra_seeds]
+    return (one(plan) + (f" ({'; '.join(extra)})" if extra else "")
+            + "".join(f"; {name}'s own plan: {one(p)}" for name, p in own.items()))
+
+
+def _short_reference_text(names: list[str]) -> str:
+    """Each engine's short-horizon reference, as its settings that differ from its default."""
+    from studies.engines.defaults import settings_text
+
+    return "; ".join(f"{name}: {settings_text(registry.get(name).changed_settings(family(name).reference_config()))}"
+                     for name in names)
+
+
 def write_accuracy_md(path, args, kinds, verdicts, obs_err, comb, ratio, plan, plots, elapsed, load0, load1):
     """bench_accuracy.md: how it was made, the Pareto verdicts, the observable checks, the issue's targets."""
-    refs = "; ".join(f"{name}: {family(name).describe_reference(cfg)}" for name, cfg in plan["refs"].items())
+    from .common import bench_folder
+
+    names = list(dict.fromkeys(kinds.engine))
+    refs = "; ".join(f"{name}: {family(name).describe_reference(cfg)}" for name, cfg in plan["refs"].items()
+                     if name in names)
+    measured = {name: [c for c in IMPACT_KEYS if c in kinds and kinds[kinds.engine == name][c].notna().any()]
+                for name in names}
+    impacts = "; ".join(f"{name}: {', '.join(keys) or 'none'}" for name, keys in measured.items())
+    out_given = Path(args.out).resolve() != bench_folder("accuracy").resolve()
     cmd = command("accuracy" + (" --quick" if args.quick else "") + f" --jobs {args.jobs} --repeats {args.repeats}"
                    + (f" --engines {args.engines}" if args.engines != ",".join(registry.DEFAULT_STUDY_ENGINES) else "")
-                   + (f" --reuse-observables {args.reuse_observables}" if args.reuse_observables else ""))
-    L = [f"# Work-precision of both engines (`{cmd}`)\n",
+                   + (f" --reuse-observables {args.reuse_observables}" if args.reuse_observables else "")
+                   + (f" --out {args.out}" if out_given else ""))
+    L = [f"# Work-precision of {', '.join(names)} (`{cmd}`)\n",
          f"Produced by `{cmd}` (every bench_accuracy*.csv and .png here), {elapsed:.0f} s wall. Machine: "
          f"{load0} at start, {load1} at the end; the machine is shared, so only ratios measured in this run "
          "are quoted, and every cost is the median of "
@@ -98,17 +130,16 @@ def write_accuracy_md(path, args, kinds, verdicts, obs_err, comb, ratio, plan, p
          "Cost = seconds per simulated second of one system alone (N = 37 unless stated), timed on one drive "
          "period from a settled start, as process CPU time: the runs are single-threaded, so this is the wall "
          "time on an idle core, and far less disturbed by the other users than the wall time (also recorded: "
-         "wall_n10/wall_n37 in bench_accuracy_settings.csv). Errors: *impact* = max over restitution "
-         "(disk-disk, disk-wall), contact "
-         "time (reference only), outgoing spin of an oblique wall strike and (pymunk) the sideways kick of a radial "
-         "wall strike between vertex and mid-segment, relative to the closed forms; *short* = RMS position "
+         "wall_n10/wall_n37 in bench_accuracy_settings.csv). Errors: *impact* = max over the engine's impact "
+         "probes, relative to the closed forms: restitution disk-disk and disk-wall (e_disk, e_wall), contact "
+         "time (tc_disk, tc_wall), outgoing spin of an oblique wall strike (spin_wall), the sideways kick of a "
+         f"radial wall strike between vertex and mid-segment (wall_kick) ({impacts}); *short* = RMS position "
          "difference after 1/20 of a drive period (20 ms) from the same settled start, in disk radii, against the "
          "same engine at a much smaller dt (dt rounded so that 20 ms is a whole number of steps; after a full "
-         "period every setting is saturated by chaos at ~1 radius: period_rms_* columns); reference: "
-         "Gear-5 at t_c/200; pymunk: dt = 3.125e-5 s, 40 iterations; *observable* = "
-         f"|f - f_conv| and |Omega_L - Omega_L,conv| [rad/s], seed means ({plan['seeds']} seeds, settle "
-         f"{plan['settle']:g} + {plan['periods']:g} periods; default and straightforward pymunk +2 seeds) against "
-         f"a converged longer run ({plan['ref_seeds']} seeds x {plan['ref_periods']:g} periods; {refs}). "
+         f"period every setting is saturated by chaos at ~1 radius: period_rms_* columns); reference: "
+         f"{_short_reference_text(names)}; *observable* = "
+         "|f - f_conv| and |Omega_L - Omega_L,conv| [rad/s], seed means against a converged longer run "
+         f"({_plan_text(plan, names)}; converged runs: {refs}). "
          "For the Pareto verdict "
          "the observable error is max(|d|, 2 sigma): a setting cannot be more accurate than its noise.\n"]
     L += ["## Pareto verdicts (default settings)\n",
@@ -121,7 +152,8 @@ def write_accuracy_md(path, args, kinds, verdicts, obs_err, comb, ratio, plan, p
               "by the same command without that option, at the nominal dt of each label (the short-horizon dt "
               "rounding changes dt by at most 1.2 %).\n"]
     if len(obs_err):
-        L += ["## Observable level: comparisons outside 2 sigma (N = 10, 20, 32, 37; f and Omega_L)\n",
+        ns = ", ".join(str(n) for n in sorted(set(obs_err.n)))
+        L += [f"## Observable level: comparisons outside 2 sigma (N = {ns}; f and Omega_L)\n",
               "One outside 2 sigma in ~8 comparisons happens by chance about a third of the time; two or more, "
               "or max |d|/sigma > 3, is a resolved bias (bench_accuracy_obs.csv has every number).\n",
               table(obs_pass_table(obs_err)), ""]
@@ -145,7 +177,8 @@ def write_accuracy_md(path, args, kinds, verdicts, obs_err, comb, ratio, plan, p
             rows.append({"n": n, f"f_{cand}_default": cand_def.loc[n, "f"], "err": cand_def.loc[n, "f_err"],
                          "f_reference_conv": ref_conv.loc[n, "f"], "err_ref": ref_conv.loc[n, "f_err"],
                          "diff": d, "sigma": s, "diff_over_sigma": d / s, "within_2sigma": abs(d) <= 2 * s})
-        L += [f"## Target: {cand} default reproduces the reference engine's f (N = 10, 20, 32, 37)\n",
+        L += [f"## Target: {cand} default reproduces the reference engine's f (N = "
+              f"{', '.join(str(r['n']) for r in rows)})\n",
               table(pd.DataFrame(rows)), ""]
     if len(ratio):
         base = ratio.attrs.get("engine", "")

@@ -42,6 +42,9 @@ from .families import (  # noqa: F401 - re-exported: the benchmark's vocabulary
     snap,
 )
 
+#: The impact errors a family may give (relative to the closed forms), in the tables' order.
+IMPACT_KEYS = ("e_disk", "e_wall", "tc_disk", "tc_wall", "spin_wall", "wall_kick")
+
 
 def family(name: str) -> Family:
     """The benchmark family of engine ``name`` (its entry's ``bench_family()``)."""

@@ -4,9 +4,28 @@ running it then raises one line saying how to install it. CGS units."""
 
 from __future__ import annotations
 
+import dataclasses
+
 from reference_dem import Scene
+from studies.bench.families import Family, Setting, generic_family, snap
 
 from .base import Engine
+
+#: ``swirl bench accuracy``'s Bullet settings [s], [-]: dt at the default iterations (2e-3 s is past the guard), and
+#: the iterations at the default dt (``swirl bench bullet``'s ladders without their ends).
+BENCH_DTS = (1e-3, 5e-4, 2e-4)
+BENCH_ITERATIONS = (10, 25, 100)
+#: Its observable level: Bullet's steps are dear (3.5 CPU s a simulated second at N = 37), so N = 37 alone (where
+#: f moves with dt: studies/results/bench/bullet), 2 seeds of 5 + 10 periods, the converged run at dt = 1e-4 s,
+#: 4 seeds of 5 + 15 periods.
+BENCH_OBS_PLAN = {"ns": (37,), "seeds": 2, "settle": 5.0, "periods": 10.0, "ref_seeds": 4, "ref_periods": 15.0}
+
+
+@dataclasses.dataclass(frozen=True)
+class BulletFamily(Family):
+    """A :class:`Family` with its own observable plan (``studies.bench.accuracy.obs_plan`` reads ``obs_plan``)."""
+
+    obs_plan: dict = dataclasses.field(default_factory=lambda: dict(BENCH_OBS_PLAN))
 
 
 class BulletEngine(Engine):
@@ -79,6 +98,27 @@ class BulletEngine(Engine):
         mu_r = mu_roll R with R the paper's sphere radius (``Scene().disk_radius`` = 0.6115 cm)."""
         return {"floor": True, "mu_floor": float(mu_floor),
                 "floor_rolling_friction": float(mu_roll) * Scene().disk_radius}
+    def bench_family(self):
+        """Work-precision over dt and solver iterations; the impact errors are the generic probe's (restitution);
+        the short-horizon reference dt = 2.5e-5 s with 100 iterations, the observable one dt = 1e-4 s (itself not
+        shown converged: f still moves at 2e-4 s)."""
+        d = self.default_config()
+
+        def settings(quick: bool) -> list[Setting]:
+            dts = BENCH_DTS if not quick else (d.dt,)
+            out = [Setting(self.name, f"dt (it={d.iterations})", f"dt={dt:g}", d.replace(dt=snap(dt)),
+                           d.replace(dt=snap(dt)) == d) for dt in dts]
+            return out + [Setting(self.name, f"iterations (dt={d.dt:g})", f"iterations={it}", d.replace(iterations=it))
+                          for it in (BENCH_ITERATIONS if not quick else ())]
+
+        generic = {f.name: getattr(generic_family(self), f.name) for f in dataclasses.fields(Family)}
+        return BulletFamily(**{
+            **generic, "settings": settings, "columns": lambda c: {"iterations": c.iterations},
+            "reference_config": lambda: d.replace(dt=snap(2.5e-5), iterations=100),
+            "obs_reference": lambda quick: d.replace(dt=1e-4),
+            "describe_reference": lambda c: f"dt = {c.dt:g} s, {c.iterations} iterations",
+            "anchor_at_default": True})
+
     def wall_face(self, scene, config, phi):
         """The ring of M flat boxes: R_f / cos(off) from the centre, ``off`` the angle from the nearest face's
         middle (middles at odd multiples of pi / M, as pymunk's and Box2D's rings; 2.7 cm inside R at a middle
