@@ -11,7 +11,12 @@ Sections (``--only stability,dt,iterations,solver``; all by default), each on th
 * solver: is f's dependence on dt the solver's? f at a coarse and at the default dt with more iterations and with
   Bullet's positional correction (``BulletConfig.erp`` = 0.2), and the overlaps the pack carries (mean overlap
   of the touching pairs and the deepest one over the recorded frames [cm]; also in the iterations section):
-  with erp = 0 an overlap made in a step is never pushed out.
+  with erp = 0 an overlap made in a step is never pushed out;
+* elastic: restitution near 1 at the default dt (Scene.gamma_n set for e_disk = 0.664 (the paper's) to 1; e_wall
+  follows): an undriven dish (random velocities, rms 20 cm/s, 1 s; mu = 0 and 0.5; erp 0 and Bullet's 0.2), whose
+  kinetic energy may only fall, and a driven one (5 periods, mu = 0.5) against pymunk's in the same Scenes: the
+  largest and the last kinetic energy over the first, per-period means, the deepest overlap and the largest
+  centre radius in the dish frame.
 
 ``--seeds K`` runs seeds 0..K-1 in the dt, iterations and solver sections (default 4). Writes
 studies/results/bench/bullet/bench_bullet_<section>.csv and bench_bullet_<section>_runs.csv (stability: its
@@ -52,7 +57,58 @@ ITERATIONS = (5, 10, 25, 50, 100)
 SOLVER = ((1e-3, 50, 0.0), (1e-3, 200, 0.0), (1e-3, 50, 0.2), (1e-3, 200, 0.2), (2e-4, 50, 0.2))
 SEEDS = 4
 SETTLE, PERIODS = 10.0, 20.0
-SECTIONS = ("stability", "dt", "iterations", "solver")
+SECTIONS = ("stability", "dt", "iterations", "solver", "elastic")
+#: The elastic section: e_disk targets [-], the undriven run [s] and the driven one [periods].
+ELASTIC_E = (0.664, 0.9, 0.95, 0.98, 0.99, 1.0)
+ELASTIC_DRIVEN_E = (0.664, 0.95, 0.98, 1.0)
+ELASTIC_UNDRIVEN_S, ELASTIC_DRIVEN_PERIODS = 1.0, 5.0
+
+
+def gamma_for(e_disk: float, scene: Scene | None = None) -> float:
+    """The normal damping rate gamma_N [1/s] giving the disk-disk restitution ``e_disk`` in (0, 1] at the
+    Scene's stiffness and mass (e = exp(-gamma t_c / 2), t_c = pi / sqrt(Y / m_eff - gamma^2 / 4))."""
+    sc = scene or Scene()
+    a = -2.0 * math.log(e_disk) / math.pi
+    return a * math.sqrt(sc.stiffness / sc.m_eff("disk")) / math.sqrt(1.0 + a * a / 4.0)
+
+
+def _elastic_worker(task, progress):
+    """One elastic-section run: (engine, e_disk, mu, erp, driven) -> its row."""
+    import numpy as np
+
+    from studies.stress.classify import kinetic, max_overlap, random_velocities, run_batch
+
+    engine, e_disk, mu, erp, driven = task
+    base = Scene(n=N, gamma_n=gamma_for(e_disk) if e_disk < 1 else 0.0, mu_disk=mu, mu_wall=mu)
+    sc = base if driven else base.replace(amplitude=0.0)
+    e = engines.get(engine)
+    cfg = e.make_config(erp=erp) if engine == COMMAND else e.default_config()
+    c0 = time.process_time()
+    kw = {"periods": ELASTIC_DRIVEN_PERIODS} if driven else {
+        "duration": ELASTIC_UNDRIVEN_S, "initial": [random_velocities(sc, 0)]}
+    (tr,) = run_batch(engine, [sc], cfg, seeds=[0], sample_dt=2e-3, **kw)
+    row = {"section": "elastic", "engine": engine, "driven": driven, "n": N, "dt": cfg.dt, "erp": erp if engine ==
+           COMMAND else math.nan, "mu": mu, "e_disk": sc.restitution_disk, "e_wall": sc.restitution_wall,
+           "gamma_n": sc.gamma_n}
+    if isinstance(tr, SimulationError):
+        row.update(status="guard", reason=str(tr).splitlines()[0])
+    else:
+        ke = kinetic(tr)
+        pos, _ = tr.dish_frame()
+        per = [float(ke[(tr.t >= k * sc.period) & (tr.t < (k + 1) * sc.period)].mean())
+               for k in range(int(ELASTIC_DRIVEN_PERIODS))] if driven else []
+        row.update(status="ok", reason="", ke_max_over_first=float(ke.max() / ke[0]),
+                   ke_last_over_first=float(ke[-1] / ke[0]), t_of_max_s=float(tr.t[int(np.argmax(ke))]),
+                   ke_per_period=" ".join(f"{x:.0f}" for x in per), max_overlap_over_r=max_overlap(tr),
+                   max_centre_radius_cm=float(np.linalg.norm(pos, axis=-1).max()),
+                   cpu_s=time.process_time() - c0)
+    progress(1.0)
+    return [row]
+
+
+def _elastic_tasks() -> list[tuple]:
+    undriven = [(COMMAND, e, mu, erp, False) for erp in (0.0, 0.2) for mu in (0.0, 0.5) for e in ELASTIC_E]
+    return undriven + [(name, e, 0.5, 0.0, True) for name in (COMMAND, "pymunk") for e in ELASTIC_DRIVEN_E]
 
 
 def overlaps(pos, radius: float) -> tuple[float, float]:
@@ -149,8 +205,9 @@ def run(args: argparse.Namespace) -> int:
         tasks += [("solver", dt, it, erp, s) for dt, it, erp in SOLVER for s in seeds]
     rows: list[dict] = []
     weights = [(STABILITY_PERIODS if t[0] == "stability" else PERIODS) * (t[2] / 50 + 0.5) / t[1] for t in tasks]
-    run_tasks(tasks, _worker, lambda _t, r: rows.extend(r), jobs=args.jobs, weights=weights, label="bench bullet")
-    runs = pd.DataFrame(rows).sort_values(["section", "dt", "iterations", "seed"])
+    if tasks:
+        run_tasks(tasks, _worker, lambda _t, r: rows.extend(r), jobs=args.jobs, weights=weights, label="bench bullet")
+    runs = pd.DataFrame(rows).sort_values(["section", "dt", "iterations", "seed"]) if rows else pd.DataFrame()
     cmd = (f"swirl bench bullet --only {','.join(s for s in SECTIONS if s in only)} --jobs {args.jobs}"
            + (f" --seeds {args.seeds}" if args.seeds != SEEDS else ""))
     parts = [f"# swirl bench bullet\n\nCommand: `{cmd}`; git revision {git_revision()}; {machine_note()}.\n"]
@@ -177,6 +234,17 @@ def run(args: argparse.Namespace) -> int:
                      f"{SETTLE:g} + {PERIODS:g} periods; reference dt = {SOLVER[0][0]:g} s, {SOLVER[0][1]} "
                      f"iterations, erp {SOLVER[0][2]:g}; overlaps [cm]: mean of "
                      "the touching pairs and the deepest, over the recorded frames)\n\n" + table(df, 4))
+    if "elastic" in only:
+        found: list[dict] = []
+        todo = _elastic_tasks()
+        run_tasks(todo, _elastic_worker, lambda _t, r: found.extend(r), jobs=args.jobs,
+                  weights=[5.0 if t[4] else 1.0 for t in todo], label="bench bullet elastic")
+        df = pd.DataFrame(found).sort_values(["driven", "engine", "erp", "mu", "e_disk"])
+        save_csv(df, out / "bench_bullet_elastic.csv", index=False)
+        parts.append(f"## Restitution near 1 (N = {N}, default dt; undriven: random velocities rms 20 cm/s, "
+                     f"{ELASTIC_UNDRIVEN_S:g} s, seed 0; driven: {ELASTIC_DRIVEN_PERIODS:g} periods from the "
+                     "placement, mu = 0.5; kinetic energy in the dish frame [erg], translation + rotation)\n\n"
+                     + table(df.drop(columns=["section", "n"]), 4))
     text = "\n\n".join(parts)
     print(text)
     name = "bench_bullet.md" if only == set(SECTIONS) else f"bench_bullet_{'_'.join(sorted(only))}.md"
