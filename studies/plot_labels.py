@@ -19,8 +19,8 @@ from .sweep import SNAPSHOT_PERIODS
 #: The paper's Figs. 1 and 2 (L and H in its Fig. 3): the N of the snapshot runs.
 LOW_N, HIGH_N = 26, 37
 
-__all__ = ["HIGH_N", "LOW_N", "mark_paper", "marks_label", "measured_f", "paper_marks", "regime", "row_label",
-           "run_row", "snapshot_gap", "turning"]
+__all__ = ["HIGH_N", "LOW_N", "mark_paper", "marks_label", "measured_f", "ns_text", "paper_marks", "regime",
+           "row_label", "run_row", "snapshot_gap", "turning", "with_gaps"]
 
 
 def paper_marks(folder: Path) -> tuple[bool, list[int]]:
@@ -130,3 +130,25 @@ def snapshot_gap(folder: Path, n: int) -> str:
     return (f"fig_snapshots_N{n} not drawn: {Path(folder) / 'traj'} holds no saved run with N = {n} (a reversal "
             f"study saves the last {SNAPSHOT_PERIODS:g} periods of N = {LOW_N} and {HIGH_N}, first seed, when its "
             "--n includes them)")
+
+
+def ns_text(ns) -> str:  # noqa: ANN001
+    """N values as runs of consecutive ones: [32, 33, 37] -> '32-33, 37'."""
+    ns, parts = sorted(int(n) for n in ns), []
+    for n in ns:
+        if parts and n == parts[-1][1] + 1:
+            parts[-1][1] = n
+        else:
+            parts.append([n, n])
+    return ", ".join(f"{a}" if a == b else f"{a}–{b}" for a, b in parts)
+
+
+def with_gaps(frame, missing):  # noqa: ANN001, ANN202
+    """Seed means with NaN rows at the ``missing`` N (run by the study, not by this engine), so that no line is
+    drawn across an N the engine did not run."""
+    import pandas as pd
+
+    if not missing:
+        return frame
+    gaps = pd.DataFrame({"n": list(missing)}).reindex(columns=frame.columns)
+    return pd.concat([frame, gaps], ignore_index=True).sort_values("n", kind="stable").reset_index(drop=True)

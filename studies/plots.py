@@ -43,12 +43,14 @@ from .plot_labels import (
     mark_paper,
     marks_label,
     measured_f,
+    ns_text,
     paper_marks,
     regime,
     row_label,
     run_row,
     snapshot_gap,
     turning,
+    with_gaps,
 )
 
 __all__ = ["ENGINE_STYLE", "HIGH_N", "LOW_N", "PAPER_NC", "animate", "measured_f", "plot_reversal", "plot_snapshots",
@@ -100,12 +102,19 @@ def plot_reversal(folder: Path, out: Path | None = None) -> list[Path]:
     for ax in (ax_f, ax_d):
         ax.set_xlim(n_lo - 0.8, n_hi + 0.8)
     ax_z.set_xlim(zoom_lo - 0.5, n_hi + 0.8)
+    grid = sorted(set(df["n"].astype(int)))
     for engine in order:
         g = df[df["engine"] == engine]
         # The registry's label and (on a line of its own, so the legend stays narrow) every setting of these
         # rows that is not the engine's default.
         st = {**engine_style(engine), "label": run_label(engine, g.get("config", ()), sep="\n")}
-        f, om, d = seed_means(g, "f"), seed_means(g, "omega_l"), seed_means(g, "D")
+        # An engine that ran only some of the study's N says so in every label, and its curve breaks at the N
+        # it did not run (a line across them would read as measured).
+        ran = set(g["n"].astype(int))
+        partial = f" (partial: only N = {ns_text(ran)})" if ran < set(grid) else ""
+        st["label"] += partial
+        missing = [n for n in grid if min(ran) <= n <= max(ran) and n not in ran] if ran else []
+        f, om, d = (with_gaps(seed_means(g, q), missing) for q in ("f", "omega_l", "D"))
         for ax, sel in ((ax_f, f["n"] >= n_lo), (ax_z, f["n"] >= zoom_lo)):
             ax.errorbar(f["n"][sel], f["mean"][sel], yerr=f["err"][sel], color=st["color"], marker=st["marker"],
                         ms=4, lw=1.2, capsize=2, label=f"{st['label']}: f")
