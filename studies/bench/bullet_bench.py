@@ -13,7 +13,7 @@ Sections (``--only stability,dt,iterations,solver``; all by default), each on th
   of the touching pairs and the deepest one over the recorded frames [cm]; also in the iterations section):
   with erp = 0 an overlap made in a step is never pushed out;
 * elastic: restitution near 1 at the default dt (Scene.gamma_n set for e_disk = 0.664 (the paper's) to 1; e_wall
-  follows): an undriven dish (random velocities, rms 20 cm/s, 1 s; mu = 0 and 0.5; erp 0 and Bullet's 0.2), whose
+  follows): an undriven dish (random velocities, rms 20 cm/s, 0.5 s; mu = 0 and 0.5; erp 0 and Bullet's 0.2), whose
   kinetic energy may only fall, and a driven one (5 periods, mu = 0.5) against pymunk's in the same Scenes: the
   largest and the last kinetic energy over the first, per-period means, the deepest overlap and the largest
   centre radius in the dish frame.
@@ -61,7 +61,10 @@ SECTIONS = ("stability", "dt", "iterations", "solver", "elastic")
 #: The elastic section: e_disk targets [-], the undriven run [s] and the driven one [periods].
 ELASTIC_E = (0.664, 0.9, 0.95, 0.98, 0.99, 1.0)
 ELASTIC_DRIVEN_E = (0.664, 0.95, 0.98, 1.0)
-ELASTIC_UNDRIVEN_S, ELASTIC_DRIVEN_PERIODS = 1.0, 5.0
+ELASTIC_UNDRIVEN_S, ELASTIC_DRIVEN_PERIODS = 0.5, 5.0
+#: Frames [s]: every step of the default dt undriven (the first contacts of the random start act within 1 ms),
+#: every 4 ms driven.
+ELASTIC_FRAMES = {False: 2e-4, True: 4e-3}
 
 
 def gamma_for(e_disk: float, scene: Scene | None = None) -> float:
@@ -86,7 +89,7 @@ def _elastic_worker(task, progress):
     c0 = time.process_time()
     kw = {"periods": ELASTIC_DRIVEN_PERIODS} if driven else {
         "duration": ELASTIC_UNDRIVEN_S, "initial": [random_velocities(sc, 0)]}
-    (tr,) = run_batch(engine, [sc], cfg, seeds=[0], sample_dt=2e-3, **kw)
+    (tr,) = run_batch(engine, [sc], cfg, seeds=[0], sample_dt=ELASTIC_FRAMES[driven], **kw)
     row = {"section": "elastic", "engine": engine, "driven": driven, "n": N, "dt": cfg.dt, "erp": erp if engine ==
            COMMAND else math.nan, "mu": mu, "e_disk": sc.restitution_disk, "e_wall": sc.restitution_wall,
            "gamma_n": sc.gamma_n}
