@@ -14,7 +14,8 @@ Sections (``--only stability,dt,iterations,solver``; all by default), each on th
   with erp = 0 an overlap made in a step is never pushed out;
 * elastic: restitution near 1 at the default dt (Scene.gamma_n set for e_disk = 0.664 (the paper's) to 1; e_wall
   follows): an undriven dish (random velocities, rms 20 cm/s, 0.5 s; mu = 0 and 0.5; erp 0 and Bullet's 0.2), whose
-  kinetic energy may only fall, and a driven one (5 periods, mu = 0.5) against pymunk's in the same Scenes: the
+  kinetic energy may only fall, and a driven one (5 periods, mu = 0.5) against the adapter's ``compared_with``
+  engine (pymunk) in the same Scenes: the
   largest and the last kinetic energy over the first, per-period means, the deepest overlap and the largest
   centre radius in the dish frame.
 
@@ -111,7 +112,8 @@ def _elastic_worker(task, progress):
 
 def _elastic_tasks() -> list[tuple]:
     undriven = [(COMMAND, e, mu, erp, False) for erp in (0.0, 0.2) for mu in (0.0, 0.5) for e in ELASTIC_E]
-    return undriven + [(name, e, 0.5, 0.0, True) for name in (COMMAND, "pymunk") for e in ELASTIC_DRIVEN_E]
+    other = engines.get(COMMAND).compared_with
+    return undriven + [(name, e, 0.5, 0.0, True) for name in (COMMAND, other) for e in ELASTIC_DRIVEN_E]
 
 
 def overlaps(pos, radius: float) -> tuple[float, float]:

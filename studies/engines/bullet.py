@@ -56,6 +56,9 @@ class BulletEngine(Engine):
     streams = True
     #: ``swirl bench bullet``: largest stable dt, f against dt and solver iterations.
     benches = ("studies.bench.bullet_bench",)
+    #: The engine ``swirl bench bullet --only elastic`` runs beside it in the same Scenes: Chipmunk's sequential
+    #: impulses, the other impulse engine of the planar dish.
+    compared_with = "pymunk"
 
     @property
     def config_class(self) -> type:  # type: ignore[override]
