@@ -154,7 +154,11 @@ def _main(argv: Sequence[str] | None) -> int:
         args = parser.parse_args(argv)
     except SystemExit as exc:  # --help, --version, or a bad option (one line already printed)
         return exc.code if isinstance(exc.code, int) else (0 if exc.code is None else 2)
-    kept = "nothing written" if args.command in ("run", "config") else "finished results are kept"
+    # What an interruption leaves: a study writes each finished run as it goes; a bench writes each table when
+    # it is measured (most write nothing before their end), so "finished results" would promise too much.
+    kept = {"run": "nothing written", "config": "nothing written",
+            "bench": "tables already written are kept, the one being measured is not written"}.get(
+        args.command, "finished results are kept")
     try:
         signals.arm()  # a signal received while importing and parsing is raised here: nothing has been written
         with warnings.catch_warnings():

@@ -168,6 +168,22 @@ def test_a_swallowed_ctrl_c_ends_the_command_with_rc_130_and_one_line(monkeypatc
     assert err == "swirl: interrupted; finished results are kept\n", err
 
 
+def test_an_interrupted_bench_does_not_promise_finished_results(monkeypatch, capsys, sigint_default):
+    """A bench writes its tables when each is measured (``swirl bench bullet`` only at its end): its line must
+    not say "finished results are kept" as a study's does (it did, and nothing had been written)."""
+    from studies import cli
+
+    def interrupted(args: argparse.Namespace) -> int:
+        raise KeyboardInterrupt
+
+    parser = argparse.ArgumentParser()
+    parser.set_defaults(func=interrupted, command="bench")
+    monkeypatch.setattr(cli, "build_parser", lambda: parser)
+    assert cli.main([]) == 130
+    err = capsys.readouterr().err
+    assert err == "swirl: interrupted; tables already written are kept, the one being measured is not written\n", err
+
+
 def test_a_signal_while_importing_is_held_until_the_command_is_parsed(monkeypatch, capsys):
     """While importing a signal is only recorded (an exception raised inside numba's or pandas' import could be
     swallowed or turned into another error); it ends the command once parsed, before any work."""
