@@ -5,7 +5,10 @@ matplotlib; ~2-3 s of a loaded 2-core machine) is built. The note then comes abo
 (numpy and the engine registry; neither numba nor pandas is imported yet: tests/studies/test_first_note.py).
 
 Only what is certain is said: a study's engines when ``--engines`` is given (a study's own default engines are
-its parser's to say); anything unclear (a bad engine setting, ``--help``) says nothing here, and the command's
+its parser's to say), except ``swirl study floor``, whose default is every engine with a floor mode; there the
+configs are the floor's (its default grid runs each soft model with and without the sds rolling resistance, two
+law sets of the compiled floor: with ``--only`` the cells are the grid's to say, and nothing is said here).
+Anything unclear (a bad engine setting, ``--help``) says nothing here, and the command's
 own check after parsing says the note (each note once a process) or the error in one line. ``swirl run`` keeps
 its note after parsing (one system: its options are checked first, so a bad one is only the error line).
 """
@@ -35,7 +38,10 @@ def say_early(argv: Sequence[str]) -> None:
     if words in _DONE:  # the console script said it before importing the command line (studies/entry.py)
         return
     _DONE.append(words)
-    if len(words) < 3 or words[0] != "study" or "--engines" not in words or "-h" in words or "--help" in words:
+    if len(words) < 2 or words[0] != "study" or "-h" in words or "--help" in words:
+        return
+    floor = words[1] == "floor"
+    if (not floor and "--engines" not in words) or (floor and "--only" in words):
         return
     from studies import engines
 
@@ -47,6 +53,23 @@ def say_early(argv: Sequence[str]) -> None:
     add_engine_options(parser, "")
     try:
         args, _ = parser.parse_known_args(words[2:])
-        engines.say_first_use(engine_configs(args, args.engines))
+        configs = engine_configs(args, args.engines if "--engines" in words else engines.with_floor())
+        engines.say_first_use(_on_the_floor(configs) if floor else configs)
     except (ValueError, TypeError, AttributeError, SystemExit):  # bad input: the full parser says it
         return
+
+
+def _on_the_floor(configs: dict[str, dict]) -> dict[tuple, dict]:
+    """The floor study's configs of ``configs``' engines (their floor fields over each), without and with the
+    rolling resistance where an engine has it: ``{(engine, mu_roll): config}``."""
+    from studies import engines
+
+    from .floor_grid import MU_FLOORS, MU_ROLLS
+
+    out = {}
+    for name, config in configs.items():
+        for roll in (0.0, MU_ROLLS[0]):
+            fields = engines.get(name).floor_settings(MU_FLOORS[-1], roll)
+            if fields is not None:
+                out[(name, roll)] = {**config, **fields}
+    return out

@@ -61,3 +61,43 @@ def test_swirl_run_says_it_before_any_work(tmp_path, monkeypatch, capsys):
     with pytest.raises(Work):
         cli.main(["run", "--n", "3", "--periods", "2", "--settle", "0", "--set", "backend=numba"])
     assert "not compiled" not in capsys.readouterr().err
+
+
+def _fake_floor_cache(config: DemConfig, friction: bool = True) -> None:
+    """numba's index files of the floor kernels of ``config``'s law set, where a compile leaves them."""
+    from reference_dem.dem.compiled import floor_build
+
+    key = floor_build.law_set(NORMAL_LAWS[NORMAL_LAW](config), TANGENTIAL_LAWS[config.tangential](config), config,
+                              friction)
+    _, stem, _ = floor_build._module_text(*key)
+    folder = floor_build.index_folder(floor_build.cache_dir() / f"{stem}.py")
+    folder.mkdir(parents=True, exist_ok=True)
+    tag = f"py{sys.version_info.major}{sys.version_info.minor}"
+    for name in floor_build.KERNELS:
+        (folder / f"{stem}.{name}-100.{tag}.nbi").write_bytes(b"")
+
+
+@pytest.mark.parametrize("numba_dir", [False, True], ids=["beside", "NUMBA_CACHE_DIR"])
+@pytest.mark.parametrize("law", [{"tangential": "viscous"}, {"tangential": "spring", "floor_rolling": "sds"}],
+                         ids=["viscous", "spring-sds"])
+def test_floor_note_until_the_floor_kernels_are_cached(law, numba_dir, tmp_path, monkeypatch):
+    """The floor's kernels are cached on disk per law set (compiled.floor_build): the note says they compile (and
+    about how long) until numba's index files of that law set exist -- beside the generated module, or under
+    $NUMBA_CACHE_DIR when set -- and another law set's files do not silence it."""
+    from reference_dem.dem.compiled import FLOOR_COMPILE_S, floor_build
+
+    monkeypatch.setattr(floor_build, "_BUILT", {})  # as in a new process
+    monkeypatch.setenv("SWIRL_KERNEL_CACHE", str(tmp_path / "kernels"))
+    if numba_dir:
+        monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path / "numba"))
+    else:
+        monkeypatch.delenv("NUMBA_CACHE_DIR", raising=False)
+    config = DemConfig(floor=True, mu_floor=0.3, mu_roll=0.01 if "floor_rolling" in law else 0.0, backend="numba",
+                       **law)
+    note = compile_note(config)
+    assert note and "floor kernels" in note and "not compiled" in note and f"about {FLOOR_COMPILE_S} s" in note
+    assert str(tmp_path / "kernels") in note and ("sds" in note) == ("floor_rolling" in law)
+    _fake_floor_cache(config, friction=False)  # the frictionless law set: another one
+    assert compile_note(config) == note
+    _fake_floor_cache(config)
+    assert compile_note(config) is None

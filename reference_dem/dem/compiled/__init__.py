@@ -38,27 +38,43 @@ def numba_available() -> bool:
 #: Seconds numba takes to compile the row loop of one law pair, measured on the project's 2-core machines
 #: (23 s for the paper's law, ``swirl study reversal`` with an empty kernel cache); said before it happens.
 COMPILE_S = 25
-#: The same for the floor's kernels (measured 9-16 s, load ~4, for the four law sets); not cached on disk.
+#: The same for one law set of the floor's kernels (:mod:`.floor_build`; the floor study compiles two per model,
+#: with and without the sds rolling resistance), from an empty kernel folder (cold, numba's cache of the shared
+#: kernels kept): studies/results/bench/floor/bench_floor_compile.md.
 FLOOR_COMPILE_S = 15
 
 
 def compile_note(config) -> str | None:
     """The line to print before the first run of ``config`` when its kernels are not compiled yet (numba
-    backend, the law pair not in the disk cache), else None. Does not import numba (~1.3 s of a loaded machine:
-    the command line says this before its heavy imports, tests/studies/test_first_note.py): whether it is
-    installed is asked of the import system, and a numba that is installed but fails to import is said by
-    :func:`resolve` when the run starts."""
+    backend, the law pair -- on the floor the law set -- not in the disk cache), else None. Does not import
+    numba (~1.3 s of a loaded machine: the command line says this before its heavy imports,
+    tests/studies/test_first_note.py): whether it is installed is asked of the import system, and a numba that is
+    installed but fails to import is said by :func:`resolve` when the run starts."""
     if config.backend == "numpy" or (unsupported(config) is not None and resolve(config) != "numba"):
         return None
     if not (_numba_ok if _numba_ok is not None else importlib.util.find_spec("numba") is not None):
         return None
-    if getattr(config, "floor", False):  # the floor's kernels (.floor) are compiled in memory, once per process
-        return (f"the floor's kernels ({config.tangential} tangential law) are compiled by numba at the first floor "
-                f"run of each process, about {FLOOR_COMPILE_S} s on 2 cores")
     from ..laws import NORMAL_LAW, NORMAL_LAWS, TANGENTIAL_LAWS
-    from .build import cache_dir, is_cached
+    from .build import cache_dir
 
-    if is_cached(NORMAL_LAWS[NORMAL_LAW](config), TANGENTIAL_LAWS[config.tangential](config)):
+    normal, tangential = NORMAL_LAWS[NORMAL_LAW](config), TANGENTIAL_LAWS[config.tangential](config)
+    if getattr(config, "floor", False):
+        from ...scene import Scene
+        from .floor_build import floor_is_cached, law_set
+
+        # Friction as a run decides it from its scenes (ContactForces.friction), here from the paper's Scene:
+        # a frictionless scene on a frictionless floor (its own law set) may compile unannounced.
+        rolling = config.floor_rolling == "sds"
+        friction = config.mu_floor > 0 or rolling or type(tangential).active(Scene(), config)
+        if floor_is_cached(*law_set(normal, tangential, config, friction)):
+            return None
+        roll = ", sds rolling resistance" if rolling else ""
+        return (f"the soft engine's floor kernels ({config.tangential} tangential law{roll}) are not compiled on "
+                f"this machine yet: the first floor run compiles them with numba, about {FLOOR_COMPILE_S} s on 2 "
+                f"cores, once (cached in {cache_dir()})")
+    from .build import is_cached
+
+    if is_cached(normal, tangential):
         return None
     return (f"the soft-disk kernels ({config.tangential} tangential law) are not compiled on this machine yet: "
             f"the first run compiles them with numba, about {COMPILE_S} s on 2 cores, once (cached in "

@@ -11,7 +11,7 @@ from ...errors import SimulationError
 from ..contact import guard_depth
 from ..floor import floor_records
 from .engine import CHUNK_S, signals_held
-from .floor import kernels
+from .floor_build import floor_kernels, law_set
 from .kernels import dish_all
 
 
@@ -46,8 +46,7 @@ def layout(config, forces) -> dict:
 
 def run_compiled(scene_list, config, sched, forces, q0, v0, rec, progress, progress_calls: int) -> dict:
     """The compiled floor's run: the same return value as the numpy floor's (``floor_run.run``)."""
-    accel, guard, step, update_list = kernels(forces.normal.pointwise, _tangential_fn(forces), bool(forces._disp),
-                                 bool(forces.rolling), bool(forces.friction))
+    accel, guard, step, update_list = floor_kernels(*law_set(forces.normal, forces.tangential, config, forces.friction))
     lay = layout(config, forces)
     m, dt = forces.m, config.dt
     q, v = np.ascontiguousarray(q0), np.ascontiguousarray(v0)
@@ -129,10 +128,3 @@ def run_compiled(scene_list, config, sched, forces, q0, v0, rec, progress, progr
     return {"wall_s": wall, "wall0": wall0, "neighbour_builds": int(nl[1]), "spins_integrated": True,
             "floor": floor_records(scene_list, config, forces, top, bottom, airborne, total),
             "z": rec_z if keep_3d else None, "spin_xyz": rec_w if keep_3d else None}
-
-
-def _tangential_fn(forces):
-    """The viscous law's pointwise function (the spring's scalar rule is compiled by :func:`.floor.kernels`)."""
-    from ..laws import viscous_coulomb
-
-    return viscous_coulomb if forces._disp else forces.tangential.pointwise
