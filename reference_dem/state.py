@@ -21,6 +21,10 @@ import numpy as np
 from .scene import Scene
 
 _KEYS = ("pos", "vel", "angle", "spin")
+#: Keys a floor run's ``initial`` dict may hold beside a State's (every engine's floor mode): centre heights
+#: z (N,) [cm], vertical velocities vz (N,) [cm/s] and angular velocity vectors spin_xyz (N, 3) [rad/s].
+FLOOR_KEYS = ("z", "vz", "spin_xyz")
+_FLOOR_SHAPES = {"z": (), "vz": (), "spin_xyz": (3,)}
 
 
 def _array(name: str, value: Any, tail: tuple[int, ...], n: int | None, what: str) -> np.ndarray:
@@ -118,3 +122,23 @@ def initial_arrays(n: int, pos: Any, vel: Any, angle: Any = None, spin: Any = No
         if not ok.all():
             raise SimulationError(f"NaN or infinite initial {name}", disk=int(np.flatnonzero(~ok)[0]), time=t0)
     return pos, vel, angle, spin
+
+
+def split_floor_initial(init: Any, n: int, what: str = "initial",
+                        finite: bool = False) -> tuple[Any, dict[str, np.ndarray]]:
+    """``init`` without the floor's keys (:data:`FLOOR_KEYS`; the rest is the planar start: a State or a dict)
+    and those keys as float arrays checked against ``n`` spheres: a one-line ValueError naming ``what`` and the
+    key. ``finite``: a NaN or infinite entry is refused too (Bullet's floor, which cannot stop one system of a
+    batch; the soft engine's guard stops such a run as that system's SimulationError, as for a planar start)."""
+    if not isinstance(init, Mapping) or not set(FLOOR_KEYS) & set(init):
+        return init, {}
+    extra = {}
+    for key in FLOOR_KEYS:
+        if key in init:
+            arr = np.array(init[key], dtype=float)
+            shape = (n, *_FLOOR_SHAPES[key])
+            if arr.shape != shape or (finite and not np.isfinite(arr).all()):
+                raise ValueError(f"{what}: {key} must {'be finite with' if finite else 'have'} shape {shape}, got "
+                                 f"{arr.shape}")
+            extra[key] = arr
+    return {k: v for k, v in init.items() if k not in FLOOR_KEYS}, extra

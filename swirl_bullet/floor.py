@@ -40,7 +40,6 @@ from __future__ import annotations
 
 import math
 import warnings
-from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
@@ -49,7 +48,7 @@ from reference_dem import driver
 from reference_dem.dish_frame import fictitious_gravity, to_dish_frame, to_lab_frame
 from reference_dem.errors import SimulationError
 from reference_dem.scene import Scene
-from reference_dem.state import State, initial_arrays
+from reference_dem.state import State, initial_arrays, split_floor_initial
 
 from . import engine as planar
 
@@ -59,22 +58,6 @@ GRAVITY = 981.0
 SPHERE = 0.4
 #: Measured depth [cm] at which Bullet keeps a sphere resting on its plane (dt = 1e-4 .. 4e-4 s).
 RESTING_PENETRATION = 1.0e-5
-#: Keys a floor run's ``initial`` dict may hold beside a State's (as the soft engine's floor): centre heights
-#: z (N,) [cm], vertical velocities vz (N,) [cm/s], angular velocity vectors spin_xyz (N, 3) [rad/s].
-FLOOR_KEYS = ("z", "vz", "spin_xyz")
-_SHAPES = {"z": (), "vz": (), "spin_xyz": (3,)}
-def split_initial(init: Any, n: int) -> tuple[Any, dict[str, np.ndarray]]:
-    """``init`` without the floor's keys and those keys as arrays checked against ``n`` spheres (one line)."""
-    if not isinstance(init, Mapping) or not set(FLOOR_KEYS) & set(init):
-        return init, {}
-    extra = {}
-    for key in FLOOR_KEYS:
-        if key in init:
-            arr = np.array(init[key], dtype=float)
-            if arr.shape != (n, *_SHAPES[key]) or not np.isfinite(arr).all():
-                raise ValueError(f"initial: {key} must be finite with shape {(n, *_SHAPES[key])}, got {arr.shape}")
-            extra[key] = arr
-    return {k: v for k, v in init.items() if k not in FLOOR_KEYS}, extra
 
 
 class FloorStepper(planar.BulletStepper):
@@ -82,7 +65,7 @@ class FloorStepper(planar.BulletStepper):
 
     def take_initial(self, scenes: list[Scene], config: Any, inits: list) -> list:
         (scene,), (init,) = scenes, inits
-        init, self.extra = split_initial(init, scene.n)
+        init, self.extra = split_floor_initial(init, scene.n, finite=True)
         return [init]
 
     def build(self, scenes: list[Scene], config: Any, starts: list[State]) -> None:
@@ -243,7 +226,7 @@ class FloorStepper(planar.BulletStepper):
 def simulate(scene: Scene, config: Any = None, **kw: Any) -> Any:
     """``swirl_bullet.simulate``: the planar mode (:func:`swirl_bullet.engine.simulate`) or, for
     ``config.floor``, this module's (same arguments and returns; on the floor ``initial`` may also give
-    ``FLOOR_KEYS``, and the Trajectory has ``z`` (T, N) [cm] and ``spin_xyz`` (T, N, 3) [rad/s])."""
+    ``reference_dem.state.FLOOR_KEYS``, and the Trajectory has ``z`` (T, N) [cm] and ``spin_xyz`` (T, N, 3) [rad/s])."""
     if config is None or not getattr(config, "floor", False):
         return planar.simulate(scene, config, **kw)
     return driver.simulate(FloorStepper(), scene, config, **kw)

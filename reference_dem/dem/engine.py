@@ -56,13 +56,14 @@ class SoftDiskStepper(driver.Stepper):
         self.config, self.count, self.floor = config, len(scenes), None
 
     def take_initial(self, scenes: list[Scene], config: DemConfig, inits: list) -> list:
-        """On the floor a start may also give z, vz and spin vectors (``floor_run.FLOOR_KEYS``): kept here."""
+        """On the floor a start may also give z, vz and spin vectors (``reference_dem.state.FLOOR_KEYS``): kept
+        here."""
         self.extras = None
         if not config.floor:
             return inits
-        from .floor_run import split_initial
+        from ..state import split_floor_initial
 
-        split = [split_initial(ini, sc.n, "initial" if len(scenes) == 1 else f"initial[{k}]")
+        split = [split_floor_initial(ini, sc.n, "initial" if len(scenes) == 1 else f"initial[{k}]")
                  for k, (sc, ini) in enumerate(zip(scenes, inits, strict=True))]
         self.extras = [b for _, b in split]
         return [a for a, _ in split]

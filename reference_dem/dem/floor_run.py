@@ -10,8 +10,6 @@ from __future__ import annotations
 
 import time
 import warnings
-from collections.abc import Mapping
-from typing import Any
 
 import numpy as np
 
@@ -19,31 +17,12 @@ from ..errors import SimulationError
 from .floor import FloorForces, floor_records
 from .integrators import make_integrator
 
-#: Keys a floor run's ``initial`` dict may hold beside a State's: centre heights z (N,) [cm], vertical velocities
-#: vz (N,) [cm/s] and angular velocity vectors spin_xyz (N, 3) [rad/s] (default: resting height, 0, (0, 0, spin)).
-FLOOR_KEYS = ("z", "vz", "spin_xyz")
-_SHAPES = {"z": (), "vz": (), "spin_xyz": (3,)}
 #: I / (m R^2) of a solid sphere.
 SPHERE = 0.4
 #: Largest system the compiled floor runs (``backend="auto"`` runs larger ones on numpy). Set when its pairs were
 #: all pairs of a system; they are now the planar engine's neighbour list (O(N), a cell list above 48 spheres),
 #: but runs past 200 spheres are not tested against numpy yet.
 COMPILED_MAX_N = 200
-
-
-def split_initial(init: Any, n: int, what: str) -> tuple[Any, dict[str, np.ndarray]]:
-    """``init`` without the floor's keys (a State or dict for the planar start) and those keys as arrays,
-    checked against ``n`` spheres (a one-line ValueError naming ``what`` and the key)."""
-    if not isinstance(init, Mapping) or not set(FLOOR_KEYS) & set(init):
-        return init, {}
-    extra = {}
-    for key in FLOOR_KEYS:
-        if key in init:
-            arr = np.array(init[key], dtype=float)
-            if arr.shape != (n, *_SHAPES[key]):
-                raise ValueError(f"{what}: {key} must have shape {(n, *_SHAPES[key])}, got {arr.shape}")
-            extra[key] = arr
-    return {k: v for k, v in init.items() if k not in FLOOR_KEYS}, extra
 
 
 def run(scene_list, config, sched, states, extras, rec, progress, progress_calls: int, backend: str = "numpy") -> dict:

@@ -83,3 +83,22 @@ def test_cli_state_names_the_option_and_what_the_file_is(tmp_path, capsys):
     assert main(["run", "--start", "pour", "--state", str(state), "--n", "4", "--periods", "1"]) == 2
     err = capsys.readouterr().err
     assert f"--state: {state}: a text file" in err  # a GSD file is a state: tests/core/test_gsd.py
+
+
+def test_floor_start_keys_are_split_off_and_checked_in_one_line():
+    """The floor modes' extra start keys (reference_dem.state.FLOOR_KEYS: z, vz, spin_xyz) come off the planar
+    start as float arrays; a wrong shape names the key and ``what``; ``finite`` (Bullet's floor) refuses a NaN."""
+    from reference_dem.state import FLOOR_KEYS, State, split_floor_initial
+
+    planar = {"pos": np.zeros((3, 2)), "vel": np.zeros((3, 2))}
+    rest, extra = split_floor_initial({**planar, "z": [0.6, 0.6, 0.7], "spin_xyz": np.ones((3, 3))}, 3)
+    assert set(rest) == set(planar) and set(extra) == {"z", "spin_xyz"} <= set(FLOOR_KEYS)
+    assert extra["z"].dtype == float and extra["spin_xyz"].shape == (3, 3)
+    st = State(**planar)
+    assert split_floor_initial(st, 3) == (st, {}) and split_floor_initial(planar, 3) == (planar, {})
+    with pytest.raises(ValueError, match=r"^initial\[1\]: vz must have shape \(3,\), got \(2,\)$"):
+        split_floor_initial({**planar, "vz": [0.0, 0.0]}, 3, "initial[1]")
+    nan = {**planar, "z": [0.6, np.nan, 0.6]}
+    assert np.isnan(split_floor_initial(nan, 3)[1]["z"][1])  # the soft engine's guard stops that run
+    with pytest.raises(ValueError, match=r"^initial: z must be finite with shape \(3,\), got \(3,\)$"):
+        split_floor_initial(nan, 3, finite=True)
