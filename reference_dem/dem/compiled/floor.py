@@ -51,12 +51,16 @@ NAN, OFF_FLOOR, FLOOR_DEEP, ESCAPE, WALL_DEEP, PAIR_DEEP = 1, 2, 3, 4, 5, 6
 #: row has friction: compile-time constants (numba freezes a module's globals), so a law set compiles only its
 #: own branches.
 SPRING = ROLLING = FRICTION = False
-#: Gravity [cm/s^2] along -z (..floor.GRAVITY, written into the generated module as a number).
+#: Gravity [cm/s^2] along -z (..floor_config.GRAVITY, written into the generated module as a number).
 GRAVITY = 981.0
 
 
 def jit(fn):  # noqa: ANN001, ANN201 - the stub: the generated module's is numba.njit(cache=True, error_model="numpy")
     return fn
+
+
+#: The stub of the generated module's jit with inline="always" (inlined in numba's IR: no call, the same numbers).
+inline = jit
 
 
 #: The laws' compiled pointwise functions (normal law, viscous law on |u|, the spring's scalar Coulomb rule).
@@ -146,6 +150,20 @@ def row(nx, ny, nz, xi, dvx, dvy, dvz, rwx, rwy, rwz, ddx, ddy, ddz, ax, ay, az,
         kx, ky, kz = ny * gz - nz * gy, nz * gx - nx * gz, nx * gy - ny * gx  # n x F_T
     return fx, fy, fz, kx, ky, kz, zx, zy, zz, fn, vn
 
+@inline
+def add_row(out, i, ri, fx, fy, fz, kx, ky, kz, st, r, zx, zy, zz):
+    """A touching pair or wall row r of sphere i: its spring's new elongation z and touching flag into st[r],
+    its force F and torque -R_i n x F_T onto out[i] (a pair's partner j gets its own share after)."""
+    if SPRING:
+        st[r, 0], st[r, 1], st[r, 2], st[r, 3] = zx, zy, zz, 1.0
+    out[i, 0] += fx
+    out[i, 1] += fy
+    out[i, 2] += fz
+    out[i, 3] += -ri * kx
+    out[i, 4] += -ri * ky
+    out[i, 5] += -ri * kz
+
+
 @jit
 def accel(q, v, out, offsets, inv_m, inv_i, inner, dish, pi, pj, nl, co, ro, dt, qc, dc,
           pold, pnew, wold, wnew, fold, fnew, rold, rnew):
@@ -177,14 +195,7 @@ def accel(q, v, out, offsets, inv_m, inv_i, inner, dish, pi, pj, nl, co, ro, dt,
             ri * v[i, 3] + rj * v[j, 3], ri * v[i, 4] + rj * v[j, 4], ri * v[i, 5] + rj * v[j, 5], ddx, ddy, ddz,
             ax, ay, az, pold[p, 0], pold[p, 1], pold[p, 2], pold[p, 3], co[0, 0, i], co[0, 1, i], co[0, 2, i],
             co[0, 3, i], co[0, 4, i], dt)
-        if SPRING:
-            pnew[p, 0], pnew[p, 1], pnew[p, 2], pnew[p, 3] = zx, zy, zz, 1.0
-        out[i, 0] += fx
-        out[i, 1] += fy
-        out[i, 2] += fz
-        out[i, 3] += -ri * kx
-        out[i, 4] += -ri * ky
-        out[i, 5] += -ri * kz
+        add_row(out, i, ri, fx, fy, fz, kx, ky, kz, pnew, p, zx, zy, zz)
         out[j, 3] -= rj * kx
         out[j, 4] -= rj * ky
         out[j, 5] -= rj * kz
@@ -211,14 +222,7 @@ def accel(q, v, out, offsets, inv_m, inv_i, inner, dish, pi, pj, nl, co, ro, dt,
                     ri * sx + 0.0 * 0.0, ri * sy + 0.0 * 0.0, ri * sz + 0.0 * 0.0,
                     wold[i, 0], wold[i, 1], wold[i, 2], wold[i, 3], co[1, 0, i], co[1, 1, i], co[1, 2, i],
                     co[1, 3, i], co[1, 4, i], dt)
-                if SPRING:
-                    wnew[i, 0], wnew[i, 1], wnew[i, 2], wnew[i, 3] = zx, zy, zz, 1.0
-                out[i, 0] += fx
-                out[i, 1] += fy
-                out[i, 2] += fz
-                out[i, 3] += -ri * kx
-                out[i, 4] += -ri * ky
-                out[i, 5] += -ri * kz
+                add_row(out, i, ri, fx, fy, fz, kx, ky, kz, wnew, i, zx, zy, zz)
             else:
                 wnew[i, 0] = wnew[i, 1] = wnew[i, 2] = wnew[i, 3] = 0.0
             ri = co[2, 5, i]
