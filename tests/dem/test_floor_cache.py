@@ -62,3 +62,25 @@ def test_a_second_process_loads_the_floor_kernels_from_the_disk_cache(tmp_path):
     assert all(second["hits"][name] >= 1 for name in second["hits"]), second["hits"]
     assert all(second["misses"][name] == 0 for name in second["misses"]), second["misses"]  # compiled nothing
     assert second["pos"] == first["pos"] and second["z"] == first["z"]
+
+
+def test_the_physics_fingerprint_covers_the_floor_template(tmp_path, monkeypatch):
+    """The floor's kernels are generated from compiled/floor.py read as text; the soft engine's physics fingerprint
+    (studies/physics.py, which follows import statements) still covers its code: a changed kernel line changes
+    the fingerprint, so rows made with it are not taken for the earlier code's."""
+    from reference_dem.dem.compiled import floor_build
+    from studies import physics
+
+    template, real = "reference_dem.dem.compiled.floor", physics._file
+    physics._parsed.cache_clear()
+    base = physics.source_fingerprint(["studies.engines.dem"])
+    changed = tmp_path / "floor.py"
+    text = (floor_build.HERE / "floor.py").read_text()
+    assert "out[i, 2] -= GRAVITY" in text
+    changed.write_text(text.replace("out[i, 2] -= GRAVITY", "out[i, 2] -= 2.0 * GRAVITY"))
+    monkeypatch.setattr(physics, "_file", lambda name: changed if name == template else real(name))
+    physics._parsed.cache_clear()
+    try:
+        assert physics.source_fingerprint(["studies.engines.dem"]) != base
+    finally:
+        physics._parsed.cache_clear()

@@ -62,6 +62,8 @@ def floor_kernels(normal_fn: Any, tangential_fn: Any, spring: bool, rolling: boo
     import numba  # here, not at import: floor_is_cached() does not need it (the first-use note)
 
     from ..laws import COULOMB_RULES
+    from . import floor  # noqa: F401 - the template, read as text: imported so that the physics fingerprint
+    # (studies/physics.py follows import statements) covers its code, as it did when the kernels were its closures
 
     spec = importlib.util.spec_from_file_location(f"swirl_floor_kernel_{stem}", path)
     mod = importlib.util.module_from_spec(spec)
