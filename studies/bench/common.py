@@ -47,6 +47,13 @@ def machine_note() -> str:
         return f"{os.cpu_count()} cores"
 
 
+def page(title: str, command: str, rev: str, start: str, end: str, caveat: str, body: str) -> str:
+    """A benchmark page's text: its title, the command and git revision, the machine (:func:`machine_note` at the
+    start and the end) with why its numbers scatter (``caveat``), then ``body`` (the method and the tables)."""
+    return (f"# {title}\n\nCommand: `{command}`; git revision {rev}.\nMachine: {start} at the start, {end} at the "
+            f"end (shared with other sessions: {caveat}).\n\n{body}\n")
+
+
 def command(argv_tail: str) -> str:
     return "swirl bench " + argv_tail
 

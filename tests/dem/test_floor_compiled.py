@@ -1,5 +1,6 @@
 """The compiled floor (reference_dem.dem.compiled.floor) runs the numpy floor's model: the same trajectories,
-records and guard messages. Each law set compiles once per process (~10 s), so the cases share configs."""
+records and guard messages. Each law set compiles once per machine (cached on disk, ~15 s cold), so the cases
+share configs."""
 
 from __future__ import annotations
 

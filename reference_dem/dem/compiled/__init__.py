@@ -39,8 +39,8 @@ def numba_available() -> bool:
 #: (23 s for the paper's law, ``swirl study reversal`` with an empty kernel cache); said before it happens.
 COMPILE_S = 25
 #: The same for one law set of the floor's kernels (:mod:`.floor_build`; the floor study compiles two per model,
-#: with and without the sds rolling resistance), from an empty kernel folder (cold, numba's cache of the shared
-#: kernels kept): studies/results/bench/floor/bench_floor_compile.md.
+#: with and without the sds rolling resistance), from an empty kernel folder with numba's cache of the shared
+#: kernels kept: 14-17 CPU s measured (studies/results/bench/floor/bench_floor_compile.md, load ~14).
 FLOOR_COMPILE_S = 15
 
 
