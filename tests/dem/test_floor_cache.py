@@ -84,3 +84,25 @@ def test_the_physics_fingerprint_covers_the_floor_template(tmp_path, monkeypatch
         assert physics.source_fingerprint(["studies.engines.dem"]) != base
     finally:
         physics._parsed.cache_clear()
+
+
+def test_the_physics_fingerprint_covers_the_planar_row_loop(tmp_path, monkeypatch):
+    """The planar kernels are generated from compiled/rowloop.py read as text (build.py); the soft engine's
+    physics fingerprint must still cover that file: a changed line of the row loop changes the fingerprint (it
+    did not: nothing imported rowloop, and studies/physics.py follows import statements)."""
+    from reference_dem.dem.compiled import build
+    from studies import physics
+
+    template, real = "reference_dem.dem.compiled.rowloop", physics._file
+    physics._parsed.cache_clear()
+    base = physics.source_fingerprint(["studies.engines.dem"])
+    changed = tmp_path / "rowloop.py"
+    text = (build.HERE / "rowloop.py").read_text()
+    assert "STATEFUL = False" in text
+    changed.write_text(text.replace("STATEFUL = False", "STATEFUL = True"))
+    monkeypatch.setattr(physics, "_file", lambda name: changed if name == template else real(name))
+    physics._parsed.cache_clear()
+    try:
+        assert physics.source_fingerprint(["studies.engines.dem"]) != base
+    finally:
+        physics._parsed.cache_clear()

@@ -166,6 +166,10 @@ def kernels_for(normal: Any, tangential: Any) -> ModuleType:
         os.replace(tmp, path)  # atomic: concurrent processes write the same text
     import numba  # here, not at import: is_cached() and cache_dir() do not need it (the first-use note)
 
+    from . import rowloop  # noqa: F401 - the template, read as text: imported so that the physics fingerprint
+    # (studies/physics.py follows import statements) covers the kernel's code; it did not, so a changed row loop
+    # left the soft engine's fingerprint as it was
+
     spec = importlib.util.spec_from_file_location(f"swirl_kernel_{stem}", path)
     mod = importlib.util.module_from_spec(spec)
     # error_model="numpy": a division by zero gives inf/nan as in numpy (the laws' numpy path).
