@@ -64,45 +64,38 @@ def test_a_second_process_loads_the_floor_kernels_from_the_disk_cache(tmp_path):
     assert second["pos"] == first["pos"] and second["z"] == first["z"]
 
 
-def test_the_physics_fingerprint_covers_the_floor_template(tmp_path, monkeypatch):
-    """The floor's kernels are generated from compiled/floor.py read as text; the soft engine's physics fingerprint
-    (studies/physics.py, which follows import statements) still covers its code: a changed kernel line changes
-    the fingerprint, so rows made with it are not taken for the earlier code's."""
-    from reference_dem.dem.compiled import floor_build
+def _fingerprint_moves(tmp_path, monkeypatch, module: str, old: str, new: str) -> None:
+    """The soft engine's physics fingerprint (studies/physics.py, which follows import statements) changes when
+    one line of the kernel template ``module`` (read as text by the kernel builder) changes from ``old`` to ``new``."""
+    from reference_dem.dem.compiled import build
     from studies import physics
 
-    template, real = "reference_dem.dem.compiled.floor", physics._file
+    real = physics._file
     physics._parsed.cache_clear()
     base = physics.source_fingerprint(["studies.engines.dem"])
-    changed = tmp_path / "floor.py"
-    text = (floor_build.HERE / "floor.py").read_text()
-    assert "out[i, 2] -= GRAVITY" in text
-    changed.write_text(text.replace("out[i, 2] -= GRAVITY", "out[i, 2] -= 2.0 * GRAVITY"))
-    monkeypatch.setattr(physics, "_file", lambda name: changed if name == template else real(name))
+    changed = tmp_path / f"{module.rpartition('.')[2]}.py"
+    text = (build.HERE / changed.name).read_text()
+    assert old in text
+    changed.write_text(text.replace(old, new))
+    monkeypatch.setattr(physics, "_file", lambda name: changed if name == module else real(name))
     physics._parsed.cache_clear()
     try:
         assert physics.source_fingerprint(["studies.engines.dem"]) != base
     finally:
         physics._parsed.cache_clear()
+
+
+def test_the_physics_fingerprint_covers_the_floor_template(tmp_path, monkeypatch):
+    """The floor's kernels are generated from compiled/floor.py read as text; the soft engine's physics fingerprint
+    (studies/physics.py, which follows import statements) still covers its code: a changed kernel line changes
+    the fingerprint, so rows made with it are not taken for the earlier code's."""
+    _fingerprint_moves(tmp_path, monkeypatch, "reference_dem.dem.compiled.floor", "out[i, 2] -= GRAVITY",
+                       "out[i, 2] -= 2.0 * GRAVITY")
 
 
 def test_the_physics_fingerprint_covers_the_planar_row_loop(tmp_path, monkeypatch):
     """The planar kernels are generated from compiled/rowloop.py read as text (build.py); the soft engine's
     physics fingerprint must still cover that file: a changed line of the row loop changes the fingerprint (it
     did not: nothing imported rowloop, and studies/physics.py follows import statements)."""
-    from reference_dem.dem.compiled import build
-    from studies import physics
-
-    template, real = "reference_dem.dem.compiled.rowloop", physics._file
-    physics._parsed.cache_clear()
-    base = physics.source_fingerprint(["studies.engines.dem"])
-    changed = tmp_path / "rowloop.py"
-    text = (build.HERE / "rowloop.py").read_text()
-    assert "STATEFUL = False" in text
-    changed.write_text(text.replace("STATEFUL = False", "STATEFUL = True"))
-    monkeypatch.setattr(physics, "_file", lambda name: changed if name == template else real(name))
-    physics._parsed.cache_clear()
-    try:
-        assert physics.source_fingerprint(["studies.engines.dem"]) != base
-    finally:
-        physics._parsed.cache_clear()
+    _fingerprint_moves(tmp_path, monkeypatch, "reference_dem.dem.compiled.rowloop", "STATEFUL = False",
+                       "STATEFUL = True")

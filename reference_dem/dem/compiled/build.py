@@ -151,6 +151,22 @@ def cache_dir() -> Path:
     raise OSError("no writable folder for the compiled kernels; set SWIRL_KERNEL_CACHE")
 
 
+def load_generated(text: str, name: str, stem: str, namespace: dict[str, Any]) -> ModuleType:
+    """Module ``name`` executed from ``text``, written as ``cache_dir()/<stem>.py`` (numba caches a function by
+    its file: an unchanged text is not rewritten) with ``namespace`` (its jit decorators, its laws) set first."""
+    path = cache_dir() / f"{stem}.py"
+    if not path.exists() or path.read_text() != text:
+        tmp = path.with_suffix(f".{os.getpid()}.tmp")
+        tmp.write_text(text)
+        os.replace(tmp, path)  # atomic: concurrent processes write the same text
+    spec = importlib.util.spec_from_file_location(name, path)
+    mod = importlib.util.module_from_spec(spec)
+    mod.__dict__.update(namespace)
+    sys.modules[spec.name] = mod
+    spec.loader.exec_module(mod)
+    return mod
+
+
 def kernels_for(normal: Any, tangential: Any) -> ModuleType:
     """The compiled row loop (``accel``, ``run_verlet``, ``repeat_accel``) of two law instances."""
     key = (normal.pointwise, tangential.pointwise, normal.name, tangential.name, tuple(normal.params),
@@ -159,26 +175,18 @@ def kernels_for(normal: Any, tangential: Any) -> ModuleType:
     if mod is not None:
         return mod
     text, stem, cacheable = _module_text(normal, tangential)
-    path = cache_dir() / f"{stem}.py"
-    if not path.exists() or path.read_text() != text:
-        tmp = path.with_suffix(f".{os.getpid()}.tmp")
-        tmp.write_text(text)
-        os.replace(tmp, path)  # atomic: concurrent processes write the same text
     import numba  # here, not at import: is_cached() and cache_dir() do not need it (the first-use note)
 
     from . import rowloop  # noqa: F401 - the template, read as text: imported so that the physics fingerprint
     # (studies/physics.py follows import statements) covers the kernel's code; it did not, so a changed row loop
     # left the soft engine's fingerprint as it was
 
-    spec = importlib.util.spec_from_file_location(f"swirl_kernel_{stem}", path)
-    mod = importlib.util.module_from_spec(spec)
     # error_model="numpy": a division by zero gives inf/nan as in numpy (the laws' numpy path).
-    mod.__dict__.update(_NORMAL_PY=normal.pointwise, _TANGENTIAL_PY=tangential.pointwise,
-                        _JIT=numba.njit(cache=cacheable, error_model="numpy"),
-                        _LAW_JIT=numba.njit(error_model="numpy", inline="always"),
-                        _INLINE=numba.njit(cache=cacheable, error_model="numpy", inline="always"))
-    sys.modules[spec.name] = mod
-    spec.loader.exec_module(mod)
+    mod = load_generated(text, f"swirl_kernel_{stem}", stem, {
+        "_NORMAL_PY": normal.pointwise, "_TANGENTIAL_PY": tangential.pointwise,
+        "_JIT": numba.njit(cache=cacheable, error_model="numpy"),
+        "_LAW_JIT": numba.njit(error_model="numpy", inline="always"),
+        "_INLINE": numba.njit(cache=cacheable, error_model="numpy", inline="always")})
     _BUILT[key] = mod
     return mod
 

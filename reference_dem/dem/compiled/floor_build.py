@@ -19,13 +19,12 @@ bit. :func:`floor_is_cached` reads numba's index files without importing numba (
 from __future__ import annotations
 
 import hashlib
-import importlib.util
 import os
 import sys
 from pathlib import Path
 from typing import Any
 
-from .build import _numba_version, _source, cache_dir
+from .build import _numba_version, _source, cache_dir, load_generated
 
 HERE = Path(__file__).resolve().parent
 START, END = "# ---- law set (replaced per law set by floor_build.py) ----\n", "# ---- end law set ----\n"
@@ -54,27 +53,19 @@ def floor_kernels(normal_fn: Any, tangential_fn: Any, spring: bool, rolling: boo
     if key in _BUILT:
         return _BUILT[key]
     text, stem, cacheable = _module_text(*key)
-    path = cache_dir() / f"{stem}.py"
-    if not path.exists() or path.read_text() != text:
-        tmp = path.with_suffix(f".{os.getpid()}.tmp")
-        tmp.write_text(text)
-        os.replace(tmp, path)  # atomic: concurrent processes write the same text
     import numba  # here, not at import: floor_is_cached() does not need it (the first-use note)
 
     from ..laws import COULOMB_RULES
     from . import floor  # noqa: F401 - the template, read as text: imported so that the physics fingerprint
     # (studies/physics.py follows import statements) covers its code, as it did when the kernels were its closures
 
-    spec = importlib.util.spec_from_file_location(f"swirl_floor_kernel_{stem}", path)
-    mod = importlib.util.module_from_spec(spec)
     # The laws jitted with numba's defaults, as the closures did (error_model "python": the same machine code);
     # the kernels with error_model="numpy" (a division by zero gives inf/nan as in numpy).
-    mod.__dict__.update(_NORMAL=numba.njit(normal_fn), _TANGENTIAL=numba.njit(tangential_fn),
-                        _RULE=numba.njit(COULOMB_RULES["total"]),
-                        _JIT=numba.njit(cache=cacheable, error_model="numpy"),
-                        _INLINE=numba.njit(cache=cacheable, error_model="numpy", inline="always"))
-    sys.modules[spec.name] = mod
-    spec.loader.exec_module(mod)
+    mod = load_generated(text, f"swirl_floor_kernel_{stem}", stem, {
+        "_NORMAL": numba.njit(normal_fn), "_TANGENTIAL": numba.njit(tangential_fn),
+        "_RULE": numba.njit(COULOMB_RULES["total"]),
+        "_JIT": numba.njit(cache=cacheable, error_model="numpy"),
+        "_INLINE": numba.njit(cache=cacheable, error_model="numpy", inline="always")})
     _BUILT[key] = tuple(getattr(mod, name) for name in KERNELS)
     return _BUILT[key]
 
