@@ -41,7 +41,6 @@ import pandas as pd
 from reference_dem.atomic import save_csv
 from reference_dem.starts import continue_state
 from studies import engines
-from studies.bench import kernel_minimal as KM
 from studies.bench.common import bench_folder, machine_note, out_help, output, table, write_keeping_notes
 from studies.bench.scaling_engines import SETTLE_PERIODS, scene_for
 from studies.engines.dem import DEM as _ENTRY
@@ -61,6 +60,15 @@ BUDGET_S, QUICK_BUDGET_S = 0.12, 0.02
 CHECK_STEPS = 200
 #: The minimal forces must equal the project's to this (max |difference| / max |value|).
 FORCE_REL = 1e-12
+
+
+def _km():  # noqa: ANN202 - the yardstick module
+    """studies.bench.kernel_minimal, imported when the bench runs: it imports numba (an optional dependency) at
+    its top, and this module is imported whenever the command line is built (every ``swirl`` command), which
+    then paid numba's import (~1 s) before its first note (tests/studies/test_cli_imports.py)."""
+    from studies.bench import kernel_minimal
+
+    return kernel_minimal
 
 
 def _start(n: int, law: str):
@@ -124,7 +132,7 @@ class Minimal:
         from reference_dem.dem.laws import TANGENTIAL_LAWS
 
         self.spring = law == "spring"
-        self.c = KM.coefficients(scene, cfg, lambda kind: TANGENTIAL_LAWS[law].coefficients(scene, cfg, kind))
+        self.c = _km().coefficients(scene, cfg, lambda kind: TANGENTIAL_LAWS[law].coefficients(scene, cfg, kind))
         self.n = n = scene.n
         self.s0 = [np.ascontiguousarray(a, dtype=float) for a in (st.pos[:, 0], st.pos[:, 1], st.angle,
                                                                   st.vel[:, 0], st.vel[:, 1], st.spin)]
@@ -132,8 +140,8 @@ class Minimal:
         self.pi, self.pj = np.empty(self.cap, np.int64), np.empty(self.cap, np.int64)
         self.refx, self.refy = np.empty(n), np.empty(n)
         x, y = self.s0[0], self.s0[1]
-        xd, yd, _, _ = KM._dish(0.0, self.c)
-        self.np0 = KM.build(x, y, xd, yd, self.c, self.refx, self.refy, self.pi, self.pj)
+        xd, yd, _, _ = _km()._dish(0.0, self.c)
+        self.np0 = _km().build(x, y, xd, yd, self.c, self.refx, self.refy, self.pi, self.pj)
         assert self.np0 >= 0, "pair capacity"
         # the spring's state at the start: no contact has history; positions accepted at t = 0 (as the engine)
         self.hist0 = (np.zeros((self.cap, 2)), np.zeros((n, 2)), x.copy(), y.copy(), self.s0[2].copy(),
@@ -149,9 +157,9 @@ class Minimal:
     def _accel(self, x, y, th, vx, vy, w):  # noqa: ANN001, ANN202
         a = (np.empty(self.n), np.empty(self.n), np.empty(self.n))
         if self.spring:
-            KM.spring_forces(0.0, x, y, th, vx, vy, w, *a, self.c, *self._list(), *self._hist(), False)
+            _km().spring_forces(0.0, x, y, th, vx, vy, w, *a, self.c, *self._list(), *self._hist(), False)
         else:
-            KM.viscous_forces(0.0, x, y, vx, vy, w, *a, self.c, *self._list())
+            _km().viscous_forces(0.0, x, y, vx, vy, w, *a, self.c, *self._list())
         return a
 
     def forces(self) -> np.ndarray:
@@ -161,17 +169,17 @@ class Minimal:
         x, y, th, vx, vy, w = self.s0
         a = (np.empty(self.n), np.empty(self.n), np.empty(self.n))
         if self.spring:
-            KM.spring_repeat(reps, 0.0, x, y, th, vx, vy, w, *a, self.c, *self._list(), *self._hist())
+            _km().spring_repeat(reps, 0.0, x, y, th, vx, vy, w, *a, self.c, *self._list(), *self._hist())
         else:
-            KM.viscous_repeat(reps, 0.0, x, y, vx, vy, w, *a, self.c, *self._list())
+            _km().viscous_repeat(reps, 0.0, x, y, vx, vy, w, *a, self.c, *self._list())
 
     def steps(self, k1: int) -> np.ndarray:
         x, y, th, vx, vy, w = (a.copy() for a in self.s0)
         ax, ay, aw = (a.copy() for a in self.a0)
         if self.spring:
-            KM.spring_run(0, k1, x, y, th, vx, vy, w, ax, ay, aw, self.c, *self._list(), *self._hist())
+            _km().spring_run(0, k1, x, y, th, vx, vy, w, ax, ay, aw, self.c, *self._list(), *self._hist())
         else:
-            KM.viscous_run(0, k1, x, y, th, vx, vy, w, ax, ay, aw, self.c, *self._list())
+            _km().viscous_run(0, k1, x, y, th, vx, vy, w, ax, ay, aw, self.c, *self._list())
         return np.stack([x, y], axis=1)
 
 
