@@ -190,7 +190,7 @@ def plot(df: pd.DataFrame, path) -> None:  # noqa: ANN001
     from studies.figures import use_agg
 
     plt = use_agg()
-    fig, axes = plt.subplots(1, 3, figsize=(15, 4.6))
+    fig, axes = plt.subplots(1, 3, figsize=(15, 6.4))
     a, b, c = axes
     for k, (name, g) in enumerate(df.groupby("engine", sort=False)):
         g = g.sort_values("n")
@@ -212,7 +212,8 @@ def plot(df: pd.DataFrame, path) -> None:  # noqa: ANN001
         ax.set_yscale("log")
         ax.set_xlabel("N disks (paper dish at 42, packing fraction 0.591 above)")
         ax.grid(True, which="both", alpha=0.3)
-        ax.legend(fontsize=7)
+        # below the panel: inside, it hid points (Bullet at N = 1000 went up behind the left panel's key)
+        ax.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.16), ncol=2)
     runs = df["git_rev"].fillna("unrecorded").nunique() if "git_rev" in df else 1
     fig.suptitle("swirl bench scaling --only engines: cost against N, every registered engine (shared 2-core "
                  "machine, short runs" + (";\nrows from more than one run at different loads: see the table's git_rev"
