@@ -113,6 +113,15 @@ RESUME = {
                         "mu0.1_locked,mu0.2_locked,mu0.5_locked", "--n", "1"],
     "floor-spring02": ["study", "floor", "--reduced", "--engines", "dem-spring", "--set-dem", "backend=numba",
                        "--allow-mixed-physics", "--only", "mu0.2", "--n", "26,37"],
+    # The fourth pass: dem-spring on the rest of the friction axis, its N = 1 cells and its rolling cells.
+    "floor-spring-axis": ["study", "floor", "--reduced", "--engines", "dem-spring", "--set-dem", "backend=numba",
+                          "--allow-mixed-physics", "--only", "mu0,mu0.05,mu0.1,mu0.2,mu0.5"],
+    "floor-spring-n1": ["study", "floor", "--reduced", "--engines", "dem-spring", "--set-dem", "backend=numba",
+                        "--allow-mixed-physics", "--only", "mu0,mu0_locked,mu0.05,mu0.05_locked,mu0.1,mu0.1_locked,"
+                        "mu0.2,mu0.2_locked,mu0.5,mu0.5_locked", "--n", "1"],
+    "floor-spring-roll": ["study", "floor", "--reduced", "--engines", "dem-spring", "--set-dem", "backend=numba",
+                          "--allow-mixed-physics", "--only", "mu0.1_roll0.002,mu0.1_roll0.01,mu0.5_roll0.002,"
+                          "mu0.5_roll0.01"],
     "floor_mujoco_impratio10": ["study", "floor", "--reduced", "--engines", "mujoco", "--set-dem", "backend=numba",
                                 "--set-mujoco", "impratio=10", "--only", "mu0.2", "--n", "26,37"],
     "floor_mujoco_floordamping4000": ["study", "floor", "--reduced", "--engines", "mujoco", "--set-dem",
