@@ -36,6 +36,18 @@ if hasattr(signal, "SIGHUP"):  # not on Windows
     EXIT_STATUS[signal.SIGHUP] = 129
 
 
+class Interrupted(KeyboardInterrupt):
+    """Ctrl-C (SIGINT). A subclass rather than KeyboardInterrupt itself, so ``except KeyboardInterrupt`` still
+    catches it: CPython (3.8 to 3.12, ``run_eval_code_obj``) marks an *exact* KeyboardInterrupt that leaves a
+    string ``exec``/``eval`` as unhandled even when a caller catches it, and ``python -m`` then ends by killing
+    itself with SIGINT (exit status -2) after the command's one line. String execs run at import and compile time
+    (dataclasses, namedtuple, numba's generated code), so a Ctrl-C there (about 1 in 100 in a study's first
+    seconds) gave -2 instead of 130 (tests/studies/test_signals_string_exec.py)."""
+
+    signum = signal.SIGINT
+    how = "interrupted"
+
+
 class Terminated(KeyboardInterrupt):
     """SIGTERM, handled like Ctrl-C (finished rows are kept, running work is stopped, workers end)."""
 
@@ -50,8 +62,8 @@ class HungUp(Terminated):
     how = "hung up (SIGHUP)"
 
 
-#: The exception each handled signal raises (SIGINT: Python's own KeyboardInterrupt).
-EXCEPTIONS: dict[int, type[KeyboardInterrupt]] = {signal.SIGINT: KeyboardInterrupt, signal.SIGTERM: Terminated}
+#: The exception each handled signal raises (each a KeyboardInterrupt: see :class:`Interrupted`).
+EXCEPTIONS: dict[int, type[KeyboardInterrupt]] = {signal.SIGINT: Interrupted, signal.SIGTERM: Terminated}
 if hasattr(signal, "SIGHUP"):
     EXCEPTIONS[signal.SIGHUP] = HungUp
 
