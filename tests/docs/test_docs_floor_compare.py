@@ -248,7 +248,8 @@ def test_the_page_quotes_the_tables(phrase, compute):
 def test_where_the_models_put_the_boundary():
     """"Three of the four floor models agree on it": the soft engine's two laws give the experiment's picture up to
     mu_floor = 0.1 and not at 0.2, Bullet gives the same verdict as both at every mu_floor it ran, MuJoCo alone
-    still gives it at 0.2; and at 0.5 every model counter-rotates at N = 26 (no rolling resistance)."""
+    still gives it at 0.2; at 0.5 every model counter-rotates at N = 26 (no rolling resistance); rolling resistance
+    leaves both laws' verdicts at 0.1 and 0.5 as they are."""
     t = plane_table([RESULTS / "floor", RESULTS / "floor_bullet"]).query("mu_roll == 0")
     v = t.set_index(["engine", "mu_floor"]).verdict
     for law in ("dem", "dem-spring"):
@@ -257,3 +258,7 @@ def test_where_the_models_put_the_boundary():
     assert bullet == [0.0, 0.1, 0.5] and all(v[("bullet", m)] == v[("dem", m)] == v[("dem-spring", m)] for m in bullet)
     assert v[("mujoco", 0.2)] == "experiment"
     assert {v[(e, 0.5)] for e in ("dem", "dem-spring", "mujoco", "bullet")} == {"counter at 26"}
+    # "rolling resistance up to 0.01 does not move that boundary in the soft engine with either tangential law"
+    rolled = plane_table([RESULTS / "floor"]).query("engine in ('dem', 'dem-spring') and mu_roll > 0")
+    assert len(rolled) == 8 and set(rolled.mu_roll) == {0.002, 0.01}
+    assert all(r.verdict == {0.1: "experiment", 0.5: "counter at 26"}[r.mu_floor] for _, r in rolled.iterrows())
