@@ -14,6 +14,14 @@ The paper's disks were ceramic spheres rolling on the Petri dish's floor. Every 
                         (``reference_dem.starts`` ``locked``: the disk at the wall co-moving with the dish's circular
                         motion) instead of the placement start (``--start``, default crystal)
 
+Other floor frictions: ``--only`` may name a cell at any mu_floor m with 0 <= m <= 1 (MU_FLOOR_RANGE), named as
+the grid's cells are (``mu0.15``, ``mu0.15_roll0.002``, ``mu0.15_locked``; m and r written as Python's ``%g``
+writes them, r one of MU_ROLLS). Such a cell and its ``_locked`` twin are appended to the folder's
+settings.json after the grid's cells when it first runs (the grid's cells, and so the --reduced/--full grids
+and the committed folders' settings, are unchanged); a later run in that folder, with or without ``--only``,
+keeps them, so ``swirl study floor`` without ``--only`` resumes them too. More seeds in a resumed folder:
+``--seeds K`` runs seeds 0..K-1 (the ones done are skipped), e.g. ``--seeds 4 --n 26,30`` adds seeds 2 and 3.
+
 Why these mu_roll: the rolling-friction coefficient (rolling torque / (R F_N)) of hard spheres on hard flat
 surfaces is 1e-3 .. 1e-2 in the DEM literature (e.g. Ai et al., Powder Technol. 206, 269 (2011), and the
 values they quote for glass beads and steel balls); 0.002 and 0.01 bracket that range. A rolling sphere then
@@ -48,6 +56,8 @@ Units: angular velocities rad/s (positive counterclockwise), lengths cm.
 from __future__ import annotations
 
 import argparse
+import json
+import re
 import sys
 from pathlib import Path
 from typing import Any
@@ -88,22 +98,70 @@ def cell_name(mu_floor: float, mu_roll: float = 0.0, locked: bool = False) -> st
     return f"mu{mu_floor:g}" + (f"_roll{mu_roll:g}" if mu_roll else "") + ("_locked" if locked else "")
 
 
-def floor_cells() -> list[Cell]:
-    """The grid (module docstring): per (mu_floor, mu_roll) a placement cell and its N = 1 locked cell, each on
-    the floor engines that have that setting (``Engine.floor_settings``), their floor fields as config."""
-    cells = []
-    for mu in MU_FLOORS:
-        for roll in (0.0, *MU_ROLLS):
-            if roll and mu == 0.0:
-                continue
-            config = {name: engines.get(name).floor_settings(mu, roll) for name in engines.with_floor()}
-            config = {name: c for name, c in config.items() if c is not None}
-            tags = {"mu_floor": mu, "mu_roll": roll}
-            for locked in (False, True):
-                cells.append(Cell({"cell": cell_name(mu, roll, locked), **tags}, dict(SPHERE), config,
-                                  engines=tuple(config), start="locked" if locked else None,
-                                  n=(1,) if locked else None))
-    return cells
+#: The floor frictions an off-grid cell may have (module docstring, "Other floor frictions") [-].
+MU_FLOOR_RANGE = (0.0, 1.0)
+_CELL_NAME = re.compile(r"mu([0-9.]+)(?:_roll([0-9.]+))?(_locked)?")
+
+
+def _cell_pair(mu: float, roll: float) -> list[Cell]:
+    """The placement cell of (mu_floor, mu_roll) and its N = 1 locked cell, each on the floor engines that have
+    that setting (``Engine.floor_settings``), their floor fields as config."""
+    config = {name: engines.get(name).floor_settings(mu, roll) for name in engines.with_floor()}
+    config = {name: c for name, c in config.items() if c is not None}
+    tags = {"mu_floor": mu, "mu_roll": roll}
+    return [Cell({"cell": cell_name(mu, roll, locked), **tags}, dict(SPHERE), config, engines=tuple(config),
+                 start="locked" if locked else None, n=(1,) if locked else None) for locked in (False, True)]
+
+
+def parse_cell(name: str) -> tuple[float, float] | None:
+    """(mu_floor, mu_roll) of a cell name off the grid (module docstring), None for a name not of that form; a
+    ValueError naming ``--only`` and the allowed range for a floor friction outside it."""
+    m = _CELL_NAME.fullmatch(name)
+    if m is None:
+        return None
+    rule = (f"--only {name}: a cell at another floor friction is mu<m>[_roll<r>][_locked] with "
+            f"{MU_FLOOR_RANGE[0]:g} <= m <= {MU_FLOOR_RANGE[1]:g} written as %g writes it (e.g. mu0.15) and r one "
+            f"of the grid's {', '.join(f'{r:g}' for r in MU_ROLLS)}, not at m = 0")
+    try:
+        mu, roll = float(m.group(1)), float(m.group(2) or 0.0)
+    except ValueError:
+        raise ValueError(rule) from None
+    if (not MU_FLOOR_RANGE[0] <= mu <= MU_FLOOR_RANGE[1] or (roll and (roll not in MU_ROLLS or mu == 0.0))
+            or cell_name(mu, roll, bool(m.group(3))) != name):
+        raise ValueError(rule)
+    return mu, roll
+
+
+def _stored_extras(out: Path) -> list[tuple[float, float]]:
+    """The off-grid (mu_floor, mu_roll) pairs recorded in ``out/settings.json``, in its order (none for a
+    folder without one: a corrupt file is refused later, by the settings check)."""
+    try:
+        stored = json.loads((out / "settings.json").read_text())
+        tags = [c["tags"] for c in stored["cells"]]
+        pairs = [(float(t["mu_floor"]), float(t["mu_roll"])) for t in tags]
+    except (OSError, ValueError, KeyError, TypeError):
+        return []
+    return [p for p in dict.fromkeys(pairs) if p not in _grid_pairs()]
+
+
+def _grid_pairs() -> list[tuple[float, float]]:
+    return [(mu, roll) for mu in MU_FLOORS for roll in (0.0, *MU_ROLLS) if not (roll and mu == 0.0)]
+
+
+def floor_cells(extra: list[tuple[float, float]] | tuple[()] = ()) -> list[Cell]:
+    """The grid (module docstring), then the cells of each (mu_floor, mu_roll) of ``extra`` off it."""
+    return [c for mu, roll in [*_grid_pairs(), *(p for p in extra if p not in _grid_pairs())]
+            for c in _cell_pair(mu, roll)]
+
+
+def study_cells(out: Path, only: str | None) -> list[Cell]:
+    """The cells of a run into ``out``: the grid, the off-grid ones ``out`` records, those ``only`` names."""
+    extra = _stored_extras(out)
+    for name in (w.strip() for w in (only or "").split(",")):
+        pair = parse_cell(name) if name else None
+        if pair is not None and pair not in extra and pair not in _grid_pairs():
+            extra.append(pair)
+    return floor_cells(extra)
 
 
 def check_engines(chosen: list[str]) -> None:
@@ -189,9 +247,10 @@ def cmd_floor(args: argparse.Namespace) -> int:
     if not args.summary_only:
         check_engines(args.engines)
         preset = chosen_preset(args, PRESETS)
-        cells = floor_cells()
+        cells = study_cells(out, args.only)
         settings = floor_settings(args, preset, cells)
-        run_grid(args, settings, select_cells(cells, args.only, "cell"), FLOOR_TAGS, ["cell"], "floor", derive)
+        run_grid(args, settings, select_cells(cells, args.only, "cell"), FLOOR_TAGS, ["cell"], "floor", derive,
+                 extend_cells=True)
     else:
         derive()
     t, t1 = made["t"]

@@ -89,13 +89,16 @@ def select_cells(cells: Sequence[Cell], only: str | None, name_tag: str) -> list
 
 
 def run_grid(args: argparse.Namespace, settings: dict[str, Any], cells: Sequence[Cell], tag_columns: Sequence[str],
-             key_tags: Sequence[str], label: str, derive: Callable[[], object] | None = None) -> ResultTable:
+             key_tags: Sequence[str], label: str, derive: Callable[[], object] | None = None,
+             extend_cells: bool = False) -> ResultTable:
     """Run every chosen (cell, engine, N, seed) not yet in ``args.out/runs.csv``; then ``derive`` (the summary)
-    under the folder's lock (``Sweep.run``)."""
+    under the folder's lock (``Sweep.run``). ``extend_cells``: the folder's stored cells may be followed by new
+    ones (the floor study's other floor frictions), each stored one unchanged."""
     chosen = tuple(e for e in engines.names() if e in args.engines)
     sweep = Sweep(label, Path(args.out), tuple(settings["n"]), settings["seeds"], settings["periods"],
                   settings["settle"], settings["configs"], chosen, tuple(cells), tuple(tag_columns), tuple(key_tags),
                   batch_disks=args.batch_disks, start=args.start)
-    return sweep.run(settings, growable=GROWABLE, jobs=args.jobs, scheduler=args.scheduler, yes=args.yes,
+    return sweep.run(settings, growable=GROWABLE, extendable=("cells",) if extend_cells else (),
+                     jobs=args.jobs, scheduler=args.scheduler, yes=args.yes,
                      lower="fewer --n, --seeds or cells (--only), shorter --periods, fewer --engines", derive=derive,
                      allow_mixed_physics=args.allow_mixed_physics)

@@ -302,12 +302,14 @@ class Sweep:
                                for sc in t.scenes()) for t in tasks), reverse=True)
         return min(jobs, max(len(tasks), 1)) * PROCESS_BYTES + sum(per_task[:jobs])
 
-    def run(self, settings: dict[str, Any], *, growable: Sequence[str] = (), jobs: int = 2,
+    def run(self, settings: dict[str, Any], *, growable: Sequence[str] = (), extendable: Sequence[str] = (),
+            jobs: int = 2,
             scheduler: str | None = None, yes: bool = True,
             lower: str = "--n, --seeds, --periods or --engines",
             derive: Callable[[], object] | None = None, allow_mixed_physics: bool = False) -> ResultTable:
         """Check ``settings`` against ``out/settings.json`` (except the ``growable`` ones, which only add rows
-        and are recorded in provenance.json) and every stored row against them, then run every missing row,
+        and are recorded in provenance.json; ``extendable``: lists that may gain items at their end,
+        ``check_settings``' extend) and every stored row against them, then run every missing row,
         appending rows as tasks finish. The folder is locked meanwhile (``studies.folder_lock``); a run with
         nothing to do writes nothing. Before it starts it prints its estimated time and memory; above the
         thresholds of ``studies.budget`` it starts only with ``yes`` (the command line's ``--yes``) or a yes
@@ -329,7 +331,7 @@ class Sweep:
             # A folder holds one scene (none stored: the paper's).
             check_scene(self.out, settings.get("scene"), settings.get("study"))
             write_settings = check_settings(self.out, dict(settings), upgrade=upgrade_cells, defer=True,
-                                            grow=growable)
+                                            grow=growable, extend=extendable)
             fresh = not (self.out / "runs.csv").exists()
             table = self.table()
             foreign = self.foreign_rows(table)

@@ -135,11 +135,11 @@ def _cells_with_new_engines(stored: dict[str, Any], clean: dict[str, Any]) -> di
     added engine, not a conflict. Cells are matched by their tags and start; any other difference is left for
     the comparison to refuse."""
     old, new = stored.get("cells"), clean.get("cells")
-    if not (isinstance(old, list) and isinstance(new, list) and len(old) == len(new)):
-        return stored
+    if not (isinstance(old, list) and isinstance(new, list) and len(old) <= len(new)):
+        return stored  # cells beyond the stored ones are new (check_settings' extend): compared as a whole
     ran = set(stored.get("configs") or {}) if isinstance(stored.get("configs"), dict) else set()
     out = []
-    for o, n in zip(old, new, strict=True):
+    for o, n in zip(old, new[:len(old)], strict=True):
         if not (isinstance(o, dict) and isinstance(n, dict) and isinstance(o.get("config"), dict)
                 and isinstance(n.get("config"), dict) and o.get("tags") == n.get("tags")
                 and o.get("start") == n.get("start") and isinstance(o.get("engines"), list)
@@ -170,7 +170,7 @@ def _write_settings(path: Path, settings: dict[str, Any]) -> None:
 def check_settings(folder: Path, settings: dict[str, Any],
                    upgrade: Callable[[dict[str, Any]], dict[str, Any]] | None = None,
                    tables: Sequence[str] = ("runs.csv",), defer: bool = False,
-                   grow: Sequence[str] = ()) -> Callable[[], None]:
+                   grow: Sequence[str] = (), extend: Sequence[str] = ()) -> Callable[[], None]:
     """Write ``settings.json`` in a new folder; in an existing one, refuse settings that differ.
 
     A setting that exists now but not in the stored file (a field added by a newer version of an engine
@@ -185,6 +185,9 @@ def check_settings(folder: Path, settings: dict[str, Any],
     file records as a list is widened to the union of both (more N or seeds extend a finished study, and the
     file keeps naming every N and seed its rows have); one it does not record stays out of it (a grid's N
     and seeds are recorded in provenance.json only).
+
+    ``extend`` names list settings that may gain items at their end (a grid's cells: the floor study's cells at
+    other floor frictions): the stored items must come first, unchanged, so a changed cell is still refused.
 
     Returns the function that writes the file (a no-op if nothing changes); with ``defer`` it is not called
     here, so a caller that finds nothing to do writes nothing.
@@ -216,6 +219,10 @@ def check_settings(folder: Path, settings: dict[str, Any],
                 clean.pop(k, None)
                 unlisted.add(k)
         stored = _cells_with_new_engines({**stored, **grown}, clean)
+        for k in extend:
+            old_l, new_l = stored.get(k), clean.get(k)
+            if isinstance(old_l, list) and isinstance(new_l, list) and new_l[:len(old_l)] == old_l != new_l:
+                grown[k] = stored[k] = new_l
         old = _flatten({k: v for k, v in stored.items() if k not in unlisted})
         now = _flatten(clean)
         running = {k.split(".")[1] for k in now if k.startswith("engines.") and k.count(".") >= 2}
@@ -232,7 +239,9 @@ def check_settings(folder: Path, settings: dict[str, Any],
                 "resume, or choose another --out folder."
             )
         if grown and not added:
-            print(f"{path}: extended ({', '.join(f'{k} now {v}' for k, v in grown.items())})", file=sys.stderr)
+            said = [f"{k} now {len(v)}, the new at the end" if k in extend else f"{k} now {v}"
+                    for k, v in grown.items()]
+            print(f"{path}: extended ({', '.join(said)})", file=sys.stderr)
 
             def widen() -> None:
                 _write_settings(path, stored)
