@@ -267,6 +267,14 @@ def cmd_floor(args: argparse.Namespace) -> int:
 ROLL_MARKERS = {0.0: "o", 0.002: "s", 0.01: "D"}
 #: One colour per floor friction; line style per rolling resistance.
 MU_COLORS = {0.0: "tab:blue", 0.05: "tab:green", 0.1: "tab:orange", 0.2: "tab:purple", 0.5: "tab:red"}
+#: The colours of floor frictions off the grid (``--only mu0.15``), in order of mu_floor.
+OTHER_COLORS = ("tab:brown", "tab:pink", "tab:olive", "tab:cyan", "tab:gray", "gold", "navy", "lime")
+
+
+def mu_colors(mus: Any) -> dict[float, str]:
+    """A colour per floor friction of ``mus``: the grid's own, then OTHER_COLORS (black past them)."""
+    other = sorted({float(m) for m in mus} - set(MU_COLORS))
+    return {**MU_COLORS, **{m: OTHER_COLORS[k] if k < len(OTHER_COLORS) else "k" for k, m in enumerate(other)}}
 #: The committed main study (planar disks, I = m r^2/2): the figure's reference curve per engine.
 PLANAR = Path(__file__).resolve().parent / "results" / "full"
 
@@ -296,6 +304,7 @@ def plot_floor(folder: Path, out: Path | None = None) -> list[Path]:
     fig, axs = plt.subplots(len(names), 3, figsize=(16, (4.6 + 0.16 * keys) * len(names)), squeeze=False,
                             gridspec_kw={"width_ratios": [1.4, 1.1, 0.9]})
     n_run = sorted(df["n"].unique())
+    colors = mu_colors(df["mu_floor"])
     for i, engine in enumerate(names):
         a, z, b = axs[i]
         ref = _planar(engine)
@@ -312,7 +321,7 @@ def plot_floor(folder: Path, out: Path | None = None) -> list[Path]:
                   f"N_c = {r['N_c'].iloc[0]:.1f} [{r['ci_low'].iloc[0]:.1f}, {r['ci_high'].iloc[0]:.1f}]")
             what = f"μ_floor = {mu:g}" + (f", μ_roll = {roll:g} ({rolling})" if roll else ", no rolling resistance")
             for ax in (a, z):
-                ax.errorbar(m["n"], m["mean"], yerr=m["err"], color=MU_COLORS.get(mu, "k"),
+                ax.errorbar(m["n"], m["mean"], yerr=m["err"], color=colors[mu],
                             ls=ROLL_STYLES.get(roll, "-."), marker="o", ms=4, capsize=2, lw=1.2,
                             label=f"{what}: {nc}" if ax is a else None)
         for ax in (a, z):
@@ -350,7 +359,9 @@ def plot_floor(folder: Path, out: Path | None = None) -> list[Path]:
                 b.plot([xr], [r["n_min"] if below else r["n_max"]], marker=ROLL_MARKERS.get(roll, "P"), color="k",
                        mfc="none", ms=7, ls="", label=None if text in said else text)
                 said.add(text)
-        b.set_xticks(sorted(set(t["mu_floor"])), [f"{m:g}" for m in sorted(set(t["mu_floor"]))], fontsize=8)
+        # off-grid cells crowd the ticks (0.1, 0.125, 0.15, ...): turned, so each stays readable
+        b.set_xticks(sorted(set(t["mu_floor"])), [f"{m:g}" for m in sorted(set(t["mu_floor"]))], fontsize=8,
+                     rotation=90)
         b.set_ylim(n_run[0] - 1.5, n_run[-1] + 1.5)  # every row on the N range run, so the rows compare
         b.axhline(PAPER_NC, color="gold", lw=2, label="paper: N_c ≈ 32")
         b.set_xlabel("floor friction μ_floor")

@@ -210,9 +210,10 @@ def _curves(b: Any, c: Any, t: pd.DataFrame) -> None:
     c.axhline(0, color="k", lw=0.8)
     c.set_xlabel("floor friction μ_floor (dimensionless)")
     c.set_ylabel("f [rad/s], error of the seed mean")
+    ticks = sorted({*MU_FLOORS, *t["mu_floor"]})  # the grid's and any other floor friction run (--only mu0.15)
     for ax in (b, c):
-        ax.set_xlim(min(MU_FLOORS) - 0.02, max(MU_FLOORS) + 0.02)
-        ax.set_xticks(MU_FLOORS, [f"{m:g}" for m in MU_FLOORS])
+        ax.set_xlim(min(ticks) - 0.02, max(ticks) + 0.02)
+        ax.set_xticks(ticks, [f"{m:g}" for m in ticks], rotation=90)
         ax.legend(fontsize=6)
 
 
