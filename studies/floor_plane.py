@@ -217,6 +217,19 @@ def _curves(b: Any, c: Any, t: pd.DataFrame) -> None:
         ax.legend(fontsize=6)
 
 
+def _boundary(c: Any, t: pd.DataFrame, engine: str) -> None:
+    """Where f(26) changes sign along mu_floor (``studies.floor_boundary``), a band on the f panel ``c``."""
+    from .floor_boundary import sign_boundary
+
+    b = sign_boundary(t, engine)
+    if np.isfinite(b["mu_c"]):
+        lo, hi = (b["ci_low"], b["ci_high"]) if np.isfinite(b["ci_low"]) else (b["mu_c"], b["mu_c"])
+        c.axvspan(lo, hi, color="tab:blue", alpha=0.15, lw=0,
+                  label=f"f(26) = 0 at μ_floor = {b['mu_c']:.3f} [{lo:.3f}, {hi:.3f}] (linear between the cells "
+                  f"{b['below']:g} and {b['above']:g}; 95 %, seed errors)")
+        c.legend(fontsize=6)
+
+
 def plot_plane(folder: Path, out: Path, summarize: Callable[[Path], pd.DataFrame] | None = None) -> Path:
     """``out/fig_floor_plane.png`` (module docstring) from ``folder`` and its sibling floor folders (their
     ``summary.csv``, else ``summarize(folder)``, as :func:`plane_table`)."""
@@ -243,6 +256,7 @@ def plot_plane(folder: Path, out: Path, summarize: Callable[[Path], pd.DataFrame
             r for r in (0.0, *MU_ROLLS) if engines.get(engine).floor_settings(0.1, r) is not None}
         _plane(a, g, mus, rolls, possible)
         _curves(b, c, g)
+        _boundary(c, g, engine)
         seeds = ", ".join(sorted({f"{s:g}" for s in g["seeds"]}))
         changed = changed_settings(Path(folder).parent / name, engine)
         setting = f"settings: {settings_text(changed)}" if changed else "the engine's default settings"
