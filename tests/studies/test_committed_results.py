@@ -122,6 +122,13 @@ RESUME = {
     "floor-spring-roll": ["study", "floor", "--reduced", "--engines", "dem-spring", "--set-dem", "backend=numba",
                           "--allow-mixed-physics", "--only", "mu0.1_roll0.002,mu0.1_roll0.01,mu0.5_roll0.002,"
                           "mu0.5_roll0.01"],
+    # The fifth pass: both soft laws at floor frictions off the grid (--only mu0.125: cells appended to the folder's
+    # settings.json), and seeds 2, 3 at N = 26-37 for dem-spring at mu_floor 0.1 and 0.15.
+    "floor-other-mu": ["study", "floor", "--reduced", "--engines", "dem", "dem-spring", "--set-dem", "backend=numba",
+                       "--allow-mixed-physics", "--only", "mu0.125,mu0.15,mu0.175"],
+    "floor-more-seeds": ["study", "floor", "--reduced", "--engines", "dem-spring", "--seeds-dem-spring", "4", "--n",
+                         "26,30,32,34,37", "--set-dem", "backend=numba", "--allow-mixed-physics", "--only",
+                         "mu0.1,mu0.15"],
     "floor_mujoco_impratio10": ["study", "floor", "--reduced", "--engines", "mujoco", "--set-dem", "backend=numba",
                                 "--set-mujoco", "impratio=10", "--only", "mu0.2", "--n", "26,37"],
     "floor_mujoco_floordamping4000": ["study", "floor", "--reduced", "--engines", "mujoco", "--set-dem",
