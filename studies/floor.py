@@ -331,7 +331,8 @@ def plot_floor(folder: Path, out: Path | None = None) -> list[Path]:
             ax.set_ylabel("cluster angular velocity f [rad/s]")
         z.set_xlim(23.5, 42.5)
         z.set_ylim(-1.5, 2.5)
-        seeds = int(g_e["seed"].nunique())
+        per = g_e.groupby(["mu_floor", "mu_roll", "n"])["seed"].nunique()  # more seeds near a crossing: a range
+        seeds = f"{per.min()}" if per.min() == per.max() else f"{per.min()}–{per.max()}"
         a.set_title(f"{engine} ({engine_style(engine)['label']}) run as spheres on the floor, I = 2/5 m r², "
                     f"dt = {g_e['dt'].iloc[0]:g} s\nseed mean of {seeds} seeds, {g_e['settle'].iloc[0]:g} + "
                     f"{g_e['periods'].iloc[0]:g} periods; error bars: the seed mean's error", fontsize=9.5)

@@ -185,7 +185,7 @@ def _curves(b: Any, c: Any, t: pd.DataFrame) -> None:
         # On the whole mu_floor grid: a cell this series did not run (or without a crossing) is a gap in its
         # line, which joined 0.1 to 0.5 over an unrun 0.2 (a trend not measured). Where points stand alone, the
         # marker's fill tells the series, and the series stand side by side (they sat on one another).
-        line = g.set_index("mu_floor").reindex(sorted({*MU_FLOORS, *g["mu_floor"]}))
+        line = g.set_index("mu_floor").reindex(sorted({*MU_FLOORS, *t["mu_floor"]}))  # every mu of the model
         x = line.index + [0.012 * (rolls[mu].index(roll) - (len(rolls[mu]) - 1) / 2) if roll in rolls.get(mu, ())
                           else 0.0 for mu in line.index]
         style = {"ls": ROLL_STYLES.get(roll, "-."), "fillstyle": ROLL_FILLS.get(roll, "none"), "capsize": 3}
@@ -210,7 +210,7 @@ def _curves(b: Any, c: Any, t: pd.DataFrame) -> None:
     c.axhline(0, color="k", lw=0.8)
     c.set_xlabel("floor friction μ_floor (dimensionless)")
     c.set_ylabel("f [rad/s], error of the seed mean")
-    ticks = sorted({*MU_FLOORS, *t["mu_floor"]})  # the grid's and any other floor friction run (--only mu0.15)
+    ticks = sorted({*MU_FLOORS, *t["mu_floor"]})  # the grid's and this model's other floor frictions (mu0.15)
     for ax in (b, c):
         ax.set_xlim(min(ticks) - 0.02, max(ticks) + 0.02)
         ax.set_xticks(ticks, [f"{m:g}" for m in ticks], rotation=90)
@@ -257,7 +257,8 @@ def plot_plane(folder: Path, out: Path, summarize: Callable[[Path], pd.DataFrame
         _plane(a, g, mus, rolls, possible)
         _curves(b, c, g)
         _boundary(c, g, engine)
-        seeds = ", ".join(sorted({f"{s:g}" for s in g["seeds"]}))
+        # summary.csv's seeds: a cell's most at any N (more seeds near a crossing), so a range is "at most"
+        seeds = f"{g['seeds'].max():g}" if g["seeds"].nunique() == 1 else f"up to {g['seeds'].max():g}"
         changed = changed_settings(Path(folder).parent / name, engine)
         setting = f"settings: {settings_text(changed)}" if changed else "the engine's default settings"
         a.set_title(f"{engine} ({engine_style(engine)['label']}) run as solid spheres on its floor, rows of "

@@ -101,3 +101,31 @@ def test_a_folder_grows_by_other_floor_frictions_and_resumes(tmp_path, capsys):
     assert cli.main([*base, "--only", "mu0.15,mu0.125_locked,mu0.1"]) == 0
     assert "0 runs to do" in capsys.readouterr().err
     assert len(pd.read_csv(out / "runs.csv")) == len(runs)
+
+
+@pytest.mark.slow
+def test_the_figures_show_the_cells_off_the_grid(tmp_path, monkeypatch):
+    """fig_floor.png's N_c panel, its f(N) keys and fig_floor_plane.png's panels have the committed folder's cells
+    at mu_floor 0.125, 0.15 and 0.175 (the plane's f and N_c panels had the grid's ticks only), each floor
+    friction its own colour."""
+    from studies.floor import plot_floor
+    from tests.helpers import keep_figures_unrendered
+
+    figures = keep_figures_unrendered(monkeypatch)
+    plot_floor(COMMITTED, out=tmp_path)
+    axes = [ax for fig in figures for ax in fig.axes]
+    fine = {"0.125", "0.15", "0.175"}
+    ticked = [ax.get_title() for ax in axes if fine <= {t.get_text() for t in ax.get_xticklabels()}]
+    # dem's and dem-spring's N_c panels in fig_floor.png, their N_c and f panels in fig_floor_plane.png
+    assert sum(t.startswith("N_c with") for t in ticked) == 2, ticked
+    curves = [t for t in ticked if " against floor friction" in t or "f at the paper's N" in t]
+    assert sorted(t.split(":")[0] for t in curves) == ["dem", "dem", "dem-spring", "dem-spring"], ticked
+    plane = [ax for ax in axes if "colour: the cell against the experiment" in ax.get_title()]
+    assert all({"0.125", "0.15", "0.175"} <= {t.get_text() for t in ax.get_xticklabels()} for ax in plane)
+    keys = [t.get_text() for ax in axes if ax.get_legend() for t in ax.get_legend().get_texts()]
+    assert any(k.startswith("μ_floor = 0.15,") for k in keys)
+    colours = {c.get_label().split(",")[0]: c.lines[0].get_color() for ax in axes for c in ax.containers
+               if c.get_label().startswith("μ_floor = ") and c.get_label().endswith("no rolling resistance")
+               or "no rolling resistance:" in c.get_label()}
+    assert {"μ_floor = 0.125", "μ_floor = 0.15", "μ_floor = 0.175", "μ_floor = 0.1"} <= set(colours), colours
+    assert len(set(colours.values())) == len(colours), colours
