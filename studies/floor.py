@@ -65,7 +65,8 @@ from .figures import engine_order, engine_style, figures_dir, read_runs, use_agg
 from .floor_grid import MU_FLOORS, MU_ROLLS, ROLL_STYLES
 from .floor_plane import plot_plane
 from .grid import _seeds, add_grid_options, run_grid, select_cells
-from .study_options import PRESET_RULE, chosen_preset, engine_configs, int_list_option, run_length
+from .options import engine_config, parse_settings
+from .study_options import PRESET_RULE, chosen_preset, dest, engine_configs, int_list_option, run_length
 from .sweep import Cell
 
 #: Solid spheres: the floor's bodies.
@@ -120,8 +121,75 @@ def floor_settings(args: argparse.Namespace, preset: dict[str, Any], cells: list
     periods, settle = run_length(args, preset)
     names = engines.with_floor()
     return {"study": "floor", "n": ns, "seeds": {e: _seeds(args, preset, e) for e in names}, "periods": periods,
-            "settle": settle, "configs": engine_configs(args, names), "cells": [c.to_json() for c in cells],
-            **({} if args.start == "crystal" else {"start": args.start})}
+            "settle": settle, "configs": floor_engine_configs(args, names, cells),
+            "cells": [c.to_json() for c in cells], **({} if args.start == "crystal" else {"start": args.start})}
+
+
+def floor_engine_configs(args: argparse.Namespace, names: list[str], cells: list[Cell]) -> dict[str, dict[str, Any]]:
+    """Each floor engine's config from its ``--dt-E`` / ``--set-E`` options (``engine_configs``), by the floor
+    study's rule: every run is on the floor, so
+
+    * an engine's floor setting needs no ``floor=true`` beside it (``--set-mujoco floor_damping=4000`` was
+      refused, "used with floor=True only", although no run of the study is planar): where the engine's config
+      refuses the settings as given and takes them with ``floor=true``, they are recorded with it, as the
+      committed ``--set-mujoco floor=true --set-mujoco floor_damping=4000`` folder recorded them (so both
+      commands resume it); settings the planar config takes are recorded as before (the committed folders
+      resume as they are);
+    * a setting that contradicts the study is refused in one line naming it (:func:`contradiction`)."""
+    for name in names:
+        contradiction(name, getattr(args, dest("set", name)) or [], cells)
+    chosen = argparse.Namespace(**vars(args))
+    for name in names:
+        items = list(getattr(args, dest("set", name)) or [])
+        if not items or "floor" in parse_settings(items):
+            continue
+        entry, dt = engines.get(name), getattr(args, dest("dt", name))
+        try:
+            engine_config(entry, items, dt)
+        except (ValueError, TypeError):
+            # Refused as given: with the floor (refused either way, its message is the one that applies here).
+            setattr(chosen, dest("set", name), ["floor=true", *items])
+    return engine_configs(chosen, names)
+
+
+def contradiction(name: str, items: list[str], cells: list[Cell]) -> None:
+    """A one-line ValueError naming ``--set-<name>`` if ``items`` (its KEY=VALUE settings) contradict the floor
+    study: ``floor`` other than true (every run of the study is on the floor), or a field the cells set (the
+    floor friction and the rolling resistance are the study's axes, chosen with ``--only``: the cell's value
+    would silently replace the one given), or a rolling resistance where the engine's cells have none (MuJoCo's
+    floor runs condim 3 in this study: rows tagged mu_roll = 0 would have run another floor)."""
+    entry = engines.get(name)
+    settings = parse_settings(items)
+    ours = [c.config[name] for c in cells if name in c.config]
+    for key, raw in settings.items():
+        if key == "floor":
+            try:
+                floor = entry.make_config({"floor": raw}).floor
+            except ValueError:
+                floor = None
+            if floor is not True:
+                raise ValueError(f"--set-{name} floor={raw}: the floor study runs every engine on its floor, so "
+                                 "floor must be true (the study's value; leave it out); planar disks are the other "
+                                 "studies' (swirl study reversal)")
+        elif any(key in c for c in ours):
+            values = ", ".join(dict.fromkeys(f"{c[key]:g}" if isinstance(c[key], float) else str(c[key])
+                                             for c in ours if key in c))
+            raise ValueError(f"--set-{name} {key}={raw}: the floor study's cells set {key} ({values}; choose "
+                             "cells with --only), so this value would be replaced by the cell's; leave it out")
+        elif key in rolling_fields(entry, ours):
+            raise ValueError(f"--set-{name} {key}={raw}: a rolling resistance, which the floor study's mu_roll "
+                             f"cells set and {name}'s floor has none of in this study (its rows are tagged "
+                             "mu_roll = 0); allowed: the default, 0; leave it out")
+
+
+def rolling_fields(entry: engines.Engine, ours: list[dict[str, Any]]) -> set[str]:
+    """The config fields of ``entry`` that give its floor rolling resistance but that no cell sets: the numeric
+    floor fields whose name says rolling (``floor_rolling_friction`` of MuJoCo's condim 6), where the cells
+    never ask the entry for rolling resistance (``floor_settings(mu, mu_roll > 0)`` is None)."""
+    if entry.floor_settings(0.1, MU_ROLLS[0]) is not None:
+        return set()
+    default = entry.default_config().to_dict()
+    return {k for k, v in default.items() if "rolling" in k and isinstance(v, float) and not any(k in c for c in ours)}
 
 
 def _at(means: pd.DataFrame, n: int) -> tuple[float, float]:

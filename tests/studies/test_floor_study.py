@@ -152,3 +152,67 @@ def test_the_figure_names_each_engines_own_rolling_resistance_model(tmp_path, mo
                   for t in ax.get_legend().get_texts()]
         rolled = [t for t in labels if "μ_roll" in t]
         assert rolled and all(model in t and other not in t for t in rolled), rolled
+
+
+def _floor_settings(*argv: str) -> dict:
+    from studies.floor import PRESETS, floor_settings
+
+    args = cli.build_parser().parse_args(["study", "floor", "--only", "mu0.2", *argv])
+    return floor_settings(args, PRESETS["reduced"], floor_cells())
+
+
+@pytest.mark.parametrize(("engine", "item", "field", "value"), [
+    ("mujoco", "floor_damping=4000", "floor_damping", 4000.0),
+    ("mujoco", "floor_stiffness=4e6", "floor_stiffness", 4e6),
+    ("bullet", "floor_restitution=0.1", "floor_restitution", 0.1),
+    ("dem", "floor_stiffness=4e6", "floor_stiffness", 4e6),
+    ("dem-spring", "floor_damping_ratio=0.5", "floor_damping_ratio", 0.5),
+    ("dem", "roll_stiffness_ratio=0.5", "roll_stiffness_ratio", 0.5)])
+def test_the_floor_study_takes_its_engines_floor_settings_without_floor_true(engine, item, field, value):
+    """Every run of the floor study is on the floor: ``--set-mujoco floor_damping=4000`` was refused ("used with
+    floor=True only") unless floor=true was written beside it. Each engine's floor setting is recorded as given,
+    and the short command records what the committed controlled test's longer one did (either resumes it)."""
+    settings = _floor_settings("--engines", engine, f"--set-{engine}", item)
+    assert settings["configs"][engine][field] == value
+    longer = _floor_settings("--engines", engine, f"--set-{engine}", "floor=true", f"--set-{engine}", item)
+    if engine in ("mujoco", "bullet"):  # their configs refuse a floor setting without the floor: recorded with it
+        assert settings == longer
+    # each cell's config over it builds (the sweep checks every cell before any run)
+    entry = engines.get(engine)
+    for cell in floor_cells():
+        if engine in cell.config:
+            config = entry.config_from_dict({**settings["configs"][engine], **cell.config[engine]})
+            assert config.floor is True and getattr(config, field) == value
+
+
+def test_the_committed_controlled_tests_command_records_its_folders_settings():
+    import json
+
+    folder = Path(__file__).resolve().parents[2] / "studies" / "results" / "floor_mujoco_floordamping4000"
+    recorded = json.loads((folder / "settings.json").read_text())["configs"]["mujoco"]
+    now = _floor_settings("--engines", "mujoco", "--set-dem", "backend=numba", "--set-mujoco", "floor_damping=4000")
+    mine = now["configs"]["mujoco"]
+    assert {k: mine[k] for k in recorded} == recorded
+
+
+@pytest.mark.parametrize(("engine", "item"), [
+    ("mujoco", "floor=false"), ("dem", "floor=false"), ("bullet", "floor=0"), ("dem-spring", "floor=maybe"),
+    ("mujoco", "mu_floor=0.3"), ("dem", "mu_floor=0.3"), ("dem-spring", "mu_roll=0.01"),
+    ("dem", "floor_rolling=sds"), ("bullet", "floor_rolling_friction=0.01"), ("bullet", "mu_floor=0.2"),
+    ("mujoco", "floor_rolling_friction=0.01")])
+def test_a_setting_that_contradicts_the_floor_study_is_refused_in_one_line(engine, item, tmp_path, capsys):
+    """floor=false, or a value of a field the cells set (mu_floor, the rolling resistance), was taken and then
+    silently replaced by the cell's (rows of mu_floor = 0.2 made from --set mu_floor=0.3); MuJoCo's rolling
+    friction (condim 6) in rows tagged mu_roll = 0 would be another floor's. Refused before any work."""
+    out = tmp_path / "out"
+    argv = ["study", "floor", "--engines", engine, f"--set-{engine}", item, "--only", "mu0.2", "--n", "2",
+            "--periods", "1", "--settle", "0", "--seeds", "1", "--set-dem", "backend=numpy", "--jobs", "1",
+            "--out", str(out)]
+    if engine != "dem":
+        argv += ["--engines", engine, "dem"]  # --set-dem needs dem among --engines (dem's runs never start here)
+    assert cli.main(argv) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and f"--set-{engine} {item}" in err, err
+    key = item.split("=")[0]
+    assert key in err and ("true" in err if key == "floor" else "leave it out" in err), err
+    assert not (out / "runs.csv").exists()
