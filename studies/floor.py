@@ -65,6 +65,7 @@ from .figures import engine_order, engine_style, figures_dir, read_runs, use_agg
 from .floor_grid import MU_FLOORS, MU_ROLLS, ROLL_STYLES
 from .floor_plane import plot_plane
 from .grid import _seeds, add_grid_options, run_grid, select_cells
+from .labels import floor_words_of
 from .options import engine_config, parse_settings
 from .study_options import PRESET_RULE, chosen_preset, dest, engine_configs, int_list_option, run_length
 from .sweep import Cell
@@ -319,7 +320,11 @@ def plot_floor(folder: Path, out: Path | None = None) -> list[Path]:
             r = table[(table["engine"] == engine) & (table["mu_floor"] == mu) & (table["mu_roll"] == roll)]
             nc = ("no sign change" if r.empty or not np.isfinite(r["N_c"].iloc[0]) else
                   f"N_c = {r['N_c'].iloc[0]:.1f} [{r['ci_low'].iloc[0]:.1f}, {r['ci_high'].iloc[0]:.1f}]")
-            what = f"μ_floor = {mu:g}" + (f", μ_roll = {roll:g} ({rolling})" if roll else ", no rolling resistance")
+            # The floor's contact as these rows ran it (MuJoCo's condim, the rolling model and its parameter):
+            # another condim or rolling model is another floor, never read as this one.
+            floor = floor_words_of(engine, g["config"]) if "config" in g else []
+            what = ("; or ".join(w.removeprefix("floor: ") for w in floor) if floor else
+                    f"μ_floor = {mu:g}" + (f", μ_roll = {roll:g} ({rolling})" if roll else ", no rolling resistance"))
             for ax in (a, z):
                 ax.errorbar(m["n"], m["mean"], yerr=m["err"], color=MU_COLORS.get(mu, "k"),
                             ls=ROLL_STYLES.get(roll, "-."), marker="o", ms=4, capsize=2, lw=1.2,

@@ -12,7 +12,31 @@ from typing import Any
 from . import engines
 from .engines.defaults import settings_text
 
-__all__ = ["contact_of", "run_label", "run_settings", "settings_text"]
+__all__ = ["contact_of", "contact_words_of", "floor_words_of", "run_label", "run_settings", "settings_text"]
+
+
+def contact_words_of(entry: Any, config: Any, scene: Any = None) -> str:
+    """``entry``'s contact words of a run of the config object ``config`` on ``scene`` (None: not known): the
+    ``contact_model`` cell of its rows. A run on the floor is named by the entry's ``describe_floor_contact``
+    (the floor's contact as run: MuJoCo's condim, the rolling model and its parameter), others by
+    ``describe_contact`` (``describe_contact_in`` where the words depend on the Scene: MuJoCo's condim None)."""
+    # Only entries with a floor mode have describe_floor_contact, only MuJoCo describe_contact_in; the base class
+    # is left unchanged, and with it the code fingerprint (studies.physics) of every engine that imports it.
+    floor = getattr(entry, "describe_floor_contact", None)
+    words = floor(config) if floor is not None else ""
+    if words:
+        return words
+    in_scene = getattr(entry, "describe_contact_in", None)
+    return entry.describe_contact(config) if in_scene is None else in_scene(config, scene)
+
+
+def floor_words_of(engine: str, configs: Iterable[Any] = ()) -> list[str]:
+    """The floor contact of ``engine``'s rows run on the floor (``Engine.floor_words`` of each distinct config
+    in ``configs``, JSON cells of a ``config`` column), each once; [] where none ran on a floor."""
+    if engine not in engines.ENGINES:
+        return []
+    words = getattr(engines.get(engine), "floor_words", None)
+    return [] if words is None else [w for w in dict.fromkeys(words(c) for c in _configs(engine, configs)) if w]
 
 
 def _configs(engine: str, configs: Iterable[Any]) -> list[Any]:
@@ -49,9 +73,12 @@ def run_settings(engine: str, configs: Iterable[Any]) -> dict[str, Any]:
 def run_label(engine: str, configs: Iterable[Any] = (), *, sep: str = " ") -> str:
     """The engine's registry label and, when its rows ran with settings that are not its defaults, those
     settings: "soft disks, Cundall-Strack spring [not the defaults: tangential_stiffness_ratio = 1]"."""
+    configs = list(configs)
     label = engines.get(engine).label if engine in engines.ENGINES else engine
     changed = run_settings(engine, configs)
-    return label + (f"{sep}[not the defaults: {settings_text(changed)}]" if changed else "")
+    floor = floor_words_of(engine, configs)  # the floor's contact (condim, rolling model): other floors, other rows
+    return (label + (f"{sep}[not the defaults: {settings_text(changed)}]" if changed else "")
+            + (f"{sep}[{'; or '.join(floor)}]" if floor else ""))
 
 
 def contact_of(engine: str, configs: Iterable[Any] = ()) -> str:
@@ -60,5 +87,5 @@ def contact_of(engine: str, configs: Iterable[Any] = ()) -> str:
     if engine not in engines.ENGINES:
         return ""
     entry = engines.get(engine)
-    words = list(dict.fromkeys(entry.describe_contact(c) for c in _configs(engine, configs)))
+    words = list(dict.fromkeys(contact_words_of(entry, c) for c in _configs(engine, configs)))
     return "; or ".join(words) if words else entry.contact_model

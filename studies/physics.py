@@ -43,6 +43,11 @@ __all__ = ["add_physics_option", "check_physics", "code_fingerprint", "fingerpri
 GENERIC = frozenset({"numpy", "numba", "llvmlite", "scipy", "pandas", "matplotlib", "typing_extensions"})
 #: The registry package: importing it imports every engine, so it is not followed (its modules are, by name).
 REGISTRY = "studies.engines"
+#: Methods that only make words for labels (a row's ``contact_model``, legends), never run by a simulation: left
+#: out of a module's code, so relabelling what ran (issue 31: the floor's contact named in every floor row) does
+#: not move the fingerprint of rows made before it. Names no module defined before they were listed here, so
+#: every earlier fingerprint is what it was.
+LABEL_ONLY = frozenset({"describe_floor_contact", "floor_words"})
 
 
 def _first_party(name: str) -> bool:
@@ -90,7 +95,12 @@ def _dump(node: Any) -> str:
 
 
 def _code(tree: ast.AST) -> str:
-    """What a module's code says: its syntax tree without docstrings (comments and layout are not in it)."""
+    """What a module's code says: its syntax tree without docstrings (comments and layout are not in it) and
+    without the label-only methods of its classes (:data:`LABEL_ONLY`)."""
+    for node in ast.walk(tree):
+        if isinstance(node, ast.ClassDef):
+            node.body = [b for b in node.body if not (isinstance(b, ast.FunctionDef) and b.name in LABEL_ONLY)] \
+                or [ast.Pass()]
     for node in ast.walk(tree):
         body = getattr(node, "body", None)
         if (isinstance(node, (ast.Module, ast.ClassDef, ast.FunctionDef, ast.AsyncFunctionDef)) and body

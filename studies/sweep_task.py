@@ -89,11 +89,11 @@ def contact_words(engine: str, config: Mapping[str, Any], scene: Scene | None = 
 
 
 def described_contact(entry: Any, config: Any, scene: Scene | None = None) -> str:
-    """``entry``'s contact words of a run of the config object ``config`` on ``scene`` (None: not known)."""
-    # Only an entry whose words depend on the Scene has describe_contact_in (MuJoCo); the base class is left
-    # unchanged, and with it the code fingerprint (studies.physics) of every engine that imports it.
-    in_scene = getattr(entry, "describe_contact_in", None)
-    return entry.describe_contact(config) if in_scene is None else in_scene(config, scene)
+    """``entry``'s contact words of a run of the config object ``config`` on ``scene`` (None: not known); on the
+    floor they name the floor's contact (``studies.labels.contact_words_of``)."""
+    from .labels import contact_words_of
+
+    return contact_words_of(entry, config, scene)
 
 
 def contact_words_need_scene(engine: str, config: Mapping[str, Any]) -> bool:

@@ -86,6 +86,24 @@ class BulletEngine(Engine):
         text = super().describe_contact(config)
         return text.replace(self.contact_model, self.floor_contact_model, 1) if config.floor else text
 
+    # ---- label-only (studies.physics.LABEL_ONLY: not in the physics fingerprint) -----------------------------
+    def floor_words(self, config):
+        """The floor contact as ``config`` runs it, "" off the floor: its Coulomb coefficient, restitution and
+        Bullet's rolling friction (a length mu_r [cm], the torque cap mu_r |F_N|; the study's mu_roll = mu_r / R,
+        :meth:`floor_settings`), or none."""
+        if not config.floor:
+            return ""
+        mu, rolling = config.mu_floor, config.floor_rolling_friction
+        friction = f"μ_floor = {mu:g} (Coulomb)" if mu else "frictionless (μ_floor = 0)"
+        roll = (f"μ_roll = {rolling / Scene().disk_radius:.4g} (Bullet's rolling friction, μ_r = μ_roll R = "
+                f"{rolling:.4g} cm)" if rolling else "no rolling friction")
+        return f"floor: {friction}, restitution {config.floor_restitution:g}, {roll}"
+
+    def describe_floor_contact(self, config):
+        """The ``contact_model`` words of a run on the floor (:attr:`floor_contact_model` and
+        :meth:`floor_words`); "" off the floor."""
+        return f"{self.floor_contact_model}; {self.floor_words(config)}" if config.floor else ""
+
     def disk_step_cost(self, config):
         return self.cost_per_disk_step * (self.floor_cost_factor if config.floor else 1.0)
 

@@ -43,6 +43,33 @@ class SoftDiskEngine(Engine):
         return {"floor": True, "mu_floor": float(mu_floor), "floor_rolling": "sds" if mu_roll else "none",
                 "mu_roll": float(mu_roll)}
 
+    # ---- label-only (studies.physics.LABEL_ONLY: not in the physics fingerprint) -----------------------------
+    def floor_words(self, config):
+        """The floor contact as ``config`` runs it, "" off the floor: the floor's spring-dashpot, its Coulomb cap
+        on the entry's own tangential law, and its rolling resistance (Luding's sds with its parameters) or none
+        (docs/engines.md "On a floor")."""
+        if not config.floor:
+            return ""
+        law = "Cundall-Strack spring" if config.tangential == "spring" else "viscous"
+        friction = (f"μ_floor = {config.mu_floor:g} (Coulomb cap on the {law} tangential law)" if config.mu_floor
+                    else "frictionless (μ_floor = 0)")
+        roll = ("no rolling resistance" if config.floor_rolling == "none" else
+                f"μ_roll = {config.mu_roll:g} ({self.rolling_model}: k_r = {config.roll_stiffness_ratio:.4g} k_f, "
+                f"c_r = {config.roll_damping_ratio:.4g} m γ_f)")
+        return (f"floor: {friction}, k_f = {config.floor_stiffness:g} dyn/cm, damping ratio "
+                f"{config.floor_damping_ratio:g}, {roll}")
+
+    def describe_floor_contact(self, config):
+        """The ``contact_model`` words of a run on the floor: the entry's words of its sphere contacts (the floor's
+        fields at their defaults) and the floor's (:meth:`floor_words`); "" off the floor."""
+        from reference_dem.dem.config import FLOOR_FIELDS
+
+        if not config.floor:
+            return ""
+        planar = self.default_config()
+        spheres = self.describe_contact(config.replace(**{k: getattr(planar, k) for k in FLOOR_FIELDS}))
+        return f"{spheres}; {self.floor_words(config)}"
+
     def scene_fields_unused(self, config):
         # The Cundall-Strack law's dashpot is tangential_damping_ratio x gamma_n; the Scene's gamma_t is the
         # viscous law's alone.

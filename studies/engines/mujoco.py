@@ -60,6 +60,33 @@ class MujocoEngine(Engine):
         return (f"soft constraints, disk-disk {self.CONDIM_WORDS[disk]}, disk-wall {self.CONDIM_WORDS[wall]}, "
                 "no tangential spring (MuJoCo)")
 
+    # ---- label-only (studies.physics.LABEL_ONLY: not in the physics fingerprint) -----------------------------
+    def floor_words(self, config):
+        """The floor contact as ``config`` runs it, "" off the floor: MuJoCo's condim of the sphere-floor contact
+        (``MujocoConfig.floor_condim``: 1 frictionless, 3 sliding friction, 4 + torsional, 6 + rolling) with its
+        coefficients, the floor's spring and damping. Condim 3 and condim 6 are other floors: a row says which."""
+        if not config.floor:
+            return ""
+        condim, mu = config.floor_condim(), config.mu_floor
+        rolling, torsional = config.floor_rolling_friction, config.floor_torsional_friction
+        least = "0 (MuJoCo's least, 1e-5 cm)"
+        rows = {1: "frictionless (μ_floor = 0: the normal row alone)",
+                3: f"μ_floor = {mu:g} ({config.cone} cone), no rolling or torsional friction",
+                4: f"μ_floor = {mu:g} ({config.cone} cone), torsional friction μ_t = {torsional:g} cm, no rolling "
+                   "friction",
+                6: f"μ_floor = {mu:g} ({config.cone} cone), rolling friction μ_r = {rolling:g} cm, torsional "
+                   f"friction μ_t = {f'{torsional:g} cm' if torsional else least}"}[condim]
+        spring = ("k_f = Y (the disk-wall spring)" if config.floor_stiffness is None
+                  else f"k_f = {config.floor_stiffness:g} dyn/cm")
+        damping = ("b_f = the disk-wall damping" if config.floor_damping is None
+                   else f"b_f = {config.floor_damping:g} 1/s")
+        return f"floor: MuJoCo condim {condim}, {rows}, {spring}, {damping}"
+
+    def describe_floor_contact(self, config):
+        """The ``contact_model`` words of a run on the floor: the sphere contacts' (condim 3, as the floor model
+        always ran them) and the floor's (:meth:`floor_words`); "" off the floor."""
+        return f"{self.contact_model}; {self.floor_words(config)}" if config.floor else ""
+
     def contact_words_need_scene(self, config):
         """The planar model with condim None: its condims follow the Scene's mu_disk and mu_wall."""
         return config.fixed_condims() is None

@@ -6,8 +6,12 @@ k_t = 2/7 Y"), or before a setting existed whose default has changed since (``De
 rows written before it ran ``"spring_only"``, today's default is ``"total"``), carry words that no longer
 tell the physics they ran. This tool applies today's label function (``studies.sweep_task.contact_words``,
 the one the sweeps use) to every row's recorded ``config`` and rewrites only the cells that differ; no run
-is made and every other cell stays byte for byte. A folder it changes gets a provenance entry (``runs`` 0,
-``relabelled``: the number of rows per old -> new words), under the folder's lock.
+is made and every other cell stays byte for byte (the ``physics`` fingerprint among them: the words are made by
+label-only code, ``studies.physics.LABEL_ONLY``, so today's rows of the same physics get the same fingerprint).
+Issue 31: the floor rows (studies/results/floor*, mujoco_floor*, dem_floor_bounce) did not name the floor's
+contact (MuJoCo's condim, the rolling model and its parameter); today's words do, so this tool renames them.
+A folder it changes gets a provenance entry (``runs`` 0, ``relabelled``: the number of rows per old -> new
+words), under the folder's lock.
 
     .venv/bin/python -m studies.tools.relabel                       # every runs.csv below studies/results
     .venv/bin/python -m studies.tools.relabel stiffness dense       # some committed folders
