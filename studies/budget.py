@@ -27,7 +27,7 @@ ASK_MEMORY_BYTES = 4 * 2**30
 PROCESS_BYTES = 250e6
 
 __all__ = ["ASK_MEMORY_BYTES", "ASK_WALL_S", "PROCESS_BYTES", "check_budget", "describe", "frame_bytes",
-           "machine_bytes", "run_bytes"]
+           "busy_machine", "machine_bytes", "run_bytes"]
 
 
 def machine_bytes() -> int | None:
@@ -79,11 +79,40 @@ def _bytes(b: float) -> str:
 
 
 def describe(cpu_s: float, wall_s: float, memory: float, jobs: int) -> str:
-    """One line: the estimate as a user reads it ("~": every number in it is an estimate)."""
+    """One line: the estimate as a user reads it ("~": every number in it is an estimate), and where the
+    machine is busy a warning that its wall time will be longer (:func:`busy_machine`)."""
     if jobs <= 1:
-        return f"estimated ~{_time(wall_s)} (the engine's measured cost model), memory about {_bytes(memory)}"
-    return (f"estimated ~{_time(wall_s)} on {jobs} job(s) (~{_time(cpu_s)} of CPU, the engines' measured cost "
-            f"models), memory about {_bytes(memory)}")
+        line = f"estimated ~{_time(wall_s)} (the engine's measured cost model), memory about {_bytes(memory)}"
+    else:
+        line = (f"estimated ~{_time(wall_s)} on {jobs} job(s) (~{_time(cpu_s)} of CPU, the engines' measured cost "
+                f"models), memory about {_bytes(memory)}")
+    busy = busy_machine()
+    if busy is None:
+        return line
+    load, cores, nice = busy
+    return (f"{line}; on free cores: this machine is busy (load average {load:.1f} on {cores} cores, this "
+            f"process at nice {nice}), its wall time can be several times that ({BUSY_SLOWDOWN})")
+
+
+#: What a busy machine did to the floor study's runs (issue 31; studies/results/bench/cost/floor_study_cost.csv,
+#: one process at nice 10, load 8.9-10.9 on 2 cores: wall 6-8x CPU; ``swirl study floor --engines mujoco --only
+#: mu0.2 --n 26 --jobs 2`` at load 10-14: 825 s of wall time for 35 s of CPU, estimated ~12 s on 2 jobs). The
+#: share a job gets follows the scheduler's groups and the other sessions' priorities, which the load average
+#: does not tell: measured, not predicted.
+BUSY_SLOWDOWN = "6-25x measured at load 8-14 on 2 cores, nice 10"
+
+
+def busy_machine() -> tuple[float, int, int] | None:
+    """``(load, cores, nice)`` where the 1-minute load average is at least the number of cores (other work takes
+    every core: the estimate, CPU seconds shared out over free cores, is then a lower bound of the wall time),
+    else None (or where unknown)."""
+    import os
+
+    try:
+        load, cores, nice = os.getloadavg()[0], os.cpu_count() or 1, os.nice(0)
+    except (OSError, AttributeError):
+        return None
+    return (float(load), int(cores), int(nice)) if load >= cores else None
 
 
 def wall_estimate(task_costs: Sequence[float], jobs: int) -> float:

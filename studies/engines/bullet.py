@@ -48,9 +48,12 @@ class BulletEngine(Engine):
     unused_scene_fields = ("gamma_t",)
     #: The floor's fields (swirl_bullet.floor_config.FLOOR_FIELDS): a run on the floor says so in its contact_model.
     law_fields = ("floor", "mu_floor", "floor_rolling_friction", "floor_restitution")
-    #: A run on the floor (free rigid spheres, the floor's rows) per planar run at the same dt: measured 0.61x
-    #: (mu_floor = 0) and 0.81x (0.5) at N = 37 (CPU time, medians of 3 half periods from the placement: 0.51
-    #: and 0.67 ms a step against 0.83 planar, load ~13 on 2 cores): the planar mode's joints cost more.
+    #: A run on the floor (free rigid spheres, the floor's rows) per planar run of the same N at the same dt (the
+    #: planar mode's joints cost more): the floor study's runs took 0.61-1.02x the planar rows of the measured
+    #: table at N = 10, 26, 37 (CPU, set-up included, mu_floor 0.1-0.5 with and without rolling friction, two
+    #: sessions at load 8-11 on 2 cores; studies/results/bench/cost/floor_study_cost.csv holds the second);
+    #: 0.61x (mu_floor = 0) and 0.81x (0.5) at N = 37 in the first half period from the placement. :meth:`cost`
+    #: prices the floor from those rows; the generic 3.1e-5 s a disk-step times 0.8 was 2-2.6x its CPU time.
     floor_cost_factor = 0.8
     #: keep_frames: the observables accumulate while the run goes (the core driver's streaming).
     streams = True
@@ -108,8 +111,20 @@ class BulletEngine(Engine):
         return self.cost_per_disk_step * (self.floor_cost_factor if config.floor else 1.0)
 
     def cost_variant(self, config):
-        # The floor has no rows in engine_cost.csv: its own variant, so disk_step_cost's floor factor prices it.
+        # The floor has no rows in engine_cost.csv: its own variant (cost prices it from the planar rows).
         return "bullet-floor" if config.floor else self.name
+
+    def cost(self, scene, config, periods, settle=0.0):
+        """On the floor: :attr:`floor_cost_factor` times the planar model's measured cost of the same N, dt and
+        run length (engine_cost.csv's ``bullet`` rows); off it, the table's model."""
+        if not config.floor:
+            return super().cost(scene, config, periods, settle)
+        planar = config.replace(floor=False, mu_floor=0.0, floor_rolling_friction=0.0, floor_restitution=0.0)
+        return self.floor_cost_factor * super().cost(scene, planar, periods, settle)
+
+    def batch_cost(self, scenes, config, periods, settle=0.0):
+        # Not batched: a task's runs one after the other, each priced by cost (the floor's from the planar rows).
+        return sum(self.cost(sc, config, periods, settle) for sc in scenes)
 
     rolling_model = "Bullet's rolling friction, μ_r = μ_roll R"
 
