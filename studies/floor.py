@@ -302,7 +302,7 @@ def plot_floor(folder: Path, out: Path | None = None) -> list[Path]:
     table = stored_or(folder, "summary.csv", lambda: summaries(folder, write=False)[0])
     names = engine_order(df["engine"])
     # Each row's f(N) key sits below its panel (inside, it hid the planar curve's first points): room for it.
-    keys = max(1 + len(df[df["engine"] == e].groupby(["mu_floor", "mu_roll"])) for e in names)
+    keys = max(1 + 2 * len(df[df["engine"] == e].groupby(["mu_floor", "mu_roll"])) for e in names)  # 2 lines
     fig, axs = plt.subplots(len(names), 3, figsize=(16, (4.6 + 0.16 * keys) * len(names)), squeeze=False,
                             gridspec_kw={"width_ratios": [1.4, 1.1, 0.9]})
     n_run = sorted(df["n"].unique())
@@ -315,20 +315,23 @@ def plot_floor(folder: Path, out: Path | None = None) -> list[Path]:
                             label=f"planar disks, no floor, I = m r²/2 (main study, {PLANAR.name}/)")
         g_e = df[df["engine"] == engine]
         rolling = engines.get(engine).rolling_model or "?"  # each engine's own model (the rows' config says which)
+        # The floor's contact as each cell's rows ran it (MuJoCo's condim, the rolling model and its parameter):
+        # another condim or rolling model is another floor, never read as this one. What every cell shares goes
+        # in the title, the rest in the cell's key.
+        cells = {key: _phrases(floor_words_of(engine, g["config"]) if "config" in g else [])
+                 for key, g in g_e.groupby(["mu_floor", "mu_roll"], sort=True)}
+        shared = [w for w in next(iter(cells.values()), []) if len(cells) > 1 and all(w in c for c in cells.values())]
         for (mu, roll), g in g_e.groupby(["mu_floor", "mu_roll"], sort=True):
             m = seed_means(g, "f")
             r = table[(table["engine"] == engine) & (table["mu_floor"] == mu) & (table["mu_roll"] == roll)]
             nc = ("no sign change" if r.empty or not np.isfinite(r["N_c"].iloc[0]) else
                   f"N_c = {r['N_c'].iloc[0]:.1f} [{r['ci_low'].iloc[0]:.1f}, {r['ci_high'].iloc[0]:.1f}]")
-            # The floor's contact as these rows ran it (MuJoCo's condim, the rolling model and its parameter):
-            # another condim or rolling model is another floor, never read as this one.
-            floor = floor_words_of(engine, g["config"]) if "config" in g else []
-            what = ("; or ".join(w.removeprefix("floor: ") for w in floor) if floor else
-                    f"μ_floor = {mu:g}" + (f", μ_roll = {roll:g} ({rolling})" if roll else ", no rolling resistance"))
+            own = [w for w in cells[(mu, roll)] if w not in shared]
+            what = own or [f"μ_floor = {mu:g}", f"μ_roll = {roll:g} ({rolling})" if roll else "no rolling resistance"]
             for ax in (a, z):
                 ax.errorbar(m["n"], m["mean"], yerr=m["err"], color=MU_COLORS.get(mu, "k"),
                             ls=ROLL_STYLES.get(roll, "-."), marker="o", ms=4, capsize=2, lw=1.2,
-                            label=f"{what}: {nc}" if ax is a else None)
+                            label=_lines([*what[:-1], f"{what[-1]}: {nc}"]) if ax is a else None)
         for ax in (a, z):
             ax.axhline(0, color="k", lw=0.8)
             ax.axvline(PAPER_NC, color="0.5", ls=":", lw=1)
@@ -337,9 +340,11 @@ def plot_floor(folder: Path, out: Path | None = None) -> list[Path]:
         z.set_xlim(23.5, 42.5)
         z.set_ylim(-1.5, 2.5)
         seeds = int(g_e["seed"].nunique())
-        a.set_title(f"{engine} ({engine_style(engine)['label']}) run as spheres on the floor, I = 2/5 m r², "
-                    f"dt = {g_e['dt'].iloc[0]:g} s\nseed mean of {seeds} seeds, {g_e['settle'].iloc[0]:g} + "
-                    f"{g_e['periods'].iloc[0]:g} periods; error bars: the seed mean's error", fontsize=9.5)
+        a.set_title(f"{engine} ({engine_style(engine)['label']}) run as spheres on the floor, I = 2/5 m r²\n"
+                    f"dt = {g_e['dt'].iloc[0]:g} s, seed mean of {seeds} seeds, {g_e['settle'].iloc[0]:g} + "
+                    f"{g_e['periods'].iloc[0]:g} periods; error bars: the seed mean's error"
+                    + (f"\n{_lines(['floor in every cell: ' + shared[0], *shared[1:]], 100)}" if shared else ""),
+                    fontsize=9.5)
         z.set_title("zoom on the reversal (dotted line: the paper's N_c = 32)", fontsize=9.5)
         a.legend(fontsize=7, loc="upper left", bbox_to_anchor=(0, -0.13), frameon=False)
         t = table[table["engine"] == engine]
@@ -376,6 +381,32 @@ def plot_floor(folder: Path, out: Path | None = None) -> list[Path]:
     save_figure(fig, path, dpi=120)
     plt.close(fig)
     return [path, plot_plane(folder, out, summarize=lambda f: summaries(f, write=False)[0])]
+
+
+def _phrases(words: list[str]) -> list[str]:
+    """The comma-separated phrases of floor words (``Engine.floor_words``, "floor: " dropped), commas inside
+    parentheses kept; several configs' words joined by "; or "."""
+    out, depth, start = [], 0, 0
+    text = "; or ".join(w.removeprefix("floor: ") for w in words)
+    for k, ch in enumerate(text):
+        depth += (ch == "(") - (ch == ")")
+        if depth == 0 and text.startswith(", ", k):
+            out.append(text[start:k])
+            start = k + 2
+    return [*out, text[start:]] if text else []
+
+
+def _lines(phrases: list[str], width: int = 90) -> str:
+    """``phrases`` joined by ", ", broken into lines of about ``width`` characters between phrases only (a
+    legend key as wide as its panel: wider ones pushed the figure's layout apart)."""
+    lines = [""]
+    for p in phrases:
+        if lines[-1] and len(lines[-1]) + 2 + len(p) > width:
+            lines[-1] += ","
+            lines.append(p)
+        else:
+            lines[-1] += (", " if lines[-1] else "") + p
+    return "\n".join(lines)
 
 
 def register(sub: argparse._SubParsersAction, groups: dict[str, argparse._SubParsersAction]) -> None:
