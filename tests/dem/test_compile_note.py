@@ -19,11 +19,15 @@ class Work(Exception):
 
 
 def _fake_cache(folder, config: DemConfig) -> None:
-    """numba's index file of the law pair's driver, as a compile leaves it."""
+    """numba's index files of the law pair's kernels a run calls, where a compile leaves them."""
+    from reference_dem.dem.compiled import build, kernel_cache
+
     _, stem, _ = _module_text(NORMAL_LAWS[NORMAL_LAW](config), TANGENTIAL_LAWS[config.tangential](config))
-    (folder / "__pycache__").mkdir(exist_ok=True)
+    index = kernel_cache.index_folder(folder / f"{stem}.py")
+    index.mkdir(parents=True, exist_ok=True)
     tag = f"py{sys.version_info.major}{sys.version_info.minor}"
-    (folder / "__pycache__" / f"{stem}.run_verlet-195.{tag}.nbi").write_bytes(b"")
+    for name in build.KERNELS:
+        (index / f"{stem}.{name}-195.{tag}.nbi").write_bytes(b"")
 
 
 @pytest.mark.parametrize("tangential", ["viscous", "spring"])

@@ -19,9 +19,11 @@ generated from the pointwise functions' *signatures*:
 A law registered in ``laws.NORMAL_LAWS`` / ``laws.TANGENTIAL_LAWS`` therefore runs compiled with no edit
 here (tests/dem/test_compiled_laws.py registers a toy law). The module is compiled once per law pair and
 process (kept in :data:`_BUILT`) and cached on disk by numba: its file name carries a hash of the loop's,
-the shared kernels' and both pointwise functions' source, so a change to any of them compiles afresh
-(numba itself only checks the file that defines a function). The files go to ``$SWIRL_KERNEL_CACHE``, else
-``$XDG_CACHE_HOME/swirl/kernels`` (default ``~/.cache``), else a temporary folder.
+the shared kernels' and both pointwise functions' source (with the globals they read), the ``njit`` options
+(:data:`JIT`) and the toolchain (:func:`.kernel_cache.toolchain`: versions, CPU, ``NUMBA_*`` settings), so a
+change to any of them compiles afresh (numba itself only checks the file that defines a function, its bytecode
+and the CPU). The files go to ``$SWIRL_KERNEL_CACHE``, else ``$XDG_CACHE_HOME/swirl/kernels`` (default
+``~/.cache``), else a temporary folder.
 """
 
 from __future__ import annotations
@@ -36,6 +38,8 @@ from pathlib import Path
 from types import ModuleType
 from typing import Any
 
+from . import kernel_cache
+
 HERE = Path(__file__).resolve().parent
 #: Kernel inputs a pointwise function may ask for by name, with the evaluator's expression for each.
 NORMAL_INPUTS = {"xi": "xi", "vn": "vn"}
@@ -43,6 +47,14 @@ TANGENTIAL_INPUTS = {"vt": "vt", "disp": "disp", "fn": "fn", "xi": "xi", "vn": "
 START, END = "# ---- laws (replaced per law pair by build.py) ----\n", "# ---- end laws ----\n"
 
 _BUILT: dict[tuple, ModuleType] = {}
+#: The ``numba.njit`` options of the generated module's functions (``kernel``: the drivers; ``inline``: the
+#: helpers inlined into them; ``law``: the laws' pointwise functions, compiled into their callers). Part of the
+#: file name's hash: numba's cache does not key on them. error_model="numpy": a division by zero gives inf/nan
+#: as in numpy (the laws' numpy path).
+JIT = {"kernel": {"error_model": "numpy"}, "inline": {"error_model": "numpy", "inline": "always"},
+       "law": {"error_model": "numpy", "inline": "always"}}
+#: The generated functions a planar run calls (:mod:`.engine`: a trial ``accel``, then ``run_verlet``).
+KERNELS = ("accel", "run_verlet")
 
 
 def law_layout(law: Any) -> dict[str, Any]:
@@ -130,13 +142,6 @@ def law_block(normal: Any, tangential: Any) -> str:
     return "\n".join(lines) + "\n" + END
 
 
-def _source(fn: Any) -> str | None:
-    try:
-        return inspect.getsource(fn)
-    except (OSError, TypeError):
-        return None
-
-
 def cache_dir() -> Path:
     """Where the generated modules (and numba's cache of them) live; created if needed."""
     env = os.environ.get("SWIRL_KERNEL_CACHE")
@@ -153,12 +158,25 @@ def cache_dir() -> Path:
 
 def load_generated(text: str, name: str, stem: str, namespace: dict[str, Any]) -> ModuleType:
     """Module ``name`` executed from ``text``, written as ``cache_dir()/<stem>.py`` (numba caches a function by
-    its file: an unchanged text is not rewritten) with ``namespace`` (its jit decorators, its laws) set first."""
+    its file) with ``namespace`` (its jit decorators, its laws) set first. The file is replaced whole (a temporary
+    file renamed) unless it holds ``text`` already, whatever else it holds (a torn or garbled file is rewritten),
+    and numba's unreadable cache files of it are removed (:func:`.kernel_cache.drop_torn`) so that it compiles
+    afresh. OSError naming the file if it cannot be written (nothing is left half-written)."""
     path = cache_dir() / f"{stem}.py"
-    if not path.exists() or path.read_text() != text:
-        tmp = path.with_suffix(f".{os.getpid()}.tmp")
-        tmp.write_text(text)
-        os.replace(tmp, path)  # atomic: concurrent processes write the same text
+    data = text.encode()
+    try:
+        same = path.read_bytes() == data  # bytes: a garbled file is not text (it raised UnicodeDecodeError)
+    except OSError:
+        same = False
+    if not same:
+        tmp = path.with_name(f"{path.name}.{os.getpid()}.tmp")
+        try:
+            tmp.write_bytes(data)
+            os.replace(tmp, path)  # atomic: concurrent processes write the same text
+        except OSError as exc:
+            tmp.unlink(missing_ok=True)
+            raise OSError(exc.errno, f"cannot write the compiled kernel module {path}: {exc.strerror}") from exc
+    kernel_cache.drop_torn(path)
     spec = importlib.util.spec_from_file_location(name, path)
     mod = importlib.util.module_from_spec(spec)
     mod.__dict__.update(namespace)
@@ -181,46 +199,44 @@ def kernels_for(normal: Any, tangential: Any) -> ModuleType:
     # (studies/physics.py follows import statements) covers the kernel's code; it did not, so a changed row loop
     # left the soft engine's fingerprint as it was
 
-    # error_model="numpy": a division by zero gives inf/nan as in numpy (the laws' numpy path).
     mod = load_generated(text, f"swirl_kernel_{stem}", stem, {
         "_NORMAL_PY": normal.pointwise, "_TANGENTIAL_PY": tangential.pointwise,
-        "_JIT": numba.njit(cache=cacheable, error_model="numpy"),
-        "_LAW_JIT": numba.njit(error_model="numpy", inline="always"),
-        "_INLINE": numba.njit(cache=cacheable, error_model="numpy", inline="always")})
+        "_JIT": numba.njit(cache=cacheable, **JIT["kernel"]), "_LAW_JIT": numba.njit(**JIT["law"]),
+        "_INLINE": numba.njit(cache=cacheable, **JIT["inline"])})
     _BUILT[key] = mod
     return mod
 
 
 def is_cached(normal: Any, tangential: Any) -> bool:
-    """Whether numba's disk cache holds the compiled driver of this law pair (so its first run starts at once;
-    else the first call compiles it, ~25 s on a 2-core machine). Compiles nothing."""
+    """Whether numba's disk cache holds the compiled kernels a run of this law pair calls (so its first run starts
+    at once; else the first call compiles them, ~25 s on a 2-core machine), where numba looks for them (beside the
+    module, or under ``$NUMBA_CACHE_DIR``). Compiles nothing, imports no numba."""
     if any(key[:2] == (normal.pointwise, tangential.pointwise) for key in _BUILT):
         return True
     _, stem, cacheable = _module_text(normal, tangential)
-    # numba's index of a function cached from a file lies in the __pycache__ beside it (one per function).
-    tag = f"py{sys.version_info.major}{sys.version_info.minor}"
-    return cacheable and any((cache_dir() / "__pycache__").glob(f"{stem}.run_verlet-*.{tag}.nbi"))
+    return cacheable and kernel_cache.indexed(cache_dir() / f"{stem}.py", KERNELS)
 
 
-def _numba_version() -> str:
-    """numba's version, from its distribution's metadata without importing it (the same string as
-    ``numba.__version__`` for an installed release)."""
-    import importlib.metadata
+def key_text(sources: list[str | None], options: dict[str, Any]) -> str:
+    """The part of a generated module's hash besides its own text: the laws' code (:func:`.kernel_cache.code_text`),
+    the ``njit`` options, the toolchain and the shared kernels' source (compiled into every kernel; numba itself
+    only checks the file that defines a function)."""
+    import json
 
-    return importlib.metadata.version("numba")
+    return "\0".join([*(s or "" for s in sources), json.dumps(options, sort_keys=True), kernel_cache.toolchain(),
+                      *((HERE / f).read_text() for f in ("kernels.py", "pairs.py"))])
 
 
 def _module_text(normal: Any, tangential: Any) -> tuple[str, str, bool]:
-    """The generated module of a law pair: its text, its file stem (the hash of every source it depends on)
-    and whether numba may cache it on disk (both pointwise functions have a source)."""
+    """The generated module of a law pair: its text, its file stem (the hash of everything its machine code
+    depends on) and whether numba may cache it on disk (both pointwise functions have a stable source)."""
     template = (HERE / "rowloop.py").read_text()
     a, b = template.index(START), template.index(END) + len(END)
     text = (f"# Generated by reference_dem/dem/compiled/build.py for the laws {normal.name!r} "
             f"({normal.pointwise.__name__}) and {tangential.name!r} ({tangential.pointwise.__name__}); do not edit.\n"
             + template[:a] + law_block(normal, tangential) + template[b:])
-    sources = [_source(normal.pointwise), _source(tangential.pointwise)]
+    sources = [kernel_cache.code_text(normal.pointwise), kernel_cache.code_text(tangential.pointwise)]
     cacheable = all(s is not None for s in sources)
-    digest = hashlib.sha256("\0".join([text, *(s or "" for s in sources), _numba_version(),
-                                       *((HERE / f).read_text() for f in ("kernels.py", "pairs.py"))]).encode())
+    digest = hashlib.sha256((text + "\0" + key_text(sources, JIT)).encode())
     stem = f"rowloop_{normal.pointwise.__name__}_{tangential.pointwise.__name__}_{digest.hexdigest()[:16]}"
     return text, stem, cacheable

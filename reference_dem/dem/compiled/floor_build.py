@@ -9,27 +9,32 @@ machine code (~1 s) instead of compiling it (~15-40 s of CPU): as :mod:`.build` 
 They were closures built at run time before, which numba cannot cache: every process compiled them.
 
 The file name carries a hash of everything the compiled code depends on: the generated text (the template and
-the flags), the laws' pointwise functions' and the Coulomb rule's source, the shared kernels (:mod:`.kernels`,
-:mod:`.pairs`: linked into the floor's code, so a change there must compile afresh; numba itself only checks
-the file that defines a function) and numba's version. The laws are jitted as before (``numba.njit(fn)``, not
-cached themselves: their machine code is part of each cached caller), so the numbers are the closures' to the
-bit. :func:`floor_is_cached` reads numba's index files without importing numba (the first-use note).
+the flags), the laws' pointwise functions' and the Coulomb rule's code (with the globals they read), the shared
+kernels (:mod:`.kernels`, :mod:`.pairs`: linked into the floor's code, so a change there must compile afresh;
+numba itself only checks the file that defines a function), the ``njit`` options (:data:`JIT`) and the
+toolchain (:func:`.kernel_cache.toolchain`: versions, CPU, ``NUMBA_*`` settings). The laws are jitted as before
+(``numba.njit(fn)``, not cached themselves: their machine code is part of each cached caller), so the numbers
+are the closures' to the bit. :func:`floor_is_cached` reads numba's index files without importing numba (the
+first-use note).
 """
 
 from __future__ import annotations
 
 import hashlib
-import os
-import sys
 from pathlib import Path
 from typing import Any
 
-from .build import _numba_version, _source, cache_dir, load_generated
+from . import kernel_cache
+from .build import cache_dir, key_text, load_generated
+from .kernel_cache import index_folder  # noqa: F401 - its home was here (tests read it)
 
 HERE = Path(__file__).resolve().parent
 START, END = "# ---- law set (replaced per law set by floor_build.py) ----\n", "# ---- end law set ----\n"
 #: The kernels a floor run calls (:func:`floor_kernels`' tuple), in that order.
 KERNELS = ("accel", "guard", "run", "update_list")
+#: The ``numba.njit`` options (``kernel``, ``inline`` as :data:`.build.JIT`; ``law``: numba's defaults for the laws,
+#: as the closures had: error_model "python", the same machine code). Part of the file name's hash.
+JIT = {"kernel": {"error_model": "numpy"}, "inline": {"error_model": "numpy", "inline": "always"}, "law": {}}
 
 _BUILT: dict[tuple, tuple] = {}
 
@@ -59,39 +64,23 @@ def floor_kernels(normal_fn: Any, tangential_fn: Any, spring: bool, rolling: boo
     from . import floor  # noqa: F401 - the template, read as text: imported so that the physics fingerprint
     # (studies/physics.py follows import statements) covers its code, as it did when the kernels were its closures
 
-    # The laws jitted with numba's defaults, as the closures did (error_model "python": the same machine code);
-    # the kernels with error_model="numpy" (a division by zero gives inf/nan as in numpy).
     mod = load_generated(text, f"swirl_floor_kernel_{stem}", stem, {
-        "_NORMAL": numba.njit(normal_fn), "_TANGENTIAL": numba.njit(tangential_fn),
-        "_RULE": numba.njit(COULOMB_RULES["total"]),
-        "_JIT": numba.njit(cache=cacheable, error_model="numpy"),
-        "_INLINE": numba.njit(cache=cacheable, error_model="numpy", inline="always")})
+        "_NORMAL": numba.njit(normal_fn, **JIT["law"]), "_TANGENTIAL": numba.njit(tangential_fn, **JIT["law"]),
+        "_RULE": numba.njit(COULOMB_RULES["total"], **JIT["law"]),
+        "_JIT": numba.njit(cache=cacheable, **JIT["kernel"]), "_INLINE": numba.njit(cache=cacheable, **JIT["inline"])})
     _BUILT[key] = tuple(getattr(mod, name) for name in KERNELS)
     return _BUILT[key]
 
 
 def floor_is_cached(normal_fn: Any, tangential_fn: Any, spring: bool, rolling: bool, friction: bool) -> bool:
-    """Whether this process has the law set's kernels or numba's disk cache holds them (then a first floor run
-    starts at once; else it compiles them). Compiles nothing, imports no numba."""
+    """Whether this process has the law set's kernels or numba's disk cache holds them where numba looks (beside
+    the module, or under ``$NUMBA_CACHE_DIR``; then a first floor run starts at once; else it compiles them).
+    Compiles nothing, imports no numba."""
     key = (normal_fn, tangential_fn, bool(spring), bool(rolling), bool(friction))
     if key in _BUILT:
         return True
     _, stem, cacheable = _module_text(*key)
-    tag = f"py{sys.version_info.major}{sys.version_info.minor}"
-    folder = index_folder(cache_dir() / f"{stem}.py")
-    # One index file per function: every kernel a run calls (its helpers are compiled into them).
-    return cacheable and all(any(folder.glob(f"{stem}.{name}-*.{tag}.nbi")) for name in KERNELS)
-
-
-def index_folder(path: Path) -> Path:
-    """Where numba keeps the cache of functions defined in the file ``path``: the ``__pycache__`` beside it, or
-    under ``$NUMBA_CACHE_DIR`` when that is set (numba's UserProvidedCacheLocator: the folder's name and the
-    SHA-1 of its path)."""
-    custom = os.environ.get("NUMBA_CACHE_DIR")
-    if not custom:
-        return path.parent / "__pycache__"
-    parent = os.path.dirname(os.path.abspath(path))
-    return Path(custom) / f"{os.path.split(parent)[-1]}_{hashlib.sha1(parent.encode()).hexdigest()}"
+    return cacheable and kernel_cache.indexed(cache_dir() / f"{stem}.py", KERNELS)
 
 
 def _module_text(normal_fn: Any, tangential_fn: Any, spring: bool, rolling: bool,
@@ -113,9 +102,8 @@ def _module_text(normal_fn: Any, tangential_fn: Any, spring: bool, rolling: bool
     ]) + "\n" + END
     text = (f"# Generated by reference_dem/dem/compiled/floor_build.py for the laws {normal_fn.__name__} and "
             f"{tangential_fn.__name__}, flags {flags}; do not edit.\n" + template[:a] + block + template[b:])
-    sources = [_source(fn) for fn in (normal_fn, tangential_fn, COULOMB_RULES["total"])]
+    sources = [kernel_cache.code_text(fn) for fn in (normal_fn, tangential_fn, COULOMB_RULES["total"])]
     cacheable = all(s is not None for s in sources)
-    digest = hashlib.sha256("\0".join([text, *(s or "" for s in sources), _numba_version(),
-                                       *((HERE / f).read_text() for f in ("kernels.py", "pairs.py"))]).encode())
+    digest = hashlib.sha256((text + "\0" + key_text(sources, JIT)).encode())
     stem = f"floor_{normal_fn.__name__}_{tangential_fn.__name__}_{flags}_{digest.hexdigest()[:16]}"
     return text, stem, cacheable

@@ -10,8 +10,12 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-# error_model="numpy": a division by zero gives inf/nan as in numpy (no exception, no checks in the loop).
-jit = numba.njit(cache=True, error_model="numpy")
+from .kernel_cache import shared_cache
+
+# error_model="numpy": a division by zero gives inf/nan as in numpy (no exception, no checks in the loop). Not
+# cached on disk under a NUMBA_* setting that changes code (NUMBA_BOUNDSCHECK, NUMBA_OPT, ...): numba's cache of
+# this file would ignore it, in both directions.
+jit = numba.njit(cache=shared_cache(), error_model="numpy")
 
 #: Systems up to this many disks are paired by brute force at a rebuild, larger ones by a cell list
 #: (they cross between 32 and 48 disks: studies/results/bench/dem/bench_backend.md).
