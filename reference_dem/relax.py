@@ -21,9 +21,11 @@ import math
 
 import numpy as np
 
-# numba's on-disk cache of _fire_loop checks this file's stamp only, not cells.py's: a change to
-# cells._close_pairs_loop (which _fire_loop calls compiled) must come with an edit here. Last: its grid is
-# bounded by the disk count, not the dish's area (issue 29).
+# numba's on-disk cache of _fire_loop checks this file's content only, not cells.py's: a change to
+# cells._close_pairs_loop (which _fire_loop calls compiled) must come with an edit here, the hash of its source
+# on the next line (tests/core/test_placement_cache.py fails until it is, and this file's new text makes numba
+# compile _fire_loop afresh). Last: its grid is bounded by the disk count, not the dish's area (issue 29).
+# cells._close_pairs_loop sha256: be8f1d3a08a3cceb
 from .cells import _close_pairs_loop, close_pairs, numba_module
 
 #: Verlet-list skin of the relaxation, as a fraction of the pair distance 2a.
