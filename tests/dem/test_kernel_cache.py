@@ -214,6 +214,33 @@ def test_a_torn_numba_cache_file_is_rebuilt(torn, tmp_path, monkeypatch):
     assert third(3.0) == 6.0 and sum(third.stats.cache_hits.values()) == 1  # and cached whole again
 
 
+TWO = r"""
+import json, numba
+from reference_dem.dem.compiled import build
+text = "@_JIT\ndef g(x):\n    return 3.0 * x\n\n\n@_JIT\ndef six(x):\n    return 2.0 * g(x)\n"
+six = build.load_generated(text, "swirl_tiny_two", "tiny_two", {"_JIT": numba.njit(cache=True)}).six
+print(json.dumps([six(1.0), sum(six.stats.cache_hits.values()), sum(six.stats.cache_misses.values())]))
+"""
+
+
+def test_a_whole_numba_cache_is_loaded_by_a_new_process(tmp_path):
+    """The torn-file check keeps whole files: a second process loads the function (which calls another of its
+    module) from the cache, compiling nothing (a check that unpickled numba's records before the module existed
+    took every cache of such a kernel for torn)."""
+    import json
+
+    env = dict(os.environ, SWIRL_KERNEL_CACHE=str(tmp_path),
+               PYTHONPATH=str(ROOT) + os.pathsep + os.environ.get("PYTHONPATH", ""))
+    env.pop("NUMBA_CACHE_DIR", None)
+    runs = []
+    for _ in range(2):
+        out = subprocess.run([sys.executable, "-c", TWO], cwd=ROOT, env=env, capture_output=True, text=True,
+                             timeout=120)
+        assert out.returncode == 0, out.stderr[-2000:]
+        runs.append(json.loads(out.stdout.strip().splitlines()[-1]))
+    assert runs == [[6.0, 0, 1], [6.0, 1, 0]]
+
+
 WRITE_FAILS = r"""
 import resource, signal, sys
 from pathlib import Path

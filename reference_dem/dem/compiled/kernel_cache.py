@@ -160,29 +160,41 @@ def indexed(path: Path, names: Iterable[str]) -> bool:
     return all(any(folder.glob(f"{path.stem}.{name}-*.{tag}.nbi")) for name in names)
 
 
-def drop_torn(path: Path) -> list[Path]:
-    """Remove numba's cache files of the module file ``path`` that numba could not read (a torn or garbled index
-    or data file: numba raises on it at every later run, it never recompiles); returns the files removed. Reads
-    them as numba does (numba must be importable: its types are in the pickles)."""
-    import numba
+def _whole(data: bytes) -> bool:
+    """Whether ``data`` is one complete pickle and nothing else: its opcodes are parsed, never run (unpickling
+    numba's records would import the modules they name, which a check before the module exists must not do)."""
+    import pickletools
 
+    try:
+        end = max((pos for _, _, pos in pickletools.genops(data)), default=-1)
+    except Exception:  # noqa: BLE001 - a truncated or garbled stream: whatever the parser raises
+        return False
+    return end == len(data) - 1  # the STOP opcode is the last byte
+
+
+def drop_torn(path: Path) -> list[Path]:
+    """Remove numba's cache files of the module file ``path`` that numba could not read -- a torn (cut short) or
+    garbled index or data file: numba raises on it at every later run, it never recompiles -- and return them.
+    numba writes them by renaming a whole temporary file, so this is a copy cut short, a disk fault, an older
+    tool's file; a whole one is kept (its pickles are parsed, not loaded: nothing is imported)."""
     folder, removed = index_folder(path), []
-    for index in sorted(folder.glob(f"{path.stem}.*.nbi")):
-        data_files = sorted(folder.glob(f"{index.name[:-len('.nbi')]}.*.nbc"))
+    try:
+        names = [n for n in os.listdir(folder) if n.startswith(f"{path.stem}.")]  # one listing: a big folder
+    except OSError:
+        return removed
+    for index in sorted(folder / n for n in names if n.endswith(".nbi")):
+        prefix = index.name[:-len("nbi")]
+        data_files = sorted(folder / n for n in names if n.startswith(prefix) and n.endswith(".nbc"))
         try:
             with open(index, "rb") as f:
-                version = pickle.load(f)
+                pickle.load(f)  # numba's version, a str: numba skips (and replaces) another version's index
                 rest = f.read()
-            if version != numba.__version__:
-                continue  # numba skips another version's index (and replaces it)
-            _, overloads = pickle.loads(rest)
-            for name in overloads.values():
-                data = folder / name
-                if data.exists():  # numba tolerates a missing data file (it compiles), not a torn one
-                    pickle.loads(data.read_bytes())
+            whole = _whole(rest) and all(_whole(d.read_bytes()) for d in data_files)
         except FileNotFoundError:
-            continue  # another process replaced it meanwhile: its files are whole (numba writes by renaming)
-        except Exception:  # noqa: BLE001 - whatever a torn pickle raises, numba would raise it too
+            continue  # replaced meanwhile by another process: its files are whole (numba writes by renaming)
+        except Exception:  # noqa: BLE001 - the version pickle itself is torn
+            whole = False
+        if not whole:
             for file in (index, *data_files):
                 try:
                     file.unlink()
