@@ -241,6 +241,36 @@ def test_a_whole_numba_cache_is_loaded_by_a_new_process(tmp_path):
     assert runs == [[6.0, 0, 1], [6.0, 1, 0]]
 
 
+SHARED = r"""
+import numpy as np
+from reference_dem.dem import DemConfig
+from reference_dem.dem.compiled import build, kernels
+from reference_dem.dem.laws import NORMAL_LAW, NORMAL_LAWS, TANGENTIAL_LAWS
+config = DemConfig()
+build.kernels_for(NORMAL_LAWS[NORMAL_LAW](config), TANGENTIAL_LAWS[config.tangential](config))  # as a run does
+print(kernels.dish_at(0.0, np.ones((1, 4)), np.ones(1), 0)[0], sum(kernels.dish_at.stats.cache_misses.values()))
+"""
+
+
+def test_a_torn_cache_file_of_the_shared_kernels_is_rebuilt(tmp_path):
+    """The shared kernels (kernels.py, pairs.py) are cached by numba beside them or under $NUMBA_CACHE_DIR; a torn
+    index of one is removed when a run loads its kernels, and the function compiles again (UnpicklingError at
+    every run before)."""
+    env = dict(os.environ, SWIRL_KERNEL_CACHE=str(tmp_path / "kernels"), NUMBA_CACHE_DIR=str(tmp_path / "numba"),
+               PYTHONPATH=str(ROOT) + os.pathsep + os.environ.get("PYTHONPATH", ""))
+    env = {k: v for k, v in env.items() if k in ("NUMBA_CACHE_DIR",) or not k.startswith("NUMBA_")}
+    runs = []
+    for attempt in range(2):
+        out = subprocess.run([sys.executable, "-c", SHARED], cwd=ROOT, env=env, capture_output=True, text=True,
+                             timeout=120)
+        assert out.returncode == 0, out.stderr[-2000:]
+        runs.append(out.stdout.split())
+        if attempt == 0:
+            (index,) = (tmp_path / "numba").glob(f"*/kernels.dish_at-*.{TAG}.nbi")
+            index.write_bytes(index.read_bytes()[:40])
+    assert runs == [["1.0", "1"], ["1.0", "1"]]
+
+
 WRITE_FAILS = r"""
 import resource, signal, sys
 from pathlib import Path

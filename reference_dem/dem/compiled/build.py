@@ -160,8 +160,8 @@ def load_generated(text: str, name: str, stem: str, namespace: dict[str, Any]) -
     """Module ``name`` executed from ``text``, written as ``cache_dir()/<stem>.py`` (numba caches a function by
     its file) with ``namespace`` (its jit decorators, its laws) set first. The file is replaced whole (a temporary
     file renamed) unless it holds ``text`` already, whatever else it holds (a torn or garbled file is rewritten),
-    and numba's unreadable cache files of it are removed (:func:`.kernel_cache.drop_torn`) so that it compiles
-    afresh. OSError naming the file if it cannot be written (nothing is left half-written)."""
+    and numba's unreadable cache files of it and of the shared kernels are removed (:func:`.kernel_cache.drop_torn`)
+    so that they compile afresh. OSError naming the file if it cannot be written (nothing is left half-written)."""
     path = cache_dir() / f"{stem}.py"
     data = text.encode()
     try:
@@ -177,6 +177,9 @@ def load_generated(text: str, name: str, stem: str, namespace: dict[str, Any]) -
             tmp.unlink(missing_ok=True)
             raise OSError(exc.errno, f"cannot write the compiled kernel module {path}: {exc.strerror}") from exc
     kernel_cache.drop_torn(path)
+    if kernel_cache.shared_cache():  # the shared kernels' caches, which the same run reads (beside them, or under
+        for shared in ("kernels.py", "pairs.py"):  # $NUMBA_CACHE_DIR; numba's other locators are not looked in)
+            kernel_cache.drop_torn(HERE / shared)
     spec = importlib.util.spec_from_file_location(name, path)
     mod = importlib.util.module_from_spec(spec)
     mod.__dict__.update(namespace)
