@@ -168,7 +168,9 @@ def _close_pairs_loop(x: np.ndarray, cutoff: float) -> tuple[np.ndarray, np.ndar
 @functools.cache
 def _close_pairs_compiled():  # noqa: ANN202 - the compiled search (a numba dispatcher) or None without numba
     numba = numba_module()
-    return None if numba is None else numba.njit(cache=True)(_close_pairs_loop)
+    from .kernel_cache import njit_cached  # torn cache files removed; no disk cache under NUMBA_BOUNDSCHECK & co.
+
+    return None if numba is None else njit_cached(numba)(_close_pairs_loop)
 
 
 #: Below this many disks the numpy search is used even with numba (compiling would not pay in one call).

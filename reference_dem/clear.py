@@ -52,7 +52,9 @@ def compiled() -> Callable[..., bool] | None:
     from .cells import numba_module
 
     numba = numba_module()
-    return None if numba is None else numba.njit(cache=True)(clear_loop)
+    from .kernel_cache import njit_cached  # torn cache files removed; no disk cache under NUMBA_BOUNDSCHECK & co.
+
+    return None if numba is None else njit_cached(numba)(clear_loop)
 
 
 def limits(dish_radius: float, disk_radius: float, limit: float) -> tuple[float, float]:

@@ -253,10 +253,13 @@ def _fire_compiled():  # noqa: ANN202 - the compiled FIRE loop (a numba dispatch
     numba = numba_module()
     if numba is None:
         return None
-    _block = numba.njit(cache=True)(_block_sum)
-    _psum = numba.njit(cache=True)(_pairwise_sum)
-    _close = numba.njit(cache=True)(_close_pairs_loop)
-    return numba.njit(cache=True)(_fire_loop)
+    from .kernel_cache import njit_cached  # torn cache files removed; no disk cache under NUMBA_BOUNDSCHECK & co.
+
+    jit = njit_cached(numba)
+    _block = jit(_block_sum)
+    _psum = jit(_pairwise_sum)
+    _close = jit(_close_pairs_loop)
+    return jit(_fire_loop)
 
 
 def fire(x: np.ndarray, a: float, wall: float, iters: int, compiled: bool | None = None) -> tuple[np.ndarray, float]:

@@ -20,8 +20,11 @@ import math
 import numba
 import numpy as np
 
-jit = numba.njit(cache=True, error_model="numpy", fastmath=False)
-inline = numba.njit(cache=True, error_model="numpy", inline="always")
+from reference_dem.kernel_cache import njit_cached
+
+# Cached on disk as the engine's kernels are: torn cache files removed, none under a code-changing NUMBA_* setting.
+jit = njit_cached(numba, error_model="numpy", fastmath=False)
+inline = njit_cached(numba, error_model="numpy", inline="always")
 
 #: The coefficient vector's entries, in order (see :func:`coefficients`).
 COEF = ("r", "inner", "inv_m", "inv_i", "y", "cn_d", "cn_w", "ct_d", "ct_w", "mu_d", "mu_w", "kt", "dt", "skin",

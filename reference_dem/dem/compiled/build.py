@@ -38,7 +38,7 @@ from pathlib import Path
 from types import ModuleType
 from typing import Any
 
-from . import kernel_cache
+from ... import kernel_cache
 
 HERE = Path(__file__).resolve().parent
 #: Kernel inputs a pointwise function may ask for by name, with the evaluator's expression for each.

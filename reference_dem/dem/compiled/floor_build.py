@@ -24,9 +24,9 @@ import hashlib
 from pathlib import Path
 from typing import Any
 
-from . import kernel_cache
+from ... import kernel_cache
+from ...kernel_cache import index_folder  # noqa: F401 - its home was here (tests read it)
 from .build import cache_dir, key_text, load_generated
-from .kernel_cache import index_folder  # noqa: F401 - its home was here (tests read it)
 
 HERE = Path(__file__).resolve().parent
 START, END = "# ---- law set (replaced per law set by floor_build.py) ----\n", "# ---- end law set ----\n"

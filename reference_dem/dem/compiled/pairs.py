@@ -10,7 +10,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-from .kernel_cache import shared_cache
+from ...kernel_cache import shared_cache
 
 # error_model="numpy": a division by zero gives inf/nan as in numpy (no exception, no checks in the loop). Not
 # cached on disk under a NUMBA_* setting that changes code (NUMBA_BOUNDSCHECK, NUMBA_OPT, ...): numba's cache of
