@@ -9,9 +9,10 @@ runs one point per task), runs them on the local pool or a Dask cluster (``studi
 weighted by ``Engine.cost``, and appends each task's rows (fsync'd) as it finishes. A system the engine
 could not finish becomes a row with status ``error: <message>``; the others are kept.
 
-A task, what a worker does with it and the rows it returns live in ``studies/sweep_task.py`` (their names are
-importable from here too); this module holds the grid (:class:`Cell`, stored settings read forward by
-:func:`upgrade_cells`) and the runner (:class:`Sweep`: checks, plan, resume, budget, lock, provenance).
+A task, what a worker does with it and the rows it returns live in ``studies/sweep_task.py``; the grid
+(:class:`Cell`, stored settings read forward by :func:`upgrade_cells`) in ``studies/sweep_grid.py`` (their names
+are importable from here too); this module holds the runner (:class:`Sweep`: checks, plan, resume, budget, lock,
+provenance).
 
 Columns: the cell's tags, then :data:`BASE_COLUMNS`, whose observables are
 ``reference_dem.observables.SUMMARY_KEYS`` (so adding an observable adds a column, and older tables
@@ -24,7 +25,7 @@ import json
 import sys
 import warnings
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -39,104 +40,13 @@ from .folder_lock import locked
 from .options import cli_spelling, first_line, warn_unused
 from .physics import check_physics, fingerprint
 from .rows import RUN_KINDS, folder_grid, foreign_reason
-from .study_options import check_scene, scene_changes
+from .study_options import check_scene
+from .sweep_grid import Cell, upgrade_cells
 from .sweep_task import BASE_COLUMNS, MAX_TASK_S, SNAPSHOT_PERIODS, Point, Task, chunk, fill_engine_code, run_task
 from .table import ResultTable, TableError, check_settings, format_cell, git_revision, provenance
 
 #: Columns that identify a row after the cell's key tags.
 KEY = ["engine", "n", "seed"]
-
-
-@dataclass(frozen=True)
-class Cell:
-    """One point of a study's parameter grid.
-
-    ``tags`` are table columns naming the cell; ``scene`` overrides Scene fields; ``config`` maps an engine
-    name to overrides of its config fields (e.g. ``{"dem": {"clip_attraction": True}}``); ``engines``, if
-    given, limits the cell to those engines (otherwise it runs on every engine chosen for the sweep); ``start``,
-    if given, is the cell's own start protocol (an engine-free one; otherwise the sweep's) and ``n`` limits it
-    to those of the sweep's N (e.g. the floor study's start locked to the drive, at N = 1 only).
-    """
-
-    tags: Mapping[str, Any] = field(default_factory=dict)
-    scene: Mapping[str, Any] = field(default_factory=dict)
-    config: Mapping[str, Mapping[str, Any]] = field(default_factory=dict)
-    engines: tuple[str, ...] | None = None
-    start: str | None = None
-    n: tuple[int, ...] | None = None
-
-    def runs_on(self, engine: str) -> bool:
-        return self.engines is None or engine in self.engines
-
-    def ns(self, sweep_n: Sequence[int]) -> tuple[int, ...]:
-        """The sweep's N values this cell runs."""
-        return tuple(n for n in sweep_n if self.n is None or n in self.n)
-
-    def to_json(self) -> dict[str, Any]:
-        """The cell as recorded in ``settings.json`` (``start`` and ``n`` only when set, so the folders written
-        before them compare equal)."""
-        return {"tags": dict(self.tags), "scene": dict(self.scene),
-                "config": {e: dict(v) for e, v in self.config.items() if v},
-                "engines": None if self.engines is None else list(self.engines),
-                **({} if self.start is None else {"start": self.start}),
-                **({} if self.n is None else {"n": list(self.n)})}  # fmt: skip
-
-
-def upgrade_cells(stored: dict[str, Any]) -> dict[str, Any]:
-    """Stored settings with cells in the pre-registry shape (the config overrides under an engine-name key,
-    always listing the then default engines) read as :meth:`Cell.to_json` writes them, so the committed
-    ablation and phase folders resume; each engine's stored config through its config class's
-    ``upgrade_dict`` (a field added since gets the value the stored rows were made with, e.g. the spring's
-    Coulomb rule), so a resume with another value is refused rather than relabelled."""
-    stored = _upgrade_configs(stored)
-    if isinstance(stored.get("scene"), dict):  # a --scene field at the paper's value is no scene change
-        try:
-            stored = {**stored, "scene": scene_changes(stored["scene"])}
-        except (TypeError, ValueError):
-            pass  # a hand-edited scene: compared as stored
-    cells = stored.get("cells")
-    if not isinstance(cells, list):
-        return stored
-    new = []
-    for c in cells:
-        if isinstance(c, dict) and "config" not in c:
-            listed = c.get("engines")
-            c = {"tags": c.get("tags", {}), "scene": c.get("scene", {}),
-                 "config": {k: v for k, v in c.items() if k not in ("tags", "scene", "engines") and v},
-                 "engines": None if sorted(listed or []) == sorted(engines.DEFAULT_STUDY_ENGINES) else listed}
-        new.append(c)
-    return {**stored, "cells": new}
-
-
-def _upgrade_configs(stored: dict[str, Any]) -> dict[str, Any]:
-    out = dict(stored)
-    scenes = _stored_scenes(stored)
-    for key in ("engines", "configs"):  # the reversal study's and the grids' name for the engine configs
-        block = stored.get(key)
-        if isinstance(block, dict):
-            out[key] = {name: _upgrade_config(engines.get(name).config_class, cfg, scenes)
-                        if name in engines.ENGINES and isinstance(cfg, dict) else cfg
-                        for name, cfg in block.items()}
-    return out
-
-
-def _upgrade_config(cls: type, cfg: dict[str, Any], scenes: list[Scene] | None) -> dict[str, Any]:
-    # A class whose old default differs from today's only on some Scenes (MuJoCo's condim at mu = 0) reads the
-    # request with the sweep's Scenes (upgrade_request), so a resume is refused only where the physics differ.
-    if scenes is not None and hasattr(cls, "upgrade_request"):
-        return cls.upgrade_request(cfg, scenes)
-    return cls.upgrade_dict(cfg) if hasattr(cls, "upgrade_dict") else cfg
-
-
-def _stored_scenes(stored: dict[str, Any]) -> list[Scene] | None:
-    """The Scenes of a stored sweep's cells (its --scene over each cell's scene), None where one cannot be
-    built (a hand-edited file: the configs are then upgraded as rows are)."""
-    base = stored.get("scene") if isinstance(stored.get("scene"), dict) else {}
-    cells = stored.get("cells") if isinstance(stored.get("cells"), list) else [{}]
-    try:
-        return [Scene(**{**base, **(c.get("scene") or {})}) for c in cells]
-    except (AttributeError, TypeError, ValueError):
-        return None
 
 
 # ---- the sweep ---------------------------------------------------------------------------------------

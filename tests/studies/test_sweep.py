@@ -190,8 +190,8 @@ def test_a_missing_subcommand_module_fails_loudly(monkeypatch):
         cli.build_parser()
 
 
-MINE = ["sweep.py", "grid.py", "critical.py", "figures.py", "reversal.py", "ablation.py", "phase.py", "plots.py",
-        "cli.py", "run.py", "table.py", "executor.py", "dask_executor.py", "progress.py", "markdown.py"]
+MINE = ["sweep.py", "sweep_grid.py", "grid.py", "critical.py", "figures.py", "reversal.py", "ablation.py", "phase.py",
+        "plots.py", "cli.py", "run.py", "table.py", "executor.py", "dask_executor.py", "progress.py", "markdown.py"]
 
 
 @pytest.mark.parametrize("name", MINE)
@@ -221,3 +221,14 @@ def test_a_third_engine_runs_in_a_study_and_draws_its_own_curve(monkeypatch, tmp
     (ax_d,) = [ax for ax in drawn[0].axes if ax.get_ylabel().startswith("$D$")]  # the D panel
     labels = [t.get_text() for t in ax_d.get_legend().get_texts()]
     assert labels == [engines.get("dem").label, "a third engine"]
+
+
+def test_the_split_sweep_modules_keep_every_import_path():
+    """studies.sweep was split by topic (the grid in studies.sweep_grid, a task in studies.sweep_task): every name
+    it exported is still importable from it, the same object as in its new home."""
+    from studies import sweep_grid, sweep_task
+
+    for name in sweep.__all__:
+        assert hasattr(sweep, name), name
+    assert sweep.Cell is sweep_grid.Cell and sweep.upgrade_cells is sweep_grid.upgrade_cells
+    assert sweep.Task is sweep_task.Task and sweep.run_task is sweep_task.run_task
