@@ -210,6 +210,10 @@ def drop_torn(path: Path, folder: Path | None = None) -> list[Path]:
     return removed
 
 
+#: The (module file, cache folder) pairs :func:`njit_cached` has checked in this process.
+_CHECKED: set[tuple[str, str | None]] = set()
+
+
 def njit_cached(numba: types.ModuleType, **options: Any) -> Callable[[Callable[..., Any]], Any]:
     """The decorator ``numba.njit(cache=..., **options)`` for a function of an ordinary module file (which numba
     caches by that file, blind to the ``NUMBA_*`` settings): cached on disk unless a code-changing ``NUMBA_*``
@@ -226,7 +230,10 @@ def njit_cached(numba: types.ModuleType, **options: Any) -> Callable[[Callable[.
         dispatcher = numba.njit(cache=cache, **options)(fn)
         if cache:  # numba's FunctionCache found its folder when the dispatcher was made; it reads at the first call
             found = getattr(getattr(dispatcher, "_cache", None), "_cache_path", None)
-            drop_torn(Path(inspect.getfile(fn)), Path(found) if found else None)
+            key = (inspect.getfile(fn), found)
+            if key not in _CHECKED:  # once per file and process (~10 ms a file): numba writes whole files only
+                _CHECKED.add(key)
+                drop_torn(Path(key[0]), Path(found) if found else None)
         return dispatcher
 
     return compile_cached
