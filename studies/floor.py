@@ -57,7 +57,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import re
 import sys
 from pathlib import Path
 from typing import Any
@@ -72,10 +71,12 @@ from . import engines
 from .critical import NC_COLUMNS, PAPER_NC, curve_row, nc_text, seed_means, tag
 from .derived import stored_or, write_derived
 from .figures import engine_order, engine_style, figures_dir, read_runs, use_agg
-from .floor_grid import MU_FLOORS, MU_ROLLS, ROLL_STYLES
+from .floor_grid import MU_FLOORS, MU_ROLLS, ROLL_STYLES, cell_name, parse_cell
 from .floor_plane import plot_plane
 from .grid import _seeds, add_grid_options, run_grid, select_cells
-from .study_options import PRESET_RULE, chosen_preset, engine_configs, int_list_option, run_length
+from .labels import floor_words_of
+from .options import engine_config, parse_settings
+from .study_options import PRESET_RULE, chosen_preset, dest, engine_configs, int_list_option, run_length
 from .sweep import Cell
 
 #: Solid spheres: the floor's bodies.
@@ -94,15 +95,6 @@ PRESETS: dict[str, dict[str, Any]] = {
 FLOOR_TAGS = ["cell", "mu_floor", "mu_roll"]
 
 
-def cell_name(mu_floor: float, mu_roll: float = 0.0, locked: bool = False) -> str:
-    return f"mu{mu_floor:g}" + (f"_roll{mu_roll:g}" if mu_roll else "") + ("_locked" if locked else "")
-
-
-#: The floor frictions an off-grid cell may have (module docstring, "Other floor frictions") [-].
-MU_FLOOR_RANGE = (0.0, 1.0)
-_CELL_NAME = re.compile(r"mu([0-9.]+)(?:_roll([0-9.]+))?(_locked)?")
-
-
 def _cell_pair(mu: float, roll: float) -> list[Cell]:
     """The placement cell of (mu_floor, mu_roll) and its N = 1 locked cell, each on the floor engines that have
     that setting (``Engine.floor_settings``), their floor fields as config."""
@@ -111,25 +103,6 @@ def _cell_pair(mu: float, roll: float) -> list[Cell]:
     tags = {"mu_floor": mu, "mu_roll": roll}
     return [Cell({"cell": cell_name(mu, roll, locked), **tags}, dict(SPHERE), config, engines=tuple(config),
                  start="locked" if locked else None, n=(1,) if locked else None) for locked in (False, True)]
-
-
-def parse_cell(name: str) -> tuple[float, float] | None:
-    """(mu_floor, mu_roll) of a cell name off the grid (module docstring), None for a name not of that form; a
-    ValueError naming ``--only`` and the allowed range for a floor friction outside it."""
-    m = _CELL_NAME.fullmatch(name)
-    if m is None:
-        return None
-    rule = (f"--only {name}: a cell at another floor friction is mu<m>[_roll<r>][_locked] with "
-            f"{MU_FLOOR_RANGE[0]:g} <= m <= {MU_FLOOR_RANGE[1]:g} written as %g writes it (e.g. mu0.15) and r one "
-            f"of the grid's {', '.join(f'{r:g}' for r in MU_ROLLS)}, not at m = 0")
-    try:
-        mu, roll = float(m.group(1)), float(m.group(2) or 0.0)
-    except ValueError:
-        raise ValueError(rule) from None
-    if (not MU_FLOOR_RANGE[0] <= mu <= MU_FLOOR_RANGE[1] or (roll and (roll not in MU_ROLLS or mu == 0.0))
-            or cell_name(mu, roll, bool(m.group(3))) != name):
-        raise ValueError(rule)
-    return mu, roll
 
 
 def _stored_extras(out: Path) -> list[tuple[float, float]]:
@@ -178,8 +151,75 @@ def floor_settings(args: argparse.Namespace, preset: dict[str, Any], cells: list
     periods, settle = run_length(args, preset)
     names = engines.with_floor()
     return {"study": "floor", "n": ns, "seeds": {e: _seeds(args, preset, e) for e in names}, "periods": periods,
-            "settle": settle, "configs": engine_configs(args, names), "cells": [c.to_json() for c in cells],
-            **({} if args.start == "crystal" else {"start": args.start})}
+            "settle": settle, "configs": floor_engine_configs(args, names, cells),
+            "cells": [c.to_json() for c in cells], **({} if args.start == "crystal" else {"start": args.start})}
+
+
+def floor_engine_configs(args: argparse.Namespace, names: list[str], cells: list[Cell]) -> dict[str, dict[str, Any]]:
+    """Each floor engine's config from its ``--dt-E`` / ``--set-E`` options (``engine_configs``), by the floor
+    study's rule: every run is on the floor, so
+
+    * an engine's floor setting needs no ``floor=true`` beside it (``--set-mujoco floor_damping=4000`` was
+      refused, "used with floor=True only", although no run of the study is planar): where the engine's config
+      refuses the settings as given and takes them with ``floor=true``, they are recorded with it, as the
+      committed ``--set-mujoco floor=true --set-mujoco floor_damping=4000`` folder recorded them (so both
+      commands resume it); settings the planar config takes are recorded as before (the committed folders
+      resume as they are);
+    * a setting that contradicts the study is refused in one line naming it (:func:`contradiction`)."""
+    for name in names:
+        contradiction(name, getattr(args, dest("set", name)) or [], cells)
+    chosen = argparse.Namespace(**vars(args))
+    for name in names:
+        items = list(getattr(args, dest("set", name)) or [])
+        if not items or "floor" in parse_settings(items):
+            continue
+        entry, dt = engines.get(name), getattr(args, dest("dt", name))
+        try:
+            engine_config(entry, items, dt)
+        except (ValueError, TypeError):
+            # Refused as given: with the floor (refused either way, its message is the one that applies here).
+            setattr(chosen, dest("set", name), ["floor=true", *items])
+    return engine_configs(chosen, names)
+
+
+def contradiction(name: str, items: list[str], cells: list[Cell]) -> None:
+    """A one-line ValueError naming ``--set-<name>`` if ``items`` (its KEY=VALUE settings) contradict the floor
+    study: ``floor`` other than true (every run of the study is on the floor), or a field the cells set (the
+    floor friction and the rolling resistance are the study's axes, chosen with ``--only``: the cell's value
+    would silently replace the one given), or a rolling resistance where the engine's cells have none (MuJoCo's
+    floor runs condim 3 in this study: rows tagged mu_roll = 0 would have run another floor)."""
+    entry = engines.get(name)
+    settings = parse_settings(items)
+    ours = [c.config[name] for c in cells if name in c.config]
+    for key, raw in settings.items():
+        if key == "floor":
+            try:
+                floor = entry.make_config({"floor": raw}).floor
+            except ValueError:
+                floor = None
+            if floor is not True:
+                raise ValueError(f"--set-{name} floor={raw}: the floor study runs every engine on its floor, so "
+                                 "floor must be true (the study's value; leave it out); planar disks are the other "
+                                 "studies' (swirl study reversal)")
+        elif any(key in c for c in ours):
+            values = ", ".join(dict.fromkeys(f"{c[key]:g}" if isinstance(c[key], float) else str(c[key])
+                                             for c in ours if key in c))
+            raise ValueError(f"--set-{name} {key}={raw}: the floor study's cells set {key} ({values}; choose "
+                             "cells with --only), so this value would be replaced by the cell's; leave it out")
+        elif key in rolling_fields(entry, ours):
+            raise ValueError(f"--set-{name} {key}={raw}: a rolling resistance, which the floor study's mu_roll "
+                             f"cells set and {name}'s floor has none of in this study (its rows are tagged "
+                             "mu_roll = 0); allowed: the default, 0; leave it out")
+
+
+def rolling_fields(entry: engines.Engine, ours: list[dict[str, Any]]) -> set[str]:
+    """The config fields of ``entry`` that give its floor rolling resistance but that no cell sets: the numeric
+    floor fields whose name says rolling (``floor_rolling_friction`` of MuJoCo's condim 6), where the cells
+    never ask the entry for rolling resistance (``floor_settings(mu, mu_roll > 0)`` is None)."""
+    if entry.floor_settings(0.1, MU_ROLLS[0]) is not None:
+        return set()
+    default = entry.default_config().to_dict()
+    return {k for k, v in default.items() if "rolling" in k and isinstance(v, float) and not any(k in c for c in ours)}
 
 
 def _at(means: pd.DataFrame, n: int) -> tuple[float, float]:
@@ -300,7 +340,7 @@ def plot_floor(folder: Path, out: Path | None = None) -> list[Path]:
     table = stored_or(folder, "summary.csv", lambda: summaries(folder, write=False)[0])
     names = engine_order(df["engine"])
     # Each row's f(N) key sits below its panel (inside, it hid the planar curve's first points): room for it.
-    keys = max(1 + len(df[df["engine"] == e].groupby(["mu_floor", "mu_roll"])) for e in names)
+    keys = max(1 + 2 * len(df[df["engine"] == e].groupby(["mu_floor", "mu_roll"])) for e in names)  # 2 lines
     fig, axs = plt.subplots(len(names), 3, figsize=(16, (4.6 + 0.16 * keys) * len(names)), squeeze=False,
                             gridspec_kw={"width_ratios": [1.4, 1.1, 0.9]})
     n_run = sorted(df["n"].unique())
@@ -314,16 +354,23 @@ def plot_floor(folder: Path, out: Path | None = None) -> list[Path]:
                             label=f"planar disks, no floor, I = m r²/2 (main study, {PLANAR.name}/)")
         g_e = df[df["engine"] == engine]
         rolling = engines.get(engine).rolling_model or "?"  # each engine's own model (the rows' config says which)
+        # The floor's contact as each cell's rows ran it (MuJoCo's condim, the rolling model and its parameter):
+        # another condim or rolling model is another floor, never read as this one. What every cell shares goes
+        # in the title, the rest in the cell's key.
+        cells = {key: _phrases(floor_words_of(engine, g["config"]) if "config" in g else [])
+                 for key, g in g_e.groupby(["mu_floor", "mu_roll"], sort=True)}
+        shared = [w for w in next(iter(cells.values()), []) if len(cells) > 1 and all(w in c for c in cells.values())]
         for (mu, roll), g in g_e.groupby(["mu_floor", "mu_roll"], sort=True):
             m = seed_means(g, "f")
             r = table[(table["engine"] == engine) & (table["mu_floor"] == mu) & (table["mu_roll"] == roll)]
             nc = ("no sign change" if r.empty or not np.isfinite(r["N_c"].iloc[0]) else
                   f"N_c = {r['N_c'].iloc[0]:.1f} [{r['ci_low'].iloc[0]:.1f}, {r['ci_high'].iloc[0]:.1f}]")
-            what = f"μ_floor = {mu:g}" + (f", μ_roll = {roll:g} ({rolling})" if roll else ", no rolling resistance")
+            own = [w for w in cells[(mu, roll)] if w not in shared]
+            what = own or [f"μ_floor = {mu:g}", f"μ_roll = {roll:g} ({rolling})" if roll else "no rolling resistance"]
             for ax in (a, z):
                 ax.errorbar(m["n"], m["mean"], yerr=m["err"], color=colors[mu],
                             ls=ROLL_STYLES.get(roll, "-."), marker="o", ms=4, capsize=2, lw=1.2,
-                            label=f"{what}: {nc}" if ax is a else None)
+                            label=_lines([*what[:-1], f"{what[-1]}: {nc}"]) if ax is a else None)
         for ax in (a, z):
             ax.axhline(0, color="k", lw=0.8)
             ax.axvline(PAPER_NC, color="0.5", ls=":", lw=1)
@@ -333,9 +380,11 @@ def plot_floor(folder: Path, out: Path | None = None) -> list[Path]:
         z.set_ylim(-1.5, 2.5)
         per = g_e.groupby(["mu_floor", "mu_roll", "n"])["seed"].nunique()  # more seeds near a crossing: a range
         seeds = f"{per.min()}" if per.min() == per.max() else f"{per.min()}–{per.max()}"
-        a.set_title(f"{engine} ({engine_style(engine)['label']}) run as spheres on the floor, I = 2/5 m r², "
-                    f"dt = {g_e['dt'].iloc[0]:g} s\nseed mean of {seeds} seeds, {g_e['settle'].iloc[0]:g} + "
-                    f"{g_e['periods'].iloc[0]:g} periods; error bars: the seed mean's error", fontsize=9.5)
+        a.set_title(f"{engine} ({engine_style(engine)['label']}) run as spheres on the floor, I = 2/5 m r²\n"
+                    f"dt = {g_e['dt'].iloc[0]:g} s, seed mean of {seeds} seeds, {g_e['settle'].iloc[0]:g} + "
+                    f"{g_e['periods'].iloc[0]:g} periods; error bars: the seed mean's error"
+                    + (f"\n{_lines(['floor in every cell: ' + shared[0], *shared[1:]], 100)}" if shared else ""),
+                    fontsize=9.5)
         z.set_title("zoom on the reversal (dotted line: the paper's N_c = 32)", fontsize=9.5)
         a.legend(fontsize=7, loc="upper left", bbox_to_anchor=(0, -0.13), frameon=False)
         t = table[table["engine"] == engine]
@@ -374,6 +423,32 @@ def plot_floor(folder: Path, out: Path | None = None) -> list[Path]:
     save_figure(fig, path, dpi=120)
     plt.close(fig)
     return [path, plot_plane(folder, out, summarize=lambda f: summaries(f, write=False)[0])]
+
+
+def _phrases(words: list[str]) -> list[str]:
+    """The comma-separated phrases of floor words (``Engine.floor_words``, "floor: " dropped), commas inside
+    parentheses kept; several configs' words joined by "; or "."""
+    out, depth, start = [], 0, 0
+    text = "; or ".join(w.removeprefix("floor: ") for w in words)
+    for k, ch in enumerate(text):
+        depth += (ch == "(") - (ch == ")")
+        if depth == 0 and text.startswith(", ", k):
+            out.append(text[start:k])
+            start = k + 2
+    return [*out, text[start:]] if text else []
+
+
+def _lines(phrases: list[str], width: int = 90) -> str:
+    """``phrases`` joined by ", ", broken into lines of about ``width`` characters between phrases only (a
+    legend key as wide as its panel: wider ones pushed the figure's layout apart)."""
+    lines = [""]
+    for p in phrases:
+        if lines[-1] and len(lines[-1]) + 2 + len(p) > width:
+            lines[-1] += ","
+            lines.append(p)
+        else:
+            lines[-1] += (", " if lines[-1] else "") + p
+    return "\n".join(lines)
 
 
 def register(sub: argparse._SubParsersAction, groups: dict[str, argparse._SubParsersAction]) -> None:
