@@ -151,13 +151,14 @@ def _soft_laws() -> dict:
     bt = csv("floor_bullet/summary.csv").set_index(["mu_floor", "mu_roll"])
     low = (0.0, 0.05, 0.1)
     assert all(_overlap(d.loc[(x, 0.0)], p.loc[(x, 0.0)]) for x in low)  # "each pair's intervals overlapping"
-    assert all(_overlap(bt.loc[(x, 0.0)], p.loc[(x, 0.0)]) for x in (0.0, 0.1, 0.5))
+    assert all(_overlap(bt.loc[(x, 0.0)], p.loc[(x, 0.0)]) for x in (0.0, 0.5))
+    # at 0.1 (4 seeds of dem-spring at N = 26-37) Bullet's interval lies below the spring law's, within the viscous's
+    assert bt.loc[(0.1, 0.0)].ci_high < p.loc[(0.1, 0.0)].ci_low and _overlap(bt.loc[(0.1, 0.0)], d.loc[(0.1, 0.0)])
     assert all(m.loc[(x, 0.0)].ci_low > max(d.loc[(x, 0.0)].ci_high, p.loc[(x, 0.0)].ci_high) for x in low)
     # the rates: the spring law's loose pack co-rotates slower up to 0.1, its dense pack counter-rotates slower
     assert all(p.loc[(x, 0.0)].f_10 < d.loc[(x, 0.0)].f_10 for x in low)
     assert all(p.loc[(x, 0.0)].f_37 > d.loc[(x, 0.0)].f_37 for x in MUS)
-    ov01 = min(bt.loc[(0.1, 0.0)].ci_high, p.loc[(0.1, 0.0)].ci_high) - max(bt.loc[(0.1, 0.0)].ci_low,
-                                                                           p.loc[(0.1, 0.0)].ci_low)
+    gap01 = p.loc[(0.1, 0.0)].ci_low - bt.loc[(0.1, 0.0)].ci_high
     df = max(abs(p.loc[(x, 0.0)][f"f_{n}"] - d.loc[(x, 0.0)][f"f_{n}"]) for x in MUS for n in (10, 26, 37))
     dnc = max(abs(p.loc[(x, 0.0)].N_c - d.loc[(x, 0.0)].N_c) for x in low)
     # "by less than its interval": each shift of N_c is smaller than both intervals' widths
@@ -172,7 +173,8 @@ def _soft_laws() -> dict:
             "p26_02": pm(p.loc[(0.2, 0.0)], 26), "d26_02": pm(d.loc[(0.2, 0.0)], 26),
             "pnc05": ci(p.loc[(0.5, 0.0)]), "bnc05": ci(bt.loc[(0.5, 0.0)]), "pnc0": ci(p.loc[(0.0, 0.0)]),
             "pnc01": ci(p.loc[(0.1, 0.0)]), "bnc0": ci(bt.loc[(0.0, 0.0)]), "bnc01": ci(bt.loc[(0.1, 0.0)]),
-            "ov01": f"{math.ceil(ov01 * 10) / 10:.1f}", "df": f"{math.ceil(df * 10) / 10:.1f}",
+            "gap01": f"{math.ceil(gap01 * 10) / 10:.1f}", "dnc01": ci(d.loc[(0.1, 0.0)]),
+            "df": f"{math.ceil(df * 10) / 10:.1f}",
             "dncmax": f"{math.ceil(dnc * 10) / 10:.1f}"}
 
 
@@ -210,9 +212,9 @@ SENTENCES: list[Claim] = [
     ("What the law changes is the rate: the Cundall–Strack loose pack co-rotates more slowly at μ_floor = 0, 0.05 and "
      "0.1 (f(10) = {p10} against {d10} rad/s), and its dense pack counter-rotates more slowly at every μ_floor "
      "(f(37) = {p37} against {d37} rad/s at μ_floor = 0, 0.05, 0.1, 0.2 and 0.5)", _soft_laws),
-    ("Bullet's N_c agrees with the Cundall–Strack law's at every μ_floor both ran: {bnc0}, {bnc01} and {bnc05} at "
-     "μ_floor = 0, 0.1 and 0.5 against {pnc0}, {pnc01} and {pnc05}, the intervals overlapping at each (at 0.1 by "
-     "less than {ov01} sphere)", _soft_laws),
+    ("Bullet's N_c agrees with the Cundall–Strack law's at μ_floor = 0 and 0.5: {bnc0} and {bnc05} against {pnc0} "
+     "and {pnc05}, the intervals overlapping; at 0.1 Bullet's {bnc01} lies less than {gap01} sphere below the "
+     "Cundall–Strack law's {pnc01} (4 seeds at N = 26–37 there) and within the viscous law's {dnc01}", _soft_laws),
     ("going round at Ω_wall ≈ {wlo}–{whi} rad/s opposite the inertial force at μ_floor = 0.1 and 0.5 in both models",
      _compare),
     ("(f(10) = {m10} against {d10} rad/s for the soft engine) and its N = 26 counter-rotates at a third of the soft "

@@ -140,7 +140,8 @@ def _spring() -> dict:
     planar dem-spring of the main study (studies/results/full/nc_dem-spring.csv)."""
     s = summary("dem-spring")
     axis = [s.loc[(m, 0.0)] for m in MUS]
-    assert set(s.seeds) == {2} and {r.runs for r in axis} == {16}  # every N of the pass, 2 seeds
+    # every N of the pass, 2 seeds (4 at N = 26-37 at mu_floor 0.1 and 0.15: the fifth pass, near the crossings)
+    assert set(s.seeds) <= {2, 4} and all(r.runs in (16, 26) for r in axis)
     out = {f"p{n}": listing([pm(r, n) for r in axis]) for n in (10, 26, 37)}
     for m in (0.0, 0.05, 0.1, 0.5):
         out[f"nc{key(m)}"] = ci(s.loc[(m, 0.0)])
@@ -239,9 +240,12 @@ SENTENCES: list[Claim] = [
 
 def test_the_soft_floor_counter_rotates_faster_with_more_floor_friction():
     """What beyond.md says of the soft engine's dense pack: f(37) falls with mu_floor (no rolling resistance)."""
-    s = summary("dem").xs(0.0, level="mu_roll").sort_index()
-    assert list(s.index) == list(MUS)
+    every = summary("dem").xs(0.0, level="mu_roll").sort_index()
+    s = every.loc[list(MUS)]  # the grid's cells: the claim's
     assert (np.diff(s.f_37.to_numpy()) <= 0.01).all() and s.f_37.iloc[-1] + 2 * s.f_37_err.iloc[-1] < s.f_37.iloc[0]
+    # the cells off the grid (0.125-0.175) step up by at most 2 combined errors of neighbouring cells: no contrary trend
+    f, e = every.f_37.to_numpy(), every.f_37_err.to_numpy()
+    assert (np.diff(f) <= 2 * np.hypot(e[:-1], e[1:])).all()
 
 
 @pytest.mark.parametrize("phrase, compute", SENTENCES, ids=[p[:40] for p, _ in SENTENCES])
