@@ -65,14 +65,14 @@ def boundaries(t: pd.DataFrame, n: int = 26) -> pd.DataFrame:
 
 
 def main(argv: list[str] | None = None) -> int:
-    from .floor import summaries
-
     args = sys.argv[1:] if argv is None else argv
-    if not args or len(args) > 2 or not Path(args[0]).is_dir() or (len(args) == 2 and not args[1].isdigit()):
-        print("usage: python -m studies.floor_boundary FLOOR_FOLDER [N] (N a whole number, default 26)",
-              file=sys.stderr)
+    # the folder's summary.csv (swirl study floor --summary-only remakes it); not studies.floor: an import cycle
+    if (not args or len(args) > 2 or not (Path(args[0]) / "summary.csv").is_file()
+            or (len(args) == 2 and not args[1].isdigit())):
+        print("usage: python -m studies.floor_boundary FLOOR_FOLDER [N] (a folder with summary.csv; N a whole "
+              "number, default 26)", file=sys.stderr)
         return 2
-    t, _ = summaries(Path(args[0]), write=False)
+    t = pd.read_csv(Path(args[0]) / "summary.csv")
     print(boundaries(t, int(args[1]) if len(args) == 2 else 26).to_string(index=False))
     return 0
 

@@ -222,12 +222,13 @@ def _boundary(c: Any, t: pd.DataFrame, engine: str) -> None:
     from .floor_boundary import sign_boundary
 
     b = sign_boundary(t, engine)
-    if np.isfinite(b["mu_c"]):
+    # only where neighbouring cells place it: a line over a wide bracket (MuJoCo's 0.2-0.5) is no measurement
+    if np.isfinite(b["mu_c"]) and b["above"] - b["below"] <= 0.05 + 1e-9:
         lo, hi = (b["ci_low"], b["ci_high"]) if np.isfinite(b["ci_low"]) else (b["mu_c"], b["mu_c"])
         c.axvspan(lo, hi, color="tab:blue", alpha=0.15, lw=0,
-                  label=f"f(26) = 0 at μ_floor = {b['mu_c']:.3f} [{lo:.3f}, {hi:.3f}] (linear between the cells "
+                  label=f"f(26) = 0 at μ_floor = {b['mu_c']:.3f} [{lo:.3f}, {hi:.3f}]\n(linear between the cells "
                   f"{b['below']:g} and {b['above']:g}; 95 %, seed errors)")
-        c.legend(fontsize=6)
+        c.legend(fontsize=6, loc="center right", framealpha=0.5)  # see-through: points near the boundary show
 
 
 def plot_plane(folder: Path, out: Path, summarize: Callable[[Path], pd.DataFrame] | None = None) -> Path:
