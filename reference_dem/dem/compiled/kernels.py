@@ -29,12 +29,60 @@ them at the system's first disk).
 from __future__ import annotations
 
 import math
+import types
 
+import numba
 import numpy as np
 
 from .pairs import BRUTE_MAX_N, build_pairs, jit, remap_state
 
-__all__ = ["BRUTE_MAX_N", "build_pairs", "dish_all", "dish_at", "guard", "jit", "remap_state"]
+__all__ = ["BRUTE_MAX_N", "SCALAR_NP", "build_pairs", "dish_all", "dish_at", "guard", "jit", "remap_state",
+           "scalar_law"]
+
+
+# ---- the laws' numpy calls on two floats ---------------------------------------------------------------
+_inline = numba.njit(error_model="numpy", inline="always")
+
+
+@_inline
+def _maximum(a, b):
+    """numba's np.maximum(a, b) of two floats, bit for bit: a >= b gives a, else b; NaN if either is (a when
+    both are). One compare-select (x86 maxsd) and a NaN fix-up beside it, where numba's takes three of each."""
+    m = b if b > a else a
+    return b if b != b and a == a else m
+
+
+@_inline
+def _minimum(a, b):
+    """numba's np.minimum(a, b) of two floats, bit for bit (a <= b gives a, else b; NaN as :func:`_maximum`)."""
+    m = b if b < a else a
+    return b if b != b and a == a else m
+
+
+def _numpy_attribute(name: str):  # noqa: ANN202 - any numpy attribute
+    return getattr(np, name)
+
+
+#: The ``np`` a law's pointwise function sees in the kernel: numpy, with maximum and minimum of two floats
+#: written as compare-selects (the same numbers, NaN included). Why: the Cundall-Strack law clamps in a chain of
+#: five np.maximum / np.minimum per contact row, each compiled by numba to three compares and three selects for
+#: numpy's NaN rule; that chain was the largest part of the spring step's distance to a minimal loop written
+#: with min / max (issue 32; studies/results/bench/dem/bench_kernel_spring.md).
+SCALAR_NP = types.ModuleType("swirl_scalar_numpy")
+SCALAR_NP.maximum, SCALAR_NP.minimum = _maximum, _minimum
+SCALAR_NP.__getattr__ = _numpy_attribute  # every other name is numpy's (np.abs, np.sqrt: already scalar)
+
+
+def scalar_law(dispatcher):  # noqa: ANN001, ANN201 - a numba dispatcher of a pointwise law
+    """The same numba dispatcher (same options) of the law's function with ``np`` bound to :data:`SCALAR_NP`.
+    The law's own function is untouched: the numpy path lifts it over arrays as before."""
+    fn = dispatcher.py_func
+    scope = dict(fn.__globals__)
+    scope["np"] = SCALAR_NP
+    copy = types.FunctionType(fn.__code__, scope, fn.__name__, fn.__defaults__, fn.__closure__)
+    copy.__qualname__, copy.__doc__ = fn.__qualname__, fn.__doc__
+    options = {k: v for k, v in dispatcher.targetoptions.items() if k != "nopython"}  # njit's own (it warns)
+    return numba.njit(**options)(copy)
 
 
 #: Guard codes (0: all well).

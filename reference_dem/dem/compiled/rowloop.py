@@ -13,7 +13,11 @@ loop is inlined into its drivers (its call, with this many array arguments, cost
 evaluation), runs one system at a time with the system's radius, coefficients (a tuple loaded once) and dish
 in scalars, takes the sqrt only for rows that can touch, and keeps the touching rows' j shares in a compact
 list for the second pass that bincount's order needs (that pass keeps the numpy path's sums bit for bit; a
-one-pass variant measured ~10 % faster at N = 37).
+one-pass variant measured ~10 % faster at N = 37). The spring law's extra distance to its minimal loop
+(studies/results/bench/dem/bench_kernel_spring.md) was its clamp chain, five np.maximum / np.minimum per row
+that numba compiles to three compares and three selects each (numpy's NaN rule): the laws are compiled with
+``kernels.SCALAR_NP`` as their ``np`` (a compare-select each, the same numbers), and a row that stops
+touching has its state cleared without a loop over the state's columns.
 """
 
 from __future__ import annotations
@@ -22,7 +26,7 @@ import math
 
 import numpy as np
 
-from reference_dem.dem.compiled.kernels import BRUTE_MAX_N, build_pairs, dish_all, guard, jit, remap_state
+from reference_dem.dem.compiled.kernels import BRUTE_MAX_N, build_pairs, dish_all, guard, jit, remap_state, scalar_law
 
 # ---- laws (replaced per law pair by build.py) ----
 #: The tangential law wants the contact point's displacement since the last accepted step (``disp``).
@@ -31,6 +35,8 @@ NEEDS_DISP = False
 STATEFUL = False
 #: numba.njit(inline="always") in the generated module (the force loop is inlined into each driver).
 inline = jit
+#: The laws' pointwise functions as numba dispatchers (the generated module's; this template has none).
+NORMAL = TANGENTIAL = None
 
 
 @jit
@@ -56,6 +62,21 @@ def tangential_row(vt, disp, fn, xi, vn, st, r, c, write):  # pragma: no cover -
     """F_T [dyn] of row r (state st[r]) with coefficients ``c``; ``write``: store the new state."""
     return 0.0
 # ---- end laws ----
+
+if NORMAL is not None:  # the generated module: each law compiled with kernels.SCALAR_NP as its ``np``
+    NORMAL, TANGENTIAL = scalar_law(NORMAL), scalar_law(TANGENTIAL)
+
+
+@inline
+def clear_row(st, r):
+    """Zero row r of a law-state array (P, S + 1): the first and last columns (state, touching) written as
+    such, a loop only for wider states (a loop of runtime length on every row that does not touch, at every
+    step, measured a few per cent of the spring law's step)."""
+    last = st.shape[1] - 1
+    st[r, 0] = 0.0
+    st[r, last] = 0.0
+    for c in range(1, last):
+        st[r, c] = 0.0
 
 
 # ---- forces ----------------------------------------------------------------------------------------
@@ -158,8 +179,7 @@ def accel_into(t, q, v, out, system, offsets, radius, uniform_r, inv_m, inv_i, i
                 xi = reach - dist
             if not xi > 0:
                 if stateful and write_state:
-                    for c in range(pstate.shape[1]):
-                        pstate[p, c] = 0.0
+                    clear_row(pstate, p)
                 continue
             nx, ny = dx / dist, dy / dist
             dvx, dvy = v[i, 0] - v[j, 0], v[i, 1] - v[j, 1]
@@ -236,8 +256,7 @@ def accel_into(t, q, v, out, system, offsets, radius, uniform_r, inv_m, inv_i, i
                     out[i, 0] += fn * nx
                     out[i, 1] += fn * ny
             elif stateful and write_state:
-                for c in range(wstate.shape[1]):
-                    wstate[i, c] = 0.0
+                clear_row(wstate, i)
             out[i, 0] *= im  # disk i's sum is complete (pairs as i, as j, then its wall row)
             out[i, 1] *= im
             if fric:
