@@ -1,5 +1,5 @@
 """The performance page's soft-kernel numbers, recomputed from studies/results/bench/dem/bench_kernel.csv,
-bench_kernel_before.csv and bench_kernel_spring.csv (``swirl bench kernel``; issue 32, target 3): the compiled
+bench_kernel_before.csv, bench_kernel_spring.csv and bench_kernel_spring_before.csv (``swirl bench kernel``; issue 32, target 3): the compiled
 step and force evaluation against a minimal hand-written numba loop, and against the arithmetic floor."""
 
 from __future__ import annotations
@@ -38,9 +38,12 @@ CLAIMS = [
     ("the whole step is {after} times the floor (the minimal loop {mini})",
      lambda: {"after": _floor("bench_kernel", "project"), "mini": _floor("bench_kernel", "minimal")}),
     ("its forces equal the engine's to {rel} relative", _same),
-    ("the force evaluation costs {force} times its minimal loop and the whole step {step}:",
+    ("the force evaluation costs {force} times its minimal loop and the whole step {step} (before: {bforce} and "
+     "{bstep};",
      lambda: {"force": _ratios("bench_kernel_spring", "force evaluation", "spring"),
-              "step": _ratios("bench_kernel_spring", "whole step", "spring")}),
+              "step": _ratios("bench_kernel_spring", "whole step", "spring"),
+              "bforce": _ratios("bench_kernel_spring_before", "force evaluation", "spring"),
+              "bstep": _ratios("bench_kernel_spring_before", "whole step", "spring")}),
 ]
 
 

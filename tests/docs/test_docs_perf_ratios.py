@@ -50,7 +50,8 @@ def expected_rows() -> list[str]:
             _kernel("bench_kernel", "viscous", "whole step", "minimal"),
             _kernel("bench_kernel", "viscous", "whole step", "floor"),
             _kernel("bench_kernel_spring", "spring", "force evaluation", "minimal"),
-            _kernel("bench_kernel_spring", "spring", "whole step", "minimal")]
+            _kernel("bench_kernel_spring", "spring", "whole step", "minimal"),
+            _kernel("bench_kernel_spring", "spring", "whole step", "floor")]
 
 
 def page_rows() -> list[str]:
