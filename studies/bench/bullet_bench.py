@@ -17,7 +17,10 @@ Sections (``--only stability,dt,iterations,solver``; all by default), each on th
   kinetic energy may only fall, and a driven one (5 periods, mu = 0.5) against the adapter's ``compared_with``
   engine (pymunk) in the same Scenes: the
   largest and the last kinetic energy over the first, per-period means, the deepest overlap and the largest
-  centre radius in the dish frame.
+  centre radius in the dish frame;
+* cost: where the time goes at N = 37: the engine against a bare pybullet loop on the same world, and the plain
+  loop's cost under Bullet's settings (iterations, dt, the contact pairs, cone friction, pair sorting) and with
+  per-body reads at every step (``studies.bench.bullet_cost``; ``--repeats`` paired rounds, medians).
 
 ``--seeds K`` runs seeds 0..K-1 in the dt, iterations and solver sections (default 4). Writes
 studies/results/bench/bullet/bench_bullet_<section>.csv and bench_bullet_<section>_runs.csv (stability: its
@@ -41,12 +44,13 @@ from reference_dem.errors import SimulationError
 from studies import engines
 from studies.bench.common import bench_folder, machine_note, out_help, table, write_keeping_notes
 from studies.executor import run_tasks
-from studies.options import JOBS, out_folder
+from studies.options import JOBS, REPEATS, out_folder
 from studies.options import SEEDS as SEEDS_OPTION
 from studies.table import git_revision
 
 COMMAND = "bullet"
-HELP = "Bullet engine: largest stable dt, f against dt and against solver iterations (N = 37)"
+HELP = ("Bullet engine: largest stable dt, f against dt and against solver iterations, where its time goes "
+        "(N = 37)")
 
 N = 37
 STABILITY_DTS = (1e-3, 2e-3, 3e-3, 4e-3, 5e-3)
@@ -58,7 +62,7 @@ ITERATIONS = (5, 10, 25, 50, 100)
 SOLVER = ((1e-3, 50, 0.0), (1e-3, 200, 0.0), (1e-3, 50, 0.2), (1e-3, 200, 0.2), (2e-4, 50, 0.2))
 SEEDS = 4
 SETTLE, PERIODS = 10.0, 20.0
-SECTIONS = ("stability", "dt", "iterations", "solver", "elastic")
+SECTIONS = ("stability", "dt", "iterations", "solver", "elastic", "cost")
 #: The elastic section: e_disk targets [-], the undriven run [s] and the driven one [periods].
 ELASTIC_E = (0.664, 0.9, 0.95, 0.98, 0.99, 1.0)
 ELASTIC_DRIVEN_E = (0.664, 0.95, 0.98, 1.0)
@@ -184,6 +188,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--seeds", type=SEEDS_OPTION, default=SEEDS,
                    help=f"seeds 0..K-1 of the dt, iterations and solver sections, {SEEDS_OPTION.describe()} "
                    f"(default {SEEDS})")
+    p.add_argument("--repeats", type=REPEATS, default=5,
+                   help=f"paired rounds of the cost section, medians quoted, {REPEATS.describe()} (default 5)")
     p.add_argument("--out", type=out_folder, default=str(bench_folder("bullet")), help=out_help("bullet"))
 
 
@@ -214,7 +220,8 @@ def run(args: argparse.Namespace) -> int:
         run_tasks(tasks, _worker, lambda _t, r: rows.extend(r), jobs=args.jobs, weights=weights, label="bench bullet")
     runs = pd.DataFrame(rows).sort_values(["section", "dt", "iterations", "seed"]) if rows else pd.DataFrame()
     cmd = (f"swirl bench bullet --only {','.join(s for s in SECTIONS if s in only)} --jobs {args.jobs}"
-           + (f" --seeds {args.seeds}" if args.seeds != SEEDS else ""))
+           + (f" --seeds {args.seeds}" if args.seeds != SEEDS else "")
+           + (f" --repeats {args.repeats}" if "cost" in only else ""))
     parts = [f"# swirl bench bullet\n\nCommand: `{cmd}`; git revision {git_revision()}; {machine_note()}.\n"]
     if "stability" in only:
         df = runs[runs.section == "stability"][["dt", "seed", "guard", "status", "reason", "f"]]
@@ -250,8 +257,26 @@ def run(args: argparse.Namespace) -> int:
                      f"{ELASTIC_UNDRIVEN_S:g} s, seed 0; driven: {ELASTIC_DRIVEN_PERIODS:g} periods from the "
                      "placement, mu = 0.5; kinetic energy in the dish frame [erg], translation + rotation)\n\n"
                      + table(df.drop(columns=["section", "n"]), 4))
+    if "cost" in only:
+        parts.append(cost_section(out, args.repeats))
     text = "\n\n".join(parts)
     print(text)
     name = "bench_bullet.md" if only == set(SECTIONS) else f"bench_bullet_{'_'.join(sorted(only))}.md"
     write_keeping_notes(out / name, text)
     return 0
+
+
+def cost_section(out: Path, repeats: int) -> str:
+    """The cost section: writes bench_bullet_cost.csv, returns its text (studies.bench.bullet_cost)."""
+    from studies.bench import bullet_cost as bc
+
+    df, comp = bc.measure(repeats)
+    save_csv(df, out / "bench_bullet_cost.csv", index=False)
+    islands = "; ".join(f"{b} bodies, {it} iterations used, residual {res}" for b, it, res in comp["solver_islands"])
+    return (f"## Where the time goes (N = {bc.N}, default config, {bc.STEPS} steps from a swirled start, "
+            f"{repeats} paired rounds; CPU time; vs_plain: the median of the per-round ratios)\n\n"
+            + table(df, 4) + f"\n\nAt the start: one guard check {comp['check_us']:.0f} us, one read of every "
+            f"disk's joints {comp['read_us']:.0f} us; the engine stops (checks every 50 steps, frames every "
+            f"{comp['sample_every']} steps) {comp['stops_per_step']:.3f} times a step; Bullet holds "
+            f"{comp['contacts_disk_disk']:.1f} disk-disk and {comp['contacts_disk_wall']:.1f} disk-wall contacts a "
+            f"step (mean of {bc.CONTACT_STEPS} steps); solver analytics of one step: {islands}.\n")
