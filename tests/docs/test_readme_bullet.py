@@ -31,9 +31,13 @@ def _stability() -> dict:
     return {"ok": num(ok.max() * 1e3, "g"), "bad": num(bad.min() * 1e3, "g")}
 
 
+def _bullet_invocations() -> list[dict]:
+    """The main study's Bullet invocations in provenance.json, in order: N = 32, 33 first, then the rows around."""
+    return [p for p in json.loads((FULL / "provenance.json").read_text()) if "--engines bullet" in p["command"]]
+
+
 def _study() -> dict:
-    prov = [p for p in json.loads((FULL / "provenance.json").read_text()) if "--engines bullet" in p["command"]]
-    (inv,) = prov
+    inv = _bullet_invocations()[0]
     out = {"runs": inv["runs"], "min": num(inv["wall_s"] / 60, ".0f"), "rev": inv["git_rev"][:7],
            "drop": num(means("bullet", "f").loc[32, "mean"] - means("bullet", "f").loc[33, "mean"], ".2f")}
     for e, key in (("bullet", "b"), ("box2d", "x"), ("pymunk", "p")):
@@ -48,6 +52,16 @@ def _study() -> dict:
     return out
 
 
+def _around() -> dict:
+    """The second Bullet invocation (N = 30, 31, 34, 35 asked; the rows it finished) and f at the N it added."""
+    inv = _bullet_invocations()[1]
+    m = means("bullet", "f")
+    done = sorted(int(n) for n in inv["n"] if n in m.index)
+    return {"asked": inv["runs"], "finished": inv["finished_runs"], "rev": inv["git_rev"][:7],
+            "hours": num(inv["wall_s"] / 3600, ".1f"),
+            "f": ", ".join(f"f({n}) = {num(m.loc[n, 'mean'], '+.2f')} ± {num(m.loc[n, 'err'], '.2f')}" for n in done)}
+
+
 CLAIMS = [
     ("--n 32,33 --out studies/results/full --jobs 2` ({runs} runs, {min} min", _study),
     ("revision {rev}; only N = 32 and 33", _study),
@@ -56,6 +70,9 @@ CLAIMS = [
      "{pf} and {po} ({p32}, {p33})",
      _study),
     ("f falls by {drop} rad/s from N = 32 to 33", _study),
+    ("(revision {rev}, nice 10 beside other sessions' test loops, which left each worker about 4 % of a core: "
+     "{finished} of its {asked} runs finished in {hours} h", _around),
+    ("adds {f} rad/s: past the crossing f keeps falling", _around),
     ("f = {f} rad/s at dt = 2·10⁻³, 10⁻³, 5·10⁻⁴, 2·10⁻⁴ s (errors {err_lo}–{err_hi}), {cpu_lo}–{cpu_hi} ms of CPU a "
      "step", _dt),
     ("(5·10⁻⁴ → 2·10⁻⁴) moved it by {step} rad/s ({z}σ)", _dt),
