@@ -21,9 +21,11 @@ import math
 
 import numpy as np
 
-# numba's on-disk cache of _fire_loop checks this file's stamp only, not cells.py's: a change to
-# cells._close_pairs_loop (which _fire_loop calls compiled) must come with an edit here. Last: its grid is
-# bounded by the disk count, not the dish's area (issue 29).
+# numba's on-disk cache of _fire_loop checks this file's content only, not cells.py's: a change to
+# cells._close_pairs_loop (which _fire_loop calls compiled) must come with an edit here, the hash of its source
+# on the next line (tests/core/test_placement_cache.py fails until it is, and this file's new text makes numba
+# compile _fire_loop afresh). Last: its grid is bounded by the disk count, not the dish's area (issue 29).
+# cells._close_pairs_loop sha256: be8f1d3a08a3cceb
 from .cells import _close_pairs_loop, close_pairs, numba_module
 
 #: Verlet-list skin of the relaxation, as a fraction of the pair distance 2a.
@@ -251,10 +253,13 @@ def _fire_compiled():  # noqa: ANN202 - the compiled FIRE loop (a numba dispatch
     numba = numba_module()
     if numba is None:
         return None
-    _block = numba.njit(cache=True)(_block_sum)
-    _psum = numba.njit(cache=True)(_pairwise_sum)
-    _close = numba.njit(cache=True)(_close_pairs_loop)
-    return numba.njit(cache=True)(_fire_loop)
+    from .kernel_cache import njit_cached  # torn cache files removed; no disk cache under NUMBA_BOUNDSCHECK & co.
+
+    jit = njit_cached(numba)
+    _block = jit(_block_sum)
+    _psum = jit(_pairwise_sum)
+    _close = jit(_close_pairs_loop)
+    return jit(_fire_loop)
 
 
 def fire(x: np.ndarray, a: float, wall: float, iters: int, compiled: bool | None = None) -> tuple[np.ndarray, float]:

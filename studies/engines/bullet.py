@@ -48,9 +48,12 @@ class BulletEngine(Engine):
     unused_scene_fields = ("gamma_t",)
     #: The floor's fields (swirl_bullet.floor_config.FLOOR_FIELDS): a run on the floor says so in its contact_model.
     law_fields = ("floor", "mu_floor", "floor_rolling_friction", "floor_restitution")
-    #: A run on the floor (free rigid spheres, the floor's rows) per planar run at the same dt: measured 0.61x
-    #: (mu_floor = 0) and 0.81x (0.5) at N = 37 (CPU time, medians of 3 half periods from the placement: 0.51
-    #: and 0.67 ms a step against 0.83 planar, load ~13 on 2 cores): the planar mode's joints cost more.
+    #: A run on the floor (free rigid spheres, the floor's rows) per planar run of the same N at the same dt (the
+    #: planar mode's joints cost more): the floor study's runs took 0.61-1.02x the planar rows of the measured
+    #: table at N = 10, 26, 37 (CPU, set-up included, mu_floor 0.1-0.5 with and without rolling friction, two
+    #: sessions at load 8-11 on 2 cores; studies/results/bench/cost/floor_study_cost.csv holds the second);
+    #: 0.61x (mu_floor = 0) and 0.81x (0.5) at N = 37 in the first half period from the placement. :meth:`cost`
+    #: prices the floor from those rows; the generic 3.1e-5 s a disk-step times 0.8 was 2-2.6x its CPU time.
     floor_cost_factor = 0.8
     #: keep_frames: the observables accumulate while the run goes (the core driver's streaming).
     streams = True
@@ -86,12 +89,42 @@ class BulletEngine(Engine):
         text = super().describe_contact(config)
         return text.replace(self.contact_model, self.floor_contact_model, 1) if config.floor else text
 
+    # ---- label-only (studies.physics.LABEL_ONLY: not in the physics fingerprint) -----------------------------
+    def floor_words(self, config):
+        """The floor contact as ``config`` runs it, "" off the floor: its Coulomb coefficient, restitution and
+        Bullet's rolling friction (a length mu_r [cm], the torque cap mu_r |F_N|; the study's mu_roll = mu_r / R,
+        :meth:`floor_settings`), or none."""
+        if not config.floor:
+            return ""
+        mu, rolling = config.mu_floor, config.floor_rolling_friction
+        friction = f"μ_floor = {mu:g} (Coulomb)" if mu else "frictionless (μ_floor = 0)"
+        roll = (f"μ_roll = {rolling / Scene().disk_radius:.4g} (Bullet's rolling friction, μ_r = μ_roll R = "
+                f"{rolling:.4g} cm)" if rolling else "no rolling friction")
+        return f"floor: {friction}, restitution {config.floor_restitution:g}, {roll}"
+
+    def describe_floor_contact(self, config):
+        """The ``contact_model`` words of a run on the floor (:attr:`floor_contact_model` and
+        :meth:`floor_words`); "" off the floor."""
+        return f"{self.floor_contact_model}; {self.floor_words(config)}" if config.floor else ""
+
     def disk_step_cost(self, config):
         return self.cost_per_disk_step * (self.floor_cost_factor if config.floor else 1.0)
 
     def cost_variant(self, config):
-        # The floor has no rows in engine_cost.csv: its own variant, so disk_step_cost's floor factor prices it.
+        # The floor has no rows in engine_cost.csv: its own variant (cost prices it from the planar rows).
         return "bullet-floor" if config.floor else self.name
+
+    def cost(self, scene, config, periods, settle=0.0):
+        """On the floor: :attr:`floor_cost_factor` times the planar model's measured cost of the same N, dt and
+        run length (engine_cost.csv's ``bullet`` rows); off it, the table's model."""
+        if not config.floor:
+            return super().cost(scene, config, periods, settle)
+        planar = config.replace(floor=False, mu_floor=0.0, floor_rolling_friction=0.0, floor_restitution=0.0)
+        return self.floor_cost_factor * super().cost(scene, planar, periods, settle)
+
+    def batch_cost(self, scenes, config, periods, settle=0.0):
+        # Not batched: a task's runs one after the other, each priced by cost (the floor's from the planar rows).
+        return sum(self.cost(sc, config, periods, settle) for sc in scenes)
 
     rolling_model = "Bullet's rolling friction, μ_r = μ_roll R"
 
