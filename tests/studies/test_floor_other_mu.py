@@ -36,7 +36,8 @@ def test_a_cell_name_at_another_floor_friction():
 def test_a_floor_friction_out_of_range_is_one_line_naming_only(name, tmp_path, capsys):
     out = tmp_path / "f"
     assert cli.main(["study", "floor", "--engines", "dem", "--only", name, "--out", str(out)]) == 2
-    err = capsys.readouterr().err.strip().splitlines()
+    # the first-use note of an uncompiled kernel (studies.first_note) may come first: a note, not the error
+    err = [line for line in capsys.readouterr().err.strip().splitlines() if not line.startswith("note:")]
     assert len(err) == 1 and f"--only {name}" in err[0] and "0 <= m <= 1" in err[0], err
     assert not out.exists()  # before any work
 
