@@ -1,6 +1,7 @@
 """The performance page's soft-kernel numbers, recomputed from studies/results/bench/dem/bench_kernel.csv,
-bench_kernel_before.csv, bench_kernel_spring.csv and bench_kernel_spring_before.csv (``swirl bench kernel``; issue 32, target 3): the compiled
-step and force evaluation against a minimal hand-written numba loop, and against the arithmetic floor."""
+bench_kernel_before.csv, bench_kernel_spring.csv and bench_kernel_spring_before.csv (``swirl bench kernel``;
+issue 32, target 3): the compiled step and force evaluation against a minimal hand-written numba loop, and against
+the arithmetic floor."""
 
 from __future__ import annotations
 
