@@ -52,14 +52,26 @@ def _study() -> dict:
     return out
 
 
-def _around() -> dict:
-    """The second Bullet invocation (N = 30, 31, 34, 35 asked; the rows it finished) and f at the N it added."""
-    inv = _bullet_invocations()[1]
+def _added(k: int) -> dict:
+    """The k-th Bullet invocation that ran rows after the first (1: N = 30, 31, 34, 35 asked; 2: the resume of
+    N = 30, 31), the rows it finished and f at the N it added."""
+    inv = [p for p in _bullet_invocations()[1:] if p["runs"] > 0][k - 1]
     m = means("bullet", "f")
-    done = sorted(int(n) for n in inv["n"] if n in m.index)
-    return {"asked": inv["runs"], "finished": inv["finished_runs"], "rev": inv["git_rev"][:7],
-            "hours": num(inv["wall_s"] / 3600, ".1f"),
+    runs = csv("full/runs.csv")
+    # the N this invocation added: its rows carry its revision (a later resume may finish the N it left)
+    mine = set(runs[(runs.engine == "bullet") & (runs.git_rev == inv["git_rev"])].n)
+    done = sorted(int(n) for n in inv["n"] if n in mine and n in m.index)
+    return {"asked": inv["runs"], "finished": inv.get("finished_runs", inv["runs"]), "rev": inv["git_rev"][:7],
+            "hours": num(inv["wall_s"] / 3600, ".1f"), "min": num(inv["wall_s"] / 60, ".0f"),
             "f": ", ".join(f"f({n}) = {num(m.loc[n, 'mean'], '+.2f')} ± {num(m.loc[n, 'err'], '.2f')}" for n in done)}
+
+
+def _around() -> dict:
+    return _added(1)
+
+
+def _resumed() -> dict:
+    return _added(2)
 
 
 CLAIMS = [
@@ -73,6 +85,9 @@ CLAIMS = [
     ("(revision {rev}, nice 10 beside other sessions' test loops, which left each worker about 4 % of a core: "
      "{finished} of its {asked} runs finished in {hours} h", _around),
     ("adds {f} rad/s: past the crossing f keeps falling", _around),
+    ("(revision {rev}, nice 10 beside other sessions' work: {finished} of its {asked} runs finished in {min} min",
+     _resumed),
+    ("adds {f} rad/s: before the crossing", _resumed),
     ("f = {f} rad/s at dt = 2·10⁻³, 10⁻³, 5·10⁻⁴, 2·10⁻⁴ s (errors {err_lo}–{err_hi}), {cpu_lo}–{cpu_hi} ms of CPU a "
      "step", _dt),
     ("(5·10⁻⁴ → 2·10⁻⁴) moved it by {step} rad/s ({z}σ)", _dt),

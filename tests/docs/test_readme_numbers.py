@@ -79,7 +79,7 @@ def _fastest() -> dict:
         m = means(e, "f")["mean"]
         out[f"n_{e}"], out[f"f_{e}"] = int(m.idxmin()), num(m.min(), ".2f")
     engines = ("dem", "dem-spring", "pymunk", "box2d", "mujoco")
-    # The phrase says "every engine": every one with rows at N = 1..42 (bullet's are N = 32, 33 only).
+    # The phrase says "every engine": every one with rows at N = 1..42 (bullet's are N = 31-35 only).
     assert set(engines) == set(nc_engines()) - PARTIAL
     lows = {e: means(e, "omega_l")["mean"] for e in engines}
     out["n_ol"] = {int(m.idxmin()) for m in lows.values()}.pop() if len({m.idxmin() for m in lows.values()}) == 1 \

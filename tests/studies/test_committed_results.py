@@ -20,7 +20,7 @@ FULL = RESULTS / "full"
 #: Columns added to the study tables after the committed folders were written.
 ADDED_SINCE = {"measured_s", "contact_model", "start", "engine_code", "physics"}
 #: Engines whose rows in the full study are still being added: their rows must be planned points, every N
-#: present with all seeds; the others must be complete. bullet: N = 32, 33 only (issue 30; its runs at the
+#: present with all seeds; the others must be complete. bullet: N = 31-35 only (issue 30; its runs at the
 #: default dt cost ~7 min each on the shared machine).
 PARTIAL: set[str] = {"bullet"}
 
