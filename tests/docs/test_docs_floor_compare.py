@@ -161,9 +161,14 @@ def _soft_laws() -> dict:
     gap01 = p.loc[(0.1, 0.0)].ci_low - bt.loc[(0.1, 0.0)].ci_high
     df = max(abs(p.loc[(x, 0.0)][f"f_{n}"] - d.loc[(x, 0.0)][f"f_{n}"]) for x in MUS for n in (10, 26, 37))
     dnc = max(abs(p.loc[(x, 0.0)].N_c - d.loc[(x, 0.0)].N_c) for x in low)
-    # "by less than its interval": each shift of N_c is smaller than both intervals' widths
-    assert all(abs(p.loc[(x, 0.0)].N_c - d.loc[(x, 0.0)].N_c) < min(t.loc[(x, 0.0)].ci_high - t.loc[(x, 0.0)].ci_low
-                                                                    for t in (p, d)) for x in low)
+    # each shift of N_c is smaller than both intervals' widths at 0 and 0.05; at 0.1 (4 seeds of both laws at
+    # N = 26-37) it is smaller than the spring law's width but not the viscous law's: the page says so, with numbers
+    def width(t: pd.DataFrame, x: float) -> float:
+        return t.loc[(x, 0.0)].ci_high - t.loc[(x, 0.0)].ci_low
+
+    shift = {x: abs(p.loc[(x, 0.0)].N_c - d.loc[(x, 0.0)].N_c) for x in low}
+    assert all(shift[x] < min(width(p, x), width(d, x)) for x in (0.0, 0.05))
+    assert width(d, 0.1) <= shift[0.1] < width(p, 0.1)
     later = [m.loc[(x, 0.0)].N_c - max(d.loc[(x, 0.0)].N_c, p.loc[(x, 0.0)].N_c) for x in low]
     return {"pnc": listing([ci(p.loc[(x, 0.0)]) for x in low]), "dnc": listing([ci(d.loc[(x, 0.0)]) for x in low]),
             "mnc": listing([f"{m.loc[(x, 0.0)].N_c:.1f}" for x in low]),
@@ -175,7 +180,8 @@ def _soft_laws() -> dict:
             "pnc01": ci(p.loc[(0.1, 0.0)]), "bnc0": ci(bt.loc[(0.0, 0.0)]), "bnc01": ci(bt.loc[(0.1, 0.0)]),
             "gap01": f"{math.ceil(gap01 * 10) / 10:.1f}", "dnc01": ci(d.loc[(0.1, 0.0)]),
             "df": f"{math.ceil(df * 10) / 10:.1f}",
-            "dncmax": f"{math.ceil(dnc * 10) / 10:.1f}"}
+            "dncmax": f"{math.ceil(dnc * 10) / 10:.1f}", "s01": f"{shift[0.1]:.2f}",
+            "wd01": f"{width(d, 0.1):.2f}", "wp01": f"{width(p, 0.1):.2f}"}
 
 
 SENTENCES: list[Claim] = [
@@ -208,7 +214,10 @@ SENTENCES: list[Claim] = [
     ("MuJoCo reverses {later} spheres later than either soft law at μ_floor = 0, 0.05 and 0.1 (N_c = {mnc})",
      _soft_laws),
     ("So a second soft law, a stuck contact held by a spring instead of a viscous slip, moves f at N = 10, 26 and 37 "
-     "by up to {df} rad/s and N_c by at most {dncmax} spheres, less than the width of either interval", _soft_laws),
+     "by up to {df} rad/s and N_c by at most {dncmax} spheres, less than the width of either interval at μ_floor = 0 "
+     "and 0.05; at 0.1 the shift, {s01}, lies between the widths of the viscous law's interval ({wd01}) and the "
+     "Cundall–Strack law's ({wp01})",
+     _soft_laws),
     ("What the law changes is the rate: the Cundall–Strack loose pack co-rotates more slowly at μ_floor = 0, 0.05 and "
      "0.1 (f(10) = {p10} against {d10} rad/s), and its dense pack counter-rotates more slowly at every μ_floor "
      "(f(37) = {p37} against {d37} rad/s at μ_floor = 0, 0.05, 0.1, 0.2 and 0.5)", _soft_laws),

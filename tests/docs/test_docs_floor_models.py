@@ -27,7 +27,9 @@ def _e_dem() -> dict:
 
 def _dem() -> dict:
     s = summary("dem")
-    assert set(s.seeds) == {2}
+    # 2 seeds, 4 (at N = 26-37) at mu_floor 0.1 and 0.15: the fifth pass's seeds 2, 3 near the crossings
+    assert set(s.drop(index=[(0.1, 0.0), (0.15, 0.0)]).seeds) == {2}
+    assert s.loc[(0.1, 0.0)].seeds == s.loc[(0.15, 0.0)].seeds == 4
     out = {f"d{n}": listing([pm(s.loc[(m, 0.0)], n) for m in MUS]) for n in (10, 26, 37)}
     for m in (0.0, 0.05, 0.1):
         out[f"nc{m:g}".replace(".", "")] = ci(s.loc[(m, 0.0)])

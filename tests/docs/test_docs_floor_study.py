@@ -21,7 +21,8 @@ def _signed(v: float, fmt: str = "+.2f") -> str:
 def _claims() -> dict[str, str]:
     s = csv("floor/summary.csv")
     s = s[(s.engine == "dem") & (s.mu_roll == 0)].set_index("mu_floor")
-    assert set(MUS) <= set(s.index) and set(s.seeds) == {2}
+    # 2 seeds as the page says, 4 (at N = 26-37) at mu_floor 0.1 since the fifth pass's seeds 2, 3
+    assert set(MUS) <= set(s.index) and set(s.loc[[0.0, 0.5], "seeds"]) == {2} and s.loc[0.1, "seeds"] == 4
     runs = csv("floor/runs.csv")
     assert set(runs.periods) == {20.0} and set(runs.settle) == {10.0} and runs[runs.n > 1].n.nunique() == 8
     out = {}
