@@ -5,6 +5,7 @@ changed stored cell still refused, and a tiny folder grown by two such cells end
 from __future__ import annotations
 
 import json
+import re
 import shutil
 from pathlib import Path
 
@@ -87,7 +88,7 @@ def test_settings_may_gain_cells_at_their_end_only(tmp_path):
 @pytest.mark.slow
 def test_a_folder_grows_by_other_floor_frictions_and_resumes(tmp_path, capsys):
     out = tmp_path / "floor"
-    base = ["study", "floor", "--n", "1", "--periods", "0.2", "--settle", "0", "--seeds", "1", "--engines", "dem",
+    base = ["study", "floor", "--n", "1", "--periods", "1", "--settle", "0", "--seeds", "1", "--engines", "dem",
             "--set-dem", "backend=numpy", "--jobs", "1", "--n-boot", "10", "--out", str(out)]
     assert cli.main([*base, "--only", "mu0.15"]) == 0
     assert cli.main([*base, "--only", "mu0.125_locked"]) == 0
@@ -124,9 +125,10 @@ def test_the_figures_show_the_cells_off_the_grid(tmp_path, monkeypatch):
     plane = [ax for ax in axes if "colour: the cell against the experiment" in ax.get_title()]
     assert all({"0.125", "0.15", "0.175"} <= {t.get_text() for t in ax.get_xticklabels()} for ax in plane)
     keys = [t.get_text() for ax in axes if ax.get_legend() for t in ax.get_legend().get_texts()]
-    assert any(k.startswith("μ_floor = 0.15,") for k in keys)
-    colours = {c.get_label().split(",")[0]: c.lines[0].get_color() for ax in axes for c in ax.containers
-               if c.get_label().startswith("μ_floor = ") and c.get_label().endswith("no rolling resistance")
-               or "no rolling resistance:" in c.get_label()}
+    # A key starts with the floor friction, then the floor contact's words (studies.floor labels them).
+    assert any(re.match(r"μ_floor = 0\.15\b(?!\d)", k) for k in keys), keys
+    colours = {re.match(r"μ_floor = [0-9.]+", c.get_label()).group(0): c.lines[0].get_color()
+               for ax in axes for c in ax.containers
+               if c.get_label().startswith("μ_floor = ") and "no rolling resistance" in c.get_label()}
     assert {"μ_floor = 0.125", "μ_floor = 0.15", "μ_floor = 0.175", "μ_floor = 0.1"} <= set(colours), colours
     assert len(set(colours.values())) == len(colours), colours
