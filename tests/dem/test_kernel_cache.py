@@ -101,7 +101,9 @@ def test_the_kernel_file_name_covers_the_njit_options(module, clean_env, monkeyp
     real, seen = numba.njit, []
 
     def spy(*args, **options):
-        seen.append({k: v for k, v in options.items() if k != "cache"})
+        # None is numba's own default: kernels.scalar_law re-jits a law with its dispatcher's targetoptions,
+        # where numba fills in boundscheck=None.
+        seen.append({k: v for k, v in options.items() if k != "cache" and v is not None})
         return real(*args, **options)
 
     monkeypatch.setenv("SWIRL_KERNEL_CACHE", str(clean_env / "kernels"))

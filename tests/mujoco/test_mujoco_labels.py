@@ -45,7 +45,13 @@ def test_contact_words_name_each_kinds_condim_as_built(mu_disk, mu_wall, config)
     else:  # each kind named with its own condim
         for kind in ("disk", "wall"):
             assert f"disk-{kind} {CONE if built[kind] == 3 else FRICTIONLESS}" in words, words
-    assert ("condim 1" in words) == (1 in built.values()), words
+    # The floor's own clause (studies' floor labels) names the floor geom's condim; the disks' and wall's
+    # words are the part before it.
+    planar, _, floor = words.partition("; floor: ")
+    assert ("condim 1" in planar) == (1 in built.values()), words
+    if config.floor:
+        floor_condim = re.search(r'<geom name="floor"[^>]*condim="(\d)"', mjcf(scene, config, PARAMS))
+        assert floor and f"condim {floor_condim.group(1) if floor_condim else 3}" in floor, words
 
 
 def test_a_sweep_row_at_mu_0_says_frictionless_and_keeps_it_through_relabel():

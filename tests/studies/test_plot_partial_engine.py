@@ -54,4 +54,6 @@ def test_the_committed_full_study_marks_bullet_partial(tmp_path, monkeypatch):
     plots.plot_reversal(FULL, out=tmp_path / "fig")
     (fig,) = figures
     bullet = [t for t in _texts(fig) if "Bullet" in t]
-    assert bullet and all("partial: only N = 32–33" in t for t in bullet), bullet
+    ns = sorted(pd.read_csv(FULL / "runs.csv").query("engine == 'bullet'")["n"].unique())
+    assert ns == list(range(ns[0], ns[-1] + 1)) and len(ns) < 42, ns  # a contiguous part of the range
+    assert bullet and all(f"partial: only N = {ns[0]}–{ns[-1]}" in t for t in bullet), bullet
