@@ -54,12 +54,12 @@ def compile_note(config) -> str | None:
         return None
     if not (_numba_ok if _numba_ok is not None else importlib.util.find_spec("numba") is not None):
         return None
+    from ...scene import Scene
     from ..laws import NORMAL_LAW, NORMAL_LAWS, TANGENTIAL_LAWS
     from .build import cache_dir
 
     normal, tangential = NORMAL_LAWS[NORMAL_LAW](config), TANGENTIAL_LAWS[config.tangential](config)
     if getattr(config, "floor", False):
-        from ...scene import Scene
         from .floor_build import floor_is_cached, law_set
 
         # Friction as a run decides it from its scenes (ContactForces.friction), here from the paper's Scene:
@@ -74,7 +74,8 @@ def compile_note(config) -> str | None:
                 f"cores, once (cached in {cache_dir()})")
     from .build import is_cached
 
-    if is_cached(normal, tangential):
+    # friction from the paper's Scene, as for the floor above (a frictionless scene has its own module)
+    if is_cached(normal, tangential, type(tangential).active(Scene(), config)):
         return None
     return (f"the soft-disk kernels ({config.tangential} tangential law) are not compiled on this machine yet: "
             f"the first run compiles them with numba, about {COMPILE_S} s on 2 cores, once (cached in "

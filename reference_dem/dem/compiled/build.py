@@ -17,8 +17,9 @@ generated from the pointwise functions' *signatures*:
 * a stateful law returns ``(F_T, *new_state)``, stored when the evaluation is the accepted step's.
 
 A law registered in ``laws.NORMAL_LAWS`` / ``laws.TANGENTIAL_LAWS`` therefore runs compiled with no edit
-here (tests/dem/test_compiled_laws.py registers a toy law). The module is compiled once per law pair and
-process (kept in :data:`_BUILT`) and cached on disk by numba: its file name carries a hash of the loop's,
+here (tests/dem/test_compiled_laws.py registers a toy law). The module is compiled once per law pair, friction
+(``FRIC``: whether the run integrates spins, a compile-time constant of the row loop) and process (kept in
+:data:`_BUILT`) and cached on disk by numba: its file name carries a hash of the loop's,
 the shared kernels' and both pointwise functions' source (with the globals they read), the ``njit`` options
 (:data:`JIT`) and the toolchain (:func:`.kernel_cache.toolchain`: versions, CPU, ``NUMBA_*`` settings), so a
 change to any of them compiles afresh (numba itself only checks the file that defines a function, its bytecode
@@ -98,14 +99,16 @@ def _arguments(law: Any, layout: dict[str, Any], inputs: dict[str, str]) -> str:
     return ", ".join(args)
 
 
-def law_block(normal: Any, tangential: Any) -> str:
-    """The evaluators of a law pair, as Python source replacing :mod:`.rowloop`'s stubs."""
+def law_block(normal: Any, tangential: Any, friction: bool = True) -> str:
+    """The evaluators of a law pair, as Python source replacing :mod:`.rowloop`'s stubs; ``friction``: the run
+    integrates spins (its state is (M, 3))."""
     n, t = law_layout(normal), law_layout(tangential)
     state = t["state"]
     lines = [
         START.rstrip("\n"),
         f"NEEDS_DISP = {t['disp']}",
         f"STATEFUL = {bool(tangential.stateful)}",
+        f"FRIC = {bool(friction)}",
         "jit = _JIT",
         "inline = _INLINE",
         "NORMAL = _LAW_JIT(_NORMAL_PY)",
@@ -188,14 +191,16 @@ def load_generated(text: str, name: str, stem: str, namespace: dict[str, Any]) -
     return mod
 
 
-def kernels_for(normal: Any, tangential: Any) -> ModuleType:
-    """The compiled row loop (``accel``, ``run_verlet``, ``repeat_accel``) of two law instances."""
+def kernels_for(normal: Any, tangential: Any, friction: bool = True) -> ModuleType:
+    """The compiled row loop (``accel``, ``run_verlet``, ``repeat_accel``) of two law instances, for a run that
+    integrates spins (``friction``: state (M, 3)) or one that does not ((M, 2)); one module each."""
     key = (normal.pointwise, tangential.pointwise, normal.name, tangential.name, tuple(normal.params),
-           tuple(tangential.params), bool(tangential.stateful), tuple(getattr(tangential, "state_names", ())))
+           tuple(tangential.params), bool(tangential.stateful), tuple(getattr(tangential, "state_names", ())),
+           bool(friction))
     mod = _BUILT.get(key)
     if mod is not None:
         return mod
-    text, stem, cacheable = _module_text(normal, tangential)
+    text, stem, cacheable = _module_text(normal, tangential, friction)
     import numba  # here, not at import: is_cached() and cache_dir() do not need it (the first-use note)
 
     from . import rowloop  # noqa: F401 - the template, read as text: imported so that the physics fingerprint
@@ -210,13 +215,13 @@ def kernels_for(normal: Any, tangential: Any) -> ModuleType:
     return mod
 
 
-def is_cached(normal: Any, tangential: Any) -> bool:
-    """Whether numba's disk cache holds the compiled kernels a run of this law pair calls (so its first run starts
-    at once; else the first call compiles them, ~25 s on a 2-core machine), where numba looks for them (beside the
-    module, or under ``$NUMBA_CACHE_DIR``). Compiles nothing, imports no numba."""
-    if any(key[:2] == (normal.pointwise, tangential.pointwise) for key in _BUILT):
+def is_cached(normal: Any, tangential: Any, friction: bool = True) -> bool:
+    """Whether numba's disk cache holds the compiled kernels a run of this law pair (with or without friction)
+    calls (so its first run starts at once; else the first call compiles them, ~25 s on a 2-core machine), where
+    numba looks for them (beside the module, or under ``$NUMBA_CACHE_DIR``). Compiles nothing, imports no numba."""
+    if any(key[:2] == (normal.pointwise, tangential.pointwise) and key[-1] == bool(friction) for key in _BUILT):
         return True
-    _, stem, cacheable = _module_text(normal, tangential)
+    _, stem, cacheable = _module_text(normal, tangential, friction)
     return cacheable and kernel_cache.indexed(cache_dir() / f"{stem}.py", KERNELS)
 
 
@@ -230,14 +235,15 @@ def key_text(sources: list[str | None], options: dict[str, Any]) -> str:
                       *((HERE / f).read_text() for f in ("kernels.py", "pairs.py"))])
 
 
-def _module_text(normal: Any, tangential: Any) -> tuple[str, str, bool]:
-    """The generated module of a law pair: its text, its file stem (the hash of everything its machine code
-    depends on) and whether numba may cache it on disk (both pointwise functions have a stable source)."""
+def _module_text(normal: Any, tangential: Any, friction: bool = True) -> tuple[str, str, bool]:
+    """The generated module of a law pair (with or without friction): its text, its file stem (the hash of
+    everything its machine code depends on) and whether numba may cache it on disk (both pointwise functions have
+    a stable source)."""
     template = (HERE / "rowloop.py").read_text()
     a, b = template.index(START), template.index(END) + len(END)
     text = (f"# Generated by reference_dem/dem/compiled/build.py for the laws {normal.name!r} "
             f"({normal.pointwise.__name__}) and {tangential.name!r} ({tangential.pointwise.__name__}); do not edit.\n"
-            + template[:a] + law_block(normal, tangential) + template[b:])
+            + template[:a] + law_block(normal, tangential, friction) + template[b:])
     sources = [kernel_cache.code_text(normal.pointwise), kernel_cache.code_text(tangential.pointwise)]
     cacheable = all(s is not None for s in sources)
     digest = hashlib.sha256((text + "\0" + key_text(sources, JIT)).encode())

@@ -54,7 +54,9 @@ class Layout:
         # the row loop compiled for this pair from their pointwise functions (build.kernels_for).
         normal = NORMAL_LAWS[NORMAL_LAW](config)
         tangential = TANGENTIAL_LAWS[config.tangential](config)
-        self.kernels = kernels_for(normal, tangential)
+        #: Spins are integrated only if some contact can exert a tangential force (the kernel is compiled for it).
+        self.friction = any(type(tangential).active(sc, config) for sc in self.scenes)
+        self.kernels = kernels_for(normal, tangential, self.friction)
         self.stateful = bool(tangential.stateful)
         #: Per kind (0 disk, 1 wall), each law's coefficients in its own ``params`` order, per disk.
         self.cn = np.zeros((2, max(len(normal.params), 1), m))
@@ -65,8 +67,6 @@ class Layout:
                     arr[k, p] = per_disk(
                         lambda s, law=law, name=name, kind=kind: law.coefficients(s, config, kind)[name])
         n_state = len(getattr(tangential, "state_names", ())) + 1 if self.stateful else 1
-        #: Spins are integrated only if some contact can exert a tangential force.
-        self.friction = any(type(tangential).active(sc, config) for sc in self.scenes)
         self.dim = 3 if self.friction else 2
         self.skin = float(config.skin)
         # Neighbour list and law state (arrays replaced by the kernel after rebuilds).

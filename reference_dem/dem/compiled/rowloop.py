@@ -1,12 +1,12 @@
 """The row loop of the compiled soft-disk engine, a template for one (normal law, tangential law) pair. CGS.
 
-HOOMD's evaluator pattern: :mod:`.build` writes one module per law pair made of this file's text with the
-block between the ``# ---- laws`` markers replaced by the pair's evaluators (``normal_coef``/``normal_row``,
-``tangential_coef``/``tangential_row``, generated from the laws' pointwise functions and declared
-parameters) and its flags, then compiles it with numba (cached on disk). This file itself is never run as a
-kernel: its evaluators are stubs. Everything outside the law block mirrors the numpy path operation for
-operation (see :mod:`.kernels` for the conventions and array layout; ``cn`` (2, P_n, M) and ``ct``
-(2, P_t, M) hold each law's coefficients in its ``params`` order, per kind 0 disk / 1 wall).
+HOOMD's evaluator pattern: :mod:`.build` writes one module per law pair (and friction: spins integrated or
+not) made of this file's text with the block between the ``# ---- laws`` markers replaced by the pair's
+evaluators (``normal_coef``/``normal_row``, ``tangential_coef``/``tangential_row``, generated from the laws'
+pointwise functions and declared parameters) and its flags, then compiles it with numba (cached on disk).
+This file itself is never run as a kernel: its evaluators are stubs. Everything outside the law block mirrors
+the numpy path operation for operation (see :mod:`.kernels` for the conventions and array layout; ``cn``
+(2, P_n, M) and ``ct`` (2, P_t, M) hold each law's coefficients in its ``params`` order, per kind 0 disk / 1 wall).
 
 Where the time goes (issue 32, ``swirl bench kernel``, studies/results/bench/dem/bench_kernel.md): the force
 loop is inlined into its drivers (its call, with this many array arguments, cost ~80 ns, a third of a 2-disk
@@ -33,6 +33,10 @@ from reference_dem.dem.compiled.kernels import BRUTE_MAX_N, build_pairs, dish_al
 NEEDS_DISP = False
 #: The tangential law keeps per-contact state (pstate / wstate columns: its state, then touching).
 STATEFUL = False
+#: The run integrates spins (q, v, a are (M, 3)): some contact can exert a tangential force. A compile-time
+#: constant, not q.shape[1] == 3 at run time: its tests in the row loop cost ~6 % of the spring law's step at
+#: N = 1000 (issue 32; a frictionless run compiles its own module, once).
+FRIC = True
 #: numba.njit(inline="always") in the generated module (the force loop is inlined into each driver).
 inline = jit
 #: The laws' pointwise functions as numba dispatchers (the generated module's; this template has none).
@@ -103,7 +107,9 @@ def accel_into(t, q, v, out, system, offsets, radius, uniform_r, inv_m, inv_i, i
                cn, ct, skin, ref, nl, pi, pj, pstate, wstate, fbuf, qc, dc, write_state, dish):
     """:func:`accel` with the dish scratch (S, 4) given (the Verlet loop allocates it once, not per step)."""
     m, dim = q.shape[0], q.shape[1]
-    fric = dim == 3
+    fric = FRIC
+    if (dim == 3) != fric:  # the arrays are not this module's (a frictionless run has its own, build.kernels_for)
+        raise ValueError("the compiled kernel's friction flag does not match the state's width (3 with spins)")
     n_sys = len(offsets) - 1
     dish_all(t, drive, omega, dish)
     track = NEEDS_DISP and fric  # positions at the last accepted evaluation, for the displacement
