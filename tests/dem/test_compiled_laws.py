@@ -78,3 +78,20 @@ def test_each_law_pair_is_compiled_once_per_process():
     assert kernels_for(n, t) is kernels_for(laws.NORMAL_LAWS[laws.NORMAL_LAW](DemConfig()), t)
     clipped = laws.NORMAL_LAWS[laws.NORMAL_LAW](DemConfig(clip_attraction=True))
     assert kernels_for(clipped, t) is not kernels_for(n, t)  # another pointwise variant, another kernel
+
+
+def test_friction_is_a_compile_time_flag_with_its_own_module():
+    """Whether the run integrates spins is a constant of the generated row loop (issue 32: its run-time tests cost
+    ~6 % of the spring law's step at N = 1000): a frictionless Layout gets the FRIC = False module, a frictional one
+    the FRIC = True module, and the two have different files (numba's cache must not hand one to the other)."""
+    from reference_dem.dem.compiled import build
+    from reference_dem.dem.compiled.engine import Layout
+
+    cfg = DemConfig(backend="numba")
+    n, t = laws.NORMAL_LAWS[laws.NORMAL_LAW](cfg), laws.TANGENTIAL_LAWS["viscous"](cfg)
+    (on, stem_on, _), (off, stem_off, _) = build._module_text(n, t, True), build._module_text(n, t, False)
+    assert "\nFRIC = True\n" in on and "\nFRIC = False\n" in off and stem_on != stem_off
+    frictional, frictionless = Layout([Scene(n=3)], cfg), Layout([Scene(n=3, mu_disk=0.0, mu_wall=0.0)], cfg)
+    assert (frictional.dim, frictional.kernels.FRIC) == (3, True)
+    assert (frictionless.dim, frictionless.kernels.FRIC) == (2, False)
+    assert frictional.kernels is build.kernels_for(n, t) and frictionless.kernels is build.kernels_for(n, t, False)
