@@ -72,6 +72,21 @@ ELASTIC_UNDRIVEN_S, ELASTIC_DRIVEN_PERIODS = 0.5, 5.0
 ELASTIC_FRAMES = {False: 2e-4, True: 4e-3}
 
 
+def plain_loop_times(scene: Scene, config, initial: dict, steps: int) -> tuple[float, float]:  # noqa: ANN001
+    """(wall, CPU) seconds of Bullet's plain loop (``studies.bench.plain_loops``; ``swirl bench impulse-plain``,
+    ``swirl bench scaling --only engines``): the engine's own world built at ``initial`` (angle and spin 0 where
+    absent), then per step one ``setGravity`` (the fictitious gravity computed before) and one
+    ``stepSimulation`` (``studies.bench.bullet_cost.plain_loop``: its last state is the engine's, bit for bit)."""
+    import numpy as np
+
+    from studies.bench.bullet_cost import plain_loop_times as timed
+
+    zero = np.zeros(len(initial["pos"]))
+    wall, cpu, stepper = timed(scene, config, {"angle": zero, "spin": zero, **initial}, steps)
+    stepper.close()
+    return wall, cpu
+
+
 def gamma_for(e_disk: float, scene: Scene | None = None) -> float:
     """The normal damping rate gamma_N [1/s] giving the disk-disk restitution ``e_disk`` in (0, 1] at the
     Scene's stiffness and mass (e = exp(-gamma t_c / 2), t_c = pi / sqrt(Y / m_eff - gamma^2 / 4))."""

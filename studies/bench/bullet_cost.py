@@ -102,6 +102,14 @@ def plain_loop(scene: Scene, config: Any, st: dict[str, np.ndarray], steps: int,
     """(CPU seconds, the stepper, not yet closed) of ``steps`` plain steps from ``st`` (module docstring):
     ``tweak(stepper)`` after the build (untimed), the joints of every disk read after each step if ``reads``,
     ``each(stepper)`` after each step (untimed only in the sense that it is the caller's: counts, analytics)."""
+    _, cpu, stepper = plain_loop_times(scene, config, st, steps, tweak, reads, each)
+    return cpu, stepper
+
+
+def plain_loop_times(scene: Scene, config: Any, st: dict[str, np.ndarray], steps: int,
+                     tweak: Callable[[Any], None] | None = None, reads: bool = False,
+                     each: Callable[[Any], None] | None = None) -> tuple[float, float, Any]:
+    """:func:`plain_loop`'s (wall seconds, CPU seconds, the stepper, not yet closed)."""
     from reference_dem.dish_frame import fictitious_gravity
     from swirl_bullet.engine import LAG
 
@@ -111,7 +119,7 @@ def plain_loop(scene: Scene, config: Any, st: dict[str, np.ndarray], steps: int,
     pb, c = stepper.pb, stepper.client
     g = fictitious_gravity(scene, config.dt, 0, steps, LAG).tolist()
     set_gravity, step, joints, disks = pb.setGravity, pb.stepSimulation, pb.getJointStates, stepper.disks
-    c0 = time.process_time()
+    t0, c0 = time.perf_counter(), time.process_time()
     if reads:
         for gx, gy in g:
             set_gravity(gx, gy, 0.0, physicsClientId=c)
@@ -127,7 +135,7 @@ def plain_loop(scene: Scene, config: Any, st: dict[str, np.ndarray], steps: int,
         for gx, gy in g:
             set_gravity(gx, gy, 0.0, physicsClientId=c)
             step(physicsClientId=c)
-    return time.process_time() - c0, stepper
+    return time.perf_counter() - t0, time.process_time() - c0, stepper
 
 
 def _plain(scene, config, st, steps, tweak=None, reads=False) -> Callable[[], float]:  # noqa: ANN001

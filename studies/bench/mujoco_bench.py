@@ -47,6 +47,30 @@ WP_SETTLE, WP_PERIODS = 10.0, 20.0
 FRICTION_DAMPINGS = (300.0, 1000.0, 1500.0, 2000.0, 3000.0, 5000.0, 7000.0, 9000.0)
 
 
+def plain_run(scene: Scene, config, initial: dict, steps: int):  # noqa: ANN001, ANN201
+    """(wall s, CPU s, the system) of MuJoCo's bare loop (``studies.bench.plain_loops``): the engine's model
+    (``swirl_mujoco.engine.MujocoSystem``: the same MJCF, contact parameters, condims and arena) set to
+    ``initial`` at t = 0 as the engine sets it, then one ``mujoco.mj_step(model, data, steps)`` call. The dish
+    moves on its own slide-joint dynamics (the engine re-pins it at every stop, this loop never); no checks,
+    no reads. The build is outside the timing."""
+    import mujoco
+
+    from swirl_mujoco.engine import MujocoSystem
+
+    system = MujocoSystem(scene, config)
+    system.set(initial["pos"], initial["vel"], initial.get("angle"), initial.get("spin"), 0.0)
+    t0, c0 = time.perf_counter(), time.process_time()
+    mujoco.mj_step(system.model, system.data, steps)
+    return time.perf_counter() - t0, time.process_time() - c0, system
+
+
+def plain_loop_times(scene: Scene, config, initial: dict, steps: int) -> tuple[float, float]:  # noqa: ANN001
+    """(wall, CPU) seconds of :func:`plain_run`: MuJoCo's plain loop for ``swirl bench impulse-plain`` and
+    ``swirl bench scaling --only engines``."""
+    wall, cpu, _ = plain_run(scene, config, initial, steps)
+    return wall, cpu
+
+
 def impacts_table() -> pd.DataFrame:
     from swirl_mujoco.config import MujocoConfig
     from swirl_mujoco.contact import fitted_damping, head_on, stiffness
