@@ -153,28 +153,34 @@ def cmd_engines(args: argparse.Namespace) -> int:
     elapsed = time.perf_counter() - t0
     cmd = command("scaling --only engines" + (f" --engines {','.join(only)}" if only else "")
                   + (" --quick" if args.quick else "") + f" --repeats {args.repeats}")
-    ran = [c for c in ("backend", "frame") if c in df]  # what ran (older tables lack them)
-    cols = ["engine", *ran, "n", "dt", "steps", "ns_per_disk_step", "ns_min", "ns_max", "s_per_sim_s", "place_s",
-            "setup_s", "setup_share", "teardown_s"] + [c for c in ("plain_ns_per_disk_step", "vs_plain", "git_rev")
-                                                       if c in df]
+    cols = [c for c in ("engine", "backend", "frame", "n", "dt", "steps", "cpu_ns_per_disk_step", "cpu_ns_min",
+                        "cpu_ns_max", "cpu_s_per_sim_s", "ns_per_disk_step", "setup_cpu_s", "setup_s",
+                        "setup_share_cpu", "plain_cpu_ns_per_disk_step", "vs_plain_cpu", "vs_plain", "git_rev")
+            if c in df]  # what the page shows (older tables lack some); every column is in the CSV
     lines = [f"# Cost against N for every registered engine (`{cmd}`)\n",
              f"Produced by `{cmd}` ({prefix}.csv, {prefix}.png), {elapsed:.0f} s wall. Machine: {load0} at start, "
-             f"{machine_note()} at the end: 2 shared cores, so wall times are inflated and noisy; runs are short on "
+             f"{machine_note()} at the end: 2 shared cores, so the costs are process CPU time (`cpu_*`; wall time "
+             f"kept as `ns_per_disk_step` and `setup_s`, inflated by the load); runs are short on "
              f"purpose ({se.MIN_STEPS}-{se.MAX_STEPS} steps, about {se.RUN_BUDGET_S} s each, after "
              f"{se.SETTLE_PERIODS} untimed periods from the placement), medians of {args.repeats} repeats; "
-             "ratios (vs_plain) are from interleaved runs in the same process. See the module docstring of "
+             "ratios to the bare library loop (`vs_plain_cpu`, CPU; `vs_plain`, wall) are medians of per-repeat "
+             "ratios of interleaved runs in the same process. See the module docstring of "
              "studies/bench/scaling_engines.py for the columns. "
              + (f"Rows of {', '.join(names)} made now at git revision {rev}; the others kept from the earlier run "
                 "(column git_rev; that run's machine state was not recorded per row).\n" if only else
                 f"Git revision {rev}.\n"),
              table(df[cols]), ""]
+    lines += ran_lines(df)
+    cpu = "cpu_ns_per_disk_step" in df and df.cpu_ns_per_disk_step.notna().all()
     for name in dict.fromkeys(df.engine):
-        b = se.exponent(df, name)
+        b = se.exponent(df, name, column="cpu_ns_per_disk_step" if cpu else "ns_per_disk_step")
         if math.isfinite(b):
-            lines.append(f"- {name}: cost per disk-step ~ N^{b:.2f} for N >= 1000 (least squares on log-log).")
-    worst = df.loc[df.setup_share.idxmax()]
-    lines.append(f"- set-up (placement + build) at most {100 * worst.setup_share:.2g} % of a {se.RUN_PERIODS}-period "
-                 f"run ({worst.engine}, N = {int(worst.n)}).")
+            lines.append(f"- {name}: {'CPU' if cpu else 'wall'} cost per disk-step ~ N^{b:.2f} for N >= 1000 "
+                         "(least squares on log-log).")
+    share = "setup_share_cpu" if cpu else "setup_share"
+    worst = df.loc[df[share].idxmax()]
+    lines.append(f"- set-up (placement + build) at most {100 * worst[share]:.2g} % of a {se.RUN_PERIODS}-period "
+                 f"run ({worst.engine}, N = {int(worst.n)}; {'CPU' if cpu else 'wall'} time).")
     if missing:
         lines.append(f"- not measured here (library not installed): {', '.join(missing)}.")
     for name in dict.fromkeys(kept.engine) if not kept.empty else ():
@@ -188,6 +194,22 @@ def cmd_engines(args: argparse.Namespace) -> int:
     write_keeping_notes(out / f"{prefix}.md", "\n".join(lines) + "\n")
     print(f"wrote {out / prefix}.* in {elapsed:.0f} s", file=sys.stderr)
     return 0
+
+
+def ran_lines(df: pd.DataFrame) -> list[str]:
+    """One line per engine naming what its rows ran: contact model, backend (the soft disks' numba = the compiled
+    kernel, numpy = the reference path), frame, dt."""
+    words = {"numba": "numba, the compiled kernel", "numpy": "numpy, the reference path"}
+    out = []
+    for name, g in df.groupby("engine", sort=False):
+        what = [f"backend {', '.join(words.get(str(b), str(b)) for b in dict.fromkeys(g.backend))}"
+                if "backend" in g else "backend not recorded",
+                f"{'/'.join(dict.fromkeys(map(str, g.frame)))} frame" if "frame" in g else "frame not recorded",
+                f"dt = {'/'.join(f'{x:g}' for x in dict.fromkeys(g.dt))} s"]
+        if "contact_model" in g and g.contact_model.notna().all():
+            what.insert(0, "; ".join(dict.fromkeys(map(str, g.contact_model))))
+        out.append(f"- {name} ran: {'; '.join(what)}.")
+    return out
 
 
 def cmd_scaling(args: argparse.Namespace) -> int:

@@ -4,15 +4,24 @@ For each engine of the registry and N: the paper's dish at N = 42, larger dishes
 N = 32 in the paper's dish (phi = 0.591) above. A swirled state is made first (``SETTLE_PERIODS`` of the
 engine's own run from the placement, untimed), then ``repeats`` short runs from it are timed:
 
-* ``ns_per_disk_step`` and ``s_per_sim_s``: the engine's own ``info["wall_s"]`` (the stepping loop with its
-  checks; every engine reports it the same way), per disk and step and per simulated second;
+* ``cpu_ns_per_disk_step`` (``cpu_ns_min``, ``cpu_ns_max``: the repeats' range) and ``cpu_s_per_sim_s``: the
+  engine's own ``info["cpu_s"]``, the process (CPU) time of its stepping loop with its checks, reads and
+  recording (every engine reports it the same way), per disk and step and per simulated second: the
+  measurement, since the machine is shared;
+* ``ns_per_disk_step`` (``ns_min``, ``ns_max``) and ``s_per_sim_s``: the same from ``info["wall_s"]``, wall time
+  (the columns the table had first; inflated by the machine's load, for a process at low priority by several
+  times its CPU time);
 * ``setup_s``: the placement (:func:`reference_dem.initial_state`, fresh cache) plus the engine's
-  ``info["setup_s"]`` (building its state); ``setup_share``: that over set-up plus a 65-period run (the
-  paper's 15 settling + 50 measured periods) at the measured rate -- the target is <= 5 %;
-* ``teardown_s``: the rest of the ``simulate`` call (freeing the engine's state, building the Trajectory);
-* ``plain_ns_per_disk_step`` / ``vs_plain``: for an engine with a plain-script reference
-  (``Engine.plain_loop``: the same scene, dt and solver settings stepped by a bare loop), the same repeats
-  interleaved, so the ratio is from one run on the same machine state;
+  ``info["setup_s"]`` (building its state), wall; ``setup_share``: that over set-up plus a 65-period run (the
+  paper's 15 settling + 50 measured periods) at the measured wall rate -- the target is <= 5 %;
+  ``setup_cpu_s`` and ``setup_share_cpu``: the same in CPU time (the placement's, plus the ``simulate`` call's
+  outside its stepping loop: the build and the teardown, which is milliseconds);
+* ``teardown_s``: the rest of the ``simulate`` call (freeing the engine's state, building the Trajectory), wall;
+* ``plain_cpu_ns_per_disk_step`` / ``vs_plain_cpu`` (CPU) and ``plain_ns_per_disk_step`` / ``vs_plain`` (wall):
+  for an engine with a plain loop of its library (``studies.bench.plain_loops``: the same model, start and dt
+  stepped by a bare loop; pymunk, Box2D, MuJoCo, Bullet), the same repeats interleaved with the engine's, so
+  each ratio is the median of per-repeat ratios from one process on the same machine state;
+* ``contact_model``: the contact law that ran, in the adapter's words (``Engine.describe_contact``);
 * ``backend``: what computed the steps, as the run reports it: the soft disks' ``info["backend"]`` (``numba``,
   the compiled kernel, or ``numpy``: ``backend="auto"`` runs numpy past the compiled kernel's size limit),
   else the engine's library and version from its ``info`` (``pymunk 7.4.0``);
@@ -21,8 +30,8 @@ engine's own run from the placement, untimed), then ``repeats`` short runs from 
   reports none moves its wall in the lab (the soft disks' wall has the dish's velocity in the contact law,
   MuJoCo's dish is a body on slide joints), so ``lab``.
 
-Medians of the repeats; wall time (the machine is shared: the load average is in the notes). Runs are
-short on purpose (a few hundred steps at most), so the numbers carry the noise of a busy machine.
+Medians of the repeats; the machine is shared (the load average is in the page's header). Runs are short on
+purpose (a few hundred steps at most), so the numbers carry the noise of a busy machine.
 """
 
 from __future__ import annotations
@@ -38,6 +47,7 @@ from reference_dem import Scene, placement
 from reference_dem.atomic import save_csv, save_figure
 from reference_dem.starts import continue_state
 from studies import engines
+from studies.bench import plain_loops
 
 NS = (42, 100, 300, 1000, 3000, 10000)
 QUICK_NS = (42, 300)
@@ -68,12 +78,12 @@ def _steps(engine: engines.Engine, cfg, n: int, budget: float) -> int:
     return int(min(MAX_STEPS, max(MIN_STEPS, budget / max(per_step, 1e-9))))
 
 
-def _swirled(engine: engines.Engine, cfg, scene: Scene) -> tuple[dict, float]:
-    """A swirled state (lab frame, at t = 0 of the drive phase) and the placement's wall seconds."""
+def _swirled(engine: engines.Engine, cfg, scene: Scene) -> tuple[dict, float, float]:
+    """A swirled state (lab frame, at t = 0 of the drive phase) and the placement's wall and CPU seconds."""
     placement._placed_cached.cache_clear()
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     pos, vel = placement.initial_state(scene, 0)
-    place_s = time.perf_counter() - t0
+    place_s, place_cpu = time.perf_counter() - t0, time.process_time() - c0
     steps = int(round(SETTLE_PERIODS * scene.period / cfg.dt))
     kw = {"keep_frames": 1} if engine.streams else {}
     (tr,) = engine.simulate([scene], cfg, periods=steps * cfg.dt / scene.period, seeds=[0],
@@ -82,7 +92,7 @@ def _swirled(engine: engines.Engine, cfg, scene: Scene) -> tuple[dict, float]:
         raise tr
     st = continue_state(tr)  # the last frame, rotated back by its drive phase: a state at t = 0
     init = {"pos": np.asarray(st.pos), "vel": np.asarray(st.vel)}
-    return init, place_s
+    return init, place_s, place_cpu
 
 
 def _backend(info: dict) -> str:
@@ -102,44 +112,60 @@ def _frame(info: dict, cfg) -> str:  # noqa: ANN001
     return str(info.get("frame") or getattr(cfg, "frame", None) or "lab")
 
 
+def _contact(engine: engines.Engine, cfg, scene: Scene) -> str:  # noqa: ANN001
+    """The contact law that ran, in the adapter's words (for the Scene where they depend on it: MuJoCo's condim)."""
+    words = getattr(engine, "describe_contact_in", None)
+    return str(words(cfg, scene) if callable(words) else engine.describe_contact(cfg))
+
+
 def measure(name: str, n: int, repeats: int, budget: float = RUN_BUDGET_S) -> dict:
     """One row: the engine's default config at N (see the module docstring)."""
     engine = engines.get(name)
     cfg = engine.default_config()
     scene = scene_for(n)
-    init, place_s = _swirled(engine, cfg, scene)
+    init, place_s, place_cpu = _swirled(engine, cfg, scene)
     steps = _steps(engine, cfg, n, budget)
     periods = steps * cfg.dt / scene.period
-    walls, setups, downs, plains = [], [], [], []
+    plain_loop = plain_loops.plain_loop_times(name)
+    walls, cpus, setups, setup_cpus, downs, plains = [], [], [], [], [], []
     for _ in range(repeats):
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         (tr,) = engine.simulate([scene], cfg, periods=periods, seeds=[0], initial=[init], fields=())
         if isinstance(tr, Exception):
             raise tr
-        wall, setup = float(tr.info["wall_s"]), float(tr.info.get("setup_s", math.nan))
-        ran = {"backend": _backend(tr.info), "frame": _frame(tr.info, cfg)}
+        wall, cpu, setup = float(tr.info["wall_s"]), float(tr.info["cpu_s"]), float(tr.info.get("setup_s", math.nan))
+        ran = {"backend": _backend(tr.info), "frame": _frame(tr.info, cfg), "contact_model": _contact(engine, cfg,
+                                                                                                        scene)}
         steps_run = int(tr.info["steps"])
         del tr  # the engine's state is freed inside simulate; the Trajectory (positions only) here
-        total = time.perf_counter() - t0
+        total, total_cpu = time.perf_counter() - t0, time.process_time() - c0
         walls.append(wall)
+        cpus.append(cpu)
         setups.append(setup)
+        setup_cpus.append(total_cpu - cpu)
         downs.append(total - wall - (setup if math.isfinite(setup) else 0.0))
-        plain = engine.plain_loop(scene, cfg, init, steps_run)
-        if plain is not None:
-            plains.append(plain)
-    wall = statistics.median(walls)
-    per_sim_s = wall / (steps_run * cfg.dt)
+        if plain_loop is not None:
+            plains.append(plain_loop(scene, cfg, init, steps_run))
+    disk_steps = steps_run * n
+    wall, cpu = statistics.median(walls), statistics.median(cpus)
+    per_sim_s, cpu_per_sim_s = wall / (steps_run * cfg.dt), cpu / (steps_run * cfg.dt)
     setup = place_s + (statistics.median(setups) if all(math.isfinite(x) for x in setups) else 0.0)
-    run_s = RUN_PERIODS * scene.period * per_sim_s
+    setup_cpu = place_cpu + statistics.median(setup_cpus)
+    run_s, run_cpu = RUN_PERIODS * scene.period * per_sim_s, RUN_PERIODS * scene.period * cpu_per_sim_s
     row = {"engine": name, "n": n, "dish_radius": scene.dish_radius, "dt": cfg.dt, "steps": steps_run,
-           "repeats": repeats, "ns_per_disk_step": wall / (steps_run * n) * 1e9,
-           "ns_min": min(walls) / (steps_run * n) * 1e9, "ns_max": max(walls) / (steps_run * n) * 1e9,
+           "repeats": repeats, "ns_per_disk_step": wall / disk_steps * 1e9,
+           "ns_min": min(walls) / disk_steps * 1e9, "ns_max": max(walls) / disk_steps * 1e9,
            "s_per_sim_s": per_sim_s, "place_s": place_s, "setup_s": setup, "setup_share": setup / (setup + run_s),
-           "teardown_s": statistics.median(downs), **ran}
+           "teardown_s": statistics.median(downs), **ran,
+           "cpu_ns_per_disk_step": cpu / disk_steps * 1e9, "cpu_ns_min": min(cpus) / disk_steps * 1e9,
+           "cpu_ns_max": max(cpus) / disk_steps * 1e9, "cpu_s_per_sim_s": cpu_per_sim_s, "setup_cpu_s": setup_cpu,
+           "setup_share_cpu": setup_cpu / (setup_cpu + run_cpu)}
     if plains:
-        plain = statistics.median(plains)
-        row.update(plain_ns_per_disk_step=plain / (steps_run * n) * 1e9,
-                   vs_plain=statistics.median(w / p for w, p in zip(walls, plains, strict=True)))
+        pw, pc = zip(*plains, strict=True)
+        row.update(plain_ns_per_disk_step=statistics.median(pw) / disk_steps * 1e9,
+                   vs_plain=statistics.median(w / p for w, p in zip(walls, pw, strict=True)),
+                   plain_cpu_ns_per_disk_step=statistics.median(pc) / disk_steps * 1e9,
+                   vs_plain_cpu=statistics.median(c / p for c, p in zip(cpus, pc, strict=True)))
     return row
 
 
@@ -186,38 +212,64 @@ def exponent(df: pd.DataFrame, engine: str, n_min: int = 1000, column: str = "ns
     return float(np.polyfit(np.log(g.n), np.log(g[column]), 1)[0])
 
 
+def label(g: pd.DataFrame, name: str) -> str:
+    """A legend's words for engine ``name``'s rows ``g``: what ran (backend, frame, dt)."""
+    backends = "/".join(dict.fromkeys(str(b) for b in g.get("backend", pd.Series(["?"]))))
+    frames = "/".join(dict.fromkeys(str(f) for f in g.get("frame", pd.Series(["?"]))))
+    return f"{name} ({backends}, {frames} frame, dt {g.dt.iloc[0]:g} s)"
+
+
 def plot(df: pd.DataFrame, path) -> None:  # noqa: ANN001
+    """Three log-log panels against N: CPU ns per disk-step (median, bars min-max; the plain loop dotted), CPU
+    (and, faint, wall) s per simulated s, set-up CPU (and, faint, wall) s."""
     from studies.figures import use_agg
 
     plt = use_agg()
-    fig, axes = plt.subplots(1, 3, figsize=(15, 6.4))
+    fig, axes = plt.subplots(1, 3, figsize=(16, 6.8))
     a, b, c = axes
+    added: list[str] = []  # panel a's labels in the order drawn (matplotlib lists error bars after lines)
     for k, (name, g) in enumerate(df.groupby("engine", sort=False)):
         g = g.sort_values("n")
         style = engines.get(name).style or {}
         color, marker = style.get("color", f"C{k}"), style.get("marker", "o")
-        a.errorbar(g.n, g.ns_per_disk_step, yerr=[g.ns_per_disk_step - g.ns_min, g.ns_max - g.ns_per_disk_step],
-                   fmt=marker + "-", color=color, capsize=2, label=f"{name} (engine)")
-        if "plain_ns_per_disk_step" in g and g.plain_ns_per_disk_step.notna().any():
-            a.plot(g.n, g.plain_ns_per_disk_step, marker + ":", color=color, mfc="none",
-                   label=f"{name}: plain loop, same space")
-        b.plot(g.n, g.s_per_sim_s, marker + "-", color=color, label=name)
-        c.plot(g.n, g.setup_s, marker + "-", color=color, label=f"{name} set-up")
-        c.plot(g.n, g.teardown_s.clip(lower=1e-5), marker + "--", color=color, mfc="none", label=f"{name} teardown")
-    a.set_ylabel("wall ns per disk-step (median; bars: min-max)")
-    b.set_ylabel("wall s per simulated s (one system)")
-    c.set_ylabel("wall s (set-up: placement + build; teardown)")
+        a.errorbar(g.n, g.cpu_ns_per_disk_step, yerr=[g.cpu_ns_per_disk_step - g.cpu_ns_min,
+                                                      g.cpu_ns_max - g.cpu_ns_per_disk_step],
+                   fmt=marker + "-", color=color, capsize=2, label=label(g, name))
+        added.append(label(g, name))
+        if "plain_cpu_ns_per_disk_step" in g and g.plain_cpu_ns_per_disk_step.notna().any():
+            a.plot(g.n, g.plain_cpu_ns_per_disk_step, marker + ":", color=color, mfc="none",
+                   label=f"{name}: bare library loop, same model and start")
+            added.append(f"{name}: bare library loop, same model and start")
+        b.plot(g.n, g.cpu_s_per_sim_s, marker + "-", color=color, label=f"{name}: CPU")
+        b.plot(g.n, g.s_per_sim_s, marker + ":", color=color, mfc="none", alpha=0.5, label=f"{name}: wall")
+        c.plot(g.n, g.setup_cpu_s, marker + "-", color=color, label=f"{name}: CPU")
+        c.plot(g.n, g.setup_s, marker + ":", color=color, mfc="none", alpha=0.5, label=f"{name}: wall")
+    a.set_ylabel("CPU ns per disk-step (process time; median of repeats, bars: min-max)")
+    a.set_title("stepping loop (checks, reads, recording)", fontsize=9)
+    b.set_ylabel("s per simulated s, one system (solid: CPU; dotted: wall)")
+    b.set_title("a simulated second", fontsize=9)
+    c.set_ylabel("set-up s: placement + build (solid: CPU; dotted: wall)")
+    c.set_title("set-up", fontsize=9)
+    from matplotlib.ticker import NullFormatter, ScalarFormatter
+
     for ax in axes:
         ax.set_xscale("log")
         ax.set_yscale("log")
+        ax.set_xticks(sorted(int(n) for n in df.n.unique()))
+        ax.xaxis.set_major_formatter(ScalarFormatter())
+        ax.xaxis.set_minor_formatter(NullFormatter())
         ax.set_xlabel("N disks (paper dish at 42, packing fraction 0.591 above)")
         ax.grid(True, which="both", alpha=0.3)
+        handles = dict(zip(*reversed(ax.get_legend_handles_labels()), strict=True))
+        keys = added if ax is a else list(handles)
         # below the panel: inside, it hid points (Bullet at N = 1000 went up behind the left panel's key)
-        ax.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.16), ncol=2)
+        ax.legend([handles[x] for x in keys], keys, fontsize=6.5, loc="upper center", bbox_to_anchor=(0.5, -0.14),
+                  ncol=2)
     runs = df["git_rev"].fillna("unrecorded").nunique() if "git_rev" in df else 1
-    fig.suptitle("swirl bench scaling --only engines: cost against N, every registered engine (shared 2-core "
-                 "machine, short runs" + (";\nrows from more than one run at different loads: see the table's git_rev"
-                                         if runs > 1 else "") + ")")
+    fig.suptitle("swirl bench scaling --only engines: cost against N, every registered engine (process CPU time; "
+                 "shared 2-core machine, run at nice 10, short runs" + (";\nrows from more than one run at different "
+                                                                      "loads: see the table's git_rev"
+                                                                      if runs > 1 else "") + ")")
     fig.tight_layout()
     save_figure(fig, path, dpi=90)
     plt.close(fig)
