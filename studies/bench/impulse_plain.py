@@ -172,13 +172,13 @@ def mu0_words(engine: str) -> str:
 
 
 def sizes(text: str) -> tuple[int, ...]:
-    """``--ns``: a comma list of sizes out of NS (one-line ValueError otherwise)."""
+    """``--ns``: a comma list of sizes out of NS (argparse's one line, naming the option, otherwise)."""
     try:
         got = tuple(sorted({int(x) for x in text.split(",") if x.strip()}))
     except ValueError:
         got = ()
     if not got or set(got) - set(NS):
-        raise ValueError(f"--ns: a comma list out of {','.join(map(str, NS))}, got {text!r}")
+        raise argparse.ArgumentTypeError(f"must be a comma list out of {','.join(map(str, NS))}, got {text!r}")
     return got
 
 

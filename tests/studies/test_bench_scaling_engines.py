@@ -43,3 +43,30 @@ def test_backend_words_come_from_the_run_info():
     assert se._backend({"wall_s": 1.0, "box2d_version": "2.3.10"}) == "box2d 2.3.10"
     assert se._backend({"pybullet_api": 202010061}) == "pybullet 202010061"
     assert se._backend({"wall_s": 1.0}) == "unreported"
+
+
+def test_a_row_times_process_cpu_and_pairs_the_bare_library_loop(monkeypatch):
+    """Process CPU time beside the wall time (a loaded machine inflates wall several-fold), and an engine with a
+    bare library loop (MuJoCo's: studies.bench.plain_loops) paired with it in CPU time too."""
+    pytest.importorskip("mujoco")
+    row = _row(monkeypatch, "mujoco")
+    disk_steps = row["steps"] * 42
+    assert 0 < row["cpu_ns_min"] <= row["cpu_ns_per_disk_step"] <= row["cpu_ns_max"]
+    assert row["cpu_s_per_sim_s"] == pytest.approx(row["cpu_ns_per_disk_step"] * 1e-9 * disk_steps
+                                                   / (row["steps"] * row["dt"]))
+    assert row["plain_cpu_ns_per_disk_step"] > 0 and row["vs_plain_cpu"] > 0
+    assert row["setup_cpu_s"] > 0 and 0 < row["setup_share_cpu"] < 1
+    assert "soft constraints" in row["contact_model"]
+
+
+def test_the_page_names_what_each_engine_ran():
+    import pandas as pd
+
+    from studies.bench.scaling import ran_lines
+
+    df = pd.DataFrame({"engine": ["dem", "dem", "mujoco"], "backend": ["numba", "numpy", "mujoco 3"],
+                       "frame": ["lab", "lab", "lab"], "dt": [5e-5, 5e-5, 2e-4],
+                       "contact_model": ["viscous", "viscous", "soft constraints"]})
+    assert ran_lines(df) == [
+        "- dem ran: viscous; backend numba, the compiled kernel, numpy, the reference path; lab frame; dt = 5e-05 s.",
+        "- mujoco ran: soft constraints; backend mujoco 3; lab frame; dt = 0.0002 s."]
