@@ -9,7 +9,7 @@ import importlib
 from studies import engines
 from studies.options import JOBS, REPEATS, engine_list, out_folder
 
-from .common import bench_folder, out_help
+from .common import bench_folder, out_help, size_list
 
 __all__ = ["register"]
 
@@ -21,7 +21,7 @@ def _cmd_oblique(args: argparse.Namespace) -> int:
 
 
 def register(sub: argparse._SubParsersAction, groups: dict[str, argparse._SubParsersAction]) -> None:
-    from . import accuracy, oblique, profile, scaling
+    from . import accuracy, oblique, profile, scaling, scaling_engines
 
     bench = groups["bench"]
     raw = argparse.RawDescriptionHelpFormatter
@@ -50,6 +50,9 @@ def register(sub: argparse._SubParsersAction, groups: dict[str, argparse._SubPar
     s.add_argument("--engines", type=engine_list, default=None, metavar="LIST",
                    help="with --only engines: re-measure only these engines (comma list) and keep the other "
                    "engines' rows of the existing table (each row names its git revision)")
+    s.add_argument("--ns", type=size_list(scaling_engines.NS), default=None, metavar="LIST",
+                   help="with --only engines: only these sizes (comma list out of the table's N; default all): a "
+                   "size left out is named in the table's page")
     s.set_defaults(func=scaling.cmd_scaling)
     pr = bench.add_parser("profile", help="cProfile of the hot loops -> studies/results/bench/profile/profile_*.txt",
                           description=profile.__doc__, formatter_class=raw)

@@ -3,6 +3,7 @@ timer."""
 
 from __future__ import annotations
 
+import argparse
 import gc
 import os
 from collections.abc import Callable, Mapping
@@ -68,6 +69,21 @@ def page(title: str, command: str, rev: str, start: str, end: str, caveat: str, 
     start and the end) with why its numbers scatter (``caveat``), then ``body`` (the method and the tables)."""
     return (f"# {title}\n\nCommand: `{command}`; git revision {rev}.\nMachine: {start} at the start, {end} at the "
             f"end (shared with other sessions: {caveat}).\n\n{body}\n")
+
+
+def size_list(allowed: tuple[int, ...]) -> Callable[[str], tuple[int, ...]]:
+    """An argparse type for ``--ns``: a comma list out of ``allowed``, sorted; argparse's one line naming the
+    option and the choices otherwise."""
+    def parse(text: str) -> tuple[int, ...]:
+        try:
+            got = tuple(sorted({int(x) for x in text.split(",") if x.strip()}))
+        except ValueError:
+            got = ()
+        if not got or set(got) - set(allowed):
+            raise argparse.ArgumentTypeError(f"must be a comma list out of {','.join(map(str, allowed))}, "
+                                             f"got {text!r}")
+        return got
+    return parse
 
 
 def command(argv_tail: str) -> str:

@@ -47,7 +47,7 @@ import pandas as pd
 from reference_dem import initial_state
 from reference_dem.atomic import save_csv
 from reference_dem.starts import continue_state
-from studies.bench.common import BENCH, command, interleaved, machine_note, table, write_keeping_notes
+from studies.bench.common import BENCH, command, interleaved, machine_note, size_list, table, write_keeping_notes
 from studies.options import REPEATS, out_folder_path
 
 #: ``swirl bench impulse-plain``
@@ -156,7 +156,7 @@ def row(engine: str, n: int, repeats: int) -> dict:
 def add_arguments(ap: argparse.ArgumentParser) -> None:
     ap.add_argument("--engines", default=None,
                     help="comma list of the engines with a plain loop (pymunk, box2d, mujoco, bullet; default all)")
-    ap.add_argument("--ns", type=sizes, default=NS,
+    ap.add_argument("--ns", type=size_list(NS), default=NS,
                     help=f"comma list of sizes, each one of {', '.join(map(str, NS))} (default all)")
     ap.add_argument("--repeats", type=REPEATS, default=11, help="paired rounds, medians quoted (default 11)")
     ap.add_argument("--out", type=out_folder_path, default=None,
@@ -169,17 +169,6 @@ def mu0_words(engine: str) -> str:
     eng, cfg = _engine(engine), _config(engine)
     words = getattr(eng, "describe_contact_in", None)
     return words(cfg, _scene(37, mu0=True)) if callable(words) else eng.describe_contact(cfg)
-
-
-def sizes(text: str) -> tuple[int, ...]:
-    """``--ns``: a comma list of sizes out of NS (argparse's one line, naming the option, otherwise)."""
-    try:
-        got = tuple(sorted({int(x) for x in text.split(",") if x.strip()}))
-    except ValueError:
-        got = ()
-    if not got or set(got) - set(NS):
-        raise argparse.ArgumentTypeError(f"must be a comma list out of {','.join(map(str, NS))}, got {text!r}")
-    return got
 
 
 def run(args: argparse.Namespace) -> int:

@@ -141,7 +141,8 @@ def cmd_engines(args: argparse.Namespace) -> int:
         names = chosen
     rev = git_revision()
     partial = out / f"{prefix}.partial.csv"
-    df = se.run(ns=se.QUICK_NS if args.quick else se.NS, repeats=args.repeats, names=names,
+    ns = se.QUICK_NS if args.quick else (getattr(args, "ns", None) or se.NS)
+    df = se.run(ns=ns, repeats=args.repeats, names=names,
                 progress=lambda line: print(line, file=sys.stderr, flush=True), partial=partial)
     df["git_rev"] = rev
     df = pd.concat([kept, df], ignore_index=True) if not kept.empty else df
@@ -152,6 +153,7 @@ def cmd_engines(args: argparse.Namespace) -> int:
     se.plot(df, out / f"{prefix}.png")
     elapsed = time.perf_counter() - t0
     cmd = command("scaling --only engines" + (f" --engines {','.join(only)}" if only else "")
+                  + (f" --ns {','.join(map(str, ns))}" if getattr(args, "ns", None) else "")
                   + (" --quick" if args.quick else "") + f" --repeats {args.repeats}")
     cols = [c for c in ("engine", "backend", "frame", "n", "dt", "steps", "cpu_ns_per_disk_step", "cpu_ns_min",
                         "cpu_ns_max", "cpu_s_per_sim_s", "ns_per_disk_step", "setup_cpu_s", "setup_s",
@@ -188,6 +190,9 @@ def cmd_engines(args: argparse.Namespace) -> int:
         if absent:
             lines.append(f"- {name} has no row at N = {', '.join(map(str, absent))}: not run in the run its rows "
                          "come from.")
+    left = sorted(set(se.NS) - set(ns)) if getattr(args, "ns", None) else []
+    if left:
+        lines.append(f"- {', '.join(names)}: N = {', '.join(map(str, left))} not run in this run (left out by --ns).")
     for name, n, est in se.skipped:
         lines.append(f"- {name} at N = {n} not run: its settling alone is estimated at {est:.0f} s "
                      f"(more than {se.SKIP_ABOVE_S:.0f} s, from the registry's cost per disk-step).")
