@@ -1,10 +1,12 @@
 """The performance page's one table of issue 32's ratios (target 7), every row recomputed from the committed
-table it cites: the impulse engines against their plain loops (``swirl bench impulse-plain``, CPU time, and
-``swirl bench scaling --only engines``, wall time of short runs), the soft kernel against its minimal loop and
-the arithmetic floor (``swirl bench kernel``). The page's table must hold exactly these rows, so a row typed by
-hand, or left behind when a table is regenerated, fails here."""
+table it cites: every engine with a bare library loop against it (``swirl bench impulse-plain``, CPU time,
+paired rounds; and ``swirl bench scaling --only engines``, CPU time of short runs), the soft kernel against its
+minimal loop and the arithmetic floor (``swirl bench kernel``). The page's table must hold exactly these rows,
+so a row typed by hand, or left behind when a table is regenerated, fails here."""
 
 from __future__ import annotations
+
+import math
 
 from tests.docs.readme_tables import ROOT, csv, num
 
@@ -17,22 +19,33 @@ def _join(values, spec: str = ".2f") -> str:  # noqa: ANN001
 
 
 def _row(what: str, against: str, ns, ratios, targets, table: str) -> str:  # noqa: ANN001
-    """One Markdown row; ``targets`` one per N (a ratio at most its target is met)."""
-    met = all(r <= t * (1 + 1e-12) for r, t in zip(ratios, targets, strict=True))
-    words = [num(t, "g") for t in targets]
-    target = "≤ " + (words[0] if len(set(words)) == 1 else ", ".join(words))
+    """One Markdown row; ``targets`` one per N (a ratio at most its target is met), None where the issue names
+    no target (measured, not judged)."""
+    if targets is None:
+        target, met = "none", "—"
+    else:
+        words = [num(t, "g") for t in targets]
+        target = "≤ " + (words[0] if len(set(words)) == 1 else ", ".join(words))
+        met = "yes" if all(r <= t * (1 + 1e-12) for r, t in zip(ratios, targets, strict=True)) else "no"
     return (f"| {what} | {against} | {', '.join(str(int(n)) for n in ns)} | {_join(ratios)} | {target} | "
-            f"{'yes' if met else 'no'} | `{table}` |")
+            f"{met} | `{table}` |")
 
 
-def _plain(engine: str, label: str, target: float) -> list[str]:
+#: (engine, the row's words, what its bare loop is) in the table's order.
+PLAIN = (("pymunk", "pymunk engine", "its plain loop"), ("box2d", "Box2D engine", "its plain loop"),
+         ("mujoco", "MuJoCo engine", "a bare `mj_step` loop"), ("bullet", "Bullet engine", "a bare pybullet loop"))
+
+
+def _plain(engine: str, label: str, against: str) -> list[str]:
     g = csv(f"bench/{engine}/bench_{engine}_plain.csv").sort_values("n")
+    target = g.target.iloc[0]
+    targets = None if target is None or math.isnan(target) else [float(target)] * len(g)
     s = csv("bench/scaling/bench_scaling_engines.csv").query("engine == @engine and n in (42, 300, 1000)")
     s = s.sort_values("n")
-    return [_row(label, f"its plain loop (CPU, {int(g.repeats.iloc[0])} paired rounds)", g.n, g.vs_plain,
-                 [target] * len(g), f"bench_{engine}_plain.md"),
-            _row(label, "its plain loop (wall, short runs, 3 repeats)", s.n, s.vs_plain, [target] * len(s),
-                 "bench_scaling_engines.md")]
+    return [_row(label, f"{against} (CPU, {int(g.repeats.iloc[0])} paired rounds)", g.n, g.vs_plain, targets,
+                 f"bench_{engine}_plain.md"),
+            _row(label, f"{against} (CPU, short runs, {int(s.repeats.iloc[0])} repeats)", s.n, s.vs_plain_cpu,
+                 None if targets is None else [targets[0]] * len(s), "bench_scaling_engines.md")]
 
 
 def _kernel(name: str, law: str, part: str, over: str) -> str:
@@ -45,7 +58,7 @@ def _kernel(name: str, law: str, part: str, over: str) -> str:
 
 
 def expected_rows() -> list[str]:
-    return [*_plain("pymunk", "pymunk engine", 1.15), *_plain("box2d", "Box2D engine", 1.2),
+    return [*(row for args in PLAIN for row in _plain(*args)),
             _kernel("bench_kernel", "viscous", "force evaluation", "minimal"),
             _kernel("bench_kernel", "viscous", "whole step", "minimal"),
             _kernel("bench_kernel", "viscous", "whole step", "floor"),
@@ -67,12 +80,32 @@ def page_rows() -> list[str]:
 
 
 def test_every_ratio_row_is_recomputed_from_its_table():
-    rows = [r for r in page_rows() if "not measured" not in r]
-    assert rows == expected_rows()
+    assert page_rows() == expected_rows()
 
 
-def test_the_rows_without_a_measurement_say_so():
-    """MuJoCo against a bare mj_step loop has no paired measurement committed: its row says that, no number."""
-    rest = [r for r in page_rows() if "not measured" in r]
-    assert len(rest) == 1 and "MuJoCo" in rest[0]
-    assert not any(ch.isdigit() for ch in rest[0].split("|")[4])
+def _ratios(engine: str, column: str = "vs_plain") -> str:
+    return _join(csv(f"bench/{engine}/bench_{engine}_plain.csv").sort_values("n")[column])
+
+
+def _span(engine: str, column: str) -> str:
+    g = csv(f"bench/{engine}/bench_{engine}_plain.csv")[column]
+    return f"{num(g.min(), '.2f')}–{num(g.max(), '.2f')}"
+
+
+#: The engines page's sentences on the paired-round tables (docs/engines.md), each recomputed.
+PROSE = (
+    lambda: f"costs {_ratios('pymunk')} times a\n  plain pymunk loop",
+    lambda: f"μ_disk = μ_wall = 0 costs {_span('pymunk', 'mu0_vs_default')} of the default",
+    lambda: f"{_ratios('box2d')} times a plain Box2D loop",
+    lambda: f"the plain loop at μ = 0 costs\n  {_span('box2d', 'mu0_vs_default')} of the default",
+    lambda: f"costs {_ratios('mujoco')} times one bare\n  `mj_step(model, data, steps)` call",
+    lambda: f"At μ = 0 (condim 1) the bare loop costs {_span('mujoco', 'mu0_vs_default')} of the default",
+    lambda: f"costs {_ratios('bullet')} times a bare pybullet loop",
+)
+
+
+def test_the_engines_page_quotes_the_paired_tables():
+    text = " ".join((ROOT / "docs" / "engines.md").read_text().split())
+    for phrase in PROSE:
+        want = " ".join(phrase().split())
+        assert want in text, f"docs/engines.md should say: {want!r}"

@@ -1,9 +1,12 @@
 """``swirl bench impulse-plain`` pairs every engine that has a bare library loop (issue 32 targets 4 and 7:
-MuJoCo and Bullet beside pymunk and Box2D), and refuses a size it has no settings for in one line."""
+MuJoCo and Bullet beside pymunk and Box2D); it and ``swirl bench scaling --only engines`` refuse a ``--ns`` size
+they have no settings for in one line."""
 
 from __future__ import annotations
 
 import importlib.util
+
+import pytest
 
 from studies.bench import impulse_plain as ip
 from studies.bench import plain_loops
@@ -23,10 +26,14 @@ def test_a_dearer_engine_runs_fewer_steps_within_the_caps():
             assert ip.MIN_STEPS <= ip.steps_for(name, n) <= ip.STEPS[n]
 
 
-def test_a_size_without_settings_is_one_line_naming_the_option(capsys):
+@pytest.mark.parametrize(("argv", "sizes"), [(["impulse-plain", "--ns", "40"], "37,300,1000"),
+                                            (["impulse-plain", "--ns", "x"], "37,300,1000"),
+                                            (["scaling", "--only", "engines", "--ns", "500"],
+                                             "42,100,300,1000,3000,10000")])
+def test_a_size_without_settings_is_one_line_naming_the_option(argv, sizes, capsys):
     from studies.cli import main
 
-    assert main(["bench", "impulse-plain", "--ns", "40"]) == 2
+    assert main(["bench", *argv]) == 2
     err = capsys.readouterr().err
-    assert err.startswith("swirl: error:") and "--ns" in err and "37,300,1000" in err
+    assert err.startswith("swirl: error:") and "--ns" in err and sizes in err
     assert "Traceback" not in err and len(err.strip().splitlines()) == 1
