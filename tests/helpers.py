@@ -26,6 +26,22 @@ def make_traj(scene: Scene, t: np.ndarray, pos: np.ndarray, vel: np.ndarray, mov
     )
 
 
+def locked_single_disk(scene: Scene) -> dict:
+    """One disk rolling on the wall at the drive's angular velocity, exactly along the inertial force: the steady
+    state of the rotation regime (in the dish frame a pendulum at its stable point). Lab-frame ``pos`` (1, 2) [cm],
+    ``vel`` (1, 2) [cm/s], ``spin`` (1,) [rad/s]; the centre at :func:`locked_radius` from the dish centre."""
+    rho = locked_radius(scene)
+    pos = scene.dish_position(0.0) + np.array([rho, 0.0])
+    vel = scene.dish_velocity(0.0) + np.array([0.0, scene.sense * scene.omega * rho])
+    spin = -scene.sense * scene.omega * rho / scene.disk_radius  # rolling: no slip at the contact
+    return {"pos": pos[None], "vel": vel[None], "spin": np.array([spin])}
+
+
+def locked_radius(scene: Scene) -> float:
+    """The centre's distance [cm] from the dish centre of :func:`locked_single_disk`'s disk (1e-4 cm off the wall)."""
+    return scene.dish_radius - scene.disk_radius - 1e-4
+
+
 def rigid_rotation(n: int = 7, omega: float = 3.0, periods: float = 6.0, frames: int = 600, seed: int = 0):
     """n disks turning rigidly at ``omega`` about their centre of mass, which rides with the dish."""
     scene = Scene(n=n)

@@ -16,6 +16,7 @@ pytest.importorskip("Box2D", reason="the box2d engine needs the optional package
 
 from swirl_box2d import Box2DSystem, ring_geometry, simulate  # noqa: E402
 from swirl_box2d.world import new_world  # noqa: E402
+from tests.helpers import locked_single_disk  # noqa: E402
 
 CFG = Box2DConfig()
 
@@ -98,15 +99,6 @@ def test_same_inputs_give_identical_trajectory():
     assert not np.array_equal(a.pos, simulate(scene, CFG, periods=2, seed=8).pos)
 
 
-def _locked_single_disk(scene):
-    """One disk rolling on the wall at the drive's angular velocity, along the inertial force."""
-    rho = scene.dish_radius - scene.disk_radius - 1e-4
-    pos = scene.dish_position(0.0) + np.array([rho, 0.0])
-    vel = scene.dish_velocity(0.0) + np.array([0.0, scene.sense * scene.omega * rho])
-    spin = -scene.sense * scene.omega * rho / scene.disk_radius  # rolling: no slip at the contact
-    return {"pos": pos[None], "vel": vel[None], "spin": np.array([spin])}
-
-
 @pytest.mark.parametrize("sense", [1, -1])
 def test_single_disk_rolls_locked_to_the_drive(sense):
     """The rotation regime's steady state: the disk orbits the dish at the drive's w, rolling, trailing the
@@ -115,7 +107,7 @@ def test_single_disk_rolls_locked_to_the_drive(sense):
     scene = Scene(n=1, sense=sense)
     lags = {}
     for m in (96, 384):
-        tr = simulate(scene, CFG.replace(wall_segments=m), periods=10, settle=2, initial=_locked_single_disk(scene))
+        tr = simulate(scene, CFG.replace(wall_segments=m), periods=10, settle=2, initial=locked_single_disk(scene))
         w = obs.block_average(obs.omega_dish_series(tr, wall_only=False), tr.t, min_block_s=scene.period)
         assert w.value == pytest.approx(sense * scene.omega, abs=4 * w.err + 1e-3 * scene.omega)
         rel, _ = tr.dish_frame()

@@ -21,6 +21,7 @@ from swirl_mujoco.contact import fitted_damping, head_on, stiffness  # noqa: E40
 from swirl_mujoco.engine import MujocoSystem  # noqa: E402
 from swirl_mujoco.impacts import head_on_phases, oblique_wall  # noqa: E402
 from swirl_mujoco.model import ring_geometry  # noqa: E402
+from tests.helpers import locked_radius, locked_single_disk  # noqa: E402
 
 CFG = MujocoConfig()
 
@@ -126,21 +127,13 @@ def test_guard_refuses_friction_damping_the_explicit_rows_cannot_take():
         MujocoConfig(friction_damping=9000.0).validate(Scene())
 
 
-def _locked_single_disk(scene):
-    rho = scene.dish_radius - scene.disk_radius - 1e-4
-    pos = scene.dish_position(0.0) + np.array([rho, 0.0])
-    vel = scene.dish_velocity(0.0) + np.array([0.0, scene.sense * scene.omega * rho])
-    spin = -scene.sense * scene.omega * rho / scene.disk_radius
-    return {"pos": pos[None], "vel": vel[None], "spin": np.array([spin])}, rho
-
-
 @pytest.mark.parametrize("sense", [1, -1])
 def test_single_disk_rolling_locked_to_the_drive_spins_at_its_rolling_rate(sense):
     """The wall's contacts see its velocity: a disk rolling with the drive keeps the drive's angular velocity
     and spins at -omega rho / r. (A wall whose contacts saw it at rest would brake the spin to the disk's
     own sliding on a still wall.) Measured: omega within 0.1 %, spin within 0.6 %."""
     scene = Scene(n=1, sense=sense)
-    init, rho = _locked_single_disk(scene)
+    init, rho = locked_single_disk(scene), locked_radius(scene)
     tr = simulate(scene, CFG, periods=6, settle=1, initial=init)
     w = obs.block_average(obs.omega_dish_series(tr, wall_only=False), tr.t, min_block_s=scene.period)
     assert w.value == pytest.approx(sense * scene.omega, rel=3e-3)

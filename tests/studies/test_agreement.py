@@ -22,6 +22,7 @@ from reference_dem import observables as obs
 from reference_dem.dem.config import DemConfig
 from studies import engines
 from swirl_pymunk.config import PymunkConfig
+from tests.helpers import locked_single_disk
 
 
 def _simulate(engine, scene, cfg=None, **kw):
@@ -89,7 +90,6 @@ def test_sliding_wall_impact_coulomb_and_spin_agree():
         assert spin < 0, engine  # a disk sliding counterclockwise along the wall is spun clockwise
 
 
-
 def test_paper_law_as_written_gives_extra_friction_impulse():
     """Finding (README): with the unclipped law, mu |F_N| also acts during the attractive tail, so the
     sliding friction impulse exceeds mu times the net normal impulse by a few per cent."""
@@ -99,18 +99,8 @@ def test_paper_law_as_written_gives_extra_friction_impulse():
     assert 0.02 < excess < 0.10
 
 
-def _locked_single_disk(scene):
-    """One disk rolling on the wall at the drive's angular velocity, exactly along the inertial force:
-    the steady state of the rotation regime (in the dish frame a pendulum at its stable point)."""
-    rho = scene.dish_radius - scene.disk_radius - 1e-4
-    pos = scene.dish_position(0.0) + np.array([rho, 0.0])
-    vel = scene.dish_velocity(0.0) + np.array([0.0, scene.sense * scene.omega * rho])
-    spin = -scene.sense * scene.omega * rho / scene.disk_radius  # rolling: no slip at the contact
-    return {"pos": pos[None], "vel": vel[None], "spin": np.array([spin])}
-
-
 def _single_disk_rotation(engine, scene, cfg=None):
-    traj = _simulate(engine, scene, cfg, periods=10, settle=2, initial=_locked_single_disk(scene))
+    traj = _simulate(engine, scene, cfg, periods=10, settle=2, initial=locked_single_disk(scene))
     w = obs.block_average(obs.omega_dish_series(traj, wall_only=False), traj.t, min_block_s=scene.period)
     return w, obs.phase_lag(traj)
 
