@@ -182,7 +182,10 @@ def pareto_verdicts(kinds: pd.DataFrame) -> pd.DataFrame:
     for engine, g in kinds.groupby("engine", sort=False):
         g = g.reset_index(drop=True)
         cost = g.cost_n37.to_numpy()
+        measured = {k: bool(np.isfinite(g[k].to_numpy(float)).any()) for k in ("err_impact", "err_short", "err_obs")}
         for kind in ("err_impact", "err_short", "err_obs"):
+            if not measured[kind]:  # not measured for this engine (--no-observables): no verdict
+                continue
             err = g[kind].to_numpy(float)
             mask = pareto_mask(cost, err)
             kinds.loc[(kinds.engine == engine), f"front_{kind}"] = mask
@@ -192,8 +195,9 @@ def pareto_verdicts(kinds: pd.DataFrame) -> pd.DataFrame:
                              "cost_n37": cost[i], "error": err[i], "on_front": bool(mask[i]),
                              "cost_factor_to_front": dist, "within_10pct": bool(dist <= 1.1),
                              "front": "; ".join(g.label[mask])})
-        # joint front: non-dominated in cost and all three errors at once
-        e = g[["err_impact", "err_short", "err_obs"]].to_numpy(float)
+        # joint front: non-dominated in cost and every measured kind at once (a kind no setting has, as the
+        # observables under --no-observables, would leave no setting to compare and the verdict vacuous)
+        e = g[[k for k in ("err_impact", "err_short", "err_obs") if measured[k]]].to_numpy(float)
         have = np.isfinite(e).all(1)
         for i in np.flatnonzero(g.is_default.to_numpy()):
             dom = [j for j in np.flatnonzero(have) if j != i and cost[j] <= cost[i] / 1.1 and (e[j] <= e[i]).all()]
@@ -227,6 +231,10 @@ def cmd_accuracy(args: argparse.Namespace) -> int:
         names = engine_list(args.engines)  # an unknown name fails here, naming the choices
     except argparse.ArgumentTypeError as exc:
         raise ValueError(f"--engines: {exc}") from None
+    skip_obs = getattr(args, "no_observables", False)
+    if skip_obs and args.reuse_observables:
+        raise ValueError("--no-observables: not with --reuse-observables (choose one: skip the observable runs, "
+                         "or take them from a table)")
     reused = read_reused(args.reuse_observables) if args.reuse_observables else None  # checked before any work
     settings = wp.unique([s for name in names for s in family(name).settings(args.quick)])
     load0 = machine_note()
@@ -257,15 +265,19 @@ def cmd_accuracy(args: argparse.Namespace) -> int:
     plan = obs_plan(args.quick)
     obs_labels = {} if args.quick else {
         name: family(name).obs_subset([s for s in settings if s.engine == name]) for name in names}
-    if reused is not None:
-        raw = reused
-        print(f"observable runs reused from {args.reuse_observables} ({len(raw)} runs)", file=sys.stderr)
+    if skip_obs:  # --no-observables: no observable runs, no obs tables; err_obs stays NaN
+        comb, obs_err = pd.DataFrame(), pd.DataFrame()
+        print("observable runs skipped (--no-observables)", file=sys.stderr)
     else:
-        raw = run_observables(settings, plan, args.jobs, obs_labels)
-    save_csv(raw, out / f"{prefix}_obs_runs.csv", index=False)
-    comb = wp.combine_seeds(raw)
-    obs_err = wp.observable_errors(comb, "reference")
-    save_csv(obs_err, out / f"{prefix}_obs.csv", index=False)
+        if reused is not None:
+            raw = reused
+            print(f"observable runs reused from {args.reuse_observables} ({len(raw)} runs)", file=sys.stderr)
+        else:
+            raw = run_observables(settings, plan, args.jobs, obs_labels)
+        save_csv(raw, out / f"{prefix}_obs_runs.csv", index=False)
+        comb = wp.combine_seeds(raw)
+        obs_err = wp.observable_errors(comb, "reference")
+        save_csv(obs_err, out / f"{prefix}_obs.csv", index=False)
 
     # bench_accuracy_cost.csv: the (one) engine whose family names a cost baseline (pymunk: straightforward)
     with_baseline = [name for name in names if family(name).cost_baseline is not None]

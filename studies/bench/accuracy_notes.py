@@ -34,6 +34,9 @@ def plot_accuracy(kinds: pd.DataFrame, obs_err: pd.DataFrame, out: Path) -> list
         families = list(dict.fromkeys(g.family))
         colors = {f: plt.cm.tab10(i % 10) for i, f in enumerate(families)}
         for ax, (kind, col, xcol, title) in zip(axes.ravel(), panels, strict=False):
+            if kind == "obs" and not len(obs_err):  # --no-observables: no panel
+                ax.set_visible(False)
+                continue
             if kind == "obs":
                 q, n = col
                 e = obs_err[(obs_err.engine == engine) & (obs_err.n == n)].set_index("label")
@@ -120,6 +123,7 @@ def write_accuracy_md(path, args, kinds, verdicts, obs_err, comb, ratio, plan, p
     cmd = command("accuracy" + (" --quick" if args.quick else "") + f" --jobs {args.jobs} --repeats {args.repeats}"
                    + (f" --engines {args.engines}" if args.engines != ",".join(registry.DEFAULT_STUDY_ENGINES) else "")
                    + (f" --reuse-observables {args.reuse_observables}" if args.reuse_observables else "")
+                   + (" --no-observables" if getattr(args, "no_observables", False) else "")
                    + (f" --out {args.out}" if out_given else ""))
     L = [f"# Work-precision of {', '.join(names)} (`{cmd}`)\n",
          f"Produced by `{cmd}` (every bench_accuracy*.csv and .png here), {elapsed:.0f} s wall. Machine: "
@@ -151,6 +155,9 @@ def write_accuracy_md(path, args, kinds, verdicts, obs_err, comb, ratio, plan, p
         L += [f"**Observable runs reused** from `{args.reuse_observables}` (`--reuse-observables`): they were made "
               "by the same command without that option, at the nominal dt of each label (the short-horizon dt "
               "rounding changes dt by at most 1.2 %).\n"]
+    if getattr(args, "no_observables", False):
+        L += ["**Observable level not run** (`--no-observables`): err_obs is empty, so the verdicts above are on "
+              "cost, impact and short-horizon errors alone (the joint one over those two kinds).\n"]
     if len(obs_err):
         ns = ", ".join(str(n) for n in sorted(set(obs_err.n)))
         L += [f"## Observable level: comparisons outside 2 sigma (N = {ns}; f and Omega_L)\n",
@@ -182,16 +189,16 @@ def write_accuracy_md(path, args, kinds, verdicts, obs_err, comb, ratio, plan, p
               table(pd.DataFrame(rows)), ""]
     if len(ratio):
         base = ratio.attrs.get("engine", "")
-        pm = obs_err[(obs_err.engine == base)]
         pm_default = list(kinds[kinds.is_default & (kinds.engine == base)].label)
-        within = pm[pm.label.isin(pm_default + ["straightforward"])][["label", "n", "f", "f_err", "f_ref", "d_f",
-                                                                        "sigma_f", "within_f"]]
+        within = obs_err[(obs_err.engine == base) & obs_err.label.isin(pm_default + ["straightforward"])][
+            ["label", "n", "f", "f_err", "f_ref", "d_f", "sigma_f", "within_f"]] if len(obs_err) else pd.DataFrame()
         L += [f"## Target: {base} default costs <= 1/2 of the straightforward set-up per simulated second\n",
               "Alternating runs of 4 periods from the same placement (placement not timed), same process "
               "(bench_accuracy_cost.csv); ratio = default / straightforward in CPU time (wall_ratio: in wall time).\n",
               table(ratio[["n", "default_cpu_per_sim_s", "straightforward_cpu_per_sim_s", "ratio", "wall_ratio"]]),
               f"\nMedian ratio over N: {ratio.ratio.median():.3g}; max {ratio.ratio.max():.3g}.\n",
-              f"f of both against the converged {base} run (within = |d| <= 2 sigma):\n", table(within), ""]
+              *([f"f of both against the converged {base} run (within = |d| <= 2 sigma):\n", table(within)]
+                if len(within) else []), ""]
     if plots:
         L += ["## Plots\n"] + [f"![{p.stem}]({p.name})" for p in plots] + [""]
     write_keeping_notes(path, "\n".join(L))

@@ -37,6 +37,9 @@ def register(sub: argparse._SubParsersAction, groups: dict[str, argparse._SubPar
     p.add_argument("--reuse-observables", default=None, metavar="CSV",
                    help="take the observable runs from this bench_accuracy_obs_runs.csv instead of rerunning them "
                    "(the slow part, ~15 min on 2 cores); cost, impact and short-horizon are always measured")
+    p.add_argument("--no-observables", action="store_true",
+                   help="skip the observable runs: cost, impact and short-horizon only (the observable columns "
+                   "stay empty and the verdicts name the kinds measured); not with --reuse-observables")
     p.set_defaults(func=accuracy.cmd_accuracy)
     s = bench.add_parser("scaling", help="cost per step against N (paper dish and big dishes), batched throughput",
                          description=scaling.__doc__, formatter_class=raw)

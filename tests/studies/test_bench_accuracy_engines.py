@@ -63,3 +63,33 @@ def test_the_notes_name_only_the_engines_that_ran(tmp_path):
     assert "bullet: dt = 2.5e-05 s, iterations = 100" in text  # its short-horizon reference
     assert "bullet's own plan: N = 37, 2 seeds" in text and "(bullet: e_disk, e_wall)" in text
     assert "pymunk" not in text and "Gear-5" not in text and "both engines" not in text
+
+
+def test_verdicts_without_observables_are_over_the_kinds_measured():
+    # --no-observables leaves err_obs NaN everywhere: a joint verdict over all three kinds then compared no
+    # setting and said "on the front" of a default that a cheaper, more accurate setting dominates.
+    kinds = pd.DataFrame([
+        {"engine": "bullet", "family": "dt", "label": "dt=0.0002", "is_default": True, "cost_n37": 3.5,
+         "err_impact": 8e-3, "err_short": 6e-3, "err_obs": float("nan")},
+        {"engine": "bullet", "family": "dt", "label": "dt=0.0005", "is_default": False, "cost_n37": 1.5,
+         "err_impact": 7e-3, "err_short": 5e-3, "err_obs": float("nan")}])
+    verdicts = accuracy.pareto_verdicts(kinds.copy())
+    assert list(verdicts.kind) == ["impact", "short", "joint (all three)"]
+    joint = verdicts.set_index("kind").loc["joint (all three)"]
+    assert not joint.on_front and joint.front == "dominated by: dt=0.0005"
+
+
+def test_swirl_bench_accuracy_no_observables_writes_no_observable_tables(tmp_path, capsys):
+    from studies.cli import main
+
+    out = tmp_path / "acc"
+    assert main(["bench", "accuracy", "--quick", "--engines", "pymunk", "--repeats", "1", "--no-observables",
+                 "--out", str(out)]) == 0
+    assert not any(out.glob("bench_accuracy_quick_obs*.csv"))
+    settings = pd.read_csv(out / "bench_accuracy_quick_settings.csv")
+    assert settings.err_obs.isna().all() and settings.err_short.notna().all()
+    assert "obs" not in set(pd.read_csv(out / "bench_accuracy_quick_pareto.csv").kind)
+    text = (out / "bench_accuracy_quick.md").read_text()
+    assert "--no-observables" in text and "Observable level not run" in text
+    assert main(["bench", "accuracy", "--no-observables", "--reuse-observables", "x.csv", "--out", str(out)]) == 2
+    assert "--no-observables: not with --reuse-observables" in capsys.readouterr().err
