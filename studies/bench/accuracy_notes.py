@@ -27,16 +27,14 @@ def plot_accuracy(kinds: pd.DataFrame, obs_err: pd.DataFrame, out: Path) -> list
         panels = [("impact", "err_impact", "cost_n37", "impact: max rel. error (e, t_c, spin)"),
                   ("short", "short_rms_n10", "cost_n10", "short horizon T/20, N=10: RMS dpos / r"),
                   ("short", "short_rms_n37", "cost_n37", "short horizon T/20, N=37: RMS dpos / r")]
-        for q in ("f", "omega_l"):
+        for q in ("f", "omega_l") if len(obs_err) else ():  # --no-observables: the first row alone
             for n in PLOT_OBS_NS:
                 panels.append(("obs", (q, n), "cost_n37", f"|d {q}| N={n} [rad/s] (bars: sigma, v: 2 sigma)"))
-        fig, axes = plt.subplots(3, 3, figsize=(15, 12.5))
+        rows = len(panels) // 3
+        fig, axes = plt.subplots(rows, 3, figsize=(15, 12.5 * rows / 3 + (0.6 if rows == 1 else 0)), squeeze=False)
         families = list(dict.fromkeys(g.family))
         colors = {f: plt.cm.tab10(i % 10) for i, f in enumerate(families)}
         for ax, (kind, col, xcol, title) in zip(axes.ravel(), panels, strict=False):
-            if kind == "obs" and not len(obs_err):  # --no-observables: no panel
-                ax.set_visible(False)
-                continue
             if kind == "obs":
                 q, n = col
                 e = obs_err[(obs_err.engine == engine) & (obs_err.n == n)].set_index("label")
