@@ -1,4 +1,5 @@
-"""The Bullet engine (swirl_bullet) against closed forms: restitution per contact kind, Coulomb sliding."""
+"""The Bullet engine (swirl_bullet) against closed forms: restitution per contact kind, Coulomb sliding (on the wall
+and between two disks)."""
 
 from __future__ import annotations
 
@@ -96,3 +97,37 @@ def test_the_wall_guard_measures_a_disk_against_its_own_face_at_any_dish_radius(
     deep = State(pos=[(r_f - 0.7 * r) * NORMAL], vel=[[0.0, 0.0]])
     with pytest.raises(SimulationError, match="disk-wall overlap"):
         simulate(scene, cfg, periods=0.01, initial=deep)
+
+
+def _oblique_disk_disk(slip_over_vn: float, gap: float, vn: float = 10.0):
+    """Two disks closing at ``vn`` [cm/s] along x with a tangential slip ``slip_over_vn`` vn along y, in a still
+    dish; in the frame of the normal at the first step in contact: the restitution, the tangential over the normal
+    impulse, spin r / (2 J_t / m) (both disks) and the contact points' slip after [cm/s]."""
+    scene = Scene(n=2, **STILL)
+    r = scene.disk_radius
+    v0 = np.array([vn / 2, slip_over_vn * vn / 2])
+    tr = simulate(scene, BulletConfig(), periods=0.005, initial=State(pos=[[-r - gap / 2, 0.0], [r + gap / 2, 0.0]],
+                                                                      vel=[v0, -v0]), sample_every=1)
+    d = np.linalg.norm(tr.pos[:, 1] - tr.pos[:, 0], axis=1)
+    k = int(np.argmax(d < 2 * r))  # the first frame in contact: its normal is the impact's
+    n = (tr.pos[k, 1] - tr.pos[k, 0]) / d[k]
+    t = np.array([-n[1], n[0]])
+    dv = tr.vel[-1, 0] - v0  # per unit mass, disk 0
+    j_n, j_t = -dv @ n, dv @ t
+    slip = (tr.vel[-1, 1] - tr.vel[-1, 0]) @ t - r * tr.spin[-1].sum()
+    return scene, 2 * j_n / (2 * v0 @ n) - 1, j_t / j_n, tr.spin[-1] * r / (2 * j_t), slip
+
+
+@pytest.mark.parametrize("gap", [0.0003, 0.0027, 0.0051])
+def test_an_oblique_disk_disk_impact_slides_at_coulombs_mu_or_sticks(gap):
+    # Equal disks: a tangential impulse J_t changes the contact slip by 6 J_t / m, so one sliding throughout needs
+    # slip > 3 mu (1 + e) v_n = 2.5 v_n at mu = 0.5. Measured (gaps put the touch at 1-3 steps): e exact, J_t / J_n
+    # = -mu to 6e-10 at slip 5 v_n; at slip 1 v_n it sticks: no slip left and |J_t / J_n| = 0.20 < mu.
+    scene, e, ratio, spin, slip = _oblique_disk_disk(5.0, gap)
+    assert e == pytest.approx(scene.restitution_disk, abs=1e-6)
+    assert ratio == pytest.approx(-scene.mu_disk, rel=1e-6)
+    np.testing.assert_allclose(spin, 1.0, rtol=1e-6)  # the friction impulse acts at the contact point
+    assert slip < 0  # still sliding the same way: 5 - 2.5 = 2.5 v_n left (measured 26-28 cm/s at v_n = 10)
+    scene, e, ratio, _, slip = _oblique_disk_disk(1.0, gap)
+    assert e == pytest.approx(scene.restitution_disk, abs=1e-6)
+    assert abs(ratio) < 0.9 * scene.mu_disk and abs(slip) < 1e-6 * 10.0
