@@ -102,7 +102,11 @@ def _bullet() -> dict:
     out |= {f"d26_{k}": pm(d.loc[(m, 0.0)], 26) for k, m in (("0", 0.0), ("01", 0.1), ("05", 0.5))}
     out |= {"bnc01": ci(bt.loc[(0.1, 0.0)]), "dnc01": ci(d.loc[(0.1, 0.0)]), "bnc0": ci(bt.loc[(0.0, 0.0)]),
             "dnc0": ci(d.loc[(0.0, 0.0)])}
-    return out
+    # at 0.2 both counter-rotate at N = 26 by more than 2 errors, within 2 combined errors of each other
+    b2, d2 = bt.loc[(0.2, 0.0)], d.loc[(0.2, 0.0)]
+    assert b2.f_26 + 2 * b2.f_26_err < 0 and d2.f_26 + 2 * d2.f_26_err < 0
+    assert abs(b2.f_26 - d2.f_26) < 2 * math.hypot(b2.f_26_err, d2.f_26_err)
+    return out | {"b26_02": pm(b2, 26), "d26_02": pm(d2, 26), "b26_03": pm(bt.loc[(0.3, 0.0)], 26)}
 
 
 def _spring05() -> dict:
@@ -203,6 +207,8 @@ SENTENCES: list[Claim] = [
      "touching is {hmean} cm (99th percentile {hp99} cm) at N = 26", _controlled),
     ("f(26) = {b26_0}, {b26_01} and {b26_05} rad/s at μ_floor = 0, 0.1 and 0.5 against the soft engine's {d26_0}, "
      "{d26_01} and {d26_05}, N_c = {bnc0} and {bnc01} at 0 and 0.1 against {dnc0} and {dnc01}", _bullet),
+    ("At μ_floor = 0.2 Bullet's N = 26 counter-rotates as the viscous law's does, f(26) = {b26_02} against {d26_02} "
+     "rad/s, and faster at 0.3 ({b26_03})", _bullet),
     ("the Cundall–Strack law at μ_floor = 0.5 gives f(26) = {p26} rad/s against {v26} for the viscous law, and "
      "f(37) = {p37} against {v37}", _spring05),
     ("(μ_floor = 0.1: soft engine N_c = {d_nc01}, MuJoCo {m_nc01}, MuJoCo's own study {o_nc01})", _compare),
@@ -258,16 +264,22 @@ def test_the_page_quotes_the_tables(phrase, compute):
 
 def test_where_the_models_put_the_boundary():
     """"Three of the four floor models agree on it": the soft engine's two laws give the experiment's picture up to
-    mu_floor = 0.1 and not at 0.2, Bullet gives the same verdict as both at every mu_floor it ran, MuJoCo alone
-    still gives it at 0.2; at 0.5 every model counter-rotates at N = 26 (no rolling resistance); rolling resistance
+    mu_floor = 0.1 and not at 0.2, Bullet gives the viscous law's verdict at every mu_floor both ran (the
+    Cundall-Strack law's but at 0.2), MuJoCo alone still gives it at 0.2 and not at 0.3; at 0.5 every model
+    counter-rotates at N = 26 (no rolling resistance); rolling resistance
     leaves both laws' verdicts at 0.1 and 0.5 as they are."""
     t = plane_table([RESULTS / "floor", RESULTS / "floor_bullet"]).query("mu_roll == 0")
     v = t.set_index(["engine", "mu_floor"]).verdict
     for law in ("dem", "dem-spring"):
         assert all(v[(law, m)] == "experiment" for m in (0.0, 0.05, 0.1)) and v[(law, 0.2)] != "experiment"
     bullet = sorted(t[t.engine == "bullet"].mu_floor)
-    assert bullet == [0.0, 0.1, 0.5] and all(v[("bullet", m)] == v[("dem", m)] == v[("dem-spring", m)] for m in bullet)
-    assert v[("mujoco", 0.2)] == "experiment"
+    # Bullet's verdict is the viscous law's at every mu_floor both ran, the Cundall-Strack law's but at 0.2 (where
+    # that law's N = 26 is within 2 errors of 0: "undecided")
+    assert bullet == [0.0, 0.1, 0.2, 0.3, 0.5] and all(v[("bullet", m)] == v[("dem", m)] for m in set(bullet) - {0.3})
+    assert all(v[("bullet", m)] == v[("dem-spring", m)] for m in (0.0, 0.1, 0.5))
+    assert v[("dem-spring", 0.2)] == "undecided"
+    assert v[("bullet", 0.2)] == v[("bullet", 0.3)] == "counter at 26"
+    assert v[("mujoco", 0.2)] == "experiment" and v[("mujoco", 0.3)] != "experiment"
     assert {v[(e, 0.5)] for e in ("dem", "dem-spring", "mujoco", "bullet")} == {"counter at 26"}
     # "rolling resistance up to 0.01 does not move that boundary in the soft engine with either tangential law"
     rolled = plane_table([RESULTS / "floor"]).query("engine in ('dem', 'dem-spring') and mu_roll > 0")
