@@ -217,13 +217,19 @@ def _curves(b: Any, c: Any, t: pd.DataFrame) -> None:
         ax.legend(fontsize=6)
 
 
+#: The widest bracket of cells (in mu_floor) over which the f panel draws the boundary of f(26)'s sign.
+BAND_BRACKET = 0.1
+
+
 def _boundary(c: Any, t: pd.DataFrame, engine: str) -> None:
     """Where f(26) changes sign along mu_floor (``studies.floor_boundary``), a band on the f panel ``c``."""
     from .floor_boundary import sign_boundary
 
     b = sign_boundary(t, engine)
-    # only where neighbouring cells place it: a line over a wide bracket (MuJoCo's 0.2-0.5) is no measurement
-    if np.isfinite(b["mu_c"]) and b["above"] - b["below"] <= 0.05 + 1e-9:
+    # only where neighbouring cells place it, at most the grid's step 0.1 apart (the soft laws' fine cells 0.025,
+    # MuJoCo's 0.2-0.3, Bullet's 0.1-0.2): a line over a wider bracket (MuJoCo's 0.2-0.5 before its cells 0.3 and
+    # 0.4 ran) is no measurement
+    if np.isfinite(b["mu_c"]) and b["above"] - b["below"] <= BAND_BRACKET + 1e-9:
         lo, hi = (b["ci_low"], b["ci_high"]) if np.isfinite(b["ci_low"]) else (b["mu_c"], b["mu_c"])
         c.axvspan(lo, hi, color="tab:blue", alpha=0.15, lw=0,
                   label=f"f(26) = 0 at μ_floor = {b['mu_c']:.3f} [{lo:.3f}, {hi:.3f}]\n(linear between the cells "

@@ -41,3 +41,17 @@ def test_the_first_crossing_counts_and_a_flat_row_has_none():
 def test_the_command_line_refuses_bad_arguments_in_one_line(tmp_path, capsys):
     assert main([]) == 2 and main([str(tmp_path / "none")]) == 2 and main([str(tmp_path), "x"]) == 2
     assert capsys.readouterr().err.count("usage:") == 3
+
+
+@pytest.mark.parametrize(("mus", "drawn"), [([0.0, 0.1, 0.2, 0.3, 0.5], True), ([0.0, 0.1, 0.2, 0.5], False)])
+def test_the_f_panel_bands_a_boundary_placed_by_cells_a_grid_step_apart(mus, drawn):
+    """fig_floor_plane.png's f panel: a band where the bracketing cells are at most 0.1 apart (MuJoCo's 0.2-0.3,
+    Bullet's 0.1-0.2), none over a wider bracket (MuJoCo's 0.2-0.5 alone is no measurement)."""
+    from matplotlib.figure import Figure
+
+    from studies.floor_plane import _boundary
+
+    f = {0.0: 3.0, 0.1: 2.0, 0.2: 1.0, 0.3: -0.5, 0.5: -1.0}
+    ax = Figure().add_subplot()
+    _boundary(ax, _table(mus, [f[m] for m in mus], 0.05), "dem")
+    assert (len(ax.patches) == 1) is drawn
