@@ -180,6 +180,8 @@ def cmd_ablation(args: argparse.Namespace) -> int:
         settings = grid_settings(args, preset, "ablation", cells)
         run_grid(args, settings, select_cells(cells, args.only, "variant"), ABLATION_TAGS, ["variant"], "ablation",
                  derive)
+        if args.estimate:  # the plan and estimate printed, nothing run: no summary
+            return 0
     else:
         derive()
     table = made["table"]

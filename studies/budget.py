@@ -123,12 +123,22 @@ def wall_estimate(task_costs: Sequence[float], jobs: int) -> float:
     return max(sum(task_costs) / max(jobs, 1), max(task_costs))
 
 
-def check_budget(what: str, cpu_s: float, wall_s: float, memory: float, jobs: int, yes: bool, lower: str) -> None:
+def check_budget(what: str, cpu_s: float, wall_s: float, memory: float, jobs: int, yes: bool, lower: str,
+                 estimate: bool = False) -> None:
     """Print the estimate of ``what`` on stderr; above the thresholds go on only with ``yes`` or a "y" at a
-    terminal, else raise a one-line ValueError naming ``--yes`` and ``lower`` (the options that shrink it)."""
+    terminal, else raise a one-line ValueError naming ``--yes`` and ``lower`` (the options that shrink it).
+    ``estimate`` (``--estimate``): only print it, never ask or refuse (nothing is started)."""
     line = describe(cpu_s, wall_s, memory, jobs)
     print(f"{what}: {line}", file=sys.stderr, flush=True)
     ram = machine_bytes()
+    if estimate:  # what a run of it would meet, said without asking
+        if ram is not None and memory > ram:
+            print(f"{what}: more memory than this machine has ({_bytes(ram)} of RAM): a run would be refused; "
+                  f"make it smaller ({lower})", file=sys.stderr)
+        elif wall_s > ASK_WALL_S or memory > ASK_MEMORY_BYTES:
+            print(f"{what}: above {_time(ASK_WALL_S)} or {_bytes(ASK_MEMORY_BYTES)}: a run asks first (at a "
+                  "terminal) or needs --yes", file=sys.stderr)
+        return
     if ram is not None and memory > ram:  # would swap or be killed: no answer starts it
         raise ValueError(f"{what} needs more memory than this machine has ({line}; {_bytes(ram)} of RAM), even "
                          f"with --yes: make it smaller ({lower})")

@@ -226,6 +226,8 @@ def cmd_floor(args: argparse.Namespace) -> int:
         settings = floor_settings(args, preset, cells)
         run_grid(args, settings, select_cells(cells, args.only, "cell"), FLOOR_TAGS, ["cell"], "floor", derive,
                  extend_cells=True)
+        if args.estimate:  # the plan and estimate printed, nothing run: no summary
+            return 0
     else:
         derive()
     t, t1 = made["t"]

@@ -44,8 +44,8 @@ def add_grid_options(p: argparse.ArgumentParser, default_out: str) -> None:
                    help="comma-separated cell names to run now (default all; not part of the settings)")
     add_engine_options(p, "engines to run now (not part of the settings: run one, then the other, same folder)",
                        seeds_per_engine=True)
-    add_run_options(p, batch_disks=400, n_boot=1000)
-    p.add_argument("--summary-only", action="store_true", help="only recompute the summary from runs.csv")
+    alone = add_run_options(p, batch_disks=400, n_boot=1000)
+    alone.add_argument("--summary-only", action="store_true", help="only recompute the summary from runs.csv")
     p.add_argument("--start", choices=ENGINE_FREE, default="crystal",
                    help="start protocol of every run (default crystal, today's placement; compress: random "
                    "positions, radii grown; swirl study dense compares all four)")
@@ -99,6 +99,6 @@ def run_grid(args: argparse.Namespace, settings: dict[str, Any], cells: Sequence
                   settings["settle"], settings["configs"], chosen, tuple(cells), tuple(tag_columns), tuple(key_tags),
                   batch_disks=args.batch_disks, start=args.start)
     return sweep.run(settings, growable=GROWABLE, extendable=("cells",) if extend_cells else (),
-                     jobs=args.jobs, scheduler=args.scheduler, yes=args.yes,
+                     jobs=args.jobs, scheduler=args.scheduler, yes=args.yes, estimate=args.estimate,
                      lower="fewer --n, --seeds or cells (--only), shorter --periods, fewer --engines", derive=derive,
                      allow_mixed_physics=args.allow_mixed_physics)

@@ -126,6 +126,8 @@ def cmd_phase(args: argparse.Namespace) -> int:
         if args.axes:
             chosen = [c for c in chosen if c.tags["axis"] in args.axes + ["paper"]]
         run_grid(args, settings, chosen, PHASE_TAGS, ["axis", "value"], "phase", derive)
+        if args.estimate:  # the plan and estimate printed, nothing run: no summary
+            return 0
     else:
         derive()
     t = made["t"]

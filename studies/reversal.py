@@ -157,9 +157,12 @@ def cmd_reversal(args: argparse.Namespace) -> int:
     # The N_c tables are written under the folder's lock, in the runs' provenance entry (studies.derived).
     made: dict[str, pd.DataFrame] = {}
     sweep.run(settings, growable=GROWABLE, jobs=args.jobs, scheduler=args.scheduler, yes=args.yes,
+              estimate=args.estimate,
               lower="--quick, fewer --n or --seeds, shorter --periods, fewer --engines",
               derive=lambda: made.update(summary=summarise(out, n_boot=args.n_boot)),
               allow_mixed_physics=args.allow_mixed_physics)
+    if args.estimate:  # the plan and estimate printed, nothing run: no N_c tables
+        return 0
     summary = made["summary"]
     sys.stderr.flush()
     print(format_nc_table(summary), flush=True)

@@ -185,6 +185,8 @@ def cmd_stiffness(args: argparse.Namespace) -> int:
         check_options(args, settings)
         run_grid(args, settings, select_cells(cells, args.only, "cell"), STIFFNESS_TAGS, ["cell"], "stiffness",
                  derive)
+        if args.estimate:  # the plan and estimate printed, nothing run: no summary
+            return 0
     else:
         derive()
     t = made["t"]

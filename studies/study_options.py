@@ -238,8 +238,9 @@ def chosen_preset(args: argparse.Namespace, presets: Mapping[str, Mapping[str, A
     return presets[smallest_preset(presets)]
 
 
-def add_run_options(p: argparse.ArgumentParser, batch_disks: int, n_boot: int) -> None:
-    """Run length, jobs, batching, bootstrap and scheduler options shared by the studies."""
+def add_run_options(p: argparse.ArgumentParser, batch_disks: int, n_boot: int) -> argparse._MutuallyExclusiveGroup:
+    """Run length, jobs, batching, bootstrap, scheduler and ``--estimate`` options shared by the studies; returns
+    the group ``--estimate`` is in, for a study's options that cannot go with it (a grid's ``--summary-only``)."""
     p.add_argument("--periods", type=real(1, MAX_PERIODS), default=None,
                    help="measured drive periods per run (default: the preset's; < 2 gives nan error bars)")
     p.add_argument("--settle", type=SETTLE, default=None,
@@ -254,9 +255,15 @@ def add_run_options(p: argparse.ArgumentParser, batch_disks: int, n_boot: int) -
     p.add_argument("--yes", action="store_true",
                    help="start without asking even when the estimate (printed before the runs) is above "
                    "15 min or 4 GB; without a terminal a study that large is refused unless --yes is given")
+    alone = p.add_mutually_exclusive_group()
+    alone.add_argument("--estimate", action="store_true",
+                       help="only print the plan (runs to do, runs already done) and the estimated time and "
+                       "memory, after checking every option as a run would, then exit: nothing is run or written "
+                       "(no folder, settings.json, provenance entry or lock)")
     p.add_argument("--scheduler", type=scheduler_address, default=None,
                    help="run on a Dask cluster at this address, tcp://host:port (needs the optional extra: "
                    "pip install -e '.[dask]')")
+    return alone
 
 
 def scheduler_address(text: str) -> str:

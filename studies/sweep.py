@@ -21,6 +21,7 @@ resume with it empty, see ``studies.table``).
 
 from __future__ import annotations
 
+import contextlib
 import json
 import sys
 import warnings
@@ -214,7 +215,7 @@ class Sweep:
 
     def run(self, settings: dict[str, Any], *, growable: Sequence[str] = (), extendable: Sequence[str] = (),
             jobs: int = 2,
-            scheduler: str | None = None, yes: bool = True,
+            scheduler: str | None = None, yes: bool = True, estimate: bool = False,
             lower: str = "--n, --seeds, --periods or --engines",
             derive: Callable[[], object] | None = None, allow_mixed_physics: bool = False) -> ResultTable:
         """Check ``settings`` against ``out/settings.json`` (except the ``growable`` ones, which only add rows
@@ -230,14 +231,18 @@ class Sweep:
         records the analysis settings and the files written), or, with nothing to run, on its own.
 
         Rows made by other physics (``studies.physics``: engine code or settings) than the ones to be added
-        refuse the run in one line unless ``allow_mixed_physics`` (``--allow-mixed-physics``)."""
+        refuse the run in one line unless ``allow_mixed_physics`` (``--allow-mixed-physics``).
+
+        ``estimate`` (``--estimate``): every check, the plan and the estimate are made and printed as for a run,
+        then it returns without running, deriving or writing anything (no folder, lock, table or settings)."""
         self.validate()
         if isinstance(scheduler, str):
             from .dask_executor import check_scheduler
 
             check_scheduler(scheduler)
 
-        with locked(self.out):
+        # An estimate only reads: it takes no lock, which would make the folder and leave a lock file to race.
+        with contextlib.nullcontext() if estimate else locked(self.out):
             # A folder holds one scene (none stored: the paper's).
             check_scene(self.out, settings.get("scene"), settings.get("study"))
             write_settings = check_settings(self.out, dict(settings), upgrade=upgrade_cells, defer=True,
@@ -256,7 +261,7 @@ class Sweep:
             print(f"{self.label} study in {self.out}: {n_runs} runs to do, {done} already done, in {len(tasks)} "
                   f"tasks; jobs = {jobs}" + (f", scheduler {scheduler}" if scheduler else ""), file=sys.stderr)
             if not n_runs:
-                if derive is not None:
+                if derive is not None and not estimate:
                     derive()
                 return table
             physics = check_physics(table, {((*(format_cell(t.tags.get(k, "")) for k in self.key_tags),), t.engine):
@@ -265,11 +270,13 @@ class Sweep:
 
             try:
                 check_budget(f"{self.label} study", sum(weights), wall_estimate(weights, jobs),
-                             self.memory(tasks, jobs), jobs, yes, lower)
+                             self.memory(tasks, jobs), jobs, yes, lower, estimate)
             except ValueError:
                 if fresh:  # not started: leave no empty table behind
                     table.path.unlink(missing_ok=True)
                 raise
+            if estimate:
+                return table
             warn_short(self.periods)
             engines.say_first_use({(t.engine, json.dumps(t.config, sort_keys=True)): t.config for t in tasks})
             write_settings()

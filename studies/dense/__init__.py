@@ -26,6 +26,7 @@ join settings.json); the other settings must match.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import sys
 from pathlib import Path
 from typing import Any
@@ -94,9 +95,12 @@ def cmd_dense(args: argparse.Namespace) -> int:
     out = Path(args.out)
     chosen = list(st["engines"])
     # Engines may be added to a folder later: only the chosen ones' configs are compared.
-    with locked(out):
+    # --estimate only reads: no lock (it would make the folder), and the plan and estimate are all it prints.
+    with contextlib.nullcontext() if args.estimate else locked(out):
         write_settings = check_settings(out, st, tables=("runs.csv", "long.csv"), defer=True)
         _run(args, out, st, chosen, write_settings)
+    if args.estimate:
+        return 0
     if (out / "runs.csv").exists():  # the N_c table (and the long runs) every study prints at its end
         from .plots import study_text
 
@@ -150,7 +154,9 @@ def _run(args: argparse.Namespace, out: Path, st: dict[str, Any], chosen: list[s
                  * max((len(getattr(t, "points", (0,))) for t in phase1), default=1), 0)
     check_budget("dense study", sum(costs), wall_estimate(costs, args.jobs),
                  args.jobs * (PROCESS_BYTES + frames), args.jobs, args.yes,
-                 "fewer --n, --seeds, --starts or --engines, shorter --periods or --long-periods")
+                 "fewer --n, --seeds, --starts or --engines, shorter --periods or --long-periods", args.estimate)
+    if args.estimate:
+        return
     write_settings()
     with provenance(out, git_rev=rev, runs=n_runs, physics=physics,
                     **({"allow_mixed_physics": True} if args.allow_mixed_physics else {})) as entry:
