@@ -93,10 +93,11 @@ class Parser(argparse.ArgumentParser):
                 continue
             new = fresh_out(self.prog)
             action.default = Path(new) if isinstance(action.default, Path) else new
-            # Made on first use and reused after: the same command again resumes it (it is not a new folder).
+            # Made on first use and reused after (not a new folder each time): a study resumes there.
             if action.help:
                 action.help = re.sub(r"default studies/results[^\s);,]*", f"default {new} in the working "
-                                     "directory, resumed by the same command again; the committed results are "
+                                     "directory, used again by the same command (a study resumes there, a "
+                                     "benchmark rewrites its tables); the committed results are "
                                      "written only when --out names them", action.help)
             if self.description:  # a docstring's own "(default studies/results/...)" says the same default
                 self.description = re.sub(r"default studies/results[^\s);,:]*", f"default {new}", self.description)

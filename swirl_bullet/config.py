@@ -32,8 +32,11 @@ class BulletConfig(Record):
             stable dt: 2e-3 s (3e-3 and above trip the deep-overlap guard in both seeds within 3.2 s).
             :meth:`validate` refuses dt > :meth:`dt_limit` (1.02e-3 s at the paper's scene).
         iterations: sequential-impulse sweeps per step (``numSolverIterations``) [-]. Default 50 (pybullet's
-            own default; 10 sweeps cost 0.72 ms a step at N = 37 against 1.15 ms with 50, dt = 1e-3; f against
-            the iterations is not yet measured: ``swirl bench bullet --only iterations``).
+            own default; 10 sweeps cost 0.72 ms a step at N = 37 against 1.15 ms with 50, dt = 1e-3). f at
+            N = 37 shows no resolved dependence on it from 5 to 100 sweeps at dt = 2e-4 (every setting within
+            1.1 sigma of 100 sweeps, resolution +-0.18 rad/s;
+            studies/results/bench/bullet/bench_bullet_iterations.md); the overlaps of touching pairs settle
+            from 25 sweeps on.
         erp: Bullet's error-reduction parameters for contacts and friction (``erp``, ``contactERP``,
             ``frictionERP``) [-]. Default 0 (Bullet's: erp = frictionERP = 0.2,
             contactERP = 0.8): a multibody has no split
