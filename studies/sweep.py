@@ -249,6 +249,8 @@ class Sweep:
                                             grow=growable, extend=extendable)
             fresh = not (self.out / "runs.csv").exists()
             table = self.table()
+            if not estimate:  # under the lock: the file loses its torn/duplicated rows (an estimate writes nothing)
+                table.repair()
             foreign = self.foreign_rows(table)
             if foreign:
                 raise TableError(f"{table.path}: {len(foreign)} row(s) were made with other settings than "

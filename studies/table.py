@@ -299,7 +299,7 @@ class ResultTable:
         self.kinds = dict(kinds or {})
         self.rows: list[dict[str, str]] = []
         self.lines: list[int] = []
-        self._stale_header = False
+        self._stale_header = self._dropped = False
         refuse_link(self.path)  # rows would be appended wherever it points
         if self.path.exists():
             self._load()
@@ -318,8 +318,8 @@ class ResultTable:
                 "or choose another --out folder"
             ) from exc
         lines = text.splitlines(keepends=True)
-        if not lines:
-            self._rewrite([])
+        if not lines:  # an empty file gets its header with the first row (a reader writes nothing)
+            self._stale_header = True
             return
         header = next(csv.reader([lines[0]]))
         unknown = [c for c in header if c not in self.columns]
@@ -339,16 +339,22 @@ class ResultTable:
             said += [f"{filled} filled from each row's other columns"] if filled else []
             print(f"warning: {self.path} predates the columns {missing}; {'; '.join(said)}", file=sys.stderr)
         # The one reader of study tables (studies.rows): torn, wrongly typed (``kinds``) and duplicated rows
-        # are dropped, with one warning naming the file and each line, and the file rewritten without them
-        # (a torn row is redone; a duplicate's first row is kept).
+        # are dropped, with one warning naming the file and each line (a torn row is redone; a duplicate's
+        # first row is kept). The file is rewritten without them only before the first row is appended, as
+        # a stale header is: a reader (show, report, plot, an --estimate) takes no lock and must not write.
         parsed = parse_lines(lines[1:], header, self.key, self.kinds, missing)
-        self._stale_header = header != self.columns
+        self._stale_header = header != self.columns or bool(parsed.dropped)
+        self._dropped = bool(parsed.dropped)
         warn_dropped(self.path, parsed.dropped)
-        if parsed.dropped:
-            self._rewrite(parsed.rows)
         self.rows = parsed.rows
         #: The line of each row in the file as it now is (the header is line 1).
-        self.lines = [k + 2 for k in range(len(parsed.rows))] if parsed.dropped else parsed.lines
+        self.lines = parsed.lines
+
+    def repair(self) -> None:
+        """Rewrite the file without the rows dropped on loading (atomically); only a writer holding the
+        folder's lock calls it (a study's run, even one with nothing left to do)."""
+        if self._dropped:
+            self._rewrite(self.rows)
 
     def _rewrite(self, rows: Iterable[dict[str, str]]) -> None:
         buf = io.StringIO()
@@ -357,7 +363,8 @@ class ResultTable:
         for row in rows:
             writer.writerow([row.get(c, "") for c in self.columns])
         atomic_write_text(self.path, buf.getvalue())
-        self._stale_header = False
+        self._stale_header = self._dropped = False
+        self.lines = [k + 2 for k in range(len(self.rows))]
 
     def key_of(self, row: dict[str, Any]) -> tuple[str, ...]:
         return tuple(_fmt(row[k]) for k in self.key)

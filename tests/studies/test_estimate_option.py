@@ -3,6 +3,8 @@ settings.json, provenance entry, table or lock), in a new folder and in one that
 
 from __future__ import annotations
 
+import csv
+import io
 import shutil
 from pathlib import Path
 
@@ -41,6 +43,25 @@ def test_reversal_estimate_of_a_finished_study_counts_its_runs_and_changes_no_by
     assert main([*TINY, "--estimate", "--out", str(out)]) == 0
     assert "0 runs to do, 1 already done" in capsys.readouterr().err
     assert _files(out) == before
+
+
+def test_an_estimate_of_a_folder_with_a_torn_row_warns_and_changes_no_byte(tmp_path, capsys):
+    """A torn last row (a run killed mid-write) is dropped with its warning, but only a run (under the lock)
+    rewrites the file: an estimate takes no lock, and a write there would race the study that owns the folder."""
+    out = tmp_path / "s"
+    assert main([*TINY, "--out", str(out)]) == 0
+    runs = out / "runs.csv"
+    runs.write_text(runs.read_text() + runs.read_text().splitlines()[1][:40])  # half a second row, no newline
+    before = _files(out)
+    capsys.readouterr()
+    assert main([*TINY, "--n", "5,6", "--estimate", "--out", str(out)]) == 0
+    err = capsys.readouterr().err
+    assert "runs.csv" in err and "line 3" in err and "1 runs to do, 1 already done" in err
+    assert _files(out) == before
+    # The run that follows rewrites the table without the torn row before it appends its own.
+    assert main([*TINY, "--n", "5,6", "--out", str(out)]) == 0
+    rows = list(csv.DictReader(io.StringIO(runs.read_text())))
+    assert sorted(r["n"] for r in rows) == ["5", "6"] and all(None not in r and r["status"] for r in rows)
 
 
 def test_floor_estimate_in_a_new_folder_prints_it_and_creates_nothing(tmp_path, capsys):
