@@ -241,7 +241,9 @@ def check_settings(folder: Path, settings: dict[str, Any],
         if grown and not added:
             said = [f"{k} now {len(v)}, the new at the end" if k in extend else f"{k} now {v}"
                     for k, v in grown.items()]
-            print(f"{path}: extended ({', '.join(said)})", file=sys.stderr)
+            # Deferred (a study's run): written when its runs start, never by an --estimate, so not "extended".
+            print(f"{path}: {'grows' if defer else 'extended'} ({', '.join(said)})"
+                  + ("; written when the runs start" if defer else ""), file=sys.stderr)
 
             def widen() -> None:
                 _write_settings(path, stored)

@@ -40,6 +40,8 @@ def test_reversal_estimate_of_a_finished_study_counts_its_runs_and_changes_no_by
     assert main([*TINY, "--n", "5,6", "--estimate", "--out", str(out)]) == 0
     err = capsys.readouterr().err
     assert "1 runs to do, 1 already done" in err and "reversal study: estimated ~" in err
+    # The N grow in settings.json only when runs start: an estimate must not say the file was "extended".
+    assert "settings.json: grows (n now [5, 6]); written when the runs start" in err and "extended" not in err
     assert main([*TINY, "--estimate", "--out", str(out)]) == 0
     assert "0 runs to do, 1 already done" in capsys.readouterr().err
     assert _files(out) == before
