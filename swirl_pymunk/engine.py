@@ -140,9 +140,17 @@ def stop_steps(frame_steps: np.ndarray, check_every: int) -> np.ndarray:
 
 def plain_loop(scene: Scene, config: PymunkConfig, pos: np.ndarray, vel: np.ndarray, steps: int) -> float:
     """Wall seconds of ``steps`` steps of a plain pymunk script on the space :func:`simulate` builds (same
-    scene, dt, iterations, wall, frame): ``dish.velocity = u; space.step(dt)`` (dish frame: ``space.gravity
-    = g``) with the values computed before, no checks, no recording, no reads -- the cost floor the engine
-    is benchmarked against (``swirl bench scaling``). The space is dropped after the timing, outside it."""
+    scene, dt, iterations, wall, frame): ``dish.position = p; dish.velocity = u; space.step(dt)`` (dish frame:
+    ``space.gravity = g``) with the values of :func:`dish_schedule` computed before, no checks, no recording,
+    no reads -- the cost floor the engine is benchmarked against (``swirl bench scaling``). The space is dropped
+    after the timing, outside it.
+
+    The dish is pinned on its path as the engine's drive pins it (module docstring, "Drive without drift"), so
+    the loop integrates the engine's trajectory bit for bit (tests/pymunk/test_pymunk_plain_loop.py) and a ratio
+    of the two is the engine's own work. A loop setting the velocity alone moves the dish one step's travel
+    ahead of x_d(t) (it integrates the chords of the next interval): a different trajectory, which from the
+    benchmark's start at N = 300 made 7 % fewer contacts than the engine's (``swirl bench impulse-plain``'s
+    notes, studies/results/bench/pymunk/bench_pymunk_plain.md)."""
     return plain_loop_times(scene, config, pos, vel, steps)[0]
 
 
@@ -154,18 +162,24 @@ def plain_loop_times(scene: Scene, config: PymunkConfig, pos: np.ndarray, vel: n
     if tweak is not None:
         tweak(system.space)
     dish, space, dt = system.dish, system.space, config.dt
+    step = space.step
+    # The setters the engine's Drive calls (pymunk's generic __setattr__ skipped): the floor is no slower than
+    # the engine's own drive.
     if config.frame == "dish":  # the same loop in the dish frame: the static wall, a gravity per step
         gs = gravity_schedule(scene, dt, 0, steps)
+        set_gravity = type(space).gravity.fset
         t0, c0 = time.perf_counter(), time.process_time()
         for g in gs:
-            space.gravity = g
-            space.step(dt)
+            set_gravity(space, g)
+            step(dt)
     else:
-        _, us = dish_schedule(scene, dt, 0, steps)
+        ps, us = dish_schedule(scene, dt, 0, steps)
+        set_position, set_velocity = type(dish).position.fset, type(dish).velocity.fset
         t0, c0 = time.perf_counter(), time.process_time()
-        for u in us:
-            dish.velocity = u
-            space.step(dt)
+        for p, u in zip(ps, us, strict=True):
+            set_position(dish, p)
+            set_velocity(dish, u)
+            step(dt)
     out = time.perf_counter() - t0, time.process_time() - c0
     system.close()
     return out

@@ -10,8 +10,11 @@ before each, from that same start:
   recorded: what a study run does), its ``info["cpu_s"]`` (the stepping loop: steps, the drive, the safety
   checks, the state reads at the record stops and the recording);
 * ``plain``: the engine's plain loop on the same model and start (``studies.bench.plain_loops``):
-  pymunk and Box2D (``swirl_pymunk.engine.plain_loop_times``, ``swirl_box2d.engine.plain_loop_times``): the
-  drive's chord velocities computed before, then per step the dish's velocity set and one library step;
+  pymunk (``swirl_pymunk.engine.plain_loop_times``): the drive computed before, then per step the dish's
+  position and velocity set as the engine's drive sets them (the engine's trajectory bit for bit,
+  tests/pymunk/test_pymunk_plain_loop.py) and one ``space.step``; Box2D
+  (``swirl_box2d.engine.plain_loop_times``): the drive's chord velocities computed before, then per step the
+  dish's velocity set and one library step;
   MuJoCo (``studies.bench.mujoco_bench.plain_run``): the engine's compiled model, one ``mj_step(model, data,
   steps)`` call, the dish on its own slide-joint orbit (never re-pinned); Bullet
   (``studies.bench.bullet_bench.plain_loop_times``): the engine's world, per step one ``setGravity`` (the dish

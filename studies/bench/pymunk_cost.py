@@ -4,9 +4,10 @@ moves Chipmunk's own cost in large dishes. CGS units.
 Sections (all by default; ``--only plain,frame,knobs`` to pick):
 
 * plain: the engine (``swirl_pymunk.simulate``, default config and frames, positions recorded) against a
-  plain pymunk loop on the same space (``swirl_pymunk.engine.plain_loop_times``: the dish's velocity set, then one
-  ``space.step``, each step) at N = 42, 300, 10^3, 10^4; ``vs_plain`` is the median of the per-pair ratios (target
-  <= 1.15); ``check_us`` and ``read_us`` time one safety check and one state read at that state;
+  plain pymunk loop on the same space (``swirl_pymunk.engine.plain_loop_times``: the dish's position and velocity
+  set, then one ``space.step``, each step: the engine's trajectory bit for bit) at N = 42, 300, 10^3, 10^4;
+  ``vs_plain`` is the median of the per-pair ratios (target <= 1.15); ``check_us`` and ``read_us`` time one
+  safety check and one state read at that state;
 * frame: the engine in the lab and in the dish frame (``PymunkConfig.frame``) at N = 37 in the paper's dish
   and in larger dishes, and the plain loop both ways (``dish_vs_lab`` < 1: the dish frame is cheaper);
 * knobs: the plain loop's cost per disk-step at N = 10^3 ... 10^4 under the settings pymunk exposes that move
