@@ -41,7 +41,7 @@ from reference_dem.state import State
 from reference_dem.trajectory import OPTIONAL_FIELDS, Trajectory
 
 from .config import PymunkConfig
-from .guard import BRUTE_MAX_N, check_state  # noqa: F401 - re-exported (the benchmarks time the check)
+from .guard import BRUTE_MAX_N, Guard, check_state  # noqa: F401 - re-exported (the benchmarks time the check)
 from .space import (  # noqa: F401 - re-exported: the space is part of the engine's public API
     COLUMNS,
     Materials,
@@ -91,6 +91,12 @@ class Drive:
     def __init__(self, system: PymunkSystem, chunk: int = CHUNK, end: int | None = None) -> None:
         self.system, self.chunk, self.end = system, max(1, int(chunk)), end  # end: the run's last step, if known
         self._k0, self._a, self._b = 0, [], []  # settings of steps _k0 .. _k0 + len(_a) - 1
+        # The properties' setters called directly: ``dish.position = p`` goes through pymunk's generic
+        # __setattr__ first (a Python frame per set, ~5 % of a step at N = 42); the same cffi calls either way.
+        # Looked up once: run() is called at every stop.
+        space, dish = system.space, system.dish
+        self._set_position, self._set_velocity = type(dish).position.fset, type(dish).velocity.fset
+        self._set_gravity, self._step, self._dish = type(space).gravity.fset, space.step, dish
 
     def _fill(self, k0: int) -> None:
         sc, dt = self.system.scene, self.system.config.dt
@@ -103,18 +109,13 @@ class Drive:
 
     def run(self, k0: int, k1: int) -> None:
         """Advance from step k0 (t = k0 dt) to step k1: the hot loop, no Python callbacks."""
-        system = self.system
-        space, dish, dt = system.space, system.dish, system.config.dt
-        step = space.step
-        # The properties' setters called directly: ``dish.position = p`` goes through pymunk's generic
-        # __setattr__ first (a Python frame per set, ~5 % of a step at N = 42); the same cffi calls either way.
-        set_position, set_velocity = type(dish).position.fset, type(dish).velocity.fset
-        set_gravity = type(space).gravity.fset
+        space, dish, dt, step = self.system.space, self._dish, self.system.config.dt, self._step
+        set_position, set_velocity, set_gravity = self._set_position, self._set_velocity, self._set_gravity
         while k0 < k1:
             if not self._k0 <= k0 < self._k0 + len(self._a):
                 self._fill(k0)
             i0, i1 = k0 - self._k0, min(k1, self._k0 + len(self._a)) - self._k0
-            if system.frame == "dish":
+            if self.system.frame == "dish":
                 for g in self._a[i0:i1]:
                     set_gravity(space, g)
                     step(dt)
@@ -202,27 +203,34 @@ class PymunkStepper(driver.Stepper):
         self.system = build_space(scene, config, st.pos, st.vel, st.angle, st.spin, t0=0.0)
         self.drive = Drive(self.system, end=self.schedule.total_steps)
         self.dish_err = DishError(scene)  # the lab's kinematic dish against x_d(t); the dish frame's wall stays
-        self._rows: tuple[int, np.ndarray] | None = None
+        self.guard = Guard(self.system, scene.n)
+        # Every stop reads into this one array and the frames are views of it (the driver copies them into its
+        # record before the next stop): no array is made or sliced per stop.
+        rows = self._rows = self.system.read()  # (N+1, 6); its values are overwritten at the first stop
+        c, cv = COLUMNS["pos"], COLUMNS["vel"]
+        self._views = (rows[1:, c : c + 2], rows[1:, cv : cv + 2], rows[1:, COLUMNS["angle"]],
+                       rows[1:, COLUMNS["spin"]], rows[0, c : c + 2])
+        self._k = -1  # the step the rows were read at
 
     def step(self, k0: int, k1: int) -> None:
         self.drive.run(k0, k1)
 
     def check(self, k: int) -> None:
-        rows = self.system.read()
-        self._rows = (k, rows)
-        check_state(self.system, rows, k * self.dt, contacts=k > 0)  # after a step, the contacts are these positions'
+        self._k = k  # after a step (k > 0) the space's contacts are these positions'
+        self.guard(self.system.read_into(self._rows), k * self.dt, k > 0)
 
     def read(self, k: int) -> driver.Frame:
-        rows = self._rows[1] if self._rows is not None and self._rows[0] == k else self.system.read()
-        scene, t, c, cv = self.scene, k * self.dt, COLUMNS["pos"], COLUMNS["vel"]
-        p, v = rows[1:, c : c + 2], rows[1:, cv : cv + 2]
+        if self._k != k:
+            self.system.read_into(self._rows)
+            self._k = k
+        p, v, angle, spin, dish = self._views
+        t = k * self.dt
         if self.system.frame == "dish":  # back to the lab with the x_d and u the start was transformed with
-            p, v = to_lab_frame(scene, self.dt, t, p, v)
-            dish = scene.dish_position(t)
-        else:
-            dish = rows[0, c : c + 2]
-            self.dish_err.add(t, float(dish[0]), float(dish[1]))
-        return p, v, rows[1:, COLUMNS["angle"]], rows[1:, COLUMNS["spin"]], dish
+            p, v = to_lab_frame(self.scene, self.dt, t, p, v)
+            return p, v, angle, spin, self.scene.dish_position(t)
+        x, y = dish.tolist()
+        self.dish_err.add(t, x, y)
+        return p, v, angle, spin, dish
 
     def info(self) -> dict[str, Any]:
         system = self.system

@@ -79,65 +79,82 @@ def check_state(system: PymunkSystem, rows: np.ndarray, t: float, brute_max_n: i
     ``rows``: :meth:`PymunkSystem.read` (N+1, 6); ``t`` [s] names the time in the error; ``brute_max_n``
     (default ``BRUTE_MAX_N``) the all-pairs limit of the exact disk-disk test; ``contacts``: the space's
     arbiters were made at these positions (a step ran since the state was set), so the exact test runs only
-    when one of them is deeper than the limit (module docstring).
+    when one of them is deeper than the limit (module docstring). :class:`Guard` with its set-up made each call.
     """
-    scene, cfg = system.scene, system.config
-    r, big_r = scene.disk_radius, scene.dish_radius
-    limit = cfg.max_overlap_fraction * r
-    c = COLUMNS["pos"]
-    brute = len(rows) - 1 <= (BRUTE_MAX_N if brute_max_n is None else brute_max_n)
-    # The compiled pass clears a state a hair inside the limits (1e-12 relative); anything else, and every
-    # state without numba, goes through the numpy test below, which names the problem or clears it too. Between
-    # checks the loop runs Chipmunk, so a check's numpy calls start cold (~75 us at N = 42 against ~20 us
-    # back to back); the compiled pass is one call.
-    fast = compiled() if _clear is _LAZY else _clear
-    if fast is not None and (brute or contacts):
-        wall_sq, closest_sq = limits(big_r, r, limit)
-        if fast(rows, c, wall_sq, closest_sq, brute) and (
-                brute or deepest_contact(system) > -limit + CONTACT_MARGIN):
+    Guard(system, len(rows) - 1, brute_max_n)(rows, t, contacts)
+
+
+class Guard:
+    """:func:`check_state` for one system and N, its set-up (limits, the compiled pass, the all-pairs choice)
+    made once: the engine checks at every stop with one."""
+
+    def __init__(self, system: PymunkSystem, n: int, brute_max_n: int | None = None) -> None:
+        scene, cfg = system.scene, system.config
+        self.system, self.r, self.big_r = system, scene.disk_radius, scene.dish_radius
+        self.limit = cfg.max_overlap_fraction * self.r
+        self.c = COLUMNS["pos"]
+        self.brute = n <= (BRUTE_MAX_N if brute_max_n is None else brute_max_n)
+        # The compiled pass clears a state a hair inside the limits (1e-12 relative); anything else, and every
+        # state without numba, goes through the numpy test (:meth:`exact`), which names the problem or clears it
+        # too. Between checks the loop runs Chipmunk, so a check's numpy calls start cold (~75 us at N = 42
+        # against ~20 us back to back); the compiled pass is one call.
+        self.fast = compiled() if _clear is _LAZY else _clear
+        self.wall_sq, self.closest_sq = limits(self.big_r, self.r, self.limit)
+        self.deep = -self.limit + CONTACT_MARGIN  # an arbiter at most this deep sends the check to the exact test
+
+    def __call__(self, rows: np.ndarray, t: float, contacts: bool = False) -> None:
+        """Check ``rows`` (N+1, 6) at time ``t`` [s] (:func:`check_state`)."""
+        fast, brute = self.fast, self.brute
+        if fast is not None and (brute or contacts) and fast(rows, self.c, self.wall_sq, self.closest_sq, brute) \
+                and (brute or deepest_contact(self.system) > self.deep):
             return
-    if not np.isfinite(rows).all():
-        bad = ~np.isfinite(rows[1:]).all(axis=1)
-        raise SimulationError("NaN or infinite disk state", disk=int(np.argmax(bad)), time=t)
-    x = rows[1:, c] - rows[0, c]
-    y = rows[1:, c + 1] - rows[0, c + 1]
-    sq = x * x + y * y
-    if sq.max() > (big_r - r + limit) ** 2:
-        rad = np.sqrt(sq)
-        i = int(np.argmax(rad))
-        if rad[i] > big_r:
+        self.exact(rows, t, contacts)
+
+    def exact(self, rows: np.ndarray, t: float, contacts: bool) -> None:
+        """The numpy test: raise SimulationError naming the problem, or return."""
+        r, big_r, limit, c, brute = self.r, self.big_r, self.limit, self.c, self.brute
+        if not np.isfinite(rows).all():
+            bad = ~np.isfinite(rows[1:]).all(axis=1)
+            raise SimulationError("NaN or infinite disk state", disk=int(np.argmax(bad)), time=t)
+        x = rows[1:, c] - rows[0, c]
+        y = rows[1:, c + 1] - rows[0, c + 1]
+        sq = x * x + y * y
+        if sq.max() > (big_r - r + limit) ** 2:
+            rad = np.sqrt(sq)
+            i = int(np.argmax(rad))
+            if rad[i] > big_r:
+                raise SimulationError(
+                    f"disk outside the dish (centre {rad[i]:.4g} cm from the dish centre, wall at "
+                    f"{big_r} cm): tunnelled through the wall",
+                    disk=i,
+                    time=t,
+                )
             raise SimulationError(
-                f"disk outside the dish (centre {rad[i]:.4g} cm from the dish centre, wall at "
-                f"{big_r} cm): tunnelled through the wall",
+                f"disk-wall overlap {rad[i] + r - big_r:.4g} cm deeper than max_overlap_fraction*radius = "
+                f"{limit:.4g} cm",
                 disk=i,
                 time=t,
             )
-        raise SimulationError(
-            f"disk-wall overlap {rad[i] + r - big_r:.4g} cm deeper than max_overlap_fraction*radius = "
-            f"{limit:.4g} cm",
-            disk=i,
-            time=t,
-        )
-    n = len(x)
-    if n < 2 or (not brute and contacts and deepest_contact(system) > -limit + CONTACT_MARGIN):
-        return
-    closest = 2 * r - limit  # a pair closer than this overlaps too deeply
-    if brute:
-        ci, cj = _all_pairs(n)
-    else:
-        ci, cj = close_pairs(np.stack([x, y], axis=1), closest * (1 + 1e-12))  # candidates; exact test follows
-        if not ci.size:
+        n = len(x)
+        if n < 2 or (not brute and contacts and deepest_contact(self.system) > self.deep):
             return
-    dx = np.take(x, ci) - np.take(x, cj)
-    dy = np.take(y, ci) - np.take(y, cj)
-    pair_d2 = dx * dx + dy * dy
-    k = int(np.argmin(pair_d2))
-    if pair_d2[k] < closest**2:
-        i, j = int(ci[k]), int(cj[k])
-        depth = 2 * r - math.sqrt(max(pair_d2[k], 0.0))
-        raise SimulationError(
-            f"disk-disk overlap {depth:.4g} cm between disks {i} and {j} deeper than "
-            f"max_overlap_fraction*radius = {limit:.4g} cm",
-            disk=i,
-            time=t,
-        )
+        closest = 2 * r - limit  # a pair closer than this overlaps too deeply
+        if brute:
+            ci, cj = _all_pairs(n)
+        else:
+            ci, cj = close_pairs(np.stack([x, y], axis=1), closest * (1 + 1e-12))  # candidates; exact test follows
+            if not ci.size:
+                return
+        dx = np.take(x, ci) - np.take(x, cj)
+        dy = np.take(y, ci) - np.take(y, cj)
+        pair_d2 = dx * dx + dy * dy
+        k = int(np.argmin(pair_d2))
+        if pair_d2[k] < closest**2:
+            i, j = int(ci[k]), int(cj[k])
+            depth = 2 * r - math.sqrt(max(pair_d2[k], 0.0))
+            raise SimulationError(
+                f"disk-disk overlap {depth:.4g} cm between disks {i} and {j} deeper than "
+                f"max_overlap_fraction*radius = {limit:.4g} cm",
+                disk=i,
+                time=t,
+            )

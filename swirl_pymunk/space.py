@@ -183,10 +183,15 @@ def _fast_reader(space: pymunk.Space, buf: pb.Buffer, each: str, callback: str, 
     except Exception:  # noqa: BLE001 - any drift of pymunk's internals (names, struct): the public call instead
         return None
 
+    view: list = [None, None, -1]  # (the buffer's address, its numpy view, its length): made again if either moves
+
     def read() -> np.ndarray:
         floats.num = ints.num = 0
         run(ptr, func, data)
-        return np.frombuffer(ffi.buffer(floats.arr, size * floats.num), dtype=np.float64).reshape(-1, stride)
+        arr, num = floats.arr, floats.num
+        if num != view[2] or arr != view[0]:  # the first read, or pymunk grew (moved) its buffer
+            view[:] = arr, np.frombuffer(ffi.buffer(arr, size * num), dtype=np.float64).reshape(-1, stride), num
+        return view[1]
 
     return read
 
@@ -219,6 +224,11 @@ class PymunkSystem:
     def read(self) -> np.ndarray:
         """All bodies' [angle, x, y, vx, vy, spin] rows (N+1, 6), row 0 the dish (a copy), in the space's
         frame (:attr:`frame`; in the dish frame row 0 is the static wall's, all zeros)."""
+        return self.read_into(np.empty((len(self.disks) + 1, _LAYOUT.float_stride)))
+
+    def read_into(self, out: np.ndarray) -> np.ndarray:
+        """:meth:`read` written into ``out`` (N+1, 6) and returned: the engine's stops read into one array and
+        keep views of it, no array made per read."""
         if self._fast is not None:
             flat = self._fast()
         else:
@@ -226,9 +236,9 @@ class PymunkSystem:
             pb.get_space_bodies(self.space, _FIELDS, self._buf)
             flat = np.frombuffer(self._buf.float_buf(), dtype=np.float64).reshape(-1, _LAYOUT.float_stride)
         if not self._static:
-            return flat.copy()
-        out = np.empty_like(flat)
-        out[0], out[1:] = flat[-1], flat[:-1]
+            np.copyto(out, flat)
+        else:
+            out[0], out[1:] = flat[-1], flat[:-1]
         return out
 
     def close(self) -> None:
