@@ -19,9 +19,11 @@ Writes studies/results/bench/mujoco/bench_mujoco_{impacts,friction,dt,condim,com
 from __future__ import annotations
 
 import argparse
+import contextlib
 import math
 import subprocess
 import time
+from collections.abc import Iterator
 from pathlib import Path
 
 import pandas as pd
@@ -62,6 +64,41 @@ def plain_run(scene: Scene, config, initial: dict, steps: int):  # noqa: ANN001,
     t0, c0 = time.perf_counter(), time.process_time()
     mujoco.mj_step(system.model, system.data, steps)
     return time.perf_counter() - t0, time.process_time() - c0, system
+
+
+@contextlib.contextmanager
+def one_build() -> Iterator[dict[str, int]]:
+    """MuJoCo's model compiled once per model within the block (``studies.bench.plain_loops.one_build``): every
+    ``swirl_mujoco.engine.MujocoSystem`` built inside it, the engine's and the bare loop's, gets a copy
+    (``mj_copyModel``: the compiled arrays copied, milliseconds) of the first MjModel compiled from the same MJCF
+    text instead of compiling it again (31 s CPU at N = 10^4, ``bench_mujoco_compile_condim.md``). Same text,
+    same compiled model: the copy steps bit for bit as a fresh compile does (``tests/mujoco/test_mujoco_one_build.py``);
+    each system still gets its own fresh MjData. Yields ``{"built": compiles, "reused": copies handed out}``.
+    The engine's code is left as it is (it is part of the rows' physics fingerprint): the block swaps the
+    ``build`` its systems call, and puts it back on leaving."""
+    import copy
+
+    from swirl_mujoco import engine
+    from swirl_mujoco.model import mjcf
+
+    real = engine.build
+    models: dict[str, object] = {}
+    counts = {"built": 0, "reused": 0}
+
+    def build(scene: Scene, config, params: dict):  # noqa: ANN001, ANN202
+        key = mjcf(scene, config, params)
+        if key in models:
+            counts["reused"] += 1
+        else:
+            models[key] = real(scene, config, params)
+            counts["built"] += 1
+        return copy.copy(models[key])
+
+    engine.build = build
+    try:
+        yield counts
+    finally:
+        engine.build = real
 
 
 def plain_loop_times(scene: Scene, config, initial: dict, steps: int) -> tuple[float, float]:  # noqa: ANN001

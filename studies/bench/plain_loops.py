@@ -14,10 +14,16 @@ registered engine, as
 
 Either returns the (wall, CPU) seconds of ``steps`` steps from ``initial`` ({"pos" (N, 2) [cm], "vel" (N, 2)
 [cm/s], optional "angle", "spin" (N,)}, lab frame, t = 0); the model's build is outside the timing.
+
+An engine whose build is the dear part of a point (MuJoCo's compiler: 31 s CPU at N = 10^4) may offer, the same
+two ways, ``one_build()``: a context manager within which every build of a model already built in the block
+reuses that build (a copy of it) instead of building it again; it yields a dict counting ``built`` and
+``reused``. ``swirl bench scaling --only engines`` times one point inside it (:func:`one_build`).
 """
 
 from __future__ import annotations
 
+import contextlib
 import importlib
 from collections.abc import Callable
 from typing import Any
@@ -28,19 +34,31 @@ from reference_dem import Scene
 PlainLoop = Callable[[Scene, Any, dict, int], tuple[float, float]]
 
 
-def plain_loop_times(name: str) -> PlainLoop | None:
-    """Registered engine ``name``'s plain loop (module docstring), or None if it has none."""
+def _hook(name: str, attr: str) -> Callable[..., Any] | None:
+    """Registered engine ``name``'s ``attr``: the adapter's own, else a module-level one of its ``benches``."""
     from studies import engines
 
     entry = engines.get(name)
-    own = getattr(entry, "plain_loop_times", None)
+    own = getattr(entry, attr, None)
     if callable(own):
         return own
     for module in getattr(entry, "benches", ()):
-        found = getattr(importlib.import_module(module), "plain_loop_times", None)
+        found = getattr(importlib.import_module(module), attr, None)
         if callable(found):
             return found
     return None
+
+
+def plain_loop_times(name: str) -> PlainLoop | None:
+    """Registered engine ``name``'s plain loop (module docstring), or None if it has none."""
+    return _hook(name, "plain_loop_times")
+
+
+def one_build(name: str) -> contextlib.AbstractContextManager[dict[str, int] | None]:
+    """Registered engine ``name``'s ``one_build()`` context (module docstring), or one that yields None (every
+    build is made afresh) for an engine without one."""
+    hook = _hook(name, "one_build")
+    return hook() if hook is not None else contextlib.nullcontext()
 
 
 def names() -> tuple[str, ...]:

@@ -129,7 +129,8 @@ def cmd_engines(args: argparse.Namespace) -> int:
     missing = [n for n in engines.names() if n not in names]
     only = getattr(args, "engines", None)
     kept = pd.DataFrame()
-    if only:  # re-measure these, keep the other engines' rows (with the revision each was made at)
+    ns = se.QUICK_NS if args.quick else (getattr(args, "ns", None) or se.NS)
+    if only:  # re-measure these at ns; keep the table's other rows (with the revision each was made at)
         chosen = list(only)
         bad = [n for n in chosen if n not in names]
         if bad:
@@ -137,15 +138,16 @@ def cmd_engines(args: argparse.Namespace) -> int:
                              f"{', '.join(names)}")
         if (out / f"{prefix}.csv").exists():
             old = pd.read_csv(out / f"{prefix}.csv")
-            kept = old[~old.engine.isin(chosen)]
+            kept = old[~(old.engine.isin(chosen) & old.n.isin(ns))]
         names = chosen
     rev = git_revision()
     partial = out / f"{prefix}.partial.csv"
-    ns = se.QUICK_NS if args.quick else (getattr(args, "ns", None) or se.NS)
     df = se.run(ns=ns, repeats=args.repeats, names=names,
                 progress=lambda line: print(line, file=sys.stderr, flush=True), partial=partial)
     df["git_rev"] = rev
     df = pd.concat([kept, df], ignore_index=True) if not kept.empty else df
+    if "setup_builds" in df:  # rows made before the column: their set-up was the median of one build per repeat
+        df["setup_builds"] = df.setup_builds.fillna(df.repeats).astype(int)
     order = {n: i for i, n in enumerate(engines.names())}
     df = df.sort_values(["engine", "n"], key=lambda c: c.map(order) if c.name == "engine" else c, kind="stable")
     save_csv(df, out / f"{prefix}.csv", index=False)
@@ -168,9 +170,9 @@ def cmd_engines(args: argparse.Namespace) -> int:
              "ratios to the bare library loop (`vs_plain_cpu`, CPU; `vs_plain`, wall) are medians of per-repeat "
              "ratios of interleaved runs in the same process. See the module docstring of "
              "studies/bench/scaling_engines.py for the columns. "
-             + (f"Rows of {', '.join(names)} made now at git revision {rev}; the others kept from the earlier run "
-                "(column git_rev; that run's machine state was not recorded per row).\n" if only else
-                f"Git revision {rev}.\n"),
+             + (f"Rows of {', '.join(names)} at N = {', '.join(map(str, ns))} made now at git revision {rev}; the "
+                "others kept from earlier runs (column git_rev; their machine state was not recorded per row).\n"
+                if only else f"Git revision {rev}.\n"),
              table(df[cols]), ""]
     lines += ran_lines(df)
     cpu = "cpu_ns_per_disk_step" in df and df.cpu_ns_per_disk_step.notna().all()
@@ -185,14 +187,16 @@ def cmd_engines(args: argparse.Namespace) -> int:
                  f"run ({worst.engine}, N = {int(worst.n)}; {'CPU' if cpu else 'wall'} time).")
     if missing:
         lines.append(f"- not measured here (library not installed): {', '.join(missing)}.")
-    for name in dict.fromkeys(kept.engine) if not kept.empty else ():
-        absent = sorted(set(se.NS) - set(kept[kept.engine == name].n))
+    skipped_now = {(name, n) for name, n, _ in se.skipped}
+    for name in dict.fromkeys(df.engine):  # a size skipped now is said by its own line below
+        absent = sorted(set(se.NS) - set(df[df.engine == name].n) - {n for e, n in skipped_now if e == name})
         if absent:
-            lines.append(f"- {name} has no row at N = {', '.join(map(str, absent))}: not run in the run its rows "
-                         "come from.")
-    left = sorted(set(se.NS) - set(ns)) if getattr(args, "ns", None) else []
-    if left:
-        lines.append(f"- {', '.join(names)}: N = {', '.join(map(str, left))} not run in this run (left out by --ns).")
+            lines.append(f"- {name} has no row at N = {', '.join(map(str, absent))}: not run in the run"
+                         + (" (--ns left it out)" if name in names else "s its rows come from") + ".")
+    if "setup_builds" in df and (df.setup_builds == 1).any() and (df.repeats > 1).any():
+        once = ", ".join(dict.fromkeys(df[df.setup_builds == 1].engine))
+        lines.append(f"- {once}: the rows with setup_builds = 1 built the model once for the point (the settling "
+                     "run's build, whose set-up they give); their repeats and bare loops stepped copies of it.")
     for name, n, est in se.skipped:
         lines.append(f"- {name} at N = {n} not run: its settling alone is estimated at {est:.0f} s "
                      f"(more than {se.SKIP_ABOVE_S:.0f} s, from the registry's cost per disk-step).")

@@ -16,6 +16,11 @@ engine's own run from the placement, untimed), then ``repeats`` short runs from 
   paper's 15 settling + 50 measured periods) at the measured wall rate -- the target is <= 5 %;
   ``setup_cpu_s`` and ``setup_share_cpu``: the same in CPU time (the placement's, plus the ``simulate`` call's
   outside its stepping loop: the build and the teardown, which is milliseconds);
+* ``setup_builds``: how many builds the set-up columns are the median of: ``repeats``, one per timed run, or 1
+  for an engine that builds once per point (``plain_loops.one_build``; MuJoCo, whose compile is 31 s CPU at
+  N = 10^4): the settling run's build is then the one made, and the repeats and bare loops step copies of it
+  (same compiled model, fresh state each), so the point costs one compile and its stepping times are those of
+  the same model;
 * ``teardown_s``: the rest of the ``simulate`` call (freeing the engine's state, building the Trajectory), wall;
 * ``plain_cpu_ns_per_disk_step`` / ``vs_plain_cpu`` (CPU) and ``plain_ns_per_disk_step`` / ``vs_plain`` (wall):
   for an engine with a plain loop of its library (``studies.bench.plain_loops``: the same model, start and dt
@@ -78,21 +83,25 @@ def _steps(engine: engines.Engine, cfg, n: int, budget: float) -> int:
     return int(min(MAX_STEPS, max(MIN_STEPS, budget / max(per_step, 1e-9))))
 
 
-def _swirled(engine: engines.Engine, cfg, scene: Scene) -> tuple[dict, float, float]:
-    """A swirled state (lab frame, at t = 0 of the drive phase) and the placement's wall and CPU seconds."""
+def _swirled(engine: engines.Engine, cfg, scene: Scene) -> tuple[dict, float, float, float, float]:
+    """A swirled state (lab frame, at t = 0 of the drive phase), the placement's wall and CPU seconds, and the
+    settling run's set-up: its ``info["setup_s"]`` (wall, NaN if unreported) and the CPU seconds of its
+    ``simulate`` call outside the stepping loop (the build, the teardown, its streamed summary: milliseconds)."""
     placement._placed_cached.cache_clear()
     t0, c0 = time.perf_counter(), time.process_time()
     pos, vel = placement.initial_state(scene, 0)
     place_s, place_cpu = time.perf_counter() - t0, time.process_time() - c0
     steps = int(round(SETTLE_PERIODS * scene.period / cfg.dt))
     kw = {"keep_frames": 1} if engine.streams else {}
+    c0 = time.process_time()
     (tr,) = engine.simulate([scene], cfg, periods=steps * cfg.dt / scene.period, seeds=[0],
                             initial=[{"pos": pos, "vel": vel}], fields=("vel",), **kw)
     if isinstance(tr, Exception):
         raise tr
+    build_cpu = time.process_time() - c0 - float(tr.info["cpu_s"])
     st = continue_state(tr)  # the last frame, rotated back by its drive phase: a state at t = 0
     init = {"pos": np.asarray(st.pos), "vel": np.asarray(st.vel)}
-    return init, place_s, place_cpu
+    return init, place_s, place_cpu, float(tr.info.get("setup_s", math.nan)), build_cpu
 
 
 def _backend(info: dict) -> str:
@@ -120,10 +129,15 @@ def _contact(engine: engines.Engine, cfg, scene: Scene) -> str:  # noqa: ANN001
 
 def measure(name: str, n: int, repeats: int, budget: float = RUN_BUDGET_S) -> dict:
     """One row: the engine's default config at N (see the module docstring)."""
+    with plain_loops.one_build(name) as builds:  # MuJoCo: one compile for the point (module docstring)
+        return _measure(name, n, repeats, budget, builds)
+
+
+def _measure(name: str, n: int, repeats: int, budget: float, builds: dict[str, int] | None) -> dict:
     engine = engines.get(name)
     cfg = engine.default_config()
     scene = scene_for(n)
-    init, place_s, place_cpu = _swirled(engine, cfg, scene)
+    init, place_s, place_cpu, settle_setup, settle_cpu = _swirled(engine, cfg, scene)
     steps = _steps(engine, cfg, n, budget)
     periods = steps * cfg.dt / scene.period
     plain_loop = plain_loops.plain_loop_times(name)
@@ -149,6 +163,8 @@ def measure(name: str, n: int, repeats: int, budget: float = RUN_BUDGET_S) -> di
     disk_steps = steps_run * n
     wall, cpu = statistics.median(walls), statistics.median(cpus)
     per_sim_s, cpu_per_sim_s = wall / (steps_run * cfg.dt), cpu / (steps_run * cfg.dt)
+    if builds is not None:  # the repeats stepped copies of the settling run's build: its set-up is the one made
+        setups, setup_cpus = [settle_setup], [settle_cpu]
     setup = place_s + (statistics.median(setups) if all(math.isfinite(x) for x in setups) else 0.0)
     setup_cpu = place_cpu + statistics.median(setup_cpus)
     run_s, run_cpu = RUN_PERIODS * scene.period * per_sim_s, RUN_PERIODS * scene.period * cpu_per_sim_s
@@ -159,7 +175,7 @@ def measure(name: str, n: int, repeats: int, budget: float = RUN_BUDGET_S) -> di
            "teardown_s": statistics.median(downs), **ran,
            "cpu_ns_per_disk_step": cpu / disk_steps * 1e9, "cpu_ns_min": min(cpus) / disk_steps * 1e9,
            "cpu_ns_max": max(cpus) / disk_steps * 1e9, "cpu_s_per_sim_s": cpu_per_sim_s, "setup_cpu_s": setup_cpu,
-           "setup_share_cpu": setup_cpu / (setup_cpu + run_cpu)}
+           "setup_share_cpu": setup_cpu / (setup_cpu + run_cpu), "setup_builds": len(setups)}
     if plains:
         pw, pc = zip(*plains, strict=True)
         row.update(plain_ns_per_disk_step=statistics.median(pw) / disk_steps * 1e9,

@@ -70,3 +70,34 @@ def test_the_page_names_what_each_engine_ran():
     assert ran_lines(df) == [
         "- dem ran: viscous; backend numba, the compiled kernel, numpy, the reference path; lab frame; dt = 5e-05 s.",
         "- mujoco ran: soft constraints; backend mujoco 3; lab frame; dt = 0.0002 s."]
+
+
+def test_remeasuring_one_size_of_an_engine_keeps_its_other_sizes(monkeypatch, tmp_path):
+    """``--engines mujoco --ns 10000`` adds MuJoCo's N = 10^4 row to the table: MuJoCo's rows at the other N and
+    the other engines' rows stay as they were, each with its git revision (the sizes re-measured are replaced)."""
+    import argparse
+
+    import pandas as pd
+
+    from studies.bench import scaling
+
+    def row(engine: str, n: int, rev: str) -> dict:
+        return {"engine": engine, "n": n, "dt": 2e-4, "steps": 10, "repeats": 3, "backend": "x", "frame": "lab",
+                "contact_model": "c", "cpu_ns_per_disk_step": 1.0, "ns_per_disk_step": 2.0, "setup_share": 0.1,
+                "setup_share_cpu": 0.1, "git_rev": rev}
+
+    old = pd.DataFrame([row("pymunk", 42, "old"), row("mujoco", 42, "old"), row("mujoco", 100, "old")])
+    old.to_csv(tmp_path / "bench_scaling_engines.csv", index=False)
+    monkeypatch.setattr(se, "engine_names", lambda: ["pymunk", "mujoco"])
+    monkeypatch.setattr(se, "plot", lambda df, path: None)
+    monkeypatch.setattr(se, "run", lambda ns, repeats, names, progress, partial:
+                        pd.DataFrame([{**row("mujoco", n, ""), "setup_builds": 1} for n in ns]).drop(columns="git_rev"))
+    args = argparse.Namespace(out=str(tmp_path), quick=False, engines=["mujoco"], ns=(100,), repeats=3)
+    assert scaling.cmd_engines(args) == 0
+    new = pd.read_csv(tmp_path / "bench_scaling_engines.csv")
+    assert list(zip(new.engine, new.n, new.git_rev != "old", strict=True)) == [
+        ("pymunk", 42, False), ("mujoco", 42, False), ("mujoco", 100, True)]
+    assert list(new.setup_builds) == [3, 3, 1]  # the kept rows: one build per repeat, as they were made
+    page = (tmp_path / "bench_scaling_engines.md").read_text()
+    assert "Rows of mujoco at N = 100 made now" in page
+    assert "the rows with setup_builds = 1 built the model once" in page
