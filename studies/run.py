@@ -132,8 +132,9 @@ def check_out_file(text: str) -> Path:
     return path
 
 
-def check_run(args: argparse.Namespace, scene: Scene, config: Any) -> None:
-    """Everything ``swirl run`` can check before its first step; ValueErrors name the options."""
+def check_run(args: argparse.Namespace, scene: Scene, config: Any) -> Any:
+    """Everything ``swirl run`` can check before its first step; ValueErrors name the options. Returns the run's
+    :class:`reference_dem.schedule.Schedule`."""
     from reference_dem.accumulate import check_frames_fit
     from reference_dem.placement import check_fits
     from reference_dem.schedule import make_schedule
@@ -168,6 +169,7 @@ def check_run(args: argparse.Namespace, scene: Scene, config: Any) -> None:
     if args.periods < 2:
         print(f"note: --periods {args.periods:g} < 2: the +- errors will be nan, because each block average spans at "
               "least one drive period and an error needs >= 2 blocks", file=sys.stderr)
+    return sched
 
 
 def keeps_frames(args: argparse.Namespace) -> bool:
@@ -192,7 +194,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     scene = scene_from_args(args)
     engine = engines.get(args.engine)
     config = engine_config(engine, args.settings, args.dt)
-    check_run(args, scene, config)
+    sched = check_run(args, scene, config)
     warn_unused(engine, config, [f for f in SCENE_FIELDS if getattr(args, f, None) is not None],
                 lambda name: "--" + name.replace("_", "-"))
     unstable = engine.unstable_dt_warning(scene, config, "--dt")
@@ -208,11 +210,19 @@ def cmd_run(args: argparse.Namespace) -> int:
     from reference_dem.starts import initial_for
     from studies.budget import PROCESS_BYTES, check_budget, run_bytes
 
+    what = f"swirl run ({model}, N = {scene.n})"
     cpu = engine.cost(scene, config, args.periods, args.settle)
-    check_budget(f"swirl run ({model}, N = {scene.n})", cpu, cpu,
-                 PROCESS_BYTES + run_bytes(scene.n, scene.period, config.dt, args.periods, args.settle,
-                                           args.sample_every, None if keeps_frames(args) else 0.0), 1, args.yes,
-                 "shorter --periods or --settle, a larger --sample-every, or a smaller --n")
+    memory = PROCESS_BYTES + run_bytes(scene.n, scene.period, config.dt, args.periods, args.settle,
+                                       args.sample_every, None if keeps_frames(args) else 0.0)
+    lower = "shorter --periods or --settle, a larger --sample-every, or a smaller --n"
+    if args.estimate:  # the start's checks too (a --state file read, a disk dropped in), then the plan, no run
+        initial_for(args.start, scene, args.seed, args.state, model)
+        print(f"{what}: 1 run to do (--estimate: nothing is run or written): {sched.total_steps} steps of dt = "
+              f"{config.dt:g} s ({args.settle:g} settling + {args.periods:g} measured periods), {sched.n_frames} "
+              f"frames" + (f", to be written to {args.out}" if args.out else ""), file=sys.stderr)
+        check_budget(what, cpu, cpu, memory, 1, args.yes, lower, estimate=True)
+        return 0
+    check_budget(what, cpu, cpu, memory, 1, args.yes, lower)
 
     initial = initial_for(args.start, scene, args.seed, args.state, model)
     bar = Progress(1.0, f"{model} N={scene.n}") if args.progress else None
@@ -331,7 +341,11 @@ def register(sub: argparse._SubParsersAction, groups: dict[str, argparse._SubPar
     run.add_argument("--out", default=None, metavar="FILE",
                      help="write the trajectory to FILE: .npz (swirl's format, Trajectory.load) or .gsd (for "
                      "OVITO, freud, HOOMD-blue); its folder must exist")
-    run.add_argument("--json", action="store_true", help="print one JSON object instead of text")
+    alone = run.add_mutually_exclusive_group()
+    alone.add_argument("--json", action="store_true", help="print one JSON object instead of text")
+    alone.add_argument("--estimate", action="store_true",
+                       help="only print the plan (steps, frames) and the estimated time and memory, after checking "
+                       "every option as a run would, then exit: nothing is run or written (no --out file)")
     from reference_dem.starts import STARTS
 
     run.add_argument("--start", choices=STARTS, default="crystal",

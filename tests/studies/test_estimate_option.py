@@ -114,3 +114,49 @@ def test_every_study_sharing_the_run_options_documents_estimate(capsys):
     for study in ("reversal", "floor", "ablation", "phase", "stiffness", "dense"):
         assert main(["study", study, "--help"]) == 0
         assert "--estimate" in capsys.readouterr().out, study
+
+
+#: ``swirl run`` of the smallest kind: dem, N = 5, two periods (fewer print a note on the error bars).
+RUN = ["run", "--engine", "dem", "--n", "5", "--periods", "2", "--settle", "0"]
+
+
+def _no_run(monkeypatch):
+    """Make any simulation fail the test: an estimate runs none."""
+    from studies.engines.base import Engine
+
+    def refuse(*args, **kwargs):
+        raise AssertionError("an estimate ran a simulation")
+
+    monkeypatch.setattr(Engine, "simulate_one", refuse)
+    monkeypatch.setattr(Engine, "simulate", refuse)
+
+
+def test_run_estimate_prints_the_plan_and_the_estimate_and_runs_and_writes_nothing(tmp_path, capsys, monkeypatch):
+    _no_run(monkeypatch)
+    assert main([*RUN, "--estimate", "--out", str(tmp_path / "t.npz")]) == 0
+    out, err = capsys.readouterr()
+    assert out == ""  # no observables: nothing ran
+    assert "swirl run (dem, N = 5): 1 run to do (--estimate: nothing is run or written)" in err
+    assert "to be written to" in err and "swirl run (dem, N = 5): estimated ~" in err and "memory about" in err
+    assert list(tmp_path.iterdir()) == []  # the --out folder is checked, no file left in it
+
+
+def test_run_estimate_of_a_long_run_says_what_a_run_would_meet_without_asking(capsys, monkeypatch):
+    """Without a terminal a run above 15 minutes is refused unless --yes: its estimate exits 0 and says so."""
+    _no_run(monkeypatch)
+    long = [*RUN[:3], "--n", "42", "--periods", "1000000", "--settle", "0"]
+    assert main(long) == 2
+    assert "pass --yes to start it" in capsys.readouterr().err
+    assert main([*long, "--estimate"]) == 0
+    assert "a run asks first (at a terminal) or needs --yes" in capsys.readouterr().err
+
+
+def test_run_estimate_checks_every_option_a_run_checks(tmp_path, capsys, monkeypatch):
+    _no_run(monkeypatch)
+    for bad, option in ((["--n", "0"], "--n"), (["--start", "pour"], "--state"),
+                        (["--out", str(tmp_path / "no" / "t.npz")], "--out")):
+        assert main([*RUN, *bad, "--estimate"]) == 2, bad
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and option in err[0] and "estimated" not in err[0], err
+    assert main([*RUN, "--estimate", "--json"]) == 2  # nothing to print as JSON: no observables
+    assert "--json: not allowed with argument --estimate" in capsys.readouterr().err
