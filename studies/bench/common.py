@@ -64,11 +64,16 @@ def interleaved(runs: Mapping[str, Callable[[], float]], repeats: int) -> dict[s
     return out
 
 
-def page(title: str, command: str, rev: str, start: str, end: str, caveat: str, body: str) -> str:
-    """A benchmark page's text: its title, the command and git revision, the machine (:func:`machine_note` at the
-    start and the end) with why its numbers scatter (``caveat``), then ``body`` (the method and the tables)."""
-    return (f"# {title}\n\nCommand: `{command}`; git revision {rev}.\nMachine: {start} at the start, {end} at the "
+def publish_page(path: Path, title: str, command: str, rev: str, start: str, end: str, caveat: str,
+                 body: str) -> int:
+    """Write a benchmark page to ``path`` (keeping its notes, :func:`write_keeping_notes`) and print it: its
+    title, the command and git revision, the machine (:func:`machine_note` at the start and the end) with why its
+    numbers scatter (``caveat``), then ``body`` (the method and the tables). Returns 0, the command's status."""
+    text = (f"# {title}\n\nCommand: `{command}`; git revision {rev}.\nMachine: {start} at the start, {end} at the "
             f"end (shared with other sessions: {caveat}).\n\n{body}\n")
+    write_keeping_notes(path, text)
+    print(text)
+    return 0
 
 
 def size_list(allowed: tuple[int, ...]) -> Callable[[str], tuple[int, ...]]:

@@ -80,7 +80,7 @@ def measure(root: Path, repeats: int, names: list[str], save) -> None:
 def main(argv: list[str] | None = None) -> int:
     import pandas as pd
 
-    from studies.bench.common import bench_folder, machine_note, out_help, page, table, write_keeping_notes
+    from studies.bench.common import bench_folder, machine_note, out_help, publish_page, table
 
     ap = argparse.ArgumentParser(prog=COMMAND, description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -127,17 +127,16 @@ def main(argv: list[str] | None = None) -> int:
     made = "\n".join(f"* {r.git_rev}: `{r.command}`; machine {r.machine_start} at the start, {r.machine_end} at "
                       "the end." for r in runs.itertuples())
     last = runs.iloc[-1]
-    text = page("The compiled floor's first run in a new process, cold and warm", last.command, last.git_rev,
-                last.machine_start, last.machine_end,
-                "CPU seconds scatter less than wall time, not by nothing; every revision measured is kept",
-                f"Process CPU seconds (imports included) of a fresh process running one 10-step floor run at N = 3 "
-                f"(backend numba, mu_floor = {MU_FLOOR:g}, -sds: mu_roll = {MU_ROLL:g}); cold: empty numba and "
-                f"kernel folders, warm: a second process with the same folders, floor-cold: a third with numba's "
-                f"folder and a new kernel folder. Medians per git revision (of the tree the processes imported), "
-                f"each measured by:\n\n{made}\n\n" + table(wide))
-    write_keeping_notes(args.out / "bench_floor_compile.md", text)
-    print(text)
-    return 0
+    body = (f"Process CPU seconds (imports included) of a fresh process running one 10-step floor run at N = 3 "
+            f"(backend numba, mu_floor = {MU_FLOOR:g}, -sds: mu_roll = {MU_ROLL:g}); cold: empty numba and "
+            f"kernel folders, warm: a second process with the same folders, floor-cold: a third with numba's "
+            f"folder and a new kernel folder. Medians per git revision (of the tree the processes imported), "
+            f"each measured by:\n\n{made}\n\n" + table(wide))
+    return publish_page(args.out / "bench_floor_compile.md",
+                        "The compiled floor's first run in a new process, cold and warm", last.command, last.git_rev,
+                        last.machine_start, last.machine_end,
+                        "CPU seconds scatter less than wall time, not by nothing; every revision measured is kept",
+                        body)
 
 
 if __name__ == "__main__":

@@ -84,7 +84,7 @@ def measure(ns: list[int], repeats: int, periods: float) -> list[dict]:
 
 
 def main(argv: list[str] | None = None) -> int:
-    from studies.bench.common import bench_folder, machine_note, out_help, page, table, write_keeping_notes
+    from studies.bench.common import bench_folder, machine_note, out_help, publish_page, table
     from studies.table import git_revision
 
     ap = argparse.ArgumentParser(prog=COMMAND, description=__doc__,
@@ -116,15 +116,14 @@ def main(argv: list[str] | None = None) -> int:
         wide[f"{case} / planar"] = wide[case] / wide["planar"]
     at37 = [r["over_planar"] <= TARGET for r in rows if r["n"] == 37 and r["case"] == "floor"]
     verdict = ("met" if all(at37) else "NOT met") if at37 else "not measured (N = 37 not in --ns)"
-    text = page("The compiled floor against the compiled planar engine, per disk-step", command, rev, start, end,
-                "absolute times scatter, each ratio compares runs made seconds apart in this process",
-                f"us per step (medians of {args.repeats}; per disk-step: divide by N), process CPU time, same Scene "
-                f"(inertia_factor 0.4), dt and placement; floor: mu_floor = 0.5, floor-sds: with the sds rolling "
-                f"resistance mu_roll = 0.01. Target (issue 31): floor / planar <= {TARGET:g} at N = 37: "
-                f"{verdict}.\n\n" + table(wide))
-    write_keeping_notes(args.out / "bench_floor_cost.md", text)
-    print(text)
-    return 0
+    body = (f"us per step (medians of {args.repeats}; per disk-step: divide by N), process CPU time, same Scene "
+            f"(inertia_factor 0.4), dt and placement; floor: mu_floor = 0.5, floor-sds: with the sds rolling "
+            f"resistance mu_roll = 0.01. Target (issue 31): floor / planar <= {TARGET:g} at N = 37: "
+            f"{verdict}.\n\n" + table(wide))
+    return publish_page(args.out / "bench_floor_cost.md",
+                        "The compiled floor against the compiled planar engine, per disk-step", command, rev, start,
+                        end, "absolute times scatter, each ratio compares runs made seconds apart in this process",
+                        body)
 
 
 if __name__ == "__main__":
