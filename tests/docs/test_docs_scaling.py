@@ -54,6 +54,15 @@ def _bullet_jump() -> dict:
     return {"us": num(g[top] / 1e3, ".1f"), "top": top, "x": num(g[top] / g[300], ".1f")}
 
 
+def _mujoco_top() -> dict:
+    """MuJoCo's largest-N row: its CPU cost per disk-step, its steps a run, and its set-up (one build a point)."""
+    g = _table().query("engine == 'mujoco'").set_index("n")
+    top = g.loc[g.index.max()]
+    return {"us": num(top.cpu_ns_per_disk_step / 1e3, ".2f"), "steps": int(top.steps),
+            "setup": num(top.setup_cpu_s, ".3g"), "share": num(100 * top.setup_share_cpu, ".2g"),
+            "builds": int(top.setup_builds)}
+
+
 def _exponent() -> dict:
     from studies.bench.scaling_engines import exponent
 
@@ -73,7 +82,14 @@ CLAIMS = [
     ("the MuJoCo engine {ratios} times a bare `mj_step` loop of the same model at N = {ns}", _plain_of("mujoco")),
     ("the Bullet engine {ratios} times a bare pybullet loop of the same world at N = {ns}", _plain_of("bullet")),
     ("In CPU time Bullet costs {us} µs per disk-step at N = {top}, {x}× its cost at N = 300", _bullet_jump),
+    ("There MuJoCo costs {us} µs per disk-step in CPU time ({steps} steps a run, the benchmark's fewest) and {setup} s "
+     "CPU of set-up, {share} % of a 65-period run", _mujoco_top),
 ]
+
+
+def test_mujocos_largest_point_was_built_once():
+    """The page says the N = 10^4 point compiled MuJoCo's model once (31 s CPU a build): the row says so too."""
+    assert _mujoco_top()["builds"] == 1
 
 
 @pytest.mark.parametrize("phrase, compute", CLAIMS, ids=[p[:30] for p, _ in CLAIMS])
