@@ -118,6 +118,9 @@ def _make_study() -> dict:
         out[case] = num(t.loc[case, "total_s"], ".0f")
         out[f"{case}_study"] = num(t.loc[case, "study_s"], ".0f")
         out[f"{case}_plot"] = num(t.loc[case, "plot_s"], ".0f")
+    # issue 32's aims for study + figures (install excluded), wall seconds on 2 cores
+    met = t.loc["cold", "total_s"] <= 180 and t.loc["warm", "total_s"] <= 90
+    out["verdict"] = "within" if met else "outside"
     return out
 
 
@@ -249,11 +252,11 @@ CLAIMS: list[tuple[str, Callable[[], dict]]] = [
      "{stick} for sticking", _coulomb),
     ("The soft wall's e_n is the same at every angle ({wall} for both soft laws", _oblique_e_n),
     ("({soft} soft, {pm} pymunk at\n  v_t = 10 v_n, where pymunk's value still moves by {moves}", _oblique_e_n),
-    ("ran all three contact models in {s} s measured on 2 cores", lambda: {"s": _quick_s()}),
+    ("ran all three contact models in {s} s on 2 cores", lambda: {"s": _quick_s()}),
     ("made by `studies/tools/time_make_study.py` in a fresh clone while the 2 cores were shared at load {load}): "
      "the install {install} s, then {cold} s from a cold cache (the compiled soft-disk kernels are built on first "
      "use; study {cold_study} s, figures {cold_plot} s) and {warm} s warm (kernels cached; study {warm_study} s, "
-     "figures {warm_plot} s", _make_study),
+     "figures {warm_plot} s), {verdict} the 180 s cold and 90 s warm aimed at (install excluded)", _make_study),
     ("runs all three contact models in {s} s", lambda: {"s": _quick_s()}),
     *NEAR_CLAIMS,
 ]
