@@ -219,7 +219,8 @@ def cmd_run(args: argparse.Namespace) -> int:
         initial_for(args.start, scene, args.seed, args.state, model)
         print(f"{what}: 1 run to do (--estimate: nothing is run or written): {sched.total_steps} steps of dt = "
               f"{config.dt:g} s ({args.settle:g} settling + {args.periods:g} measured periods), {sched.n_frames} "
-              f"frames" + (f", to be written to {args.out}" if args.out else ""), file=sys.stderr)
+              "frames sampled, " + ("all kept" if keeps_frames(args) else "accumulated as it runs (the last kept)")
+              + (f", to be written to {args.out}" if args.out else ""), file=sys.stderr)
         check_budget(what, cpu, cpu, memory, 1, args.yes, lower, estimate=True)
         return 0
     check_budget(what, cpu, cpu, memory, 1, args.yes, lower)
