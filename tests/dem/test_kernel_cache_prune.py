@@ -2,8 +2,9 @@
 its own generated modules (the file name hashes the code), and nothing removed the old ones with numba's files of
 them. Writing a new module drops the generated modules no process has loaded for a week; a module in use (loaded
 within the week, by this checkout or another sharing the folder) is kept, files that are not generated modules are
-never touched, and a module dropped by another process just before this one imports it is written again. No numba
-compile here: the modules are one-line Python (milliseconds)."""
+never touched, no prune runs while a process is between the check of its module and its import (the folder's
+lock), and a module dropped all the same is written again. No numba compile here: the modules are one-line Python
+(milliseconds)."""
 
 from __future__ import annotations
 
@@ -72,10 +73,23 @@ def test_a_load_that_writes_nothing_prunes_nothing(folder):
     assert all(f.exists() for f in stale)
 
 
+@pytest.mark.skipif(cache_prune.fcntl is None, reason="no flock here: nothing is pruned")
+def test_no_prune_runs_while_a_process_loads_a_module(folder):
+    """A process between the check of its module and its import holds the folder's shared lock: a prune then
+    removes nothing (it would remove the file that process is about to read), and runs at a later write."""
+    stale = _module(folder, "rowloop_spring_dashpot_viscous_" + "a" * 16, WEEK + 3600)
+    keep = folder / ("rowloop_spring_dashpot_viscous_" + "f" * 16 + ".py")
+    with cache_prune.loading(folder):
+        assert cache_prune.prune(keep) == []
+        assert all(f.exists() for f in stale)
+    assert sorted(cache_prune.prune(keep)) == sorted(stale)
+    assert sorted(p.name for p in folder.iterdir()) == ["__pycache__"]  # the lock leaves no file
+
+
 def test_a_module_another_process_drops_before_the_import_is_written_again(folder, monkeypatch):
-    """Between this process's check of its module and its import, a process pruning (which read the module's
-    mark before this one set it) removes the file: the import found no file (FileNotFoundError, or numba's
-    "no locator" at a cached function) and the run died; now the module is written again and imported."""
+    """Where the folder cannot be locked (a file system without flock), a process pruning may remove a module
+    between another's check of it and its import: the import found no file (FileNotFoundError, or numba's "no
+    locator" at a cached function) and the run died; now the module is written again and imported."""
     stem = "rowloop_spring_dashpot_viscous_" + "f" * 16
     path = folder / f"{stem}.py"
     path.write_text(TEXT)

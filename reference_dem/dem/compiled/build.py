@@ -190,25 +190,26 @@ def load_generated(text: str, name: str, stem: str, namespace: dict[str, Any]) -
     path = cache_dir() / f"{stem}.py"
     wrote = False
     for attempt in (1, 2):
-        wrote = _write(path, text.encode()) or wrote
-        cache_prune.mark_used(path)  # a process pruning from now on keeps it (one that looked before: see below)
-        kernel_cache.drop_torn(path)
-        if kernel_cache.shared_cache():  # the shared kernels' caches, which the same run reads (beside them, or
-            for shared in ("kernels.py", "pairs.py"):  # under $NUMBA_CACHE_DIR; numba's other locators: not looked in)
-                kernel_cache.drop_torn(HERE / shared)
-        spec = importlib.util.spec_from_file_location(name, path)
-        mod = importlib.util.module_from_spec(spec)
-        mod.__dict__.update(namespace)
-        sys.modules[spec.name] = mod
-        try:
-            spec.loader.exec_module(mod)  # reads the file; numba's cache decorators stat it
-        except (OSError, RuntimeError):  # RuntimeError: numba's "no locator available" for a file gone
-            if attempt == 2 or path.exists():
-                raise
-            continue  # removed meanwhile by a process pruning (it had not seen this one's mark): write it again
+        with cache_prune.loading(path.parent):  # no prune between the check and the import
+            wrote = _write(path, text.encode()) or wrote
+            cache_prune.mark_used(path)
+            kernel_cache.drop_torn(path)
+            if kernel_cache.shared_cache():  # the shared kernels' caches, which the same run reads (beside them,
+                for shared in ("kernels.py", "pairs.py"):  # or under $NUMBA_CACHE_DIR; numba's other locators: not)
+                    kernel_cache.drop_torn(HERE / shared)
+            spec = importlib.util.spec_from_file_location(name, path)
+            mod = importlib.util.module_from_spec(spec)
+            mod.__dict__.update(namespace)
+            sys.modules[spec.name] = mod
+            try:
+                spec.loader.exec_module(mod)  # reads the file; numba's cache decorators stat it
+            except (OSError, RuntimeError):  # RuntimeError: numba's "no locator available" for a file gone
+                if attempt == 2 or path.exists():
+                    raise
+                continue  # removed all the same (no flock here): write it again
         break
     if wrote:
-        cache_prune.prune(path)
+        cache_prune.prune(path)  # after the shared lock is let go: the prune takes it exclusively
     return mod
 
 
