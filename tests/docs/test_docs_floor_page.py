@@ -79,7 +79,6 @@ BEYOND = [
     ("at N = 1 the study's runs at μ_floor = 0.1 and 0.5 sit at the wall in all 4 seeds (mean distance from the "
      "dish centre within {gap} cm of R − r), going round at Ω_wall = {w1} and {w5} rad/s, opposite the inertial "
      "force", _mj_lone),
-    ("the soft engine's floor (restitution {e_dem}) counter-rotates the faster the more floor friction", _mj_lone),
 ]
 
 
