@@ -7,6 +7,7 @@ provenance.json, and the reduced pass's (``studies/results/floor/``) where the t
 from __future__ import annotations
 
 import math
+from functools import cache
 
 import numpy as np
 import pandas as pd
@@ -38,13 +39,16 @@ def readme_text() -> str:
     return " ".join(README.read_text().split())
 
 
+@cache
 def full_summary() -> pd.DataFrame:
     """summary.csv of the full grid with each row's verdict (studies.floor_plane), indexed by (engine, mu_floor,
-    mu_roll)."""
+    mu_roll); cached: read it, do not change it."""
     return plane_table([FOLDER]).set_index(["engine", "mu_floor", "mu_roll"]).sort_index()
 
 
+@cache
 def runs() -> pd.DataFrame:
+    """runs.csv of the full grid (cached: read it, do not change it)."""
     return csv("floor_full/runs.csv")
 
 
@@ -301,11 +305,16 @@ def check() -> dict:
     assert any("roll" in c for c in cells) and any(c.startswith("mu0.") for c in cells)  # rolling, floor friction
     rev = set(new.git_rev)
     diff = {c: float((m[f"{c}_new"] - m[f"{c}_old"]).abs().max()) for c in ("f", "D", "max_overlap", "omega_wall")}
+    # every column but the run's own (wall_s, git_rev) and the physics column's code part
+    cols = [c for c in new.columns if c not in ("cell", "engine", "n", "seed", "wall_s", "git_rev", "physics")]
+    assert set(PHYSICS) <= set(cols) and {"config", "contact_model"} <= set(cols)
     equal = np.logical_and.reduce([(m[f"{c}_new"] == m[f"{c}_old"]) | (m[f"{c}_new"].isna() & m[f"{c}_old"].isna())
-                                   for c in PHYSICS])
+                                   for c in cols]
+                                  + [m.physics_new.str.split(";").str[1] == m.physics_old.str.split(";").str[1]])
     same = bool(equal.all())
     return {"same": same, "rows": int((~equal).sum()), **{f"d{c}": f"{v:.2g}" for c, v in diff.items()},
             "nrun": len(m), "cells": ", ".join(f"`{c}`" for c in cells),
             "ns": ", ".join(str(n) for n in sorted(set(m.n))), "rev": ", ".join(sorted(rev)),
             "newcode": ", ".join(sorted({c.split(";")[0].removeprefix("code=") for c in new.physics})),
-            "f": ", ".join(num(x, "+.6f") for x in m.sort_values(["cell", "engine", "n"]).f_new)}
+            "oldcode": ", ".join(sorted({c.split(";")[0].removeprefix("code=") for c in m.physics_old})),
+            "f": num(m.set_index(["cell", "engine", "n"]).f_new.loc[("mu0.05_roll0.01", "dem", 26)], "+.6f")}

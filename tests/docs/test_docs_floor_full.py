@@ -31,10 +31,13 @@ def test_the_readme_tables_every_cell():
 
 CHECK = (
     "Between 83b0756 and the merge of main this folder was made ready on, the soft engine's kernel changed (the "
-    "friction a compile-time flag of the generated row loop, acf9df5), and with it the engines' code "
-    "fingerprint (today: {newcode}). Before calling these rows what today's code computes, {nrun} of them were "
-    "rerun at git {rev} into a scratch folder (`code_check/`, copied here; it names its `--out`): cells {cells} at "
-    "N = {ns}, seed 0, both engines")
+    "friction a compile-time flag of the generated row loop, acf9df5), and with it the engines' code fingerprint "
+    "(the rows': {oldcode}; today: {newcode}). Before calling these rows what today's code computes, {nrun} of them "
+    "were rerun at git {rev} into a scratch folder (`code_check/`, copied here; it names its `--out`, /tmp/ffcheck): "
+    "cells {cells} at N = {ns} (the locked cell at N = 1 only), seed 0, both engines")
+SAME = ("every column but wall_s, git_rev and the physics column's code part is the committed row's, to the last "
+        "digit (e.g. f(26) = {f} rad/s, `dem`, `mu0.05_roll0.01`)")
+DIFFERENT = "not what today's code computes"
 
 
 #: The README's claims: (phrase with {fields}, how to recompute the fields).
@@ -74,11 +77,11 @@ CLAIMS = [
     ("At μ_floor = 0.2 every cell counter-rotates at N = 26 (f(26) = {f26_02} rad/s), and f(N) changes sign "
      "{sc_02} times (first crossing N = {nc_02}, last {last_02})", ff.high),
     ("at 0.5 f(26) = {f26_05} rad/s, first crossing N = {nc_05}", ff.high),
-    ("Rolling resistance moves f(26) by at most {df26} rad/s from the cell without it at the same μ_floor, and "
+    ("it moves f(26) by at most {df26} rad/s from the cell without it at the same μ_floor, and "
      "changes no verdict", ff.rolling),
     ("The start locked to the drive stays locked in every cell: at the wall, Ω_wall = {llo}–{lhi} rad/s (ω = "
      "{omega} rad/s), phase lag within {llag} rad of 0", ff.lone),
-    ("On the frictionless floor the placement start too ends going round with the drive at the wall (Ω_wall = "
+    ("on the frictionless floor the placement start too ends going round with the drive at the wall (Ω_wall = "
      "{w0} rad/s), in {at0} of its {n0} runs on the side the dish is displaced to (phase lag near 0) and in {atpi} "
      "opposite (near ±π)", ff.lone),
     ("At μ_floor ≥ 0.1 without rolling resistance and with μ_roll = 0.002 it ends at the wall (within 0.001 cm of "
@@ -99,18 +102,19 @@ def test_the_readme_quotes_the_tables(phrase, compute):
 
 
 def test_the_readme_says_what_the_check_found():
+    """The README's same-physics paragraph says what the rerun found: the same rows, or, if not, that the
+    committed rows are not what today's code computes (never both)."""
     c = ff.check()
     text = ff.readme_text()
     assert " ".join(CHECK.format(**c).split()) in text
-    verdict = ("every column but wall_s, git_rev, the physics column's code part and contact_model is the "
-               "committed row's, to the last digit")
+    same = " ".join(SAME.format(**c).split())
     if c["same"]:
-        assert verdict in text and "not what today's code computes" not in text
+        assert same in text and DIFFERENT not in text
     else:  # the README must not call them the same rows
-        assert verdict not in text and "not what today's code computes" in text
+        assert same not in text and DIFFERENT in text
 
 
 if __name__ == "__main__":  # print the table rows and the sentences to paste into the README
     print("\n".join(ff.readme_rows()))
-    for phrase, compute in CLAIMS:
+    for phrase, compute in [*CLAIMS, (CHECK, ff.check), (SAME, ff.check)]:
         print("\n" + phrase.format(**compute()))

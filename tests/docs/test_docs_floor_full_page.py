@@ -8,16 +8,17 @@ of floor, studies.floor_plane.model_folders)."""
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
+from pathlib import Path
 
 import pytest
 
 from studies.floor_boundary import sign_boundary
 from studies.floor_plane import LITERATURE, plane_table
 from tests.docs import floor_full as ff
-from tests.docs.floor_page import Claim, assert_on_page, listing, pm
+from tests.docs.floor_page import PAGE, Claim, assert_on_page, listing, pm
 from tests.docs.readme_tables import RESULTS, csv
 from tests.docs.test_docs_floor_models import _e_dem
-from tests.docs.test_readme_numbers import readme
 
 
 def _axis() -> dict:
@@ -109,28 +110,43 @@ SENTENCES: list[Claim] = [
 ]
 
 
+#: The page's word on the same-physics check (studies/results/floor_full/code_check), by what it found.
+CHECK = ("Rerun with today's code (its engine fingerprint {newcode}, the rows' {oldcode}), {nrun} of its runs in the "
+         "cells {cells} (N = {ns}, seed 0; the README's \"Same physics\")")
+SAME = "are the committed rows to the last digit"
+DIFFERENT = "differ from the committed rows"
+
+
+def test_the_page_says_what_the_check_found():
+    c = ff.check()
+    assert_on_page(CHECK + " " + (SAME if c["same"] else DIFFERENT), lambda: c)
+    assert (DIFFERENT if c["same"] else SAME) not in " ".join(PAGE.read_text().split())
+
+
 @pytest.mark.parametrize("phrase, compute", SENTENCES, ids=[p[:40] for p, _ in SENTENCES])
 def test_the_page_quotes_the_full_grid(phrase, compute):
     assert_on_page(phrase, compute)
 
 
-#: The full grid's corrections of docs/results/beyond.md and README.md (checked in every user page).
-ELSEWHERE: list[Claim] = [
+#: The full grid's corrections of docs/results/beyond.md and README.md: (phrase, fields, the pages that say it).
+BEYOND, ROOT_README = PAGE.parent / "beyond.md", PAGE.parents[2] / "README.md"
+ELSEWHERE: list[tuple[str, Callable[[], dict], tuple[Path, ...]]] = [
     ("the soft engine's floor (restitution {e_dem}) counter-rotates faster on the rolling floor than on the "
      "frictionless one (its full grid: f(37) = {d0} against {d5} rad/s with the viscous law, {p0} against {p5} with "
      "the Cundall–Strack law, at μ_floor = 0 and 0.5), though not step by step ({dstep} at 0.05 with the viscous "
-     "law, {pstep} at 0.1 against {pprev} at 0.05 with the Cundall–Strack law", _f37),
+     "law, {pstep} at 0.1 against {pprev} at 0.05 with the Cundall–Strack law", _f37, (BEYOND,)),
     ("the full grid of both soft laws in `studies/results/floor_full/` (N = 1–42, 4 seeds, every cell of the "
-     "grid; {runs} runs)", ff.grid),
+     "grid; {runs} runs)", ff.grid, (BEYOND, ROOT_README)),
     ("the soft engines' headline result: there the experiment's single reversal near 32 holds at μ_floor = 0 and "
-     "0.05, not from 0.1 on", lambda: {**ff.low(), **ff.dip(), **ff.high()}),
+     "0.05, not from 0.1 on", lambda: {**ff.low(), **ff.dip(), **ff.high()}, (BEYOND,)),
 ]
 
 
-@pytest.mark.parametrize("phrase, compute", ELSEWHERE, ids=[p[:40] for p, _ in ELSEWHERE])
-def test_the_user_pages_quote_the_full_grid(phrase, compute):
+@pytest.mark.parametrize("phrase, compute, pages", ELSEWHERE, ids=[p[:40] for p, _, _ in ELSEWHERE])
+def test_the_user_pages_quote_the_full_grid(phrase, compute, pages):
     expected = " ".join(phrase.format(**compute()).split())
-    assert expected in readme(), f"README.md or docs/ should say: {expected!r}"
+    for path in pages:
+        assert expected in " ".join(path.read_text().split()), f"{path.name} should say: {expected!r}"
 
 
 def test_the_locked_and_the_rolling_cells_are_all_there():
@@ -141,5 +157,5 @@ def test_the_locked_and_the_rolling_cells_are_all_there():
 
 
 if __name__ == "__main__":  # print the sentences to paste into the page
-    for phrase, compute in SENTENCES + ELSEWHERE:
+    for phrase, compute in [*SENTENCES, *((p, c) for p, c, _ in ELSEWHERE)]:
         print("\n" + phrase.format(**compute()))
