@@ -16,6 +16,8 @@ from reference_dem import Scene
 from studies.floor_boundary import sign_boundary
 from studies.floor_plane import plane_table
 from tests.docs.floor_page import ci, listing, pm
+
+__all__ = ["ci", "last"]  # re-exported for the page's tests
 from tests.docs.readme_tables import RESULTS, csv, num
 
 FOLDER = RESULTS / "floor_full"

@@ -63,7 +63,7 @@ CLAIMS = [
     ("`dem-spring` at μ_floor = 0.2: f(26) = {p26_r} rad/s there (\"{v_r}\"), {p26_f} here (\"{v_f}\")", ff.compare),
     ("its N_c there, {r01} (`dem`, `dem-spring`), is the crossing this grid finds last, {f01}", ff.compare),
     ("where the reduced pass found no + to − crossing for N ≥ 10 ({nnone} pairs), this grid's first crossing lies at "
-     "N = {none_nc}", ff.compare),
+     "N = {none_nc} (it runs N = 2–9 and 11–19, where the reduced pass has only 10)", ff.compare),
     ("At μ_floor = 0 and 0.05, with every μ_roll and either law, f(N) has one + to − crossing below N = 39, at "
      "N_c = {nclo}–{nchi} (95 % intervals within [{cilo}, {cihi}])", ff.low),
     ("the verdict \"experiment\" in all {ncells} of these cells", ff.low),

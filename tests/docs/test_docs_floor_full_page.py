@@ -11,6 +11,7 @@ import math
 from collections.abc import Callable
 from pathlib import Path
 
+import pandas as pd
 import pytest
 
 from studies.floor_boundary import sign_boundary
@@ -87,7 +88,7 @@ SENTENCES: list[Claim] = [
     ("the Cundall–Strack law at μ_floor = 0.2 moves from \"{v_r}\" (f(26) = {p26_r} rad/s) to \"{v_f}\" ({p26_f})",
      ff.compare),
     ("where the reduced pass has no + to − crossing for N ≥ 10 ({nnone} pairs), the full grid crosses at N = "
-     "{none_nc}", ff.compare),
+     "{none_nc} (it runs N = 2–9 and 11–19, where the reduced pass has only 10)", ff.compare),
     ("at μ_floor = 0.1 the reduced pass's N_c, {r01}, is the full grid's last crossing, {f01}", ff.compare),
     ("So the controlled test below, the Cundall–Strack law at μ_floor = 0.2, reads on the full grid: f(26) = {p26_f} "
      "against {v26_f} rad/s for the viscous law, {pshift_f} rad/s towards MuJoCo, still counter-rotating", ff.compare),
@@ -128,6 +129,18 @@ def test_the_page_quotes_the_full_grid(phrase, compute):
     assert_on_page(phrase, compute)
 
 
+def _first_pass() -> dict:
+    """beyond.md's first-pass paragraph (dem, mu_floor 0, 0.1, 0.5) read on the full grid."""
+    t = ff.full_summary()
+    z, o, h = (t.loc[("dem", m, 0.0)] for m in (0.0, 0.1, 0.5))
+    r = csv("floor/summary.csv").set_index(["engine", "mu_floor", "mu_roll"])
+    rz = r.loc[("dem", 0.0, 0.0)]
+    assert rz.ci_low <= z.ci_high and z.ci_low <= rz.ci_high  # "agrees": the intervals overlap
+    assert pd.isna(r.loc[("dem", 0.5, 0.0)].N_c) and h.N_c < 12 and h.ci_low < 10  # a crossing the reduced missed
+    return {"nc0": ff.ci(z), "lo01": f"{o.ci_low:.1f}", "last01": ff.last(o), "nc05": ff.ci(h),
+            **{k: ff.dip()[k] for k in ("near", "dat")}}
+
+
 #: The full grid's corrections of docs/results/beyond.md and README.md: (phrase, fields, the pages that say it).
 BEYOND, ROOT_README = PAGE.parent / "beyond.md", PAGE.parents[2] / "README.md"
 ELSEWHERE: list[tuple[str, Callable[[], dict], tuple[Path, ...]]] = [
@@ -137,6 +150,10 @@ ELSEWHERE: list[tuple[str, Callable[[], dict], tuple[Path, ...]]] = [
      "law, {pstep} at 0.1 against {pprev} at 0.05 with the Cundall–Strack law", _f37, (BEYOND,)),
     ("the full grid of both soft laws in `studies/results/floor_full/` (N = 1–42, 4 seeds, every cell of the "
      "grid; {runs} runs)", ff.grid, (BEYOND, ROOT_README)),
+    ("The full grid (N = 1–42, 4 seeds; docs/results/floor.md) agrees at μ_floor = 0 (N_c = {nc0}) and reads 0.1 "
+     "and 0.5 otherwise: at 0.1 the loose pack's f comes within {near} rad/s of zero at N = {dat}, so the first "
+     "crossing's interval reaches down to N = {lo01} (the reversal, its last crossing, at {last01}); at 0.5 it finds "
+     "the crossing the first pass's N missed, at {nc05}", _first_pass, (BEYOND,)),
     ("the soft engines' headline result: there the experiment's single reversal near 32 holds at μ_floor = 0 and "
      "0.05, not from 0.1 on", lambda: {**ff.low(), **ff.dip(), **ff.high()}, (BEYOND,)),
 ]

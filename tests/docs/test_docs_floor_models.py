@@ -190,7 +190,8 @@ def _spring_lone() -> dict:
 SENTENCES: list[Claim] = [
     ("floor restitution {e_dem}); rolling resistance", _e_dem),
     ("Without rolling resistance f(10) = {d10} rad/s and f(26) = {d26} rad/s at μ_floor = 0, 0.05, 0.1, 0.2 and "
-     "0.5, while the dense pack counter-rotates the faster the more floor friction: f(37) = {d37} rad/s", _dem),
+     "0.5, while the dense pack counter-rotates faster on the rolling floor than on the frictionless one (not step "
+     "by step on the full grid, its section above): f(37) = {d37} rad/s", _dem),
     ("N_c = {nc0} on the frictionless floor (planar disks in the main study: {ncp}), {nc005} at μ_floor = 0.05 "
      "and {nc01} at 0.1", _dem),
     ("At μ_floor = 0.1, μ_roll = 0.002 and 0.01 give N_c = {rnc} and f(26) = {r26_01} rad/s; at 0.5, f(26) = "
