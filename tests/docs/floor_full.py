@@ -100,6 +100,16 @@ def grid() -> dict:
     assert len(placed) == pairs * 42 * 4 * 2 and len(locked) == pairs * 4 * 2 == len(r) - len(placed)
     assert set(r.periods) == {20.0} and set(r.settle) == {10.0} and set(r.dt) == {5e-5}
     assert set(r.git_rev) == {p["git_rev"]} and p["runs"] == len(r) == p["finished_runs"]
+    # the laws and the floor the README names, as every row's config records them
+    cfg = pd.DataFrame([json.loads(c) for c in r.config]).assign(engine=r.engine.values)
+    assert set(cfg.backend) == {"numba"} and set(cfg.floor) == {True}
+    assert set(cfg.floor_stiffness) == {8e6} and set(cfg.floor_damping_ratio) == {0.9}
+    assert set(cfg[cfg.engine == "dem"].tangential) == {"viscous"}
+    assert set(cfg[cfg.engine == "dem-spring"].tangential) == {"spring"} and set(cfg.tangential_coulomb) == {"total"}
+    assert set(cfg.tangential_stiffness_ratio) == set(cfg.roll_stiffness_ratio) == {2 / 7}
+    assert set(cfg.roll_damping_ratio) == {0.5}
+    rolled = r.mu_roll.to_numpy() > 0
+    assert set(cfg[rolled].floor_rolling) == {"sds"} and set(cfg[~rolled].floor_rolling) == {"none"}
     codes = {c.split(";")[0].removeprefix("code=") for c in r.physics}
     assert codes == set(p["physics"].values())
     # the locked start is one run repeated per seed (reference_dem.starts: no random draw)
