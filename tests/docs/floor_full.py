@@ -203,6 +203,7 @@ def dip() -> dict:
     p = c.xs("dem-spring", level="engine")
     assert all(seed_mean_f("dem-spring", 0.1, r).loc[DIP[0]:DIP[1]].min() < 0 for r in ROLLS)  # "below it"
     assert (p.N_c < 20).all() and (p.sign_changes == 3).all()  # the spring law's seed mean crosses in the dip
+    assert ((c.N_c_last > 30) & (c.N_c_last < 32)).all()  # "a reversal just below 32"
     d = c.xs("dem", level="engine")
     assert (d.sign_changes == 1).all() and (d.ci_low < 20).all()  # the viscous law's interval reaches into it
     return {"dlo": rng(lows, "+.2f"), "dat": f"{min(at)}–{max(at)}", "hump": rng(humps, "+.2f"),

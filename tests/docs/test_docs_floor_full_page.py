@@ -11,6 +11,7 @@ import math
 from collections.abc import Callable
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 import pytest
 
@@ -26,6 +27,9 @@ def _axis() -> dict:
     """f(26) and f(37) of both laws along mu_floor without rolling resistance."""
     t = ff.full_summary()
     mus = (0.0, 0.05, 0.1, 0.2, 0.5)
+    for e in ff.LAWS:  # "takes the co-rotation away first and changes the dense pack's counter-rotation less"
+        f = t.xs(e, level="engine").xs(0.0, level="mu_roll")
+        assert np.ptp(f.f_26) > 3 * np.ptp(f.f_37)
     return {f"{k}{n}": listing([pm(t.loc[(e, m, 0.0)], n) for m in mus])
             for e, k in zip(ff.LAWS, ("d", "p"), strict=True) for n in (26, 37)}
 
