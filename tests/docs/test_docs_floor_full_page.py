@@ -94,7 +94,7 @@ SENTENCES: list[Claim] = [
     ("where the reduced pass has no + to − crossing for N ≥ 10 ({nnone} pairs), the full grid crosses at N = "
      "{none_nc} (it runs N = 2–9 and 11–19, where the reduced pass has only 10)", ff.compare),
     ("at μ_floor = 0.1 the reduced pass's N_c, {r01}, is the full grid's last crossing, {f01}", ff.compare),
-    ("So the controlled test below, the Cundall–Strack law at μ_floor = 0.2, reads on the full grid: f(26) = {p26_f} "
+    ("And the controlled test below, the Cundall–Strack law at μ_floor = 0.2, reads on the full grid: f(26) = {p26_f} "
      "against {v26_f} rad/s for the viscous law, {pshift_f} rad/s towards MuJoCo, still counter-rotating", ff.compare),
     ("The start locked to the drive stays locked in every cell (Ω_wall = {llo}–{lhi} rad/s, phase lag within {llag} "
      "rad of 0)", ff.lone),
