@@ -40,7 +40,6 @@ from types import ModuleType
 from typing import Any
 
 from ... import kernel_cache
-from . import cache_prune
 
 HERE = Path(__file__).resolve().parent
 #: Kernel inputs a pointwise function may ask for by name, with the evaluator's expression for each.
@@ -160,56 +159,35 @@ def cache_dir() -> Path:
     raise OSError("no writable folder for the compiled kernels; set SWIRL_KERNEL_CACHE")
 
 
-def _write(path: Path, data: bytes) -> bool:
-    """Replace ``path`` whole (a temporary file renamed) unless it holds ``data`` already, whatever else it holds
-    (a torn or garbled file is rewritten); whether it wrote. OSError naming the file if it cannot be written
-    (nothing is left half-written)."""
-    try:
-        if path.read_bytes() == data:  # bytes: a garbled file is not text (it raised UnicodeDecodeError)
-            return False
-    except OSError:
-        pass
-    tmp = path.with_name(f"{path.name}.{os.getpid()}.tmp")
-    try:
-        tmp.write_bytes(data)
-        os.replace(tmp, path)  # atomic: concurrent processes write the same text
-    except OSError as exc:
-        tmp.unlink(missing_ok=True)
-        raise OSError(exc.errno, f"cannot write the compiled kernel module {path}: {exc.strerror}") from exc
-    return True
-
-
 def load_generated(text: str, name: str, stem: str, namespace: dict[str, Any]) -> ModuleType:
     """Module ``name`` executed from ``text``, written as ``cache_dir()/<stem>.py`` (numba caches a function by
-    its file) with ``namespace`` (its jit decorators, its laws) set first. The file is replaced whole unless it
-    holds ``text`` already (:func:`_write`), and numba's unreadable cache files of it and of the shared kernels are
-    removed (:func:`.kernel_cache.drop_torn`) so that they compile afresh. The module is marked as loaded and, where
-    it was written now, the folder drops the modules no process has loaded for a week (:mod:`.cache_prune`); one
-    that another process dropped between the check and the import here is written again. OSError naming the file
-    if it cannot be written."""
+    its file) with ``namespace`` (its jit decorators, its laws) set first. The file is replaced whole (a temporary
+    file renamed) unless it holds ``text`` already, whatever else it holds (a torn or garbled file is rewritten),
+    and numba's unreadable cache files of it and of the shared kernels are removed (:func:`.kernel_cache.drop_torn`)
+    so that they compile afresh. OSError naming the file if it cannot be written (nothing is left half-written)."""
     path = cache_dir() / f"{stem}.py"
-    wrote = False
-    for attempt in (1, 2):
-        with cache_prune.loading(path.parent):  # no prune between the check and the import
-            wrote = _write(path, text.encode()) or wrote
-            cache_prune.mark_used(path)
-            kernel_cache.drop_torn(path)
-            if kernel_cache.shared_cache():  # the shared kernels' caches, which the same run reads (beside them,
-                for shared in ("kernels.py", "pairs.py"):  # or under $NUMBA_CACHE_DIR; numba's other locators: not)
-                    kernel_cache.drop_torn(HERE / shared)
-            spec = importlib.util.spec_from_file_location(name, path)
-            mod = importlib.util.module_from_spec(spec)
-            mod.__dict__.update(namespace)
-            sys.modules[spec.name] = mod
-            try:
-                spec.loader.exec_module(mod)  # reads the file; numba's cache decorators stat it
-            except (OSError, RuntimeError):  # RuntimeError: numba's "no locator available" for a file gone
-                if attempt == 2 or path.exists():
-                    raise
-                continue  # removed all the same (no flock here): write it again
-        break
-    if wrote:
-        cache_prune.prune(path)  # after the shared lock is let go: the prune takes it exclusively
+    data = text.encode()
+    try:
+        same = path.read_bytes() == data  # bytes: a garbled file is not text (it raised UnicodeDecodeError)
+    except OSError:
+        same = False
+    if not same:
+        tmp = path.with_name(f"{path.name}.{os.getpid()}.tmp")
+        try:
+            tmp.write_bytes(data)
+            os.replace(tmp, path)  # atomic: concurrent processes write the same text
+        except OSError as exc:
+            tmp.unlink(missing_ok=True)
+            raise OSError(exc.errno, f"cannot write the compiled kernel module {path}: {exc.strerror}") from exc
+    kernel_cache.drop_torn(path)
+    if kernel_cache.shared_cache():  # the shared kernels' caches, which the same run reads (beside them, or under
+        for shared in ("kernels.py", "pairs.py"):  # $NUMBA_CACHE_DIR; numba's other locators are not looked in)
+            kernel_cache.drop_torn(HERE / shared)
+    spec = importlib.util.spec_from_file_location(name, path)
+    mod = importlib.util.module_from_spec(spec)
+    mod.__dict__.update(namespace)
+    sys.modules[spec.name] = mod
+    spec.loader.exec_module(mod)
     return mod
 
 
