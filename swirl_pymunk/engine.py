@@ -33,6 +33,7 @@ from typing import Any
 
 import numpy as np
 import pymunk
+import pymunk.batch as pb
 
 from reference_dem import driver
 from reference_dem.dish_frame import DishError, fictitious_gravity
@@ -91,12 +92,19 @@ class Drive:
     def __init__(self, system: PymunkSystem, chunk: int = CHUNK, end: int | None = None) -> None:
         self.system, self.chunk, self.end = system, max(1, int(chunk)), end  # end: the run's last step, if known
         self._k0, self._a, self._b = 0, [], []  # settings of steps _k0 .. _k0 + len(_a) - 1
-        # The properties' setters called directly: ``dish.position = p`` goes through pymunk's generic
-        # __setattr__ first (a Python frame per set, ~5 % of a step at N = 42); the same cffi calls either way.
-        # Looked up once: run() is called at every stop.
+        # Looked up once (run() is called at every stop): the C functions pymunk's setters and Space.step call,
+        # with the space's and the dish's Chipmunk pointers (:func:`_chipmunk_calls`), else the properties'
+        # setters and Space.step (``dish.position = p`` would go through pymunk's generic __setattr__ first: a
+        # Python frame per set, ~5 % of a step at N = 42).
         space, dish = system.space, system.dish
-        self._set_position, self._set_velocity = type(dish).position.fset, type(dish).velocity.fset
-        self._set_gravity, self._step, self._dish = type(space).gravity.fset, space.step, dish
+        direct = _chipmunk_calls(space, dish)
+        if direct is None:
+            self._set_position, self._set_velocity = type(dish).position.fset, type(dish).velocity.fset
+            self._set_gravity, self._step = type(space).gravity.fset, type(space).step
+            self._dish, self._space = dish, space
+        else:
+            (self._set_position, self._set_velocity, self._set_gravity, self._step, self._dish,
+             self._space) = direct
 
     def _fill(self, k0: int) -> None:
         sc, dt = self.system.scene, self.system.config.dt
@@ -109,7 +117,7 @@ class Drive:
 
     def run(self, k0: int, k1: int) -> None:
         """Advance from step k0 (t = k0 dt) to step k1: the hot loop, no Python callbacks."""
-        space, dish, dt, step = self.system.space, self._dish, self.system.config.dt, self._step
+        space, dish, dt, step = self._space, self._dish, self.system.config.dt, self._step
         set_position, set_velocity, set_gravity = self._set_position, self._set_velocity, self._set_gravity
         while k0 < k1:
             if not self._k0 <= k0 < self._k0 + len(self._a):
@@ -118,13 +126,33 @@ class Drive:
             if self.system.frame == "dish":
                 for g in self._a[i0:i1]:
                     set_gravity(space, g)
-                    step(dt)
+                    step(space, dt)
             else:
                 for p, u in zip(self._a[i0:i1], self._b[i0:i1], strict=True):
                     set_position(dish, p)
                     set_velocity(dish, u)
-                    step(dt)
+                    step(space, dt)
             k0 = self._k0 + i1
+
+
+def _chipmunk_calls(space: pymunk.Space, dish: pymunk.Body) -> tuple | None:
+    """(set position, set velocity, set gravity, step, dish, space) as the C calls pymunk makes: Chipmunk's
+    ``cpBodySetPosition``, ``cpBodySetVelocity``, ``cpSpaceSetGravity`` and ``cpSpaceStep`` through pymunk's
+    cffi ``lib``, with the dish's and the space's Chipmunk pointers. What is skipped is pymunk's Python around
+    them, ~110 opcodes a step: an assert per setter, and Space.step's bookkeeping for bodies added since the
+    last step, shapes removed and objects added or callbacks queued during it, of which the engine's space
+    has none (it registers no collision handler). The same C calls in the same order: the same numbers
+    (tests/core/test_impulse_reference.py, tests/pymunk/test_pymunk_plain_loop.py). None (the public calls
+    then) for a threaded space (pymunk steps it with cpHastySpaceStep), a space with collision handlers or queued
+    work, or a pymunk without these internals."""
+    try:
+        if getattr(space, "threaded", False) or space._handlers or space._post_step_callbacks or space._add_later:
+            return None
+        lib = pb.lib
+        return (lib.cpBodySetPosition, lib.cpBodySetVelocity, lib.cpSpaceSetGravity, lib.cpSpaceStep, dish._body,
+                space._space)
+    except Exception:  # noqa: BLE001 - any drift of pymunk's internals: the public calls instead
+        return None
 
 
 def run_steps(system: PymunkSystem, k0: int, k1: int) -> None:

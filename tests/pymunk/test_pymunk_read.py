@@ -46,3 +46,21 @@ def test_without_pymunks_internals_the_public_calls_run(monkeypatch):
     run_steps(slow, 0, 30)
     assert np.array_equal(slow.read(), fast())  # the same state, read either way
     assert guard.deepest_contact(slow) == guard.deepest_contact(system)
+
+
+def test_the_drive_steps_through_chipmunks_calls_and_the_public_ones_where_pymunk_has_work():
+    # Drive calls cpSpaceStep & co. itself (pymunk's Python around them skipped); a space with a collision
+    # handler keeps Space.step (which runs what the handlers queue). Both step the same numbers.
+    import pymunk
+
+    from swirl_pymunk.engine import Drive
+
+    scene = Scene(n=20)
+    pos, vel = initial_state(scene, 1)
+    direct, public = (build_space(scene, PymunkConfig(), pos, vel) for _ in range(2))
+    public.space.on_collision(None, None, post_solve=lambda arbiter, space, data: None)
+    a, b = Drive(direct), Drive(public)
+    assert a._step is pb.lib.cpSpaceStep and b._step is pymunk.Space.step
+    a.run(0, 40)
+    b.run(0, 40)
+    assert np.array_equal(direct.read(), public.read())
