@@ -12,7 +12,8 @@ from reference_dem.atomic import save_figure
 from studies import engines as registry
 
 from .common import command, table, write_keeping_notes
-from .workprecision import IMPACT_KEYS, PLOT_OBS_NS, family, obs_pass_table
+from .impact_phases import PHASES
+from .workprecision import IMPACT_KEYS, PLOT_OBS_NS, averages_phases, family, obs_pass_table
 
 
 def plot_accuracy(kinds: pd.DataFrame, obs_err: pd.DataFrame, out: Path) -> list[Path]:
@@ -24,17 +25,22 @@ def plot_accuracy(kinds: pd.DataFrame, obs_err: pd.DataFrame, out: Path) -> list
 
     paths = []
     for engine, g in kinds.groupby("engine", sort=False):
-        panels = [("impact", "err_impact", "cost_n37", "impact: max rel. error (e, t_c, spin)"),
-                  ("short", "short_rms_n10", "cost_n10", "short horizon T/20, N=10: RMS dpos / r"),
-                  ("short", "short_rms_n37", "cost_n37", "short horizon T/20, N=37: RMS dpos / r")]
+        # (kind, column, cost column, title, y label with its unit)
+        panels = [("impact", "err_impact", "cost_n37", "impact: max rel. error (e, t_c, spin)",
+                   "max relative error [-, dimensionless]"),
+                  ("short", "short_rms_n10", "cost_n10", "short horizon T/20, N=10: RMS dpos / r",
+                   "RMS position error / r [-, disk radii]"),
+                  ("short", "short_rms_n37", "cost_n37", "short horizon T/20, N=37: RMS dpos / r",
+                   "RMS position error / r [-, disk radii]")]
         for q in ("f", "omega_l") if len(obs_err) else ():  # --no-observables: the first row alone
             for n in PLOT_OBS_NS:
-                panels.append(("obs", (q, n), "cost_n37", f"|d {q}| N={n} [rad/s] (bars: sigma, v: 2 sigma)"))
+                panels.append(("obs", (q, n), "cost_n37", f"|d {q}| N={n} [rad/s] (bars: sigma, v: 2 sigma)",
+                               f"|{'f' if q == 'f' else 'Omega_L'} - converged| [rad/s]"))
         rows = len(panels) // 3
         fig, axes = plt.subplots(rows, 3, figsize=(15, 12.5 * rows / 3 + (0.6 if rows == 1 else 0)), squeeze=False)
         families = list(dict.fromkeys(g.family))
         colors = {f: plt.cm.tab10(i % 10) for i, f in enumerate(families)}
-        for ax, (kind, col, xcol, title) in zip(axes.ravel(), panels, strict=False):
+        for ax, (kind, col, xcol, title, ylabel) in zip(axes.ravel(), panels, strict=False):
             if kind == "obs":
                 q, n = col
                 e = obs_err[(obs_err.engine == engine) & (obs_err.n == n)].set_index("label")
@@ -72,6 +78,7 @@ def plot_accuracy(kinds: pd.DataFrame, obs_err: pd.DataFrame, out: Path) -> list
             ax.set_xscale("log")
             ax.set_yscale("log")
             ax.set_xlabel(f"CPU s per simulated s (N={xcol[-2:]}, one system, median)")
+            ax.set_ylabel(ylabel, fontsize=8)
             ax.set_title(title, fontsize=9)
             ax.grid(True, which="both", alpha=0.3)
         axes.ravel()[0].legend(fontsize=7)
@@ -116,7 +123,9 @@ def write_accuracy_md(path, args, kinds, verdicts, obs_err, comb, ratio, plan, p
                      if name in names)
     measured = {name: [c for c in IMPACT_KEYS if c in kinds and kinds[kinds.engine == name][c].notna().any()]
                 for name in names}
-    impacts = "; ".join(f"{name}: {', '.join(keys) or 'none'}" for name, keys in measured.items())
+    impacts = "; ".join(f"{name}: {', '.join(keys) or 'none'}"
+                        + (f" by the generic probe averaged over {PHASES} impact phases within a step"
+                           if averages_phases(name) else "") for name, keys in measured.items())
     out_given = Path(args.out).resolve() != bench_folder("accuracy").resolve()
     cmd = command("accuracy" + (" --quick" if args.quick else "") + f" --jobs {args.jobs} --repeats {args.repeats}"
                    + (f" --engines {args.engines}" if args.engines != ",".join(registry.DEFAULT_STUDY_ENGINES) else "")

@@ -12,6 +12,7 @@ A vocabulary only: the adapters build their families from it, so it imports noth
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
@@ -83,17 +84,21 @@ class Family:
     cross_check: str | None = None
 
 
+def probe_errors(e: Any, c: Any) -> dict:
+    """The generic family's impact errors of entry ``e`` at config ``c``: the relative restitution errors of its
+    impact probe ``e.impacts(c)`` (``swirl bench accuracy`` averages the generic one-phase probe over the impact's
+    phase instead: ``studies.bench.workprecision.impact_errors``)."""
+    imp = e.impacts(c)
+    return {"e_disk": imp["e_disk_err"], "e_wall": imp["e_wall_err"]}
+
+
 def generic_family(e: Any) -> Family:
     """The family of an engine entry ``e`` (a ``studies.engines.base.Engine``) that gives none: its default
-    config alone, errors from its impact probe, references at dt / 8 (short horizon) and at the default
-    (observables)."""
+    config alone, errors from its impact probe (:func:`probe_errors`), references at dt / 8 (short horizon) and
+    at the default (observables)."""
     name, d = e.name, e.default_config()
-
-    def probe_errors(c: Any) -> dict:
-        imp = e.impacts(c)
-        return {"e_disk": imp["e_disk_err"], "e_wall": imp["e_wall_err"]}
-
     return Family(settings=lambda quick: [Setting(name, "default", "default", d, True)], columns=lambda c: {},
-                  impact_errors=probe_errors, reference_config=lambda: d.replace(dt=snap(d.dt / 8)),
+                  impact_errors=functools.partial(probe_errors, e),
+                  reference_config=lambda: d.replace(dt=snap(d.dt / 8)),
                   obs_reference=lambda quick: d, describe_reference=lambda c: f"dt = {c.dt:g} s")  # fmt: skip
 

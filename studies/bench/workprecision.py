@@ -22,6 +22,7 @@ settings families per engine are data in studies/bench/families.py; every run go
 
 from __future__ import annotations
 
+import functools
 import math
 import statistics
 import time
@@ -32,6 +33,7 @@ import pandas as pd
 
 from reference_dem import Scene
 from studies import engines
+from studies.engines.defaults import Defaults
 
 from .families import (  # noqa: F401 - re-exported: the benchmark's vocabulary
     HORIZON,
@@ -39,8 +41,10 @@ from .families import (  # noqa: F401 - re-exported: the benchmark's vocabulary
     TC,
     Family,
     Setting,
+    probe_errors,
     snap,
 )
+from .impact_phases import phase_averaged_impacts
 
 #: The impact errors a family may give (relative to the closed forms), in the tables' order.
 IMPACT_KEYS = ("e_disk", "e_wall", "tc_disk", "tc_wall", "spin_wall", "wall_kick")
@@ -61,8 +65,24 @@ def unique(settings: list[Setting]) -> list[Setting]:
     return out
 
 
+def averages_phases(engine: str) -> bool:
+    """True where the impact errors of ``engine``'s settings are the generic one-phase probe's (its family's
+    errors are the generic family's :func:`~studies.bench.families.probe_errors` and its entry has no ``impacts``
+    of its own: ``defaults.generic_impacts``): :func:`impact_errors` then averages that probe over the impact's
+    phase within a step (``studies.bench.impact_phases``), as MuJoCo's own probe is: one phase reads one step
+    phase's error, not the setting's."""
+    errors, entry = family(engine).impact_errors, engines.get(engine)
+    return (isinstance(errors, functools.partial) and errors.func is probe_errors
+            and type(entry).impacts is Defaults.impacts)
+
+
 def impact_errors(s: Setting) -> dict:
-    return family(s.engine).impact_errors(s.config)
+    """The impact errors of setting ``s`` (keys among :data:`IMPACT_KEYS`): its family's, or the generic probe's
+    averaged over the impact's phase (:func:`averages_phases`)."""
+    if not averages_phases(s.engine):
+        return family(s.engine).impact_errors(s.config)
+    imp = phase_averaged_impacts(engines.get(s.engine), s.config)
+    return {"e_disk": imp["e_disk_err"], "e_wall": imp["e_wall_err"]}
 
 
 # ---- short horizon and timing -------------------------------------------------------------------------

@@ -61,7 +61,8 @@ def test_the_notes_name_only_the_engines_that_ran(tmp_path):
     text = path.read_text()
     assert "Work-precision of bullet" in text and f"--out {tmp_path}" in text
     assert "bullet: dt = 2.5e-05 s, iterations = 100" in text  # its short-horizon reference
-    assert "bullet's own plan: N = 37, 2 seeds" in text and "(bullet: e_disk, e_wall)" in text
+    assert "bullet's own plan: N = 37, 2 seeds" in text
+    assert "(bullet: e_disk, e_wall by the generic probe averaged over 64 impact phases within a step)" in text
     assert "pymunk" not in text and "Gear-5" not in text and "both engines" not in text
 
 
@@ -93,3 +94,28 @@ def test_swirl_bench_accuracy_no_observables_writes_no_observable_tables(tmp_pat
     assert "--no-observables" in text and "Observable level not run" in text
     assert main(["bench", "accuracy", "--no-observables", "--reuse-observables", "x.csv", "--out", str(out)]) == 2
     assert "--no-observables: not with --reuse-observables" in capsys.readouterr().err
+
+
+def test_every_accuracy_panel_names_its_error_and_unit_on_the_y_axis(monkeypatch, tmp_path):
+    """The panels' titles name the error; their y axes said nothing (a figure read alone had no unit)."""
+    from studies.bench import accuracy_notes
+
+    figures = []
+    monkeypatch.setattr(accuracy_notes, "save_figure", lambda fig, path, **kw: figures.append(fig))
+    rows = [("dt (it=50)", "dt=0.0002", True, 3.0, 0.6), ("dt (it=50)", "dt=0.001", False, 0.7, 0.2)]
+    kinds = pd.DataFrame([{"engine": "bullet", "family": fam, "label": lab, "is_default": d, "cost_n37": c,
+                           "cost_n10": c10, "err_impact": 2e-3, "short_rms_n10": 7e-3, "short_rms_n37": 8e-3}
+                          for fam, lab, d, c, c10 in rows])
+    obs = pd.DataFrame([{"engine": "bullet", "label": lab, "n": n, **{f"{k}_{q}": 0.05 for k in ("d", "sigma", "eff")
+                                                                       for q in ("f", "omega_l")}}
+                        for _, lab, *_ in rows for n in wp.PLOT_OBS_NS])
+    for obs_err in (obs, pd.DataFrame()):  # with the observable panels and without (--no-observables)
+        figures.clear()
+        accuracy_notes.plot_accuracy(kinds, obs_err, tmp_path)
+        (fig,) = figures
+        axes = [ax for ax in fig.axes if ax.get_visible()]
+        assert len(axes) == (3 + 2 * len(wp.PLOT_OBS_NS) if len(obs_err) else 3)
+        labels = [ax.get_ylabel() for ax in axes]
+        assert all("[" in y and y.endswith("]") for y in labels), labels
+        assert "dimensionless" in labels[0] and "disk radii" in labels[1] and "disk radii" in labels[2]
+        assert all("rad/s" in y for y in labels[3:])
