@@ -22,15 +22,25 @@ Sections (``--only stability,dt,iterations,solver``; all by default), each on th
   loop's cost under Bullet's settings (iterations, dt, the contact pairs, cone friction, pair sorting) and with
   per-body reads at every step (``studies.bench.bullet_cost``; ``--repeats`` paired rounds, medians).
 
-``--seeds K`` runs seeds 0..K-1 in the dt, iterations and solver sections (default 4). Writes
-studies/results/bench/bullet/bench_bullet_<section>.csv and bench_bullet_<section>_runs.csv (stability: its
-runs), and bench_bullet.md (all sections) or bench_bullet_<sections>.md (command, git revision, machine load).
+``--seeds K`` runs seeds 0..K-1 in the dt, iterations and solver sections (default 4). Every run of the stability,
+dt, iterations, solver and elastic sections is one row of bench_bullet_<section>_runs.csv, appended and synced as
+it finishes (``studies.table.ResultTable``; its git revision in ``git_rev``); a run whose row is there already
+(the same section, N, dt, iterations, erp, seed, settle and periods; elastic: engine, driven, erp, mu, target
+e_disk and run length) is not run again, so an interrupted or crashed benchmark resumes where it stopped, and more
+seeds add rows. From the rows of the current plan each section then writes studies/results/bench/bullet/
+bench_bullet_<section>.csv (stability and elastic: its runs, sorted; dt, iterations, solver: the seed means) and
+the page bench_bullet.md (all sections) or bench_bullet_<sections>.md (command, git revision, machine load); an
+invocation that runs anything is recorded in provenance.json. The cost section is one interleaved timing,
+measured again whenever it is asked for.
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
+import io
 import math
+import sys
 import time
 import warnings
 from pathlib import Path
@@ -46,7 +56,7 @@ from studies.bench.common import bench_folder, machine_note, out_help, table, wr
 from studies.executor import run_tasks
 from studies.options import JOBS, REPEATS, out_folder
 from studies.options import SEEDS as SEEDS_OPTION
-from studies.table import git_revision
+from studies.table import ResultTable, git_revision, provenance
 
 COMMAND = "bullet"
 HELP = ("Bullet engine: largest stable dt, f against dt and against solver iterations, where its time goes "
@@ -70,6 +80,16 @@ ELASTIC_UNDRIVEN_S, ELASTIC_DRIVEN_PERIODS = 0.5, 5.0
 #: Frames [s]: every step of the default dt undriven (the first contacts of the random start act within 1 ms),
 #: every 4 ms driven.
 ELASTIC_FRAMES = {False: 2e-4, True: 4e-3}
+
+#: The runs tables (bench_bullet_<section>_runs.csv): a run's key, then what it measured.
+KEY = ["section", "n", "dt", "iterations", "erp", "seed", "settle", "periods"]
+COLUMNS = KEY + ["guard", "status", "reason", "f", "omega_l", "cpu_s", "steps", "cpu_us_per_step", "overlap_mean_cm",
+                 "overlap_max_cm", "git_rev"]
+#: ``length``: the undriven run [s] or the driven one [periods]; ``e_target``: the e_disk asked for.
+ELASTIC_KEY = ["engine", "driven", "n", "erp", "mu", "e_target", "length"]
+ELASTIC_COLUMNS = ELASTIC_KEY + [
+    "section", "dt", "e_disk", "e_wall", "gamma_n", "status", "reason", "ke_max_over_first", "ke_last_over_first",
+    "t_of_max_s", "ke_per_period", "max_overlap_over_r", "max_centre_radius_cm", "cpu_s", "git_rev"]
 
 
 def plain_loop_times(scene: Scene, config, initial: dict, steps: int) -> tuple[float, float]:  # noqa: ANN001
@@ -110,9 +130,8 @@ def _elastic_worker(task, progress):
     kw = {"periods": ELASTIC_DRIVEN_PERIODS} if driven else {
         "duration": ELASTIC_UNDRIVEN_S, "initial": [random_velocities(sc, 0)]}
     (tr,) = run_batch(engine, [sc], cfg, seeds=[0], sample_dt=ELASTIC_FRAMES[driven], **kw)
-    row = {"section": "elastic", "engine": engine, "driven": driven, "n": N, "dt": cfg.dt, "erp": erp if engine ==
-           COMMAND else math.nan, "mu": mu, "e_disk": sc.restitution_disk, "e_wall": sc.restitution_wall,
-           "gamma_n": sc.gamma_n}
+    row = {**_elastic_key(task), "section": "elastic", "dt": cfg.dt, "e_disk": sc.restitution_disk,
+           "e_wall": sc.restitution_wall, "gamma_n": sc.gamma_n}
     if isinstance(tr, SimulationError):
         row.update(status="guard", reason=str(tr).splitlines()[0])
     else:
@@ -127,6 +146,13 @@ def _elastic_worker(task, progress):
                    cpu_s=time.process_time() - c0)
     progress(1.0)
     return [row]
+
+
+def _elastic_key(task: tuple) -> dict:
+    """The elastic runs table's key of ``task`` (engine, e_disk, mu, erp, driven)."""
+    engine, e_disk, mu, erp, driven = task
+    return {"engine": engine, "driven": driven, "n": N, "erp": erp if engine == COMMAND else math.nan, "mu": mu,
+            "e_target": e_disk, "length": ELASTIC_DRIVEN_PERIODS if driven else ELASTIC_UNDRIVEN_S}
 
 
 def _elastic_tasks() -> list[tuple]:
@@ -147,6 +173,14 @@ def overlaps(pos, radius: float) -> tuple[float, float]:
     return (float(touching.mean()) if touching.size else 0.0), float(max(depth.max(), 0.0))
 
 
+def _key(task: tuple) -> dict:
+    """The runs table's key of an f-section ``task`` (section, dt, iterations, erp, seed)."""
+    section, dt, iterations, erp, seed = task
+    settle, periods = (STABILITY_SETTLE, STABILITY_PERIODS) if section == "stability" else (SETTLE, PERIODS)
+    return {"section": section, "n": N, "dt": dt, "iterations": iterations, "erp": erp, "seed": seed,
+            "settle": settle, "periods": periods}
+
+
 def _worker(task, progress):
     section, dt, iterations, erp, seed = task
     e = engines.get("bullet")
@@ -154,9 +188,7 @@ def _worker(task, progress):
     cfg = e.make_config(dt=dt, iterations=iterations, erp=erp)
     guard = "allowed" if cfg.dt <= cfg.dt_limit(Scene(n=N)) else "refused"
     cfg = cfg.replace(force=guard == "refused")  # past the guard on purpose: where it stands and why
-    row = {"section": section, "n": N, "dt": cfg.dt, "iterations": cfg.iterations, "seed": seed, "guard": guard}
-    if section == "solver":
-        row["erp"] = cfg.erp
+    row = {**_key(task), "guard": guard}
     c0 = time.process_time()
     warnings.simplefilter("ignore", RuntimeWarning)  # force=True warns by design
     try:
@@ -208,6 +240,47 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--out", type=out_folder, default=str(bench_folder("bullet")), help=out_help("bullet"))
 
 
+def _frame(tab: ResultTable, keys: set[tuple[str, ...]]) -> pd.DataFrame:
+    """The rows of ``tab`` whose key is in ``keys`` (the current plan's; rows of another plan stay in the file,
+    unused), as the CSV reader types them."""
+    buf = io.StringIO()
+    pd.DataFrame([r for r in tab.rows if tab.key_of(r) in keys], columns=tab.columns).to_csv(buf, index=False)
+    buf.seek(0)
+    df = pd.read_csv(buf, keep_default_na=False, na_values=[""])
+    for c in ("guard", "status", "reason", "ke_per_period", "git_rev"):  # words: an empty cell is no word, not NaN
+        if c in df:
+            df[c] = df[c].fillna("")
+    return df
+
+
+def _missing(tab: ResultTable, tasks: list[tuple], key) -> list[tuple]:
+    """The ``tasks`` whose row (``key(task)``) is not in ``tab`` yet."""
+    done = tab.done()
+    return [t for t in tasks if tab.key_of(key(t)) not in done]
+
+
+def _resume(tab: ResultTable, tasks: list[tuple], key, worker, weights: list[float], jobs: int, label: str,
+            entry: dict) -> pd.DataFrame:
+    """Run the ``tasks`` whose row (``key(task)``) is not in ``tab`` yet, each row appended as its run ends (with
+    this git revision; NaN where a run measured nothing), ``entry["finished_runs"]`` counted up; returns the
+    rows of every task."""
+    want = {tab.key_of(key(t)) for t in tasks}
+    missing = set(_missing(tab, tasks, key))
+    todo = [(t, w) for t, w in zip(tasks, weights, strict=True) if t in missing]
+    print(f"{label}: {len(tasks) - len(todo)} of {len(tasks)} runs already in {tab.path.name}; running {len(todo)}",
+          file=sys.stderr)
+    rev = git_revision()
+
+    def on_done(_task: tuple, rows: list[dict]) -> None:
+        for r in rows:
+            tab.append({**{c: math.nan for c in tab.columns}, **r, "git_rev": rev})
+        entry["finished_runs"] = entry.get("finished_runs", 0) + 1
+
+    if todo:
+        run_tasks([t for t, _ in todo], worker, on_done, jobs=jobs, weights=[w for _, w in todo], label=label)
+    return _frame(tab, want)
+
+
 def run(args: argparse.Namespace) -> int:
     from swirl_bullet.config import BulletConfig
     from swirl_bullet.engine import pybullet
@@ -229,51 +302,61 @@ def run(args: argparse.Namespace) -> int:
         tasks += [("iterations", d.dt, it, d.erp, s) for it in ITERATIONS for s in seeds]
     if "solver" in only:
         tasks += [("solver", dt, it, erp, s) for dt, it, erp in SOLVER for s in seeds]
-    rows: list[dict] = []
-    weights = [(STABILITY_PERIODS if t[0] == "stability" else PERIODS) * (t[2] / 50 + 0.5) / t[1] for t in tasks]
-    if tasks:
-        run_tasks(tasks, _worker, lambda _t, r: rows.extend(r), jobs=args.jobs, weights=weights, label="bench bullet")
-    runs = pd.DataFrame(rows).sort_values(["section", "dt", "iterations", "seed"]) if rows else pd.DataFrame()
     cmd = (f"swirl bench bullet --only {','.join(s for s in SECTIONS if s in only)} --jobs {args.jobs}"
            + (f" --seeds {args.seeds}" if args.seeds != SEEDS else "")
            + (f" --repeats {args.repeats}" if "cost" in only else ""))
+    # One table a section (a row is keyed by its section): opened, and a foreign or torn one refused, before any run.
+    tables = {sec: ResultTable(out / f"bench_bullet_{sec}_runs.csv", COLUMNS, KEY)
+              for sec in dict.fromkeys(t[0] for t in tasks)}
+    elastic = ResultTable(out / "bench_bullet_elastic_runs.csv", ELASTIC_COLUMNS, ELASTIC_KEY) \
+        if "elastic" in only else None
     parts = [f"# swirl bench bullet\n\nCommand: `{cmd}`; git revision {git_revision()}; {machine_note()}.\n"]
-    if "stability" in only:
-        df = runs[runs.section == "stability"][["dt", "seed", "guard", "status", "reason", "f"]]
-        save_csv(df, out / "bench_bullet_stability.csv", index=False)
-        parts.append(f"## Stability: N = {N}, {STABILITY_SETTLE:g} + {STABILITY_PERIODS:g} periods, "
-                     f"{d.iterations} iterations\n\n" + table(df, 4))
-    for section, key, ref in (("dt", "dt", min(DTS)), ("iterations", "iterations", max(ITERATIONS))):
-        if section in only:
-            sub = runs[runs.section == section]
-            df = _summary(sub, key, ref)
-            save_csv(df, out / f"bench_bullet_{section}.csv", index=False)
-            save_csv(sub, out / f"bench_bullet_{section}_runs.csv", index=False)
-            fixed = f"{d.iterations} iterations" if key == "dt" else f"dt = {d.dt:g} s"
-            parts.append(f"## f against {key} (N = {N}, {args.seeds} seeds, {SETTLE:g} + {PERIODS:g} periods, "
-                         f"{fixed}; reference {key} = {ref:g}; CPU time of the worker process)\n\n" + table(df, 4))
-    if "solver" in only:
-        sub = runs[runs.section == "solver"]
-        df = _summary(sub, ["dt", "iterations", "erp"], SOLVER[0])
-        save_csv(df, out / "bench_bullet_solver.csv", index=False)
-        save_csv(sub, out / "bench_bullet_solver_runs.csv", index=False)
-        parts.append(f"## f against the solver's iterations and ERP at two dt (N = {N}, {args.seeds} seeds, "
-                     f"{SETTLE:g} + {PERIODS:g} periods; reference dt = {SOLVER[0][0]:g} s, {SOLVER[0][1]} "
-                     f"iterations, erp {SOLVER[0][2]:g}; overlaps [cm]: mean of "
-                     "the touching pairs and the deepest, over the recorded frames)\n\n" + table(df, 4))
-    if "elastic" in only:
-        found: list[dict] = []
-        todo = _elastic_tasks()
-        run_tasks(todo, _elastic_worker, lambda _t, r: found.extend(r), jobs=args.jobs,
-                  weights=[5.0 if t[4] else 1.0 for t in todo], label="bench bullet elastic")
-        df = pd.DataFrame(found).sort_values(["driven", "engine", "erp", "mu", "e_disk"])
-        save_csv(df, out / "bench_bullet_elastic.csv", index=False)
-        parts.append(f"## Restitution near 1 (N = {N}, default dt; undriven: random velocities rms 20 cm/s, "
-                     f"{ELASTIC_UNDRIVEN_S:g} s, seed 0; driven: {ELASTIC_DRIVEN_PERIODS:g} periods from the "
-                     "placement, mu = 0.5; kinetic energy in the dish frame [erg], translation + rotation)\n\n"
-                     + table(df.drop(columns=["section", "n"]), 4))
-    if "cost" in only:
-        parts.append(cost_section(out, args.repeats))
+    pending = sum(len(_missing(tab, [t for t in tasks if t[0] == sec], _key)) for sec, tab in tables.items())
+    pending += len(_missing(elastic, _elastic_tasks(), _elastic_key)) if elastic is not None else 0
+    # An invocation that runs nothing (every row there, no cost section) rewrites the summaries from the rows
+    # and leaves provenance.json alone.
+    recording = provenance(out, argv=cmd.split()[1:]) if pending or "cost" in only else contextlib.nullcontext({})
+    with recording as entry:
+        entry["finished_runs"] = 0
+        runs = {}
+        for sec, tab in tables.items():
+            mine = [t for t in tasks if t[0] == sec]
+            weights = [(STABILITY_PERIODS if sec == "stability" else PERIODS) * (t[2] / 50 + 0.5) / t[1] for t in mine]
+            runs[sec] = _resume(tab, mine, _key, _worker, weights, args.jobs, f"bench bullet {sec}", entry) \
+                .sort_values(["dt", "iterations", "erp", "seed"])
+        if "stability" in only:
+            df = runs["stability"][["dt", "seed", "guard", "status", "reason", "f"]]
+            save_csv(df, out / "bench_bullet_stability.csv", index=False)
+            parts.append(f"## Stability: N = {N}, {STABILITY_SETTLE:g} + {STABILITY_PERIODS:g} periods, "
+                         f"{d.iterations} iterations\n\n" + table(df, 4))
+        for section, key, ref in (("dt", "dt", min(DTS)), ("iterations", "iterations", max(ITERATIONS))):
+            if section in only:
+                sub = runs[section]
+                df = _summary(sub, key, ref)
+                save_csv(df, out / f"bench_bullet_{section}.csv", index=False)
+                fixed = f"{d.iterations} iterations" if key == "dt" else f"dt = {d.dt:g} s"
+                parts.append(f"## f against {key} (N = {N}, {args.seeds} seeds, {SETTLE:g} + {PERIODS:g} periods, "
+                             f"{fixed}; reference {key} = {ref:g}; CPU time of the worker process)\n\n"
+                             + table(df, 4))
+        if "solver" in only:
+            df = _summary(runs["solver"], ["dt", "iterations", "erp"], SOLVER[0])
+            save_csv(df, out / "bench_bullet_solver.csv", index=False)
+            parts.append(f"## f against the solver's iterations and ERP at two dt (N = {N}, {args.seeds} seeds, "
+                         f"{SETTLE:g} + {PERIODS:g} periods; reference dt = {SOLVER[0][0]:g} s, {SOLVER[0][1]} "
+                         f"iterations, erp {SOLVER[0][2]:g}; overlaps [cm]: mean of "
+                         "the touching pairs and the deepest, over the recorded frames)\n\n" + table(df, 4))
+        if elastic is not None:
+            todo = _elastic_tasks()
+            df = _resume(elastic, todo, _elastic_key, _elastic_worker, [5.0 if t[4] else 1.0 for t in todo],
+                         args.jobs, "bench bullet elastic", entry)
+            df = df.sort_values(["driven", "engine", "erp", "mu", "e_disk"])
+            save_csv(df, out / "bench_bullet_elastic.csv", index=False)
+            parts.append(f"## Restitution near 1 (N = {N}, default dt; undriven: random velocities rms 20 cm/s, "
+                         f"{ELASTIC_UNDRIVEN_S:g} s, seed 0; driven: {ELASTIC_DRIVEN_PERIODS:g} periods from the "
+                         "placement, mu = 0.5; kinetic energy in the dish frame [erg], translation + rotation)\n\n"
+                         + table(df.drop(columns=["section", "n", "e_target", "length", "git_rev"]), 4))
+        if "cost" in only:
+            parts.append(cost_section(out, args.repeats))
     text = "\n\n".join(parts)
     print(text)
     name = "bench_bullet.md" if only == set(SECTIONS) else f"bench_bullet_{'_'.join(sorted(only))}.md"
