@@ -16,7 +16,8 @@ scaling, profile, oblique, dem, pymunk, box2d, mujoco, cost, timing); a command 
 names it (otherwise into a fresh folder named for the command).
 
 Modules: ``families`` (the vocabulary of the engines' settings families), ``workprecision``
-(cost and the three kinds of error of one setting), ``accuracy`` and ``accuracy_notes`` (the accuracy
+(cost and the three kinds of error of one setting), ``impact_phases`` (the generic impact probe averaged over the
+impact's phase within a step), ``accuracy`` and ``accuracy_notes`` (the accuracy
 command, its CSVs, notes and figures), ``scaling``, ``profile``, ``oblique``; ``common`` (the results folder,
 machine note, notes-keeping writer). The engines' own benchmarks live here too, listed by their adapters'
 ``Engine.benches``: ``dem``, ``backend`` and ``kernel`` (``dem_bench.py``, ``dem_backend.py``,

@@ -169,8 +169,8 @@ def test_a_swallowed_ctrl_c_ends_the_command_with_rc_130_and_one_line(monkeypatc
 
 
 def test_an_interrupted_bench_does_not_promise_finished_results(monkeypatch, capsys, sigint_default):
-    """A bench writes its tables when each is measured (``swirl bench bullet`` only at its end): its line must
-    not say "finished results are kept" as a study's does (it did, and nothing had been written)."""
+    """A bench writes its tables when each is measured (most only at their end): its line must not say "finished
+    results are kept" as a study's does (it did, and nothing had been written)."""
     from studies import cli
 
     def interrupted(args: argparse.Namespace) -> int:
