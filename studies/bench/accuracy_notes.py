@@ -32,14 +32,18 @@ def plot_accuracy(kinds: pd.DataFrame, obs_err: pd.DataFrame, out: Path) -> list
                    "RMS position error / r [-, disk radii]"),
                   ("short", "short_rms_n37", "cost_n37", "short horizon T/20, N=37: RMS dpos / r",
                    "RMS position error / r [-, disk radii]")]
-        for q in ("f", "omega_l") if len(obs_err) else ():  # --no-observables: the first row alone
-            for n in PLOT_OBS_NS:
+        # --no-observables: the first row alone; an engine's own plan may run fewer N (Bullet: 37 alone).
+        ran = set(obs_err.n[obs_err.engine == engine]) if len(obs_err) else set()
+        for q in ("f", "omega_l"):
+            for n in (n for n in PLOT_OBS_NS if n in ran):
                 panels.append(("obs", (q, n), "cost_n37", f"|d {q}| N={n} [rad/s] (bars: sigma, v: 2 sigma)",
                                f"|{'f' if q == 'f' else 'Omega_L'} - converged| [rad/s]"))
-        rows = len(panels) // 3
+        rows = -(-len(panels) // 3)
         fig, axes = plt.subplots(rows, 3, figsize=(15, 12.5 * rows / 3 + (0.6 if rows == 1 else 0)), squeeze=False)
         families = list(dict.fromkeys(g.family))
         colors = {f: plt.cm.tab10(i % 10) for i, f in enumerate(families)}
+        for ax in axes.ravel()[len(panels):]:  # a last row not filled
+            ax.set_visible(False)
         for ax, (kind, col, xcol, title, ylabel) in zip(axes.ravel(), panels, strict=False):
             if kind == "obs":
                 q, n = col

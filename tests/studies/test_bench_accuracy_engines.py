@@ -109,12 +109,13 @@ def test_every_accuracy_panel_names_its_error_and_unit_on_the_y_axis(monkeypatch
     obs = pd.DataFrame([{"engine": "bullet", "label": lab, "n": n, **{f"{k}_{q}": 0.05 for k in ("d", "sigma", "eff")
                                                                        for q in ("f", "omega_l")}}
                         for _, lab, *_ in rows for n in wp.PLOT_OBS_NS])
-    for obs_err in (obs, pd.DataFrame()):  # with the observable panels and without (--no-observables)
+    # Every N plotted, Bullet's own plan (N = 37 alone: no empty panels), --no-observables (the first row alone).
+    for obs_err, panels in ((obs, 3 + 2 * len(wp.PLOT_OBS_NS)), (obs[obs.n == 37], 5), (pd.DataFrame(), 3)):
         figures.clear()
         accuracy_notes.plot_accuracy(kinds, obs_err, tmp_path)
         (fig,) = figures
         axes = [ax for ax in fig.axes if ax.get_visible()]
-        assert len(axes) == (3 + 2 * len(wp.PLOT_OBS_NS) if len(obs_err) else 3)
+        assert len(axes) == panels
         labels = [ax.get_ylabel() for ax in axes]
         assert all("[" in y and y.endswith("]") for y in labels), labels
         assert "dimensionless" in labels[0] and "disk radii" in labels[1] and "disk radii" in labels[2]
