@@ -28,6 +28,7 @@ from studies.options import engine_list
 
 from . import workprecision as wp
 from .common import machine_note, output
+from .impact_phases import QUICK_PHASES
 from .workprecision import IMPACT_KEYS, family
 
 OBS_NS = (10, 20, 32, 37)
@@ -251,7 +252,7 @@ def cmd_accuracy(args: argparse.Namespace) -> int:
         row = s.row(family(s.engine))
         try:
             row.update(horizons[s.engine].measure(s, args.repeats))
-            row.update(wp.impact_errors(s))
+            row.update(wp.impact_errors(s, phases=QUICK_PHASES if args.quick else None))
             row["status"] = "ok"
         except Exception as exc:  # a refused or failed setting is a result, not a crash
             row["status"] = f"{type(exc).__name__}: {exc}"[:200]

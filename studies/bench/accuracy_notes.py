@@ -12,7 +12,7 @@ from reference_dem.atomic import save_figure
 from studies import engines as registry
 
 from .common import command, table, write_keeping_notes
-from .impact_phases import PHASES
+from .impact_phases import PHASES, QUICK_PHASES
 from .workprecision import IMPACT_KEYS, PLOT_OBS_NS, averages_phases, family, obs_pass_table
 
 
@@ -128,7 +128,8 @@ def write_accuracy_md(path, args, kinds, verdicts, obs_err, comb, ratio, plan, p
     measured = {name: [c for c in IMPACT_KEYS if c in kinds and kinds[kinds.engine == name][c].notna().any()]
                 for name in names}
     impacts = "; ".join(f"{name}: {', '.join(keys) or 'none'}"
-                        + (f" by the generic probe averaged over {PHASES} impact phases within a step"
+                        + (f" by the generic probe averaged over {QUICK_PHASES if args.quick else PHASES} impact "
+                           "phases within a step"
                            if averages_phases(name) else "") for name, keys in measured.items())
     out_given = Path(args.out).resolve() != bench_folder("accuracy").resolve()
     cmd = command("accuracy" + (" --quick" if args.quick else "") + f" --jobs {args.jobs} --repeats {args.repeats}"

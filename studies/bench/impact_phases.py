@@ -31,6 +31,8 @@ from studies.engines.defaults import generic_impacts
 
 #: Impact phases averaged [-] (module docstring: 64 resolve Bullet's disk-wall window; MuJoCo's probe averages 8).
 PHASES = 64
+#: Those of ``swirl bench accuracy --quick`` (a smoke run of seconds) [-].
+QUICK_PHASES = 8
 
 
 def phase_fractions(phases: int | None = None) -> np.ndarray:

@@ -76,12 +76,12 @@ def averages_phases(engine: str) -> bool:
             and type(entry).impacts is Defaults.impacts)
 
 
-def impact_errors(s: Setting) -> dict:
+def impact_errors(s: Setting, phases: int | None = None) -> dict:
     """The impact errors of setting ``s`` (keys among :data:`IMPACT_KEYS`): its family's, or the generic probe's
-    averaged over the impact's phase (:func:`averages_phases`)."""
+    averaged over ``phases`` impact phases (default ``impact_phases.PHASES``; :func:`averages_phases`)."""
     if not averages_phases(s.engine):
         return family(s.engine).impact_errors(s.config)
-    imp = phase_averaged_impacts(engines.get(s.engine), s.config)
+    imp = phase_averaged_impacts(engines.get(s.engine), s.config, phases=phases)
     return {"e_disk": imp["e_disk_err"], "e_wall": imp["e_wall_err"]}
 
 
