@@ -96,15 +96,8 @@ class Drive:
         # with the space's and the dish's Chipmunk pointers (:func:`_chipmunk_calls`), else the properties'
         # setters and Space.step (``dish.position = p`` would go through pymunk's generic __setattr__ first: a
         # Python frame per set, ~5 % of a step at N = 42).
-        space, dish = system.space, system.dish
-        direct = _chipmunk_calls(space, dish)
-        if direct is None:
-            self._set_position, self._set_velocity = type(dish).position.fset, type(dish).velocity.fset
-            self._set_gravity, self._step = type(space).gravity.fset, type(space).step
-            self._dish, self._space = dish, space
-        else:
-            (self._set_position, self._set_velocity, self._set_gravity, self._step, self._dish,
-             self._space) = direct
+        (self._set_position, self._set_velocity, self._set_gravity, self._step, self._dish,
+         self._space) = drive_calls(system.space, system.dish)
 
     def _fill(self, k0: int) -> None:
         sc, dt = self.system.scene, self.system.config.dt
@@ -155,6 +148,19 @@ def _chipmunk_calls(space: pymunk.Space, dish: pymunk.Body) -> tuple | None:
         return None
 
 
+def drive_calls(space: pymunk.Space, dish: pymunk.Body) -> tuple:
+    """(set position, set velocity, set gravity, step, dish, space), each setter called as ``f(dish, value)``
+    or ``f(space, value)`` and the step as ``step(space, dt)``: Chipmunk's C functions where
+    :func:`_chipmunk_calls` allows them, else pymunk's property setters and ``Space.step``. The engine's
+    :class:`Drive` and :func:`plain_loop_times` both step through this, so the plain loop is a floor of the
+    engine's own drive (the same calls, the same fallback)."""
+    direct = _chipmunk_calls(space, dish)
+    if direct is not None:
+        return direct
+    return (type(dish).position.fset, type(dish).velocity.fset, type(space).gravity.fset, type(space).step, dish,
+            space)
+
+
 def run_steps(system: PymunkSystem, k0: int, k1: int) -> None:
     """Advance from step k0 (t = k0 dt) to step k1: the hot loop, no Python callbacks."""
     if k1 > k0:
@@ -171,8 +177,10 @@ def plain_loop(scene: Scene, config: PymunkConfig, pos: np.ndarray, vel: np.ndar
     """Wall seconds of ``steps`` steps of a plain pymunk script on the space :func:`simulate` builds (same
     scene, dt, iterations, wall, frame): ``dish.position = p; dish.velocity = u; space.step(dt)`` (dish frame:
     ``space.gravity = g``) with the values of :func:`dish_schedule` computed before, no checks, no recording,
-    no reads -- the cost floor the engine is benchmarked against (``swirl bench scaling``). The space is dropped
-    after the timing, outside it.
+    no reads -- the cost floor the engine is benchmarked against (``swirl bench scaling``). Made through the
+    engine's own calls (:func:`drive_calls`: Chipmunk's ``cpBodySetPosition``, ``cpBodySetVelocity``,
+    ``cpSpaceStep`` directly where the engine makes them), so the floor skips what the engine skips. The space
+    is dropped after the timing, outside it.
 
     The dish is pinned on its path as the engine's drive pins it (module docstring, "Drive without drift"), so
     the loop integrates the engine's trajectory bit for bit (tests/pymunk/test_pymunk_plain_loop.py) and a ratio
@@ -190,25 +198,23 @@ def plain_loop_times(scene: Scene, config: PymunkConfig, pos: np.ndarray, vel: n
     system = build_space(scene, config, pos, vel)
     if tweak is not None:
         tweak(system.space)
-    dish, space, dt = system.dish, system.space, config.dt
-    step = space.step
-    # The setters the engine's Drive calls (pymunk's generic __setattr__ skipped): the floor is no slower than
-    # the engine's own drive.
+    dt = config.dt
+    # The calls the engine's Drive makes (drive_calls: Chipmunk's C functions, or the public ones where pymunk
+    # has work of its own, decided after the tweak as the engine decides on its space): a floor of the drive.
+    set_position, set_velocity, set_gravity, step, dish, space = drive_calls(system.space, system.dish)
     if config.frame == "dish":  # the same loop in the dish frame: the static wall, a gravity per step
         gs = gravity_schedule(scene, dt, 0, steps)
-        set_gravity = type(space).gravity.fset
         t0, c0 = time.perf_counter(), time.process_time()
         for g in gs:
             set_gravity(space, g)
-            step(dt)
+            step(space, dt)
     else:
         ps, us = dish_schedule(scene, dt, 0, steps)
-        set_position, set_velocity = type(dish).position.fset, type(dish).velocity.fset
         t0, c0 = time.perf_counter(), time.process_time()
         for p, u in zip(ps, us, strict=True):
             set_position(dish, p)
             set_velocity(dish, u)
-            step(dt)
+            step(space, dt)
     out = time.perf_counter() - t0, time.process_time() - c0
     system.close()
     return out

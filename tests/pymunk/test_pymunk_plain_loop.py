@@ -36,3 +36,31 @@ def test_the_plain_loop_integrates_the_engines_trajectory(monkeypatch, frame):
     if frame == "lab":  # the kinematic dish on x_d(t) (up to the rounding of its integration)
         c = sp.COLUMNS["pos"]
         assert np.allclose(ends[0][0, c : c + 2], scene.dish_position(steps * cfg.dt), rtol=0, atol=1e-12)
+
+
+@pytest.mark.parametrize("frame", ["lab", "dish"])
+def test_the_plain_loop_steps_through_the_engines_drive_calls(monkeypatch, frame):
+    """The yardstick makes the calls the engine's drive makes (swirl_pymunk.engine.drive_calls: Chipmunk's C
+    functions where the engine uses them), so the ratio is over a floor of the engine, not over pymunk's
+    public Python calls, which the engine skips."""
+    from swirl_pymunk import engine
+
+    scene, cfg, steps = Scene(n=5), PymunkConfig(frame=frame), 20
+    pos, vel = initial_state(scene, 0)
+    made, calls = [], engine.drive_calls
+
+    def counted(f):  # noqa: ANN001, ANN202
+        def call(*args):  # noqa: ANN002, ANN202
+            made.append(f)
+            return f(*args)
+        return call
+
+    def spy(space, dish):  # noqa: ANN001, ANN202
+        out = calls(space, dish)
+        spy.direct = out[3] is engine.pb.lib.cpSpaceStep
+        return (*map(counted, out[:4]), *out[4:])
+
+    monkeypatch.setattr(engine, "drive_calls", spy)
+    plain_loop_times(scene, cfg, pos, vel, steps)
+    assert spy.direct, "the engine's drive would call cpSpaceStep directly on this space"
+    assert len(made) == (2 if frame == "dish" else 3) * steps
