@@ -12,6 +12,7 @@ from pathlib import Path
 import pandas as pd
 
 from reference_dem.atomic import atomic_write_text
+from studies import signals
 from studies.markdown import md_table
 
 #: The committed results folder (studies/results).
@@ -60,7 +61,12 @@ def interleaved(runs: Mapping[str, Callable[[], float]], repeats: int) -> dict[s
     for r in range(repeats):
         for k in keys[r % len(keys):] + keys[: r % len(keys)]:
             gc.collect()
+            # A Ctrl-C or SIGTERM whose exception a library swallowed is raised here, between two runs: pymunk
+            # frees its bodies in ffi.gc callbacks (at a collection, a space dropped), where cffi prints the
+            # exception and drops it, and the bench then went on to its end (tens of seconds at N = 1000).
+            signals.checkpoint()
             out[k].append(runs[k]())
+    signals.checkpoint()
     return out
 
 
