@@ -54,7 +54,7 @@ sys.exit(entry.main(sys.argv[1:]))
 
 
 def test_sigterm_swallowed_in_a_cffi_callback_still_ends_the_bench_between_two_runs(tmp_path):
-    argv = ["bench", "impulse-plain", "--engines", "pymunk,box2d", "--ns", "37", "--repeats", "5",
+    argv = ["bench", "impulse-plain", "--engines", "pymunk,box2d", "--ns", "37", "--repeats", "3",
             "--out", str(tmp_path)]
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
     proc = subprocess.Popen([sys.executable, "-c", CHILD, *argv], cwd=ROOT, env=env, stdout=subprocess.DEVNULL,
@@ -76,7 +76,7 @@ def test_sigterm_swallowed_in_a_cffi_callback_still_ends_the_bench_between_two_r
     assert "in-gc" in lines, where
     assert "Exception ignored from callback for ffi.gc" in rest, where  # the signal's exception was swallowed ...
     runs = [line.split()[1:] for line in lines if line.startswith("run ")]
-    # ... and the bench stopped after the run it was in: not the remaining 18 of box2d's 4 variants x 5 rounds.
+    # ... and the bench stopped after the run it was in: not the remaining 10 of box2d's 4 variants x 3 rounds.
     assert [e for e, _ in runs].count("box2d") == 2, where
     assert proc.returncode == 143, where
     assert lines[-1].startswith("swirl: terminated (SIGTERM)"), where
