@@ -35,6 +35,18 @@ def _at(means: pd.DataFrame, n: int) -> tuple[float, float]:
     return (float(row["mean"].iloc[0]), float(row["err"].iloc[0])) if len(row) else (np.nan, np.nan)
 
 
+def summary_row(g: pd.DataFrame, mu: float, roll: float, engine: str, n_boot: int = 1000) -> dict[str, Any]:
+    """One ``summary.csv`` row (module docstring) of one engine's rows ``g`` (N > 1, the placement start) at floor
+    friction ``mu`` and rolling resistance ``roll``: N_c with its interval and crossings, f(10), f(26), f(37)."""
+    curve, means = curve_row(g, "f", n_boot), seed_means(g, "f")
+    row = {"cell": cell_name(mu, roll), "mu_floor": mu, "mu_roll": roll, "engine": engine,
+           **{k: curve[k] for k in (*NC_COLUMNS, "f_min", "f_min_err", "n_at_f_min", "n_min", "f_at_n_min",
+                                    "n_max", "f_at_n_max")}}
+    for n in (PLATEAU_N, *PAPER_FIGURE_N):
+        row[f"f_{n}"], row[f"f_{n}_err"] = _at(means, n)
+    return {**row, "seeds": int(g["seed"].nunique()), "runs": len(g)}
+
+
 def summaries(out: Path, n_boot: int = 1000, write: bool = True) -> tuple[pd.DataFrame, pd.DataFrame]:
     """``summary.csv`` and ``n1.csv`` (module docstring), written (``write``; ``studies.derived``) and returned."""
     df = read_runs(out, columns=tuple(FLOOR_TAGS), study="floor")
@@ -42,15 +54,8 @@ def summaries(out: Path, n_boot: int = 1000, write: bool = True) -> tuple[pd.Dat
     rows = []
     for (mu, roll, engine), g in df[~locked].groupby(["mu_floor", "mu_roll", "engine"], sort=True):
         g = g[g["n"] > 1]  # f is undefined for a lone sphere: its state is n1.csv's
-        if g.empty:
-            continue
-        curve, means = curve_row(g, "f", n_boot), seed_means(g, "f")
-        row = {"cell": cell_name(mu, roll), "mu_floor": mu, "mu_roll": roll, "engine": engine,
-               **{k: curve[k] for k in (*NC_COLUMNS, "f_min", "f_min_err", "n_at_f_min", "n_min", "f_at_n_min",
-                                        "n_max", "f_at_n_max")}}
-        for n in (PLATEAU_N, *PAPER_FIGURE_N):
-            row[f"f_{n}"], row[f"f_{n}_err"] = _at(means, n)
-        rows.append({**row, "seeds": int(g["seed"].nunique()), "runs": len(g)})
+        if not g.empty:
+            rows.append(summary_row(g, mu, roll, engine, n_boot))
     scene = Scene(n=1)
     lone = []
     for (mu, roll, engine, start), g in df[df["n"] == 1].groupby(["mu_floor", "mu_roll", "engine", "start"]):
