@@ -19,7 +19,7 @@ from reference_dem.atomic import save_figure
 from . import engines
 from .critical import PAPER_NC, seed_means
 from .derived import stored_or
-from .figures import engine_order, engine_style, figures_dir, read_runs, use_agg
+from .figures import engine_order, engine_style, figures_dir, interval_bar, read_runs, use_agg
 from .floor_grid import ROLL_STYLES
 from .floor_plane import plot_plane
 from .floor_summary import FLOOR_TAGS, summaries
@@ -118,12 +118,13 @@ def plot_floor(folder: Path, out: Path | None = None) -> list[Path]:
         said: set[str] = set()
         for roll, g in t.groupby("mu_roll", sort=True):
             ok = np.isfinite(g["N_c"]).to_numpy()
-            lo = np.where(np.isfinite(g["ci_low"]), g["N_c"] - g["ci_low"], 0)
-            hi = np.where(np.isfinite(g["ci_high"]), g["ci_high"] - g["N_c"], 0)
             x = g["mu_floor"] + [0.015 * (rolls[mu].index(roll) - (len(rolls[mu]) - 1) / 2) for mu in g["mu_floor"]]
-            b.errorbar(x[ok], g["N_c"][ok], yerr=[lo[ok], hi[ok]], marker=ROLL_MARKERS.get(roll, "P"), capsize=3,
-                       ls="", color="k",
-                       label="no rolling resistance" if not roll else f"μ_roll = {roll:g} ({rolling})")
+            label = "no rolling resistance" if not roll else f"μ_roll = {roll:g} ({rolling})"
+            # the interval as it is: a bootstrap interval need not hold its N_c (interval_bar; errorbar's offsets
+            # from N_c were then negative and the figure failed)
+            for k, ((_, r), xr) in enumerate(zip(g[ok].iterrows(), x[ok], strict=True)):
+                interval_bar(b, xr, r["N_c"], r["ci_low"], r["ci_high"], horizontal=False, color="k", capsize=3,
+                             marker=ROLL_MARKERS.get(roll, "P"), label=label if k == 0 else None)
             # no crossing: f <= 0 already at the smallest N run (N_c below it) or > 0 up to the largest
             for (_, r), xr in zip(g[~ok].iterrows(), x[~ok], strict=True):
                 below = r["f_at_n_min"] <= 0

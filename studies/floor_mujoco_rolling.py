@@ -93,9 +93,9 @@ def plot(folder: Path = DEFAULT, floor: Path = FLOOR) -> Path:
             ax.errorbar(m["n"] + 0.25 * (k - 1), m["mean"], yerr=m["err"], marker="osD"[k % 3], ms=4, capsize=2,
                         label=f"μ_roll = {roll:g}: {where}")
         ax.axhline(0, color="k", lw=0.6)
-        ax.axvline(PAPER_NC, color="gray", ls=":", lw=0.8)
+        ax.axvline(PAPER_NC, color="gray", ls=":", lw=0.8, label=f"the paper's N_c = {PAPER_NC:g}")
         ax.set(xlabel="N (spheres)", ylabel="f [rad/s]", title=f"MuJoCo's floor, μ_floor = {mu:g}")
-        ax.legend(fontsize=7)
+        ax.legend(fontsize=7, loc="upper right")
     fig.suptitle("MuJoCo's rolling friction (μ_r = μ_roll R) against none: seed means of 2 seeds, 10 + 20 periods",
                  fontsize=9)
     fig.tight_layout()

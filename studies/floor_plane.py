@@ -190,8 +190,12 @@ def _curves(b: Any, c: Any, t: pd.DataFrame) -> None:
                           else 0.0 for mu in line.index]
         style = {"ls": ROLL_STYLES.get(roll, "-."), "fillstyle": ROLL_FILLS.get(roll, "none"), "capsize": 3}
         if ok.any():
-            b.errorbar(x, line["N_c"], yerr=[line["N_c"] - line["ci_low"], line["ci_high"] - line["N_c"]],
-                       marker="o", color="k", label=f"N_c, {what}", **style)
+            # the line through N_c and each interval as it is (a bootstrap interval need not hold its N_c: errorbar's
+            # offsets from N_c were then negative and the figure failed)
+            b.plot(x, line["N_c"], marker="o", color="k", label=f"N_c, {what}", ls=style["ls"],
+                   fillstyle=style["fillstyle"])
+            b.errorbar(x, (line["ci_low"] + line["ci_high"]) / 2, yerr=(line["ci_high"] - line["ci_low"]).abs() / 2,
+                       fmt="none", color="k", capsize=style["capsize"])
         said: set[str] = set()
         for (_, r), xr in zip(g[~ok].iterrows(), x[line.index.isin(g["mu_floor"][~ok])], strict=True):
             below = r["f_at_n_min"] <= 0

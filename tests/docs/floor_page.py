@@ -16,6 +16,9 @@ PAGE = RESULTS.parent.parent / "docs" / "results" / "floor.md"
 
 #: The floor friction axis of the study's cells (no rolling resistance).
 MUS = (0.0, 0.05, 0.1, 0.2, 0.5)
+#: Bullet's floor cells the page quotes: the folder whose rows are all one code's (its ring of wall boxes as
+#: today's; studies/results/floor_bullet's first pass mixes two rings, its README).
+BULLET = "floor_bullet_ring"
 
 #: A page claim: a phrase with {fields} and the function that recomputes its fields from the tables.
 Claim = tuple[str, Callable[[], dict]]

@@ -10,14 +10,14 @@ import pytest
 
 from studies.floor_boundary import sign_boundary
 from studies.floor_plane import LITERATURE
-from tests.docs.floor_page import Claim, assert_on_page, listing, pm, summary
+from tests.docs.floor_page import BULLET, Claim, assert_on_page, listing, pm, summary
 from tests.docs.readme_tables import csv
 
 #: The friction axis between the grid's 0.1 and 0.2, both ends included.
 FINE = (0.1, 0.125, 0.15, 0.175, 0.2)
 LAWS = (("d", "dem"), ("p", "dem-spring"))
 #: The other models' (field key, engine, folder).
-OTHERS = (("m", "mujoco", "floor"), ("b", "bullet", "floor_bullet"))
+OTHERS = (("m", "mujoco", "floor"), ("b", "bullet", BULLET))
 
 
 def _boundary(engine: str, folder: str = "floor") -> dict:
@@ -52,7 +52,7 @@ def _axis(engine: str, folder: str) -> pd.DataFrame:
 def _models() -> dict:
     """The four models' boundaries side by side: Bullet's overlaps both soft laws', MuJoCo's lies above them all."""
     d, p = _boundary("dem"), _boundary("dem-spring")
-    m, b = _boundary("mujoco"), _boundary("bullet", "floor_bullet")
+    m, b = _boundary("mujoco"), _boundary("bullet", BULLET)
     assert _overlaps(b, d) and _overlaps(b, p)  # "within reach of both soft laws' intervals"
     assert m["ci_low"] > max(d["ci_high"], p["ci_high"], b["ci_high"]) and m["below"] >= 0.2  # "above 0.2"
     return {"bc": f"{b['mu_c']:.2f}", "bci": f"[{b['ci_low']:.2f}, {b['ci_high']:.2f}]", "mc": f"{m['mu_c']:.2f}",
@@ -95,7 +95,7 @@ RANGES = (("glass beads on glass, measured (0.16)", 0.16, 0.16), ("alumina, zirc
           ("glass and the dish plastics, tabulated (0.4–0.8)", 0.4, 0.8))
 #: Each model of the page's table of where the literature falls: (its name on the page, engine, folder).
 MODELS = (("`dem` (viscous law)", "dem", "floor"), ("`dem-spring` (Cundall–Strack law)", "dem-spring", "floor"),
-          ("`bullet`", "bullet", "floor_bullet"), ("`mujoco`", "mujoco", "floor"))
+          ("`bullet`", "bullet", BULLET), ("`mujoco`", "mujoco", "floor"))
 
 
 def side(x: float, b: dict) -> str:
@@ -183,6 +183,9 @@ SENTENCES: list[Claim] = [
     ("(the cells at 0.15: \"both states\", N_c of the first crossing {dn15} and {pn15})", _at015),
     ("The two laws' boundaries overlap: the tangential law moves it by about {shift}", _literature),
     ("MuJoCo's f(26) = {m26} rad/s and Bullet's {b26} at those μ_floor", _fine),
+    ("Bullet's cells all on one ring of wall boxes, `floor_bullet_ring/`: the first pass's mixed axis gave {fc} {fci})",
+     lambda: {"fc": f"{_boundary('bullet', 'floor_bullet')['mu_c']:.3f}",
+              "fci": "[{ci_low:.3f}, {ci_high:.3f}]".format(**_boundary("bullet", "floor_bullet"))}),
     ("and Bullet, run at {bmus}, puts it there too: at {bc} {bci}, its interval overlapping both soft laws'; MuJoCo "
      "alone puts it above 0.2, at {mc} {mci}", _models),
 ]

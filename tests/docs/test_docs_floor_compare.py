@@ -1,5 +1,5 @@
 """docs/results/floor.md, "Where the models agree, where they disagree, and why" and "What this says about the
-experiment": the cells of the models side by side (the floor study, floor_bullet), the controlled tests (the
+experiment": the cells of the models side by side (the floor study, floor_bullet_ring), the controlled tests (the
 bouncier soft floor, MuJoCo's floor-contact scan, impratio 10 and floor damping 4000 1/s, the Cundall-Strack law)
 and the verdicts, recomputed from the committed tables (helpers: tests/docs/floor_page.py)."""
 
@@ -13,7 +13,7 @@ import pytest
 
 from reference_dem import Scene
 from studies.floor_plane import plane_table
-from tests.docs.floor_page import MUS, Claim, assert_on_page, ci, listing, pm, sci, summary
+from tests.docs.floor_page import BULLET, MUS, Claim, assert_on_page, ci, listing, pm, sci, summary
 from tests.docs.readme_tables import RESULTS, csv, num
 from tests.docs.test_docs_floor_models import _mj02
 
@@ -85,17 +85,17 @@ def _controlled() -> dict:
 
 
 def _experiment_cells() -> dict:
-    """Per model of the floor folder and floor_bullet (no rolling resistance): the mu_floor whose verdict is
+    """Per model of the floor folder and floor_bullet_ring (no rolling resistance): the mu_floor whose verdict is
     "experiment"."""
-    t = plane_table([RESULTS / "floor", RESULTS / "floor_bullet"]).query("mu_roll == 0 and verdict == 'experiment'")
+    t = plane_table([RESULTS / "floor", RESULTS / BULLET]).query("mu_roll == 0 and verdict == 'experiment'")
     mus = {e: [f"{m:g}" for m in sorted(t[t.engine == e].mu_floor)] for e in ("dem", "dem-spring", "bullet", "mujoco")}
     assert all(mus.values())
     return {e.replace("-", "_"): listing(m) if len(m) > 1 else m[0] for e, m in mus.items()}
 
 
 def _bullet() -> dict:
-    """Bullet's floor cells (studies/results/floor_bullet) beside the soft engine's."""
-    bt = csv("floor_bullet/summary.csv").set_index(["mu_floor", "mu_roll"])
+    """Bullet's floor cells (studies/results/floor_bullet_ring) beside the soft engine's."""
+    bt = csv(f"{BULLET}/summary.csv").set_index(["mu_floor", "mu_roll"])
     d = summary("dem")
     assert set(bt.index) >= {(0.0, 0.0), (0.1, 0.0), (0.5, 0.0)}
     out = {f"b26_{k}": pm(bt.loc[(m, 0.0)], 26) for k, m in (("0", 0.0), ("01", 0.1), ("05", 0.5))}
@@ -152,17 +152,17 @@ def _soft_laws() -> dict:
     """The soft engine's two tangential laws side by side on the friction axis (no rolling resistance), with
     Bullet and MuJoCo where they crossed."""
     d, p, m = summary("dem"), summary("dem-spring"), summary("mujoco")
-    bt = csv("floor_bullet/summary.csv").set_index(["mu_floor", "mu_roll"])
+    bt = csv(f"{BULLET}/summary.csv").set_index(["mu_floor", "mu_roll"])
     low = (0.0, 0.05, 0.1)
     assert all(_overlap(d.loc[(x, 0.0)], p.loc[(x, 0.0)]) for x in low)  # "each pair's intervals overlapping"
-    assert all(_overlap(bt.loc[(x, 0.0)], p.loc[(x, 0.0)]) for x in (0.0, 0.5))
-    # at 0.1 (4 seeds of dem-spring at N = 26-37) Bullet's interval lies below the spring law's, within the viscous's
-    assert bt.loc[(0.1, 0.0)].ci_high < p.loc[(0.1, 0.0)].ci_low and _overlap(bt.loc[(0.1, 0.0)], d.loc[(0.1, 0.0)])
+    # Bullet's interval overlaps the spring law's at 0, 0.1 and 0.5 (4 seeds of dem-spring at N = 26-37 at 0.1), the
+    # viscous law's at 0 and 0.1 (the viscous law has no crossing above N = 10 at 0.5)
+    assert all(_overlap(bt.loc[(x, 0.0)], p.loc[(x, 0.0)]) for x in (0.0, 0.1, 0.5))
+    assert all(_overlap(bt.loc[(x, 0.0)], d.loc[(x, 0.0)]) for x in (0.0, 0.1))
     assert all(m.loc[(x, 0.0)].ci_low > max(d.loc[(x, 0.0)].ci_high, p.loc[(x, 0.0)].ci_high) for x in low)
     # the rates: the spring law's loose pack co-rotates slower up to 0.1, its dense pack counter-rotates slower
     assert all(p.loc[(x, 0.0)].f_10 < d.loc[(x, 0.0)].f_10 for x in low)
     assert all(p.loc[(x, 0.0)].f_37 > d.loc[(x, 0.0)].f_37 for x in MUS)
-    gap01 = p.loc[(0.1, 0.0)].ci_low - bt.loc[(0.1, 0.0)].ci_high
     df = max(abs(p.loc[(x, 0.0)][f"f_{n}"] - d.loc[(x, 0.0)][f"f_{n}"]) for x in MUS for n in (10, 26, 37))
     dnc = max(abs(p.loc[(x, 0.0)].N_c - d.loc[(x, 0.0)].N_c) for x in low)
     # each shift of N_c is smaller than both intervals' widths at 0 and 0.05; at 0.1 (4 seeds of both laws at
@@ -182,7 +182,7 @@ def _soft_laws() -> dict:
             "p26_02": pm(p.loc[(0.2, 0.0)], 26), "d26_02": pm(d.loc[(0.2, 0.0)], 26),
             "pnc05": ci(p.loc[(0.5, 0.0)]), "bnc05": ci(bt.loc[(0.5, 0.0)]), "pnc0": ci(p.loc[(0.0, 0.0)]),
             "pnc01": ci(p.loc[(0.1, 0.0)]), "bnc0": ci(bt.loc[(0.0, 0.0)]), "bnc01": ci(bt.loc[(0.1, 0.0)]),
-            "gap01": f"{math.ceil(gap01 * 10) / 10:.1f}", "dnc01": ci(d.loc[(0.1, 0.0)]),
+            "dnc01": ci(d.loc[(0.1, 0.0)]), "dnc0": ci(d.loc[(0.0, 0.0)]),
             "df": f"{math.ceil(df * 10) / 10:.1f}",
             "dncmax": f"{math.ceil(dnc * 10) / 10:.1f}", "s01": f"{shift[0.1]:.2f}",
             "wd01": f"{width(d, 0.1):.2f}", "wp01": f"{width(p, 0.1):.2f}"}
@@ -227,9 +227,9 @@ SENTENCES: list[Claim] = [
     ("What the law changes is the rate: the Cundall–Strack loose pack co-rotates more slowly at μ_floor = 0, 0.05 and "
      "0.1 (f(10) = {p10} against {d10} rad/s), and its dense pack counter-rotates more slowly at every μ_floor "
      "(f(37) = {p37} against {d37} rad/s at μ_floor = 0, 0.05, 0.1, 0.2 and 0.5)", _soft_laws),
-    ("Bullet's N_c agrees with the Cundall–Strack law's at μ_floor = 0 and 0.5: {bnc0} and {bnc05} against {pnc0} "
-     "and {pnc05}, the intervals overlapping; at 0.1 Bullet's {bnc01} lies less than {gap01} sphere below the "
-     "Cundall–Strack law's {pnc01} (4 seeds at N = 26–37 there) and within the viscous law's {dnc01}", _soft_laws),
+    ("Bullet's N_c agrees with the Cundall–Strack law's at μ_floor = 0, 0.1 and 0.5: {bnc0}, {bnc01} and {bnc05} "
+     "against {pnc0}, {pnc01} (4 seeds at N = 26–37 there) and {pnc05}, the intervals overlapping, and with the "
+     "viscous law's at 0 and 0.1 ({dnc0} and {dnc01})", _soft_laws),
     ("going round at Ω_wall ≈ {wlo}–{whi} rad/s opposite the inertial force at μ_floor = 0.1 and 0.5 in both models",
      _compare),
     ("(f(10) = {m10} against {d10} rad/s for the soft engine) and its N = 26 counter-rotates at a third of the soft "
@@ -268,7 +268,7 @@ def test_where_the_models_put_the_boundary():
     Cundall-Strack law's but at 0.2), MuJoCo alone still gives it at 0.2 and not at 0.3; at 0.5 every model
     counter-rotates at N = 26 (no rolling resistance); rolling resistance
     leaves both laws' verdicts at 0.1 and 0.5 as they are."""
-    t = plane_table([RESULTS / "floor", RESULTS / "floor_bullet"]).query("mu_roll == 0")
+    t = plane_table([RESULTS / "floor", RESULTS / BULLET]).query("mu_roll == 0")
     v = t.set_index(["engine", "mu_floor"]).verdict
     for law in ("dem", "dem-spring"):
         assert all(v[(law, m)] == "experiment" for m in (0.0, 0.05, 0.1)) and v[(law, 0.2)] != "experiment"

@@ -77,3 +77,17 @@ def test_a_sibling_folder_with_other_engine_settings_is_titled_with_them(tmp_pat
     main_title, sibling = sorted(titles, key=lambda t: "impratio10/" in t)
     assert "settings: impratio = 10" in sibling and "floor =" not in sibling and "mu_floor" not in sibling
     assert "the engine's default settings" in main_title and "impratio" not in main_title
+
+
+def test_an_nc_outside_its_bootstrap_interval_is_drawn_with_that_interval(tmp_path, monkeypatch):
+    """A bootstrap percentile interval need not hold its N_c (2 seeds, a crossing near the smallest N: Bullet's
+    mu0.5_roll0.01 in floor_bullet_ring, N_c 10.0 [10.2, 15.9]). The N_c panel draws the interval as it is; it
+    failed ("'yerr' must not contain negative values": errorbar's offsets from N_c were negative)."""
+    main = _folder(tmp_path / "floor", "bullet", [
+        {**_row(-1.2, -0.8, 10.03, 10.2, 15.9), "mu_floor": 0.5, "mu_roll": 0.01},
+        {**_row(1.3, -0.8, 31.0, 30.8, 31.2), "mu_floor": 0.1, "mu_roll": 0.01}])
+    figs = capture_figures(monkeypatch)
+    assert plot_plane(main, tmp_path).exists()
+    spans = [tuple(np.round(sorted(seg[:, 1]), 2)) for ax in figs["fig_floor_plane.png"].axes for c in ax.collections
+             for seg in getattr(c, "get_segments", lambda: [])() if len(seg) == 2 and seg[0, 0] == seg[1, 0]]
+    assert (10.2, 15.9) in spans and (30.8, 31.2) in spans

@@ -135,11 +135,14 @@ def test_tiny_floor_study_show_and_plot(tmp_path, monkeypatch):
 
 def test_the_figure_names_each_engines_own_rolling_resistance_model(tmp_path, monkeypatch):
     """The legend beside mu_roll names the model that ran: Bullet's rolling friction for Bullet's rows (it said
-    "(sds)", the soft engine's model, for every engine), sds for the soft engine's."""
+    "(sds)", the soft engine's model, for every engine), sds for the soft engine's. floor_bullet_ring has an N_c
+    outside its bootstrap interval (mu0.5_roll0.01: 10.0 [10.2, 15.9]), which the N_c panel draws as it is (the
+    figure failed there: errorbar's offsets from N_c were negative)."""
     from studies.floor import plot_floor
 
     root = Path(__file__).resolve().parents[2] / "studies" / "results"
     for folder, model, other in (("floor_bullet", "Bullet's rolling friction", "sds"),
+                                 ("floor_bullet_ring", "Bullet's rolling friction", "sds"),
                                  ("floor", "sds", "Bullet's rolling friction")):
         copy = tmp_path / folder
         copy.mkdir()
