@@ -135,14 +135,11 @@ def test_tiny_floor_study_show_and_plot(tmp_path, monkeypatch):
 
 def test_the_figure_names_each_engines_own_rolling_resistance_model(tmp_path, monkeypatch):
     """The legend beside mu_roll names the model that ran: Bullet's rolling friction for Bullet's rows (it said
-    "(sds)", the soft engine's model, for every engine), sds for the soft engine's. floor_bullet_ring has an N_c
-    outside its bootstrap interval (mu0.5_roll0.01: 10.0 [10.2, 15.9]), which the N_c panel draws as it is (the
-    figure failed there: errorbar's offsets from N_c were negative)."""
+    "(sds)", the soft engine's model, for every engine), sds for the soft engine's."""
     from studies.floor import plot_floor
 
     root = Path(__file__).resolve().parents[2] / "studies" / "results"
     for folder, model, other in (("floor_bullet", "Bullet's rolling friction", "sds"),
-                                 ("floor_bullet_ring", "Bullet's rolling friction", "sds"),
                                  ("floor", "sds", "Bullet's rolling friction")):
         copy = tmp_path / folder
         copy.mkdir()
@@ -155,6 +152,27 @@ def test_the_figure_names_each_engines_own_rolling_resistance_model(tmp_path, mo
                   for t in ax.get_legend().get_texts()]
         rolled = [t for t in labels if "μ_roll" in t]
         assert rolled and all(model in t and other not in t for t in rolled), rolled
+
+
+def test_the_nc_panel_draws_an_interval_that_misses_its_nc(tmp_path, monkeypatch):
+    """floor_bullet_ring's mu0.5_roll0.01 has its first crossing outside its bootstrap interval (N_c 10.0, [10.2,
+    15.9]: 2 seeds, f(10) = +0.00 +- 0.32). The N_c panel draws that interval as it is; the figure failed there
+    ("'yerr' must not contain negative values": errorbar's offsets from N_c)."""
+    from studies.floor import plot_floor
+
+    src = Path(__file__).resolve().parents[2] / "studies" / "results" / "floor_bullet_ring"
+    copy = tmp_path / src.name
+    copy.mkdir()
+    for p in src.iterdir():
+        if p.is_file():
+            (copy / p.name).write_bytes(p.read_bytes())
+    row = pd.read_csv(copy / "summary.csv").query("cell == 'mu0.5_roll0.01'").iloc[0]
+    assert row.N_c < row.ci_low  # the case
+    figs = capture_figures(monkeypatch)
+    plot_floor(copy, tmp_path / "out")
+    spans = [tuple(np.round(sorted(seg[:, 1]), 3)) for ax in figs["fig_floor.png"].axes for c in ax.collections
+             for seg in getattr(c, "get_segments", lambda: [])() if len(seg) == 2 and seg[0, 0] == seg[1, 0]]
+    assert tuple(np.round([row.ci_low, row.ci_high], 3)) in spans
 
 
 def _floor_settings(*argv: str) -> dict:
