@@ -140,13 +140,26 @@ def handled() -> Iterator[None]:
     for sig in EXIT_STATUS:
         if signal.getsignal(sig) != signal.SIG_IGN:
             previous[sig] = signal.signal(sig, _handler)
+    hook = sys.unraisablehook
+    sys.unraisablehook = _quiet_unraisable(hook)
     try:
         yield
     finally:
         _state["stopping"] = True  # from here a signal is only recorded: the exit status is being decided
         for sig, old in previous.items():
             signal.signal(sig, old)
+        sys.unraisablehook = hook
         _state["installed"] = False
+
+
+def _quiet_unraisable(hook: Any) -> Any:
+    """``sys.unraisablehook`` without the traceback of a signal's own exception raised where it cannot propagate
+    (a finalizer, pymunk's ffi.gc callbacks): the signal is recorded and :func:`checkpoint` raises it, so the
+    command still ends with its one line and no traceback; any other unraisable exception is reported by ``hook``."""
+    def quiet(args: Any) -> None:
+        if not (isinstance(args.exc_type, type) and issubclass(args.exc_type, tuple(EXCEPTIONS.values()))):
+            hook(args)
+    return quiet
 
 
 def arm() -> None:

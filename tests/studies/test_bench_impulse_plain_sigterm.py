@@ -1,9 +1,10 @@
 """SIGTERM ends ``swirl bench impulse-plain`` between two timed runs, also when its exception is swallowed in a
 library callback: pymunk frees its bodies in cffi ``ffi.gc`` callbacks, where cffi prints a raised exception
-("Exception ignored from callback for ffi.gc") and drops it; the bench then ran on to its end (at the
-committed sizes tens of seconds after the signal, and a helper had to SIGKILL it). The shared interleaved timer
+("Exception ignored from callback for ffi.gc", a traceback) and drops it; the bench then ran on to its end (at
+the committed sizes tens of seconds after the signal, and a helper had to SIGKILL it). The shared interleaved timer
 (studies.bench.common.interleaved) now raises the recorded signal before and after every run, so the command
-ends with its one line and 143, and the tables of the engines already measured are kept."""
+ends with its one line and 143, and the tables of the engines already measured are kept; the swallowed
+exception's traceback is not printed (studies.signals.handled's unraisable hook)."""
 
 from __future__ import annotations
 
@@ -32,9 +33,13 @@ ip.SETTLE = {n: 0.02 for n in ip.SETTLE}
 ffi, started, timers = cffi.FFI(), [], ip.timers
 
 def wait_in_gc(_):
-    print("in-gc", file=sys.stderr, flush=True)
-    for _ in range(3000):
-        time.sleep(0.01)
+    try:  # the signal may land while "in-gc" is still being written: inside the try too
+        print("in-gc", file=sys.stderr, flush=True)
+        for _ in range(3000):
+            time.sleep(0.01)
+    except BaseException as exc:  # raised here, then dropped by cffi
+        print("raised-in-gc", type(exc).__name__, file=sys.stderr, flush=True)
+        raise
 
 def counted(engine, n, st):
     def run(name, f):
@@ -74,7 +79,8 @@ def test_sigterm_swallowed_in_a_cffi_callback_still_ends_the_bench_between_two_r
     lines += rest.splitlines()
     where = f"rc {proc.returncode}\n" + "\n".join(lines[-40:])
     assert "in-gc" in lines, where
-    assert "Exception ignored from callback for ffi.gc" in rest, where  # the signal's exception was swallowed ...
+    assert "raised-in-gc Terminated" in lines, where  # the signal's exception was raised in the callback ...
+    assert "Traceback" not in rest and "Exception ignored" not in rest, where  # ... dropped without a traceback
     runs = [line.split()[1:] for line in lines if line.startswith("run ")]
     # ... and the bench stopped after the run it was in: not the remaining 10 of box2d's 4 variants x 3 rounds.
     assert [e for e, _ in runs].count("box2d") == 2, where
