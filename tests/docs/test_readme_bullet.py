@@ -74,6 +74,32 @@ def _resumed() -> dict:
     return _added(2)
 
 
+def _complete() -> dict:
+    """The two invocations that completed N = 1..42 (3: the N >= 30 resume stopped after N = 41, 42; 4: the rest)
+    and what the whole curve says, against pymunk and Box2D."""
+    late, rest = _added(3), _added(4)
+    f = means("bullet", "f")
+    t = nc("bullet")
+    plateau = {e: means(e, "f").loc[10:20, "mean"] for e in ("bullet", "pymunk", "box2d")}
+    out = {"rev3": late["rev"], "fin3": late["finished"], "asked3": late["asked"], "hours3": late["hours"],
+           "f3": late["f"], "rev4": rest["rev"], "asked4": rest["asked"], "min4": rest["min"],
+           "nc": num(t.loc["f", "N_c"], ".1f"),
+           "lo": num(t.loc["f", "ci_low"], ".1f"), "hi": num(t.loc["f", "ci_high"], ".1f"),
+           "nmin": int(f["mean"].idxmin()), "fmin": num(f["mean"].min(), ".2f"),
+           "f40": num(f.loc[40, "mean"], ".2f"), "e40": num(f.loc[40, "err"], ".2f")}
+    for key, e in (("p", "bullet"), ("pm", "pymunk"), ("bx", "box2d")):
+        out[f"{key}lo"], out[f"{key}hi"] = num(plateau[e].min(), ".1f"), num(plateau[e].max(), ".1f")
+    # the page's words: one sign change, locked up to N = 3, no crossing back
+    assert t.loc["f", "sign_changes"] == 1 and (f.loc[41:42, "mean"] < 0).all() and f.loc[40, "mean"] < 0
+    # locked to the drive (f = Omega = 15.7 rad/s) from N = 2 up to the first N that is not
+    locked = f["mean"] > 15.5
+    first_free = int(locked[~locked].index.min())
+    assert locked.loc[2:first_free - 1].all()
+    out.update(nlock=first_free - 1, nfree=first_free, ffree=num(f.loc[first_free, "mean"], ".1f"))
+    assert len(set(csv("full/runs.csv").query("engine == 'bullet'").n)) == 42
+    return out
+
+
 CLAIMS = [
     ("--n 32,33 --out studies/results/full --jobs 2` ({runs} runs, {min} min", _study),
     ("revision {rev}; only N = 32 and 33", _study),
@@ -88,6 +114,14 @@ CLAIMS = [
     ("(revision {rev}, nice 10 beside other sessions' work: {finished} of its {asked} runs finished in {min} min",
      _resumed),
     ("adds {f} rad/s: before the crossing", _resumed),
+    ("(revision {rev3}, beside two whole-suite test loops: {fin3} of its {asked3} runs finished in {hours3} h; "
+     "stopped by SIGTERM) adds {f3} rad/s", _complete),
+    ("(revision {rev4}, nice 10 beside other work: {asked4} runs in {min4} min) completes **N = 1–42 with 4 seeds**",
+     _complete),
+    ("locked to the drive up to N = {nlock} (f({nfree}) = {ffree} rad/s), a plateau of {plo}–{phi} rad/s over "
+     "N = 10–20 (pymunk {pmlo}–{pmhi}, Box2D {bxlo}–{bxhi}), one sign change (N_c = {nc} [{lo}, {hi}] from f, "
+     "as from its first rows), its counter-rotation fastest at N = {nmin} (f = {fmin} rad/s)", _complete),
+    ("no crossing back at N = 40 (f(40) = {f40} ± {e40} rad/s)", _complete),
     ("f = {f} rad/s at dt = 2·10⁻³, 10⁻³, 5·10⁻⁴, 2·10⁻⁴ s (errors {err_lo}–{err_hi}), {cpu_lo}–{cpu_hi} ms of CPU a "
      "step", _dt),
     ("(5·10⁻⁴ → 2·10⁻⁴) moved it by {step} rad/s ({z}σ)", _dt),

@@ -78,8 +78,8 @@ def _fastest() -> dict:
     for e in ("dem", "pymunk"):
         m = means(e, "f")["mean"]
         out[f"n_{e}"], out[f"f_{e}"] = int(m.idxmin()), num(m.min(), ".2f")
-    engines = ("dem", "dem-spring", "pymunk", "box2d", "mujoco")
-    # The phrase says "every engine": every one with rows at N = 1..42 (bullet's are N = 31-35 only).
+    engines = ("dem", "dem-spring", "pymunk", "box2d", "mujoco", "bullet")
+    # The phrase says "every engine": every one with rows at N = 1..42.
     assert set(engines) == set(nc_engines()) - PARTIAL
     lows = {e: means(e, "omega_l")["mean"] for e in engines}
     out["n_ol"] = {int(m.idxmin()) for m in lows.values()}.pop() if len({m.idxmin() for m in lows.values()}) == 1 \
@@ -269,7 +269,7 @@ CLAIMS: list[tuple[str, Callable[[], dict]]] = [
               "hi": num(max(means(e, "f").loc[8:20, "mean"].max() for e in ("dem", "pymunk")), ".1f")}),
     ("fastest at N = {n_dem} in the soft model by f (f = {f_dem} rad/s) and at N = {n_pymunk} with pymunk "
      "({f_pymunk}), and at N = {n_ol} in every engine by Ω_L ({ol} rad/s in dem / dem-spring / pymunk / box2d / "
-     "mujoco)", _fastest),
+     "mujoco / bullet)", _fastest),
     ("f(40) = {d40} / {p40}, f(41) = {d41} / {p41}, f(42) = {d42} / {p42} rad/s (dem / pymunk), while Ω_L(40) is "
      "{od} / {op}",
      lambda: {**{f"{e[0]}{n}": num(at(e, "f", n), ".3f" if n == 42 else ".2f") for e in ("dem", "pymunk")

@@ -20,9 +20,9 @@ FULL = RESULTS / "full"
 #: Columns added to the study tables after the committed folders were written.
 ADDED_SINCE = {"measured_s", "contact_model", "start", "engine_code", "physics"}
 #: Engines whose rows in the full study are still being added: their rows must be planned points, every N
-#: present with all seeds; the others must be complete. bullet: N = 31-35 only (issue 30; its runs at the
-#: default dt cost ~7 min each on the shared machine).
-PARTIAL: set[str] = {"bullet"}
+#: present with all seeds; the others must be complete. None today (bullet completed N = 1-42 in issue 30); an
+#: engine whose long runs are added in several sessions goes here until its last N lands.
+PARTIAL: set[str] = set()
 
 
 def test_full_study_table_is_complete():
