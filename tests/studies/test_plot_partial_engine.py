@@ -49,11 +49,14 @@ def test_a_partial_engine_is_labelled_and_not_drawn_across_missing_n(tmp_path, m
     assert list(x) == [30, 31, 32, 33] and np.isnan(y[2]) and np.isfinite(y[[0, 1, 3]]).all()
 
 
-def test_the_committed_full_study_marks_bullet_partial(tmp_path, monkeypatch):
+def test_the_committed_full_study_marks_no_engine_partial(tmp_path, monkeypatch):
+    """Every engine of the committed study ran every N (Bullet's last rows landed in issue 30): its figure names
+    all six and calls none partial; an engine missing an N would be marked (the test above)."""
     figures = keep_figures_unrendered(monkeypatch)
     plots.plot_reversal(FULL, out=tmp_path / "fig")
     (fig,) = figures
-    bullet = [t for t in _texts(fig) if "Bullet" in t]
-    ns = sorted(pd.read_csv(FULL / "runs.csv").query("engine == 'bullet'")["n"].unique())
-    assert ns == list(range(ns[0], ns[-1] + 1)) and len(ns) < 42, ns  # a contiguous part of the range
-    assert bullet and all(f"partial: only N = {ns[0]}–{ns[-1]}" in t for t in bullet), bullet
+    texts = _texts(fig)
+    runs = pd.read_csv(FULL / "runs.csv")
+    assert all(set(g.n) == set(runs.n) for _, g in runs.groupby("engine"))
+    assert any("Bullet" in t for t in texts)
+    assert not any("partial" in t for t in texts), [t for t in texts if "partial" in t]

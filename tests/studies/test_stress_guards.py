@@ -142,17 +142,18 @@ def test_pymunk_nan_during_run_detected(monkeypatch):
     """A state turning NaN mid-run (simulated by corrupting a batch read) stops the run naming the disk."""
     import swirl_pymunk.engine as pe
 
-    real = pe.PymunkSystem.read
+    # The engine reads every check and record stop into one kept array (PymunkSystem.read_into).
+    real = pe.PymunkSystem.read_into
     calls = {"n": 0}
 
-    def corrupt(self):
-        rows = real(self)
+    def corrupt(self, out):
+        rows = real(self, out)
         calls["n"] += 1
         if calls["n"] > 3:
             rows[2, pe.COLUMNS["pos"]] = math.nan
         return rows
 
-    monkeypatch.setattr(pe.PymunkSystem, "read", corrupt)
+    monkeypatch.setattr(pe.PymunkSystem, "read_into", corrupt)
     with pytest.raises(SimulationError, match="NaN") as err:
         _run("pymunk", None, steps=100)
     assert err.value.disk == 1 and err.value.time > 0
