@@ -4,6 +4,8 @@ line saying how to install it. CGS units."""
 
 from __future__ import annotations
 
+from reference_dem import Scene
+
 from .base import Engine
 
 
@@ -125,9 +127,18 @@ class MujocoEngine(Engine):
         # MuJoCo's solver is dearer in the first periods after the crystal start: a full period past its settling.
         return 1.5
 
+    rolling_model = "MuJoCo's rolling friction (condim 6), μ_r = μ_roll R, torsional friction at its default"
+
     def floor_settings(self, mu_floor, mu_roll=0.0):
-        """MujocoConfig's floor (condim 3: no rolling resistance, so None for mu_roll > 0)."""
-        return None if mu_roll else {"floor": True, "mu_floor": float(mu_floor)}
+        """MujocoConfig's floor (docs/engines.md, MuJoCo "Torsional and rolling friction"): without rolling
+        resistance the floor contact is condim 3 (1 at mu_floor = 0), its fields as before rolling was mapped (so
+        the committed folders' cells compare equal); with it, MuJoCo's rolling friction, a length mu_r [cm]
+        capping the rolling torque at mu_r N (condim 6), so the study's mu_roll (the cap over R N) is
+        mu_r = mu_roll R with R the paper's sphere radius (``Scene().disk_radius`` = 0.6115 cm): Bullet's map
+        (``studies.engines.bullet``, the same expression, so both engines' cells run the same mu_r to the last
+        bit). The torsional coefficient stays at its default (0: MuJoCo's least within condim 6, 1e-5 cm)."""
+        floor = {"floor": True, "mu_floor": float(mu_floor)}
+        return {**floor, "floor_rolling_friction": float(mu_roll) * Scene().disk_radius} if mu_roll else floor
 
     def guard_limit(self, scene, config):
         return float(config.dt_limit(scene))
