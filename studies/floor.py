@@ -2,14 +2,19 @@
 
 The paper's disks were ceramic spheres rolling on the Petri dish's floor. Every engine with a floor mode
 (``Engine.floor_settings``: ``dem`` and ``dem-spring``, docs/engines.md "On a floor"; ``mujoco``,
-``MujocoConfig(floor=True)``) runs the same grid of *cells*, all with solid-sphere inertia
-(``Scene.inertia_factor = 0.4``) and the engine's default floor stiffness and damping:
+``MujocoConfig(floor=True)``; ``bullet``, ``BulletConfig(floor=True)``) runs the same grid of *cells*, all with
+solid-sphere inertia (``Scene.inertia_factor = 0.4``) and the engine's default floor stiffness and damping:
 
     mu<m>               floor friction mu_floor = m, no rolling resistance (m in MU_FLOORS: 0, 0.05, 0.1, 0.2, 0.5)
-    mu<m>_roll<r>       the same with rolling resistance mu_roll = r (MU_ROLLS: 0.002, 0.01; soft engine: Luding's
-                        sds model, ``floor_rolling="sds"``). Not at mu_floor = 0 (a frictionless floor exerts no
-                        tangential force, so a rolling torque there only damps spins the sphere-sphere contacts give)
-                        and not on MuJoCo (condim 3: no rolling friction in its floor mode)
+    mu<m>_roll<r>       the same with rolling resistance mu_roll = r (MU_ROLLS: 0.002, 0.01), each engine's own
+                        model: the soft engine Luding's sds model (``floor_rolling="sds"``); Bullet its rolling
+                        friction mu_r = r R; MuJoCo its rolling friction mu_r = r R (``floor_rolling_friction``,
+                        the floor contact condim 6 instead of 3, a torque up to mu_r N in one elliptic cone with the
+                        sliding friction; its torsional friction at its default, 0: MuJoCo's least, 1e-5 cm); R the
+                        sphere radius (``Scene().disk_radius`` = 0.6115 cm). Not at mu_floor = 0 (a frictionless
+                        floor exerts no tangential force, so a rolling torque there only damps spins the
+                        sphere-sphere contacts give). A folder recorded before MuJoCo's rolling cells keeps its
+                        cells without MuJoCo (below)
     <cell>_locked       the cell at N = 1 only (when the N values include 1), from the start locked to the drive
                         (``reference_dem.starts`` ``locked``: the disk at the wall co-moving with the dish's circular
                         motion) instead of the placement start (``--start``, default crystal)
@@ -22,10 +27,18 @@ and the committed folders' settings, are unchanged); a later run in that folder,
 keeps them, so ``swirl study floor`` without ``--only`` resumes them too. More seeds in a resumed folder:
 ``--seeds K`` runs seeds 0..K-1 (the ones done are skipped), e.g. ``--seeds 4 --n 26,30`` adds seeds 2 and 3.
 
+A folder's settings.json decides which engines each of its cells has. The floor folders recorded before MuJoCo's
+rolling cells were mapped (studies/results/floor, floor_full, floor_bullet, floor_bullet_ring, floor_mujoco_*)
+list their mu<m>_roll<r> cells without ``mujoco``, and resume so: no MuJoCo rolling rows are added to them (a run
+there that asks for them says so in one note and runs none). A new folder, and a cell first recorded now (an
+off-grid ``--only`` cell), has MuJoCo's rolling cells: e.g. ``swirl study floor --engines mujoco --only
+mu0.1_roll0.01 --out DIR_mujoco_rolling`` beside a folder DIR (its figure draws DIR's siblings ``DIR_*`` as models).
+
 Why these mu_roll: the rolling-friction coefficient (rolling torque / (R F_N)) of hard spheres on hard flat
 surfaces is 1e-3 .. 1e-2 in the DEM literature (e.g. Ai et al., Powder Technol. 206, 269 (2011), and the
 values they quote for glass beads and steel balls); 0.002 and 0.01 bracket that range. A rolling sphere then
-decelerates at (5/7) mu_roll g = 1.4 .. 7 cm/s^2, against the drive's A omega^2 = 313 cm/s^2.
+decelerates at (5/7) mu_roll g = 1.4 .. 7 cm/s^2, against the drive's A omega^2 = 313 cm/s^2. Bullet's and
+MuJoCo's rolling friction are lengths, the torque cap over N: mu_r = mu_roll R = 0.001223 and 0.006115 cm.
 
 Output folder (``--out``; the committed first pass is ``studies/results/floor``):
 
@@ -56,6 +69,7 @@ Units: angular velocities rad/s (positive counterclockwise), lengths cm.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import sys
 from pathlib import Path
@@ -95,12 +109,22 @@ def _cell_pair(mu: float, roll: float) -> list[Cell]:
                  start="locked" if locked else None, n=(1,) if locked else None) for locked in (False, True)]
 
 
+def _stored(out: Path) -> dict[str, Any] | None:
+    """``out/settings.json``, or None where there is none or it cannot be read (a corrupt file is refused later,
+    by the settings check)."""
+    try:
+        stored = json.loads((out / "settings.json").read_text())
+    except (OSError, ValueError):
+        return None
+    return stored if isinstance(stored, dict) else None
+
+
 def _stored_extras(out: Path) -> list[tuple[float, float]]:
     """The off-grid (mu_floor, mu_roll) pairs recorded in ``out/settings.json``, in its order (none for a
     folder without one: a corrupt file is refused later, by the settings check)."""
     try:
-        stored = json.loads((out / "settings.json").read_text())
-        tags = [c["tags"] for c in stored["cells"]]
+        stored = _stored(out)
+        tags = [c["tags"] for c in stored["cells"]]  # type: ignore[index]
         pairs = [(float(t["mu_floor"]), float(t["mu_roll"])) for t in tags]
     except (OSError, ValueError, KeyError, TypeError):
         return []
@@ -118,13 +142,53 @@ def floor_cells(extra: list[tuple[float, float]] | tuple[()] = ()) -> list[Cell]
 
 
 def study_cells(out: Path, only: str | None) -> list[Cell]:
-    """The cells of a run into ``out``: the grid, the off-grid ones ``out`` records, those ``only`` names."""
+    """The cells of a run into ``out``: the grid, the off-grid ones ``out`` records, those ``only`` names; each
+    cell ``out`` records with the engines its record gives it (:func:`as_recorded`)."""
     extra = _stored_extras(out)
     for name in (w.strip() for w in (only or "").split(",")):
         pair = parse_cell(name) if name else None
         if pair is not None and pair not in extra and pair not in _grid_pairs():
             extra.append(pair)
-    return floor_cells(extra)
+    return as_recorded(floor_cells(extra), _stored(out))
+
+
+def as_recorded(cells: list[Cell], stored: dict[str, Any] | None) -> list[Cell]:
+    """``cells`` with each one the stored settings ``stored`` record (by its name) left without the engines that
+    record leaves out although the folder recorded their config (``configs``): the stored settings decide which
+    engines a cell has, so the folders recorded before MuJoCo's rolling cells were mapped (their mu<m>_roll<r>
+    cells list no ``mujoco``) resume as recorded, with no MuJoCo rolling rows added. An engine the folder never
+    recorded joins as before (``studies.table.check_settings``: a whole engine added); a cell not recorded (a new
+    folder, an off-grid cell first run now) is today's."""
+    try:
+        known = set(stored["configs"])  # type: ignore[index]
+        recorded = {c["tags"]["cell"]: c.get("engines") for c in stored["cells"]}  # type: ignore[index]
+    except (TypeError, KeyError, AttributeError):
+        return list(cells)
+    out = []
+    for c in cells:
+        listed = recorded.get(c.tags["cell"])
+        drop = [e for e in c.engines or () if isinstance(listed, list) and e in known and e not in listed]
+        if drop:
+            keep = tuple(e for e in c.engines or () if e not in drop)
+            c = dataclasses.replace(c, engines=keep, config={e: v for e, v in c.config.items() if e in keep})
+        out.append(c)
+    return out
+
+
+def not_recorded(cells: list[Cell], chosen: list[str], only: str | None) -> dict[str, list[str]]:
+    """Per engine of ``chosen``, the names of the cells of this run (all, or those ``only`` names) that today's map
+    gives it (``Engine.floor_settings``) but the folder's record does not (:func:`as_recorded`): runs that will
+    not be made in this folder."""
+    wanted = {w.strip() for w in (only or "").split(",") if w.strip()}
+    out: dict[str, list[str]] = {}
+    for c in cells:
+        if wanted and c.tags["cell"] not in wanted:
+            continue
+        for name in chosen:
+            if (not c.runs_on(name) and name in engines.with_floor()
+                    and engines.get(name).floor_settings(c.tags["mu_floor"], c.tags["mu_roll"]) is not None):
+                out.setdefault(name, []).append(str(c.tags["cell"]))
+    return out
 
 
 def check_engines(chosen: list[str]) -> None:
@@ -176,11 +240,13 @@ def contradiction(name: str, items: list[str], cells: list[Cell]) -> None:
     """A one-line ValueError naming ``--set-<name>`` if ``items`` (its KEY=VALUE settings) contradict the floor
     study: ``floor`` other than true (every run of the study is on the floor), or a field the cells set (the
     floor friction and the rolling resistance are the study's axes, chosen with ``--only``: the cell's value
-    would silently replace the one given), or a rolling resistance where the engine's cells have none (MuJoCo's
-    floor runs condim 3 in this study: rows tagged mu_roll = 0 would have run another floor)."""
+    would silently replace the one given, or run in rows tagged otherwise: MuJoCo's rolling friction in its cells
+    tagged mu_roll = 0, which leave the field at its default), or a rolling resistance where the engine's cells
+    have none. The fields are those of ``cells`` and of today's grid (:func:`floor_cells`): a folder recorded
+    before MuJoCo's rolling cells has none that sets ``floor_rolling_friction``, and refuses it all the same."""
     entry = engines.get(name)
     settings = parse_settings(items)
-    ours = [c.config[name] for c in cells if name in c.config]
+    ours = [c.config[name] for c in [*cells, *floor_cells()] if name in c.config]
     for key, raw in settings.items():
         if key == "floor":
             try:
@@ -194,8 +260,10 @@ def contradiction(name: str, items: list[str], cells: list[Cell]) -> None:
         elif any(key in c for c in ours):
             values = ", ".join(dict.fromkeys(f"{c[key]:g}" if isinstance(c[key], float) else str(c[key])
                                              for c in ours if key in c))
+            fate = ("replaced by the cell's" if all(key in c for c in ours) else
+                    "replaced by the cell's where a cell sets it and run in the rows of the others, tagged otherwise")
             raise ValueError(f"--set-{name} {key}={raw}: the floor study's cells set {key} ({values}; choose "
-                             "cells with --only), so this value would be replaced by the cell's; leave it out")
+                             f"cells with --only), so this value would be {fate}; leave it out")
         elif key in rolling_fields(entry, ours):
             raise ValueError(f"--set-{name} {key}={raw}: a rolling resistance, which the floor study's mu_roll "
                              f"cells set and {name}'s floor has none of in this study (its rows are tagged "
@@ -204,8 +272,9 @@ def contradiction(name: str, items: list[str], cells: list[Cell]) -> None:
 
 def rolling_fields(entry: engines.Engine, ours: list[dict[str, Any]]) -> set[str]:
     """The config fields of ``entry`` that give its floor rolling resistance but that no cell sets: the numeric
-    floor fields whose name says rolling (``floor_rolling_friction`` of MuJoCo's condim 6), where the cells
-    never ask the entry for rolling resistance (``floor_settings(mu, mu_roll > 0)`` is None)."""
+    floor fields whose name says rolling, where the cells never ask the entry for rolling resistance
+    (``floor_settings(mu, mu_roll > 0)`` is None: an engine with a floor but no rolling map; every floor engine
+    maps one today, MuJoCo's since its condim 6 cells)."""
     if entry.floor_settings(0.1, MU_ROLLS[0]) is not None:
         return set()
     default = entry.default_config().to_dict()
@@ -224,6 +293,10 @@ def cmd_floor(args: argparse.Namespace) -> int:
         preset = chosen_preset(args, PRESETS)
         cells = study_cells(out, args.only)
         settings = floor_settings(args, preset, cells)
+        for name, names in not_recorded(cells, args.engines, args.only).items():
+            shown = ", ".join(names[:4]) + (f" and {len(names) - 4} more" if len(names) > 4 else "")
+            print(f"note: {out / 'settings.json'} records {shown} without {name} (recorded before {name} had these "
+                  f"cells): no {name} rows for them here; a new --out folder runs them", file=sys.stderr)
         run_grid(args, settings, select_cells(cells, args.only, "cell"), FLOOR_TAGS, ["cell"], "floor", derive,
                  extend_cells=True)
         if args.estimate:  # the plan and estimate printed, nothing run: no summary

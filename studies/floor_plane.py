@@ -18,9 +18,10 @@ The models are the engines of ``DIR/summary.csv`` and of every sibling floor stu
 folder and the engine settings in which the folder differs from the engine's defaults (:func:`changed_settings`), so
 a controlled test's rows are never read as the default model's. Per model: (a) the plane as a grid of cells coloured
 by verdict, each cell printing N_c with its interval and f(26) with its error; (b) N_c against mu_floor with its 95
-% interval, one line per mu_roll; (c) f(26) and f(37) against mu_floor with their errors. Cells a model cannot run
-(MuJoCo's floor has no rolling resistance in this study) are marked "not in this model", cells not run yet "not
-run".
+% interval, one line per mu_roll; (c) f(26) and f(37) against mu_floor with their errors. Cells a model does not
+run (:func:`planned`: a frictionless floor with rolling resistance; a cell the folder's settings.json records
+without that engine, as MuJoCo's rolling cells in the folders recorded before they were mapped) are marked "not in
+this model", cells it would run but has no rows for yet "not run".
 
 Units: f in rad/s (positive: with the drive), N_c in spheres, mu_floor and mu_roll dimensionless.
 """
@@ -106,6 +107,38 @@ def changed_settings(folder: Path, engine: str) -> dict[str, Any]:
     return {k: v for k, v in changed.items() if k not in cell_keys}
 
 
+def planned(folder: Path, engine: str) -> Callable[[float, float], bool]:
+    """Whether ``engine``'s model in ``folder`` runs the cell (mu_floor, mu_roll): never with rolling resistance on
+    a frictionless floor; where ``folder/settings.json`` records the cell, whether it lists ``engine`` (the stored
+    settings decide, as ``studies.floor.as_recorded`` does for a resume); elsewhere (a cell or a folder without a
+    record) whether today's map gives the engine that cell (``Engine.floor_settings``)."""
+    from . import engines
+
+    listed: dict[tuple[float, float], set[str] | None] = {}
+    try:
+        cells = json.loads((Path(folder) / "settings.json").read_text()).get("cells") or []
+        for c in cells:
+            key = (float(c["tags"]["mu_floor"]), float(c["tags"]["mu_roll"]))
+            names = c.get("engines")
+            if names is None or listed.get(key, set()) is None:
+                listed[key] = None  # a cell of every engine
+            else:
+                listed[key] = (listed.get(key) or set()) | set(names)
+    except (OSError, ValueError, AttributeError, KeyError, TypeError):
+        listed = {}
+    entry = engines.ENGINES.get(engine)
+
+    def runs(mu: float, roll: float) -> bool:
+        if roll and mu == 0:
+            return False
+        if (mu, roll) in listed:
+            names = listed[(mu, roll)]
+            return names is None or engine in names
+        return entry is None or entry.floor_settings(mu, roll) is not None
+
+    return runs
+
+
 def plane_table(folders: list[Path], summarize: Callable[[Path], pd.DataFrame] | None = None) -> pd.DataFrame:
     """The summary rows of every folder (the stored ``summary.csv``, else ``summarize(folder)``: the floor
     study's summaries computed from its runs), with a ``folder`` column and the ``verdict`` of each row."""
@@ -138,7 +171,8 @@ def _f_text(r: pd.Series, n: int) -> str:
     return "" if not np.isfinite(r[f"f_{n}"]) else f"f({n}) {r[f'f_{n}']:+.2f} ± {r[f'f_{n}_err']:.2f}"
 
 
-def _plane(ax: Any, t: pd.DataFrame, mus: list[float], rolls: list[float], possible: set[float]) -> None:
+def _plane(ax: Any, t: pd.DataFrame, mus: list[float], rolls: list[float],
+           possible: Callable[[float, float], bool]) -> None:
     from matplotlib.patches import Patch, Rectangle
 
     for i, mu in enumerate(mus):
@@ -150,7 +184,7 @@ def _plane(ax: Any, t: pd.DataFrame, mus: list[float], rolls: list[float], possi
                 ax.text(i, j, f"{_nc_text(r)}\n{_f_text(r, 26)}\n{_f_text(r, 37)}", ha="center", va="center",
                         fontsize=6.3)
             else:
-                cannot = roll not in possible or (roll and mu == 0)
+                cannot = not possible(mu, roll)
                 ax.add_patch(Rectangle((i - 0.5, j - 0.5), 1, 1, fc="0.93", ec="w", hatch="" if cannot else "//"))
                 ax.text(i, j, "not in this\nmodel" if cannot else "not run", ha="center", va="center", fontsize=7,
                         color="0.45")
@@ -170,7 +204,8 @@ def _plane(ax: Any, t: pd.DataFrame, mus: list[float], rolls: list[float], possi
     handles += [Patch(fill=False, ls="--", lw=2.2, ec="k", label="the literature's friction: μ_floor 0.16–0.8, "
                       "μ_roll 1e-5–1e-4 (docs/results/floor.md)"),
                 Patch(fc="0.93", hatch="//", label="not run in this pass"),
-                Patch(fc="0.93", label="not in this model (a frictionless floor, or no rolling resistance)")]
+                Patch(fc="0.93", label="not in this model (a frictionless floor, or a cell this folder's settings "
+                      "give the engine no runs in)")]
     ax.legend(handles=handles, fontsize=6, loc="upper center", bbox_to_anchor=(0.5, -0.16), ncol=2)
 
 
@@ -246,7 +281,6 @@ def plot_plane(folder: Path, out: Path, summarize: Callable[[Path], pd.DataFrame
     ``summary.csv``, else ``summarize(folder)``, as :func:`plane_table`)."""
     from reference_dem.atomic import save_figure
 
-    from . import engines
     from .engines.defaults import settings_text
     from .figures import engine_order, engine_style, use_agg
     from .floor_grid import MU_FLOORS, MU_ROLLS
@@ -262,10 +296,7 @@ def plot_plane(folder: Path, out: Path, summarize: Callable[[Path], pd.DataFrame
                             gridspec_kw={"width_ratios": [1.6, 1, 1]})
     for (name, engine), (a, b, c) in zip(models, axs, strict=True):
         g = t[(t["folder"] == name) & (t["engine"] == engine)]
-        entry = engines.ENGINES.get(engine)
-        possible = {0.0, *MU_ROLLS} if entry is None else {
-            r for r in (0.0, *MU_ROLLS) if engines.get(engine).floor_settings(0.1, r) is not None}
-        _plane(a, g, mus, rolls, possible)
+        _plane(a, g, mus, rolls, planned(Path(folder).parent / name, engine))
         _curves(b, c, g)
         _boundary(c, g, engine)
         # summary.csv's seeds: a cell's most at any N (more seeds near a crossing), so a range is "at most"

@@ -71,6 +71,61 @@ def test_the_route_is_the_floor_studys_own_row():
     assert r.physics.split(";")[1] == o.physics.split(";")[1] and r.physics != o.physics  # other code, same row
 
 
+def _row(path: str) -> pd.Series:
+    rows = csv(path)
+    assert len(rows) == 1, path
+    return rows.iloc[0]
+
+
+def test_the_floor_studys_own_route_differs_by_one_bit_of_mu_r():
+    """``swirl study floor``'s MuJoCo cell mu0.1_roll0.01 (N = 26, seed 0; ``checks/floor_route_mu0.1_roll0.01``)
+    against this folder's row: the configs differ in floor_rolling_friction alone, 0.01 R in floating point against
+    the typed 0.006115, one unit in the last place; the reversal study with the study's value gives the floor
+    route's row (``checks/reversal_route_mu_r_ulp``) and with the typed one at the new code this folder's row
+    (``checks/code_edf7153cd899/reversal_mu0.1_roll0.01``), in every column a run's physics decides. The README's
+    numbers are recomputed here."""
+    route = _row(f"{ROLL}/checks/floor_route_mu0.1_roll0.01/runs.csv")
+    old = csv(f"{ROLL}/mu0.1_roll0.01/runs.csv").query("n == 26 and seed == 0").iloc[0]
+    assert (route.cell, route.mu_floor, route.mu_roll, route.n, route.seed) == ("mu0.1_roll0.01", 0.1, 0.01, 26, 0)
+    mine, theirs = json.loads(route.config), json.loads(old.config)
+    assert {k for k in mine if mine[k] != theirs[k]} == {"floor_rolling_friction"}
+    assert mine["floor_rolling_friction"] == 0.01 * Scene().disk_radius == 0.006115000000000001
+    assert theirs["floor_rolling_friction"] == 0.006115
+    assert math.nextafter(0.006115, 1.0) == 0.006115000000000001  # one unit in the last place
+    ulp = _row(f"{ROLL}/checks/reversal_route_mu_r_ulp/runs.csv")
+    assert all(ulp[c] == route[c] for c in PHYSICS) and ulp.physics == route.physics
+    typed = _row(f"{ROLL}/checks/code_edf7153cd899/reversal_mu0.1_roll0.01/runs.csv")
+    assert all(typed[c] == old[c] for c in (*PHYSICS, "f_err", "D_err", "phase_lag", "phase_lag_err"))
+    assert typed.physics.split(";")[1] == old.physics.split(";")[1] != route.physics.split(";")[1]
+    assert route.physics.startswith("code=edf7153cd899;") and old.physics.startswith("code=45c0d66f9d53;")
+    text = (RESULTS / ROLL / "README.md").read_text()
+    said = [f"f = {route.f:+.4f} against {old.f:+.4f} rad/s", f"D = {route.D:.1f} against {old.D:.1f}",
+            f"Ω_wall = {route.omega_wall:.4f} against {old.omega_wall:.4f} rad/s",
+            f"f moves by {route.f - old.f:.2f} rad/s, "
+            f"{(route.f - old.f) / math.hypot(route.f_err, old.f_err):.1f} combined errors",
+            f"(f_err {route.f_err:.3f} and {old.f_err:.3f})", f"settings hash ({route.physics.split('=')[-1]})"]
+    flat = " ".join(text.split())
+    assert all(" ".join(p.split()) in flat for p in said), [p for p in said if " ".join(p.split()) not in flat]
+
+
+def test_the_new_mujoco_code_reruns_the_committed_floor_row():
+    """MuJoCo's code fingerprint moved (floor_settings); the committed floor row mu0.1, N = 26, seed 0 rerun with it
+    (``checks/code_edf7153cd899/floor_mu0.1``) is that row in every physics column but phase_lag_err's 17th digit,
+    which main's code before the change (ee10e78) gives alike on today's machine."""
+    new = _row(f"{ROLL}/checks/code_edf7153cd899/floor_mu0.1/runs.csv")
+    before = _row(f"{ROLL}/checks/code_edf7153cd899/floor_mu0.1_main_ee10e78/runs.csv")
+    old = csv("floor/runs.csv").query("engine == 'mujoco' and cell == 'mu0.1' and n == 26 and seed == 0").iloc[0]
+    same = (*PHYSICS, "f_err", "omega_l_err", "omega_wall_err", "D_err", "phase_lag", "com_radius",
+            "contacts_per_disk")
+    assert all(new[c] == old[c] for c in same)
+    assert new.physics == "code=edf7153cd899;settings=3b6e4ee5" and old.physics == "code=e8732adf09ab;settings=3b6e4ee5"
+    assert before.physics == "code=45c0d66f9d53;settings=3b6e4ee5"
+    assert all(before[c] == new[c] for c in (*same, "phase_lag_err"))
+    assert new.phase_lag_err != old.phase_lag_err and math.isclose(new.phase_lag_err, old.phase_lag_err, rel_tol=1e-15)
+    text = " ".join((RESULTS / ROLL / "README.md").read_text().split())
+    assert f"({float(new.phase_lag_err)!r} against {float(old.phase_lag_err)!r})" in text
+
+
 # ---- the page ---------------------------------------------------------------------------------------------------
 
 HEADER = ("| model (folder) | μ_floor | μ_roll (MuJoCo's μ_r = μ_roll R) | N_c [95 % interval] | "

@@ -13,7 +13,7 @@ import pandas as pd
 import pytest
 
 from studies import cli
-from studies.floor import MU_FLOORS, floor_cells, parse_cell, study_cells
+from studies.floor import MU_FLOORS, as_recorded, floor_cells, parse_cell, study_cells
 from studies.table import TableError, check_settings
 
 COMMITTED = Path(__file__).resolve().parents[2] / "studies" / "results" / "floor"
@@ -50,8 +50,13 @@ def test_other_floor_frictions_follow_the_grid_and_stay(tmp_path):
     folder.mkdir()
     shutil.copy(COMMITTED / "settings.json", folder / "settings.json")
     stored = json.loads((folder / "settings.json").read_text())
-    # the committed folder's first cells are the grid's, so its resume compares equal; the rest are off it
-    assert stored["cells"][:len(grid)] == [c.to_json() for c in grid]
+    # the committed folder's first cells are the grid's as it recorded them (its rolling cells without MuJoCo, recorded
+    # before MuJoCo's were mapped: studies.floor.as_recorded), so its resume compares equal; the rest are off it
+    assert stored["cells"][:len(grid)] == [c.to_json() for c in as_recorded(grid, stored)]
+    differ = [(o["tags"]["cell"], sorted(set(n.engines) - set(o["engines"])))
+              for o, n in zip(stored["cells"], grid, strict=False) if o != n.to_json()]
+    rolling = [c.tags["cell"] for c in grid if c.tags["mu_roll"]]
+    assert differ == [(cell, ["mujoco"]) for cell in rolling] and rolling
     assert all(c["tags"]["mu_floor"] not in MU_FLOORS for c in stored["cells"][len(grid):])
     assert [c.to_json() for c in study_cells(folder, None)] == stored["cells"]
     stored["cells"] = stored["cells"][:len(grid)]  # the grid's folder, before any other floor friction

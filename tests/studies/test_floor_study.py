@@ -31,7 +31,17 @@ def test_engines_say_whether_they_have_a_floor_mode():
     dem = engines.get("dem").floor_settings(0.1, 0.002)
     assert dem == {"floor": True, "mu_floor": 0.1, "floor_rolling": "sds", "mu_roll": 0.002}
     assert engines.get("dem").config_from_dict({**engines.get("dem").default_config().to_dict(), **dem}).floor
-    assert engines.get("mujoco").floor_settings(0.1, 0.002) is None  # condim 3: no rolling resistance
+    # MuJoCo: its floor fields as before without rolling resistance (the committed folders' cells compare equal),
+    # with it MuJoCo's rolling friction mu_r = mu_roll R [cm], Bullet's map to the last bit
+    mujoco = engines.get("mujoco")
+    assert mujoco.floor_settings(0.1) == {"floor": True, "mu_floor": 0.1}
+    for mu, roll in ((0.1, 0.002), (0.5, 0.01), (0.15, 0.002)):
+        fields = mujoco.floor_settings(mu, roll)
+        assert fields == {"floor": True, "mu_floor": mu, "floor_rolling_friction": roll * Scene().disk_radius}
+        assert fields["floor_rolling_friction"] == engines.get("bullet").floor_settings(mu, roll)[
+            "floor_rolling_friction"]
+        config = mujoco.config_from_dict({**mujoco.default_config().to_dict(), **fields})
+        assert config.floor_condim() == 6 and config.floor_torsional_friction == 0.0  # torsional at its default
 
 
 def test_floor_cells():
@@ -47,10 +57,8 @@ def test_floor_cells():
         assert set(c.engines) == set(c.config) and set(c.engines) <= set(engines.with_floor())
         for name in c.engines:
             assert c.config[name] == engines.get(name).floor_settings(c.tags["mu_floor"], c.tags["mu_roll"])
-        if c.tags["mu_roll"]:
-            assert "mujoco" not in c.engines and "dem" in c.engines
-        else:
-            assert set(c.engines) == set(engines.with_floor())
+        # every floor engine in every cell: each maps the rolling resistance to its own model (MuJoCo's condim 6)
+        assert set(c.engines) == set(engines.with_floor())
     locked = [c for c in cells if c.start is not None]
     assert len(locked) == len(placement) and all(c.start == "locked" and c.n == (1,) for c in locked)
     assert {c.tags["cell"] for c in locked} == {c.tags["cell"] + "_locked" for c in placement}
