@@ -28,11 +28,12 @@ keeps them, so ``swirl study floor`` without ``--only`` resumes them too. More s
 ``--seeds K`` runs seeds 0..K-1 (the ones done are skipped), e.g. ``--seeds 4 --n 26,30`` adds seeds 2 and 3.
 
 A folder's settings.json decides which engines each of its cells has. The floor folders recorded before MuJoCo's
-rolling cells were mapped (studies/results/floor, floor_full, floor_bullet, floor_bullet_ring, floor_mujoco_*)
-list their mu<m>_roll<r> cells without ``mujoco``, and resume so: no MuJoCo rolling rows are added to them (a run
-there that asks for them says so in one note and runs none). A new folder, and a cell first recorded now (an
-off-grid ``--only`` cell), has MuJoCo's rolling cells: e.g. ``swirl study floor --engines mujoco --only
-mu0.1_roll0.01 --out DIR_mujoco_rolling`` beside a folder DIR (its figure draws DIR's siblings ``DIR_*`` as models).
+rolling cells were mapped (studies/results/floor, floor_full, floor_bullet, floor_bullet_ring, floor_mujoco_*,
+floor_near_nc) list their mu<m>_roll<r> cells without ``mujoco``, and resume so: no MuJoCo rolling rows are added
+to them (a run there that asks for them says so in one note and runs none). A new folder, and a cell first
+recorded now (an off-grid ``--only`` cell), has MuJoCo's rolling cells: e.g. ``swirl study floor --engines mujoco
+--only mu0.1_roll0.01 --out DIR_mujoco_rolling`` beside a folder DIR (its figure draws DIR's siblings ``DIR_*`` as
+models).
 
 Why these mu_roll: the rolling-friction coefficient (rolling torque / (R F_N)) of hard spheres on hard flat
 surfaces is 1e-3 .. 1e-2 in the DEM literature (e.g. Ai et al., Powder Technol. 206, 269 (2011), and the

@@ -1,17 +1,18 @@
-"""MuJoCo's floor with rolling friction (condim 6), the floor study's rolling cells it cannot run itself:
+"""MuJoCo's floor with rolling friction (condim 6), the floor study's rolling cells run beside it:
 ``studies/results/floor_mujoco_rolling/`` (docs/results/floor.md).
 
 ``swirl study floor`` maps its rolling-resistance axis mu_roll per engine through ``Engine.floor_settings``: the
-soft engine's sds model (``floor_rolling = "sds"``), Bullet's rolling friction mu_r = mu_roll R. MuJoCo's entry
-(``studies/engines/mujoco.py``) maps none: its cells with mu_roll > 0 are not in its plan ("not in this model"),
-and ``--set-mujoco floor_rolling_friction=...`` is refused there, since the rows would be tagged mu_roll = 0. So
-each rolling cell here is a ``swirl study reversal`` folder ``DIR/mu<m>_roll<r>/`` (as
-studies/results/mujoco_floor/ is made) running the floor study's MuJoCo cell: solid spheres (``--scene
-inertia_factor=0.4``), ``MujocoConfig(floor=True, mu_floor=m)`` at the study's dt and run length (10 + 20
-periods, crystal start, seeds 0 and 1), with ``floor_rolling_friction`` = mu_r = r R (R = ``Scene().disk_radius``,
-the same map as Bullet's): MuJoCo's condim 6 floor contact, a torque up to mu_r N against the sphere's rolling
-relative to the floor, in one elliptic cone with the sliding friction (and MuJoCo's least torsional coefficient,
-1e-5 cm). Each row's ``config`` column says what ran; mu_roll is read back from it.
+soft engine's sds model (``floor_rolling = "sds"``), Bullet's rolling friction mu_r = mu_roll R, and now MuJoCo's
+rolling friction mu_r = mu_roll R (condim 6). When these cells ran MuJoCo's entry (``studies/engines/mujoco.py``)
+mapped none: its cells with mu_roll > 0 were not in the committed floor folders' plan (they are still not: a
+folder's settings decide, ``studies.floor.as_recorded``), and ``--set-mujoco floor_rolling_friction=...`` is refused
+there, since the rows would be tagged mu_roll = 0. So each rolling cell here is a ``swirl study reversal`` folder
+``DIR/mu<m>_roll<r>/`` (as studies/results/mujoco_floor/ is made) running the floor study's MuJoCo cell: solid
+spheres (``--scene inertia_factor=0.4``), ``MujocoConfig(floor=True, mu_floor=m)`` at the study's dt and run length
+(10 + 20 periods, crystal start, seeds 0 and 1), with ``floor_rolling_friction`` = mu_r = r R (R =
+``Scene().disk_radius``, the same map as Bullet's): MuJoCo's condim 6 floor contact, a torque up to mu_r N against
+the sphere's rolling relative to the floor, in one elliptic cone with the sliding friction (and MuJoCo's least
+torsional coefficient, 1e-5 cm). Each row's ``config`` column says what ran; mu_roll is read back from it.
 
     python -m studies.floor_mujoco_rolling [DIR]    writes DIR/summary.csv (the floor study's summary columns,
                                                     one row per cell folder) and DIR/fig_floor_rolling.png
