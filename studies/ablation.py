@@ -223,16 +223,17 @@ COLORS = {
 SHIFT = 0.25
 
 
-def _engine_label(df: pd.DataFrame, engine: str) -> str:
-    """The engine's label with the settings of its baseline rows that are not its defaults (as run; a variant's
-    own change is its legend entry): e.g. pymunk's dt = 0.001 s in the committed study."""
-    from .labels import run_label
+def _engine_label(df: pd.DataFrame, engine: str, folder: Path) -> str:
+    """The engine's label with the settings of its baseline rows that are not its defaults (as run, on the
+    Scene the folder records for them; a variant's own change is its legend entry): e.g. pymunk's dt = 0.001 s
+    in the committed study."""
+    from .labels import row_scenes, run_label
 
     rows = df[(df["engine"] == engine) & (df["variant"] == "baseline")] if "variant" in df else df[:0]
-    return run_label(engine, rows["config"] if "config" in rows else ())
+    return run_label(engine, rows["config"] if "config" in rows else (), scenes=row_scenes(folder, rows))
 
 
-def _plot_f(plt: Any, df: pd.DataFrame, order: list[str], path: Path) -> None:
+def _plot_f(plt: Any, df: pd.DataFrame, order: list[str], path: Path, folder: Path) -> None:
     fig, axes = plt.subplots(2, 2, figsize=(15.5, 8.4), sharex=True, sharey=True)
     cmap = plt.get_cmap("tab10")
     omega = Scene().omega
@@ -264,7 +265,7 @@ def _plot_f(plt: Any, df: pd.DataFrame, order: list[str], path: Path) -> None:
     style_names = {"-": "solid", "--": "dashed", ":": "dotted", "-.": "dash-dotted"}
     keys = [f"{style_names[LINESTYLES[k % len(LINESTYLES)]]} lines, " + (
         "filled markers" if k == 0 else f"open markers shifted by +{SHIFT * k:g} in N") + ": "
-        + _engine_label(df, e) for k, e in enumerate(order)]
+        + _engine_label(df, e, folder) for k, e in enumerate(order)]
     fig.suptitle("What the reversal needs: f against N with one physical ingredient changed at a time (error bars: "
                  "max(seed spread, block error) / √seeds; vertical dotted line: the paper's N_c = 32)\n"
                  + "; ".join(keys), fontsize=10)
@@ -273,7 +274,8 @@ def _plot_f(plt: Any, df: pd.DataFrame, order: list[str], path: Path) -> None:
     plt.close(fig)
 
 
-def _plot_nc(plt: Any, df: pd.DataFrame, summary: pd.DataFrame, order: list[str], path: Path) -> None:
+def _plot_nc(plt: Any, df: pd.DataFrame, summary: pd.DataFrame, order: list[str], path: Path,
+             folder: Path) -> None:
     variants = list(dict.fromkeys(summary["variant"]))
     fig, ax = plt.subplots(figsize=(7, 0.35 * len(variants) + 2.1))
     lo_x, hi_x = float(df["n"].min()), float(df["n"].max())
@@ -298,7 +300,7 @@ def _plot_nc(plt: Any, df: pd.DataFrame, summary: pd.DataFrame, order: list[str]
                 ax.plot([x], [y], marker=">" if x == hi_x else "<", color=st["color"], ms=6, mfc="none")
                 ax.text(x, y, " no sign change ", fontsize=7, va="center", ha="right" if x == hi_x else "left",
                         color=st["color"])
-        ax.plot([], [], marker=st["marker"], color=st["color"], ls="", label=_engine_label(df, engine))
+        ax.plot([], [], marker=st["marker"], color=st["color"], ls="", label=_engine_label(df, engine, folder))
     ax.axvline(PAPER_NC, color="0.5", ls=":", lw=1, label="paper N_c = 32")
     ax.set_yticks(range(len(variants)))
     ax.set_yticklabels([LABELS.get(v, v) for v in variants], fontsize=8)
@@ -320,9 +322,9 @@ def plot_ablation(folder: Path, out: Path | None = None) -> list[Path]:
     out = figures_dir(folder, out)
     order = engine_order(df["engine"])
     paths = [out / "fig_ablation_f.png", out / "fig_ablation_nc.png"]
-    _plot_f(plt, df, order, paths[0])
+    _plot_f(plt, df, order, paths[0], folder)
     _plot_nc(plt, df, stored_or(folder, "summary.csv", lambda: ablation_summary(folder, write=False)), order,
-             paths[1])
+             paths[1], folder)
     return paths
 
 

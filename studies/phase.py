@@ -38,7 +38,7 @@ from .critical import NC_COLUMNS, PAPER_NC, curve_row, nc_text, reversed_branch,
 from .derived import stored_or, write_derived
 from .figures import engine_order, figures_dir, read_runs, use_agg
 from .grid import add_grid_options, grid_settings, run_grid, select_cells
-from .labels import run_label
+from .labels import row_scenes, run_label
 from .study_options import PRESET_RULE, chosen_preset
 from .sweep import Cell
 
@@ -195,8 +195,8 @@ def plot_phase(folder: Path, out: Path | None = None) -> list[Path]:
             ax.set_ylabel(AXIS_LABELS.get(axis, axis))
             what = AXIS_LABELS.get(axis, axis).split(" [")[0]
             rows = df[df["engine"] == engine]  # the label names the settings as run (studies.labels)
-            ax.set_title(f"{run_label(engine, rows['config'] if 'config' in rows else ())}:\nf over N and {what}",
-                         fontsize=9.5)
+            label = run_label(engine, rows["config"] if "config" in rows else (), scenes=row_scenes(folder, rows))
+            ax.set_title(f"{label}:\nf over N and {what}", fontsize=9.5)
             if i == len(engines) - 1:
                 ax.set_xlabel("number of disks N")
     handles, labels = {}, {}

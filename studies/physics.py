@@ -45,9 +45,10 @@ GENERIC = frozenset({"numpy", "numba", "llvmlite", "scipy", "pandas", "matplotli
 REGISTRY = "studies.engines"
 #: Methods that only make words for labels (a row's ``contact_model``, legends), never run by a simulation: left
 #: out of a module's code, so relabelling what ran (issue 31: the floor's contact named in every floor row) does
-#: not move the fingerprint of rows made before it. Names no module defined before they were listed here, so
-#: every earlier fingerprint is what it was.
-LABEL_ONLY = frozenset({"describe_floor_contact", "floor_words"})
+#: not move the fingerprint of rows made before it; nor does naming a setting as the default's where the default's
+#: rule gives it on the row's Scene (``changed_settings_in``: MuJoCo's condim). Names no module defined before
+#: they were listed here, so every earlier fingerprint is what it was.
+LABEL_ONLY = frozenset({"changed_settings_in", "describe_floor_contact", "floor_words"})
 
 
 def _first_party(name: str) -> bool:

@@ -119,7 +119,8 @@ def row_label(folder: Path, traj: Trajectory, width: int = 24) -> str:
     import textwrap
 
     row = run_row(folder, traj)
-    label = run_label(traj.engine, row["config"] if row is not None and "config" in row else (), sep="\n")
+    label = run_label(traj.engine, row["config"] if row is not None and "config" in row else (), sep="\n",
+                      scenes=traj.scene)
     return "\n".join(textwrap.fill(part, width) for part in label.split("\n"))
 
 

@@ -36,7 +36,7 @@ from .figures import (
     scene_note,
     use_agg,
 )
-from .labels import run_label
+from .labels import row_scenes, run_label
 from .plot_labels import (
     HIGH_N,
     LOW_N,
@@ -107,7 +107,8 @@ def plot_reversal(folder: Path, out: Path | None = None) -> list[Path]:
         g = df[df["engine"] == engine]
         # The registry's label and (on a line of its own, so the legend stays narrow) every setting of these
         # rows that is not the engine's default.
-        st = {**engine_style(engine), "label": run_label(engine, g.get("config", ()), sep="\n")}
+        st = {**engine_style(engine), "label": run_label(engine, g.get("config", ()), sep="\n",
+                                                         scenes=row_scenes(folder, g))}
         # An engine that ran only some of the study's N says so in every label, and its curve breaks at the N
         # it did not run (a line across them would read as measured).
         ran = set(g["n"].astype(int))
@@ -289,7 +290,8 @@ def animate(folder: Path, out: Path | None = None, fps: int = 20, progress: bool
         frames = list(range(0, traj.n_frames, step))
         fig, ax = plt.subplots(figsize=(4.4, 4.6))
         row = run_row(folder, traj)
-        label = run_label(traj.engine, row["config"] if row is not None and "config" in row else (), sep="\n")
+        label = run_label(traj.engine, row["config"] if row is not None and "config" in row else (), sep="\n",
+                          scenes=traj.scene)
         head = f"{label}, N = {traj.n}\n{turning(folder, traj)}"
 
         path = inside(out, safe_part(f"anim_{traj.engine}_N{traj.n}.gif", f"{file}'s engine"))
@@ -360,7 +362,8 @@ def plot_compare(folder: Path, a: str = "dem", b: str = "dem-spring", out: Path 
     ga, gb = df[df["engine"] == a], df[df["engine"] == b]
     fig, (ax_v, ax_d) = plt.subplots(2, 1, figsize=(8.6, 7.6), sharex=True, gridspec_kw={"height_ratios": [3, 2]})
     for engine, g in ((a, ga), (b, gb)):
-        st = {**engine_style(engine), "label": run_label(engine, g.get("config", ()), sep="\n")}
+        st = {**engine_style(engine), "label": run_label(engine, g.get("config", ()), sep="\n",
+                                                         scenes=row_scenes(folder, g))}
         for obs, ls, name in (("f", "-", "f"), ("omega_l", "--", r"$\Omega_L$")):
             m = seed_means(g, obs)
             ax_v.errorbar(m["n"], m["mean"], yerr=m["err"], color=st["color"], marker=st["marker"], ms=4, lw=1.1,

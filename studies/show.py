@@ -29,7 +29,7 @@ from reference_dem.atomic import atomic_write_text
 from . import engines
 from .critical import critical_n, seed_means
 from .figures import engine_order, folder_scene, read_runs
-from .labels import contact_of, run_label
+from .labels import contact_of, row_scenes, run_label
 
 #: The observables ``show`` and ``report`` tabulate: (column, heading, unit, format).
 OBSERVABLES = (("f", "f", "rad/s", ".3f"), ("omega_l", "Omega_L", "rad/s", ".3f"), ("D", "D", "cm^2/s", ".1f"))
@@ -120,9 +120,19 @@ def _nc_cell(r: pd.Series) -> str:
     return text
 
 
-def _label(engine: str, rows: pd.DataFrame | None = None) -> str:
-    # The registry's label and every setting of these rows that is not the engine's default (studies.labels).
-    return run_label(engine, rows["config"] if rows is not None and "config" in rows else ())
+def _label(engine: str, rows: pd.DataFrame | None, folder: Path) -> str:
+    # The registry's label and every setting of these rows that is not the engine's default, on the Scene the
+    # folder records for each row (studies.labels).
+    if rows is None or "config" not in rows:
+        return run_label(engine)
+    return run_label(engine, rows["config"], scenes=row_scenes(folder, rows))
+
+
+def _contact(engine: str, rows: pd.DataFrame, folder: Path) -> str:
+    # The contact law of these rows as run, on the Scene of each (MuJoCo's condim None: its condims follow it).
+    if "config" not in rows:
+        return contact_of(engine)
+    return contact_of(engine, rows["config"], scenes=row_scenes(folder, rows))
 
 
 def _cell_text(cell: dict[str, Any]) -> str:
@@ -175,7 +185,7 @@ def show_text(folder: Path, ns: Sequence[int] | None = None, only: Sequence[str]
         o = obs[(obs["engine"] == engine)]
         for k, v in cell.items():
             o = o[o[k] == v]
-        name = f"{engine} ({_label(engine, g)})" + (f"  [{_cell_text(cell)}]" if cell else "")
+        name = f"{engine} ({_label(engine, g, folder)})" + (f"  [{_cell_text(cell)}]" if cell else "")
         out += ["", name, f"{'N':>4s}{'seeds':>6s}{heads}"]
         for _, r in o.iterrows():
             out.append(f"{r['n']:4d}{r['seeds']:6d}" + "".join(f"{_pm(r[c], r[c + '_err'], fmt):>22s}"
@@ -210,7 +220,7 @@ def write_report(folder: Path, out: Path | None = None) -> Path:
     head = _header(folder, df)
     lines += [f"{len(df)} finished runs.", *(f"{x[0].upper()}{x[1:]}." for x in head[1:]), "", "Engines:", ""]
     by_engine = {e: df[df["engine"] == e] for e in engine_order(df["engine"])}
-    lines += [f"* `{e}`: {_label(e, g)}" + (f"; contact model: {contact_of(e, g.get('config', ()))}"
+    lines += [f"* `{e}`: {_label(e, g, folder)}" + (f"; contact model: {_contact(e, g, folder)}"
                                             if e in engines.ENGINES else "") for e, g in by_engine.items()]
     lines.append("")
     prov = Path(folder) / "provenance.json"
@@ -249,7 +259,7 @@ def write_report(folder: Path, out: Path | None = None) -> Path:
         o = obs[obs["engine"] == engine]
         for k, v in cell.items():
             o = o[o[k] == v]
-        lines += [f"### `{engine}` ({_label(engine, g)})" + (f", {_cell_text(cell)}" if cell else ""), ""]
+        lines += [f"### `{engine}` ({_label(engine, g, folder)})" + (f", {_cell_text(cell)}" if cell else ""), ""]
         rows = [[str(r["n"]), str(r["seeds"]), *(_pm(r[c], r[c + "_err"], fmt) for c, _, _, fmt in OBSERVABLES)]
                 for _, r in o.iterrows()]
         lines += [_md_table(rows, ["N", "seeds", "f", "Ω_L", "D"]), ""]

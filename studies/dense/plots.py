@@ -31,12 +31,13 @@ START_LABELS = {
 }
 
 
-def _label(df: pd.DataFrame, engine: str) -> str:
-    """The engine's label with the settings of its rows that are not its defaults (as run, studies.labels)."""
-    from ..labels import run_label
+def _label(df: pd.DataFrame, engine: str, folder: Path) -> str:
+    """The engine's label with the settings of its rows that are not its defaults (as run on the Scene the
+    folder records for them, studies.labels)."""
+    from ..labels import row_scenes, run_label
 
     rows = df[df["engine"] == engine]
-    return run_label(engine, rows["config"] if "config" in rows else (), sep="\n")
+    return run_label(engine, rows["config"] if "config" in rows else (), sep="\n", scenes=row_scenes(folder, rows))
 
 
 def summarise(df: pd.DataFrame) -> pd.DataFrame:
@@ -108,7 +109,7 @@ def draw(folder: Path, out: Path | None = None) -> list[Path]:
             ax.axhline(0, color="0.6", lw=0.6)
             ax.set_ylabel(label)
             if i == 0:
-                ax.set_title(_label(df, engine), fontsize=10)
+                ax.set_title(_label(df, engine, folder), fontsize=10)
             if i == len(rows) - 1:
                 ax.set_xlabel("number of disks N")
     handles, labels = axes[0, 0].get_legend_handles_labels()
@@ -139,7 +140,7 @@ def draw(folder: Path, out: Path | None = None) -> list[Path]:
                     ax.plot(mid, s["f"], color=START_STYLE[start]["color"], marker=START_STYLE[start]["marker"],
                             ms=2.5, lw=0.8, label=START_LABELS.get(start, start))
                 ax.axhline(0, color="0.6", lw=0.6)
-                ax.set_title(f"{_label(df, engine)}, N = {int(lg['n'].iloc[0])}", fontsize=9.5)
+                ax.set_title(f"{_label(df, engine, folder)}, N = {int(lg['n'].iloc[0])}", fontsize=9.5)
                 ax.set_xlabel("time t [s]")
                 window = float((s["t_end"] - s["t_start"]).median()) / Scene().period
                 axes[0, 0].set_ylabel(f"f in {window:.3g}-period windows [rad/s]")

@@ -165,6 +165,13 @@ class Defaults:
         base = default.to_dict()
         return {k: v for k, v in config.to_dict().items() if base.get(k) != v}
 
+    def changed_settings_in(self, config: Any, scene: Scene | None) -> dict[str, Any]:
+        """:meth:`changed_settings` of a run of ``config`` on ``scene`` (None: not known), for labels: a field whose
+        default is a rule over the Scene (MuJoCo's condim None) and whose value as run is what that rule gives on
+        ``scene`` ran the default model, so it is no change. Generic: every default is a value, not a rule.
+        Label-only (``studies.physics.LABEL_ONLY``): no part of the physics fingerprint."""
+        return self.changed_settings(config)
+
     def describe_contact(self, config: Any) -> str:
         """The contact law in words as ``config`` runs it (the ``contact_model`` column of a results row, the
         header of ``swirl run``): :attr:`contact_model`, with the non-default :attr:`law_fields` named."""

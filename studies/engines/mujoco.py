@@ -82,6 +82,23 @@ class MujocoEngine(Engine):
                    else f"b_f = {config.floor_damping:g} 1/s")
         return f"floor: MuJoCo condim {condim}, {rows}, {spring}, {damping}"
 
+    def changed_settings_in(self, config, scene):
+        """:meth:`changed_settings` on ``scene``: condim is no change where the default's rule (condim None) builds
+        the same condims for ``config`` on ``scene`` (``MujocoConfig.contact_condims``): condim 3 where mu_disk and
+        mu_wall > 0, or with friction_damping (its explicit pairs run condim 3), condim 1 where both are 0. A
+        planar config stored before the field reads back as the condim 3 it ran (``MujocoConfig.upgrade_dict``):
+        at the paper's friction that is the default model. Without a ``scene``, the condim as stored."""
+        changed = self.changed_settings(config)
+        if scene is None or "condim" not in changed:
+            return changed
+        try:
+            rule = config.replace(condim=self.default_config().condim)
+        except ValueError:
+            return changed
+        if rule.contact_condims(scene) == config.contact_condims(scene):
+            del changed["condim"]
+        return changed
+
     def describe_floor_contact(self, config):
         """The ``contact_model`` words of a run on the floor: the sphere contacts' (condim 3, as the floor model
         always ran them) and the floor's (:meth:`floor_words`); "" off the floor."""
