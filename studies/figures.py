@@ -81,14 +81,15 @@ def figures_dir(folder: Path, out: Path | None = None) -> Path:
     return out
 
 
-def read_runs(folder: Path, ok_only: bool = True, columns: tuple[str, ...] = (), study: str | None = None
-              ) -> pd.DataFrame:
+def read_runs(folder: Path, ok_only: bool = True, columns: tuple[str, ...] = (), study: str | None = None,
+              optional: tuple[str, ...] = ()) -> pd.DataFrame:
     """``folder/runs.csv`` through the one reader of study tables (``studies.rows``): torn, duplicated,
     wrongly typed and foreign rows (outside the folder's recorded grid or the engine registry) are dropped,
     with one warning naming the file and each line; only the rows with status "ok" unless ``ok_only`` is
     False. A ValueError naming the file if there is no table, its header lacks a study column (cut short, or
     another study's table: ``columns`` are the ones this study adds), it holds no finished run, or the
-    folder's ``settings.json`` names another study than ``study``. Nothing is written."""
+    folder's ``settings.json`` names another study than ``study``. ``optional``: columns the study's tables may
+    predate (the floor study's hops and floor penetration), NaN in a table without them. Nothing is written."""
     import io
 
     from .rows import folder_grid, foreign_reason, read_table, rows_text, warn_dropped
@@ -115,7 +116,7 @@ def read_runs(folder: Path, ok_only: bool = True, columns: tuple[str, ...] = (),
         df = pd.read_csv(io.StringIO(rows_text(parsed, kept)))
     except (pd.errors.EmptyDataError, pd.errors.ParserError) as exc:
         raise ValueError(f"{path}: not a readable study table ({' '.join(str(exc).split())})") from None
-    df = with_engine_code(df)
+    df = with_engine_code(df).assign(**{c: np.nan for c in optional if c not in df.columns})
     ok = df[df["status"] == "ok"]
     if ok.empty:
         raise ValueError(f"{path}: no finished runs yet ({len(df)} rows, none with status ok)")

@@ -31,7 +31,14 @@ Output folder (``--out``; the committed first pass is ``studies/results/floor``)
 
     settings.json, provenance.json   as for every study (a rerun with the same settings resumes)
     runs.csv          one row per (cell, engine, N, seed): the reversal study's columns + cell, mu_floor, mu_roll
-                      (the ``start`` column names each row's start protocol)
+                      (the ``start`` column names each row's start protocol), and after the observables the
+                      floor contact over the recorded frames, one definition for every engine, computed from
+                      the sphere centres' heights z by reference_dem/floor_contact.py: airborne_fraction, the
+                      fraction of sphere-frames with the centre above touching (z - r > 0: no overlap with the
+                      floor, so no floor force); max_hop [cm], the largest z - r (0 if none left the floor);
+                      max_floor_penetration [cm], the largest r - z; mean_floor_penetration [cm], the mean of
+                      max(0, r - z) (on the soft engine's linear floor the resting value m g / k_f, resting or
+                      hopping: momentum balance). Empty in rows made before these columns (a resumed table)
     summary.csv       per (cell, engine), placement start: N_c from f with a 95 % bootstrap interval and the other
                       crossings (studies.critical), the plateau f(10), f(26) and f(37) with their errors (seed
                       means; NaN where that N did not run), the most negative seed-mean f
@@ -69,6 +76,7 @@ from .grid import _seeds, add_grid_options, run_grid, select_cells
 from .options import engine_config, parse_settings
 from .study_options import PRESET_RULE, chosen_preset, dest, engine_configs, int_list_option, run_length
 from .sweep import Cell
+from .sweep_task import FLOOR_COLUMNS
 
 # The command's names, importable from here as before the summaries and the figure had their own modules.
 __all__ = ["FLOOR_TAGS", "MU_FLOORS", "MU_ROLLS", "PRESETS", "SPHERE", "cell_name", "check_engines", "cmd_floor",
@@ -225,7 +233,7 @@ def cmd_floor(args: argparse.Namespace) -> int:
         cells = study_cells(out, args.only)
         settings = floor_settings(args, preset, cells)
         run_grid(args, settings, select_cells(cells, args.only, "cell"), FLOOR_TAGS, ["cell"], "floor", derive,
-                 extend_cells=True)
+                 extend_cells=True, extra_columns=FLOOR_COLUMNS)
         if args.estimate:  # the plan and estimate printed, nothing run: no summary
             return 0
     else:

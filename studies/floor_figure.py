@@ -22,7 +22,7 @@ from .derived import stored_or
 from .figures import engine_order, engine_style, figures_dir, interval_bar, read_runs, use_agg
 from .floor_grid import ROLL_STYLES
 from .floor_plane import plot_plane
-from .floor_summary import FLOOR_TAGS, summaries
+from .floor_summary import floor_runs, summaries
 from .labels import floor_words_of
 
 #: The N_c panel's marker per rolling resistance (0: none).
@@ -56,7 +56,7 @@ def plot_floor(folder: Path, out: Path | None = None) -> list[Path]:
     """``fig_floor.png`` and ``fig_floor_plane.png`` (module docstring) from ``folder``; returns the files
     written."""
     plt = use_agg()
-    df = read_runs(folder, columns=tuple(FLOOR_TAGS), study="floor")
+    df = floor_runs(folder)
     df = df[~df["cell"].astype(str).str.endswith("_locked") & (df["n"] > 1)]
     if df.empty:
         raise ValueError(f"{folder}: no floor runs with N > 1 to draw")

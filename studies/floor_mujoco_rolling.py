@@ -34,7 +34,7 @@ from reference_dem.atomic import save_figure
 from .critical import PAPER_NC, seed_means
 from .derived import write_derived
 from .figures import read_runs, use_agg
-from .floor_summary import FLOOR_TAGS, summary_row
+from .floor_summary import floor_runs, summary_row
 
 RESULTS = Path(__file__).resolve().parent / "results"
 #: The folder of the cells, and the floor study's folder with MuJoCo's cells without rolling resistance.
@@ -79,7 +79,7 @@ def plot(folder: Path = DEFAULT, floor: Path = FLOOR) -> Path:
     """``folder/fig_floor_rolling.png``: per mu_floor of the cells, MuJoCo's f(N) without rolling resistance
     (the floor study's cell) and with each mu_roll run, seed means with their errors."""
     plt = use_agg()
-    base = read_runs(floor, columns=tuple(FLOOR_TAGS), study="floor")
+    base = floor_runs(floor)
     base = base[(base["engine"] == ENGINE) & (base["mu_roll"] == 0) & (base["n"] > 1)]
     cells = [cell_rows(sub) for sub in cell_folders(folder)]
     mus = sorted({mu for _, mu, _ in cells})

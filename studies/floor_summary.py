@@ -20,9 +20,16 @@ from .critical import NC_COLUMNS, curve_row, nc_text, seed_means, tag
 from .derived import write_derived
 from .figures import read_runs
 from .floor_grid import cell_name
+from .sweep_task import FLOOR_COLUMNS
 
 #: The tag columns of the floor study's rows (runs.csv), besides the reversal study's.
 FLOOR_TAGS = ["cell", "mu_floor", "mu_roll"]
+def floor_runs(folder: Path) -> pd.DataFrame:
+    """A floor study folder's finished runs (``read_runs``), with the floor-contact columns NaN in rows made
+    before them (``studies.sweep_task.FLOOR_COLUMNS``)."""
+    return read_runs(folder, columns=tuple(FLOOR_TAGS), study="floor", optional=tuple(FLOOR_COLUMNS))
+
+
 #: N of the plateau and of the paper's two figures (co-rotating at 26, counter-rotating at 37).
 PLATEAU_N, PAPER_FIGURE_N = 10, (26, 37)
 
@@ -49,7 +56,7 @@ def summary_row(g: pd.DataFrame, mu: float, roll: float, engine: str, n_boot: in
 
 def summaries(out: Path, n_boot: int = 1000, write: bool = True) -> tuple[pd.DataFrame, pd.DataFrame]:
     """``summary.csv`` and ``n1.csv`` (module docstring), written (``write``; ``studies.derived``) and returned."""
-    df = read_runs(out, columns=tuple(FLOOR_TAGS), study="floor")
+    df = floor_runs(out)
     locked = df["cell"].astype(str).str.endswith("_locked")
     rows = []
     for (mu, roll, engine), g in df[~locked].groupby(["mu_floor", "mu_roll", "engine"], sort=True):

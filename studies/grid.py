@@ -90,14 +90,15 @@ def select_cells(cells: Sequence[Cell], only: str | None, name_tag: str) -> list
 
 def run_grid(args: argparse.Namespace, settings: dict[str, Any], cells: Sequence[Cell], tag_columns: Sequence[str],
              key_tags: Sequence[str], label: str, derive: Callable[[], object] | None = None,
-             extend_cells: bool = False) -> ResultTable:
+             extend_cells: bool = False, extra_columns: Sequence[str] = ()) -> ResultTable:
     """Run every chosen (cell, engine, N, seed) not yet in ``args.out/runs.csv``; then ``derive`` (the summary)
     under the folder's lock (``Sweep.run``). ``extend_cells``: the folder's stored cells may be followed by new
-    ones (the floor study's other floor frictions), each stored one unchanged."""
+    ones (the floor study's other floor frictions), each stored one unchanged. ``extra_columns``: the table's
+    columns after the observables beyond the common ones (``Sweep.extra_columns``)."""
     chosen = tuple(e for e in engines.names() if e in args.engines)
     sweep = Sweep(label, Path(args.out), tuple(settings["n"]), settings["seeds"], settings["periods"],
                   settings["settle"], settings["configs"], chosen, tuple(cells), tuple(tag_columns), tuple(key_tags),
-                  batch_disks=args.batch_disks, start=args.start)
+                  batch_disks=args.batch_disks, start=args.start, extra_columns=tuple(extra_columns))
     return sweep.run(settings, growable=GROWABLE, extendable=("cells",) if extend_cells else (),
                      jobs=args.jobs, scheduler=args.scheduler, yes=args.yes, estimate=args.estimate,
                      lower="fewer --n, --seeds or cells (--only), shorter --periods, fewer --engines", derive=derive,

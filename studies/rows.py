@@ -25,6 +25,9 @@ A line of a table is dropped when it is
   ``config``                    a JSON object, or empty
   ============================  ======================================================================
 
+  The floor study's hops and floor penetration (``airborne_fraction``, ``max_hop``, ...: a floor run's
+  ``reference_dem.floor_contact.KEYS``) are typed as the observables.
+
 * **foreign** (:func:`foreign_reason`, the rows a folder's own records cannot have made): an engine not in
   the registry (``studies.engines.ENGINES``) or not among the folder's recorded engines, an N or seed
   outside the ones ``settings.json`` and ``provenance.json`` record, a cell that is not one of the folder's
@@ -48,6 +51,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from reference_dem.floor_contact import KEYS as FLOOR_KEYS
 from reference_dem.observables import SUMMARY_KEYS
 
 __all__ = ["RUN_KINDS", "FolderGrid", "Parsed", "foreign_reason", "folder_grid", "format_cell", "parse_lines",
@@ -58,6 +62,7 @@ RUN_KINDS: dict[str, str] = {
     "n": "int>=1", "seed": "int>=0", "engine": "text", "status": "status", "periods": "float>0",
     "settle": "float>=0", "dt": "float>=0?", "wall_s": "float>=0?", "steps": "int>=0?", "config": "json?",
     **{k: "float?" for k in SUMMARY_KEYS},
+    **{k: "float?" for k in FLOOR_KEYS},  # the floor study's hops and floor penetration
 }  # fmt: skip
 
 _INT = re.compile(r"[+-]?[0-9]+")

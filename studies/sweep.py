@@ -14,7 +14,8 @@ A task, what a worker does with it and the rows it returns live in ``studies/swe
 are importable from here too); this module holds the runner (:class:`Sweep`: checks, plan, resume, budget, lock,
 provenance).
 
-Columns: the cell's tags, then :data:`BASE_COLUMNS`, whose observables are
+Columns: the cell's tags, then :data:`BASE_COLUMNS` (with a study's ``extra_columns`` after the observables: the
+floor study's hops and floor penetration, ``studies.sweep_task.FLOOR_COLUMNS``), whose observables are
 ``reference_dem.observables.SUMMARY_KEYS`` (so adding an observable adds a column, and older tables
 resume with it empty, see ``studies.table``).
 """
@@ -23,6 +24,7 @@ from __future__ import annotations
 
 import contextlib
 import json
+import math
 import sys
 import warnings
 from collections.abc import Callable, Mapping, Sequence
@@ -43,7 +45,17 @@ from .physics import check_physics, fingerprint
 from .rows import RUN_KINDS, folder_grid, foreign_reason
 from .study_options import check_scene
 from .sweep_grid import Cell, upgrade_cells
-from .sweep_task import BASE_COLUMNS, MAX_TASK_S, SNAPSHOT_PERIODS, Point, Task, chunk, fill_engine_code, run_task
+from .sweep_task import (
+    BASE_COLUMNS,
+    MAX_TASK_S,
+    SNAPSHOT_PERIODS,
+    Point,
+    Task,
+    chunk,
+    columns_with,
+    fill_engine_code,
+    run_task,
+)
 from .table import ResultTable, TableError, check_settings, format_cell, git_revision, provenance
 
 #: Columns that identify a row after the cell's key tags.
@@ -76,6 +88,9 @@ class Sweep:
     batch_disks: int = 1000
     min_chunks: int = 1
     start: str = "crystal"
+    #: Columns after the observables beyond BASE_COLUMNS (the floor study's FLOOR_COLUMNS), NaN in a row
+    #: that has no value for them (an error row).
+    extra_columns: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
         # N and seeds as ints (integral floats accepted, as the engines accept them): a seed of 1.0, which an
@@ -86,7 +101,7 @@ class Sweep:
 
     @property
     def columns(self) -> list[str]:
-        return [*self.tag_columns, *BASE_COLUMNS]
+        return [*self.tag_columns, *columns_with(self.extra_columns)]
 
     def table(self) -> ResultTable:
         table = ResultTable(self.out / "runs.csv", self.columns, [*self.key_tags, *KEY], derived=["engine_code"],
@@ -289,7 +304,7 @@ class Sweep:
 
                 def on_done(task: Task, rows: list[dict[str, Any]]) -> None:
                     for row in rows:
-                        table.append(row)
+                        table.append({**dict.fromkeys(self.extra_columns, math.nan), **row})
                     entry["finished_runs"] += len(rows)
 
                 run_tasks(tasks, run_task, on_done, jobs=jobs, weights=weights, label=self.label,

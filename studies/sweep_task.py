@@ -18,6 +18,7 @@ from pathlib import Path
 from typing import Any
 
 from reference_dem import Scene, Trajectory, observables, starts
+from reference_dem import floor_contact as floor
 from reference_dem.atomic import inside, safe_part
 from reference_dem.schedule import make_schedule
 from reference_dem.trajectory import legacy_engine_code
@@ -31,6 +32,19 @@ BASE_COLUMNS = [
     "periods", "settle", "dt", "wall_s", "steps", "config", "git_rev", "contact_model", "start", "engine_code",
     "physics",
 ]  # fmt: skip
+#: The floor-contact columns of a floor run's row (``reference_dem.floor_contact.KEYS``: airborne_fraction [-],
+#: max_hop, max_floor_penetration, mean_floor_penetration [cm], over the recorded frames): a study whose rows run
+#: on a floor (``swirl study floor``) adds them after the observables (:func:`columns_with`); a planar run's row
+#: has none of them (another study's table has no such columns).
+FLOOR_COLUMNS = list(floor.KEYS)
+
+
+def columns_with(extra: Sequence[str]) -> list[str]:
+    """:data:`BASE_COLUMNS` with the columns ``extra`` after the observables (before ``periods``)."""
+    at = BASE_COLUMNS.index("periods")
+    return [*BASE_COLUMNS[:at], *extra, *BASE_COLUMNS[at:]]
+
+
 #: Drive periods kept in the snapshot trajectories a sweep saves.
 SNAPSHOT_PERIODS = 2.0
 #: Largest estimated cost [CPU s, Engine.cost] of one batched task. An interruption loses the tasks in
@@ -121,6 +135,8 @@ def _row(task: Task, point: Point, result: Trajectory | Exception, wall: float |
     info = dict(result.info) if ok else {}
     if ok:
         row.update(observables.run_summary(result))
+        if floor.recorded(result):  # a run on a floor: its hops and floor penetration (FLOOR_COLUMNS)
+            row.update(floor.floor_contact(result))
     row.update(task.tags)
     row.update(
         engine=task.engine, engine_code=engines.get(task.engine).code,

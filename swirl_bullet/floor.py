@@ -33,7 +33,8 @@
   ``spin_xyz`` (T, N, 3) as the floor's fields (not with ``keep_frames``); ``info["floor"]`` (every step):
   ``resting_penetration`` (Bullet keeps a resting sphere 1.0e-5 cm into the plane: measured, whatever dt),
   ``max_hop`` (highest centre above z = R), ``max_floor_penetration`` (R - lowest centre), both also over R,
-  and ``airborne_fraction`` (sphere-steps with the centre at or above z = R).
+  and ``airborne_fraction`` (sphere-steps with the centre at or above z = R); ``info["floor_contact"]`` (the
+  recorded frames, the core's one definition for every floor engine: :mod:`reference_dem.floor_contact`).
 """
 
 from __future__ import annotations
@@ -47,6 +48,7 @@ import numpy as np
 from reference_dem import driver
 from reference_dem.dish_frame import fictitious_gravity, to_dish_frame, to_lab_frame
 from reference_dem.errors import SimulationError
+from reference_dem.floor_contact import FloorContact
 from reference_dem.scene import Scene
 from reference_dem.state import State, initial_arrays, split_floor_initial
 
@@ -96,6 +98,7 @@ class FloorStepper(planar.BulletStepper):
         self.top, self.bottom = z.astype(float).copy(), z.astype(float).copy()
         self.airborne = 0
         self.rec_z, self.rec_w = np.empty((nf, n)), np.empty((nf, n, 3))
+        self.contact = FloorContact(r)  # the recorded frames' heights (reference_dem.floor_contact)
 
     def _add_ring(self, e_d: float, mu_d: float) -> float:
         pb, c, scene, cfg = self.pb, self.client, self.scene, self.config
@@ -201,6 +204,7 @@ class FloorStepper(planar.BulletStepper):
         sched = self.schedule
         frame = (k - sched.settle_steps) // sched.sample_every
         self.rec_z[frame], self.rec_w[frame] = q[:, 2], w
+        self.contact.add(q[:, 2])
         p, u = to_lab_frame(self.scene, self.dt, k * self.dt, q[:, :2], v[:, :2], planar.LAG)
         x, y, zq, wq = quat[:, 0], quat[:, 1], quat[:, 2], quat[:, 3]
         yaw = np.arctan2(2 * (wq * zq + x * y), 1 - 2 * (y * y + zq * zq))
@@ -217,7 +221,8 @@ class FloorStepper(planar.BulletStepper):
                 "airborne_fraction": self.airborne / steps}
 
     def system_extras(self, s: int) -> tuple[dict[str, Any], dict[str, Any]]:
-        return {"floor": self.floor_record()}, {"z": self.rec_z, "spin_xyz": self.rec_w}
+        return {"floor": self.floor_record(), "floor_contact": self.contact.result()}, {"z": self.rec_z,
+                                                                                       "spin_xyz": self.rec_w}
 
     def info(self) -> dict[str, Any]:
         return {**super().info(), "bodies": "rigid spheres (btRigidBody), static plane and ring"}

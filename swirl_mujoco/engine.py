@@ -16,6 +16,7 @@ import numpy as np
 
 from reference_dem import driver
 from reference_dem.errors import SimulationError
+from reference_dem.floor_contact import FloorContact
 from reference_dem.scene import Scene
 from reference_dem.state import State, initial_arrays
 from reference_dem.trajectory import OPTIONAL_FIELDS, Trajectory
@@ -108,7 +109,9 @@ class MujocoSystem:
 class MujocoStepper(driver.Stepper):
     """The MuJoCo model under the core's run driver (:mod:`reference_dem.driver`): one Scene a run. Its stops
     are the grid (every ``check_every`` steps and the frames): the dish is re-pinned at each, before the steps
-    that follow, so the stops are part of its numbers."""
+    that follow, so the stops are part of its numbers. On the floor each frame's sphere heights also go to the
+    core's floor-contact record (:mod:`reference_dem.floor_contact`, ``info["floor_contact"]``) and, where every
+    frame is kept, to the Trajectory's ``z``."""
 
     engine_name, config_class, records_dish = ENGINE_NAME, MujocoConfig, True
 
@@ -119,6 +122,9 @@ class MujocoStepper(driver.Stepper):
         self.system = MujocoSystem(scene, config)
         self.system.set(pos, vel, angle, spin, 0.0)
         self.dish_err = 0.0
+        # The floor's heights, read at the frames only (a planar run reads none).
+        self.contact = FloorContact(scene.disk_radius) if config.floor else None
+        self.rec_z = np.empty((self.schedule.n_frames, scene.n)) if config.floor else None
 
     def step(self, k0: int, k1: int) -> None:
         system = self.system
@@ -133,7 +139,16 @@ class MujocoStepper(driver.Stepper):
         xy, vxy, ang, spn = self.system.planar()
         dish = self.system.data.qpos[:DISK0]
         self.dish_err = max(self.dish_err, float(np.hypot(*(dish - self.scene.dish_position(k * self.dt)))))
+        if self.contact is not None:
+            z = self.system.disks()[0][:, 2]
+            self.contact.add(z)
+            self.rec_z[(k - self.schedule.settle_steps) // self.schedule.sample_every] = z
         return xy, vxy, ang, spn, dish
+
+    def system_extras(self, s: int) -> tuple[dict[str, Any], dict[str, Any]]:
+        if self.contact is None:
+            return {}, {}
+        return {"floor_contact": self.contact.result()}, {"z": self.rec_z}
 
     def info(self) -> dict[str, Any]:
         import mujoco

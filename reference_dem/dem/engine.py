@@ -97,7 +97,7 @@ class SoftDiskStepper(driver.Stepper):
         lo, hi = int(sum(sc.n for sc in self.scenes[:s])), int(sum(sc.n for sc in self.scenes[:s + 1]))
         fields = {} if run.get("z") is None else {"z": run["z"][:, lo:hi].copy(),
                                                   "spin_xyz": run["spin_xyz"][:, lo:hi].copy()}
-        return {"floor": run["floor"][s]}, fields
+        return {"floor": run["floor"][s], "floor_contact": run["floor_contact"][s]}, fields
 
     def info(self) -> dict:
         run = self.floor

@@ -3,7 +3,8 @@
 What :func:`reference_dem.dem.engine.simulate` calls for ``DemConfig(floor=True)``: the numpy path's loop with
 six columns per sphere (:class:`.floor.FloorForces`). Every step it keeps each sphere's highest and lowest
 centre, so a run reports its hops and its deepest floor penetration (``Trajectory.info["floor"]``), not only
-at the recorded frames.
+at the recorded frames; at the recorded frames it hands the heights to the core's floor-contact record
+(:mod:`reference_dem.floor_contact`, ``Trajectory.info["floor_contact"]``), as the other floor engines do.
 """
 
 from __future__ import annotations
@@ -14,6 +15,7 @@ import warnings
 import numpy as np
 
 from ..errors import SimulationError
+from ..floor_contact import add_batch, contacts_of
 from .floor import FloorForces, floor_records
 from .integrators import make_integrator
 
@@ -27,8 +29,9 @@ COMPILED_MAX_N = 200
 
 def run(scene_list, config, sched, states, extras, rec, progress, progress_calls: int, backend: str = "numpy") -> dict:
     """Step the batch on ``backend`` ("numpy" or "numba"); returns the loop's wall time, neighbour builds,
-    per-system floor records (``floor``) and, unless the run streams (``rec.acc``), every frame's z (F, M) and
-    spin vectors (F, M, 3)."""
+    per-system floor records (``floor``: every step), per-system floor-contact records (``floor_contact``: the
+    recorded frames, :mod:`reference_dem.floor_contact`) and, unless the run streams (``rec.acc``), every frame's z
+    (F, M) and spin vectors (F, M, 3)."""
     odd = sorted({sc.inertia_factor for sc in scene_list} - {SPHERE})
     if odd:  # a legitimate choice (a hollow or layered sphere), but Scene's default is the planar disk's 1/2
         warnings.warn(f"floor=True with Scene.inertia_factor={', '.join(f'{k:g}' for k in odd)}: a solid sphere has "
@@ -41,13 +44,15 @@ def run(scene_list, config, sched, states, extras, rec, progress, progress_calls
             raise ValueError(f"DemConfig.backend='numba' runs the floor for N <= {COMPILED_MAX_N} (larger systems "
                              f"are untested), got N = {biggest}; use backend='numpy' or 'auto'")
         backend = "numpy"
+    contacts = contacts_of([sc.disk_radius for sc in scene_list])
     if backend == "numba":
         from .compiled.floor_driver import run_compiled
 
-        info = run_compiled(scene_list, config, sched, forces, q0, v0, rec, progress, progress_calls)
+        info = run_compiled(scene_list, config, sched, forces, q0, v0, rec, progress, progress_calls, contacts)
     else:
-        info = _run_numpy(scene_list, config, sched, forces, q0, v0, rec, progress, progress_calls)
-    return {**info, "backend": backend}  # the one that ran (auto: numpy past COMPILED_MAX_N)
+        info = _run_numpy(scene_list, config, sched, forces, q0, v0, rec, progress, progress_calls, contacts)
+    # the one that ran (auto: numpy past COMPILED_MAX_N)
+    return {**info, "backend": backend, "floor_contact": [c.result() for c in contacts]}
 
 
 def start_arrays(forces, states, extras) -> tuple[np.ndarray, np.ndarray]:
@@ -66,7 +71,7 @@ def start_arrays(forces, states, extras) -> tuple[np.ndarray, np.ndarray]:
     return q0, v0
 
 
-def _run_numpy(scene_list, config, sched, forces, q0, v0, rec, progress, progress_calls: int) -> dict:
+def _run_numpy(scene_list, config, sched, forces, q0, v0, rec, progress, progress_calls: int, contacts) -> dict:
     dt, m = config.dt, forces.m
     integ = make_integrator(config.integrator, forces, dt)
     nf = sched.n_frames
@@ -95,6 +100,7 @@ def _run_numpy(scene_list, config, sched, forces, q0, v0, rec, progress, progres
             rec.spin[row] = v[:, 5]
         if keep_3d:
             rec_z[frame], rec_w[frame] = q[:, 2], v[:, 3:]
+        add_batch(contacts, forces.offsets, q[:, 2])
 
     wall0 = time.perf_counter()
     integ.start(0.0, q0, v0)

@@ -8,6 +8,7 @@ import time
 import numpy as np
 
 from ...errors import SimulationError
+from ...floor_contact import add_batch
 from ..contact import guard_depth
 from ..floor import floor_records
 from .engine import CHUNK_S, signals_held
@@ -44,8 +45,9 @@ def layout(config, forces) -> dict:
             "radius": forces.radius_d.astype(float).copy(), "n_systems": n_sys}
 
 
-def run_compiled(scene_list, config, sched, forces, q0, v0, rec, progress, progress_calls: int) -> dict:
-    """The compiled floor's run: the same return value as the numpy floor's (``floor_run.run``)."""
+def run_compiled(scene_list, config, sched, forces, q0, v0, rec, progress, progress_calls: int, contacts) -> dict:
+    """The compiled floor's run: the same return value as the numpy floor's (``floor_run.run``); the recorded
+    frames' heights go to ``contacts`` (one :class:`reference_dem.floor_contact.FloorContact` per system)."""
     accel, guard, step, update_list = floor_kernels(*law_set(forces.normal, forces.tangential, config, forces.friction))
     lay = layout(config, forces)
     m, dt = forces.m, config.dt
@@ -62,9 +64,14 @@ def run_compiled(scene_list, config, sched, forces, q0, v0, rec, progress, progr
         raise SimulationError(why, system=s, disk=disk - int(forces.offsets[s]), time=k * dt)
 
     keep_3d = rec.acc is None
-    nf = sched.n_frames
-    rec_z = np.empty((nf if keep_3d else 0, m))
-    rec_w = np.empty((nf if keep_3d else 0, m, 3))
+    # z and the spin vectors in the recorder's rows (a chunk when streaming, every frame otherwise): the heights
+    # go to the floor-contact record at each flush, and are the Trajectory's z where every frame is kept.
+    rec_z = np.empty((rec.size, m))
+    rec_w = np.empty((rec.size, m, 3))
+
+    def flush(rows: int) -> None:
+        add_batch(contacts, forces.offsets, rec_z[:rows])
+        rec.flush(rows)
     rec_pos = rec.pos
     rec_vel = rec.vel if rec.vel is not None else np.empty((0, m, 2))
     rec_ang = rec.angle if rec.angle is not None else np.empty((0, m))
@@ -94,16 +101,15 @@ def run_compiled(scene_list, config, sched, forces, q0, v0, rec, progress, progr
             rec_ang[0] = q[:, 5]
         if rec_spin.shape[0]:
             rec_spin[0] = v[:, 5]
-        if keep_3d:
-            rec_z[0], rec_w[0] = q[:, 2], v[:, 3:]
+        rec_z[0], rec_w[0] = q[:, 2], v[:, 3:]
         pos_state[:] = (1, every, 1)
     prog_every = max(1, -(-total // progress_calls))
     chunk = max(1, int(CHUNK_S / 1e-6 / max(m, 1)))
     k = 0
     while k < total:
         if pos_state[0] == rec.size:  # the buffer is full: hand it on (streaming) and write from row 0
-            rec.flush(rec.size)
-            pos_state[0] = 0
+            flush(rec.size)
+            pos_state[0] = pos_state[2] = 0  # [2]: the kernel's row of rec_z, rec_w (the same rows)
         k1 = min(total, k + chunk)
         if progress is not None:
             k1 = min(k1, (k // prog_every + 1) * prog_every)
@@ -122,7 +128,7 @@ def run_compiled(scene_list, config, sched, forces, q0, v0, rec, progress, progr
         if progress is not None and k % prog_every == 0:
             progress(k / total)
     wall = time.perf_counter() - wall0
-    rec.flush(int(pos_state[0]))
+    flush(int(pos_state[0]))
     if progress is not None and total % prog_every:
         progress(1.0)
     return {"wall_s": wall, "wall0": wall0, "neighbour_builds": int(nl[1]), "spins_integrated": True,
