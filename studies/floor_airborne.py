@@ -10,6 +10,11 @@ apart after 3 periods). Written to ``FOLDER/airborne.csv``: cell, mu_floor, n, s
 fraction of sphere-samples without a floor contact), mean_height, height_p99, max_height (the centre's height
 above touching [cm]), the config as run and the git revision.
 
+Floor study rows made since the floor-contact columns exist carry ``airborne_fraction`` themselves (the sphere
+centres' heights, z - r > 0, at the run's frames: ``reference_dem.floor_contact``); this sampler's contact list is
+filled before MuJoCo integrates, so it describes the state one step before the heights it reads
+(``studies/results/floor/hops_check/README.md``: 0.2-0.5 points more airborne at the same samples).
+
 Run: ``python -m studies.floor_airborne FOLDER CELL N [N ...]``, e.g. ``python -m studies.floor_airborne
 studies/results/floor_mujoco_impratio10 mu0.2 26 37``; rows already in the file are kept (one per cell and N).
 """

@@ -13,6 +13,7 @@ from reference_dem import Trajectory
 from studies import reversal
 from studies.cli import main
 from studies.figures import engine_style
+from studies.sweep_task import FLOOR_COLUMNS
 from tests.helpers import assert_labelled, capture_figures, figure_content
 
 RESULTS = Path(__file__).resolve().parents[2] / "studies" / "results"
@@ -146,7 +147,9 @@ def test_committed_folder_resumes_with_a_warning_naming_new_columns(name, tmp_pa
     assert main([*RESUME[name], "--jobs", "1", "--n-boot", "10", "--out", str(out)]) == 0
     err = capsys.readouterr().err
     assert "0 runs to do" in err
-    missing = set(reversal.COLUMNS) - set(pd.read_csv(RESULTS / folder / "runs.csv").columns)
+    # the floor study's tables have its floor-contact columns besides the reversal study's
+    columns = set(reversal.COLUMNS) | (set(FLOOR_COLUMNS) if RESUME[name][1] == "floor" else set())
+    missing = columns - set(pd.read_csv(RESULTS / folder / "runs.csv").columns)
     if missing:  # a folder written before columns were added resumes, naming them
         warning = next(line for line in err.splitlines() if "predates the columns" in line)
         assert all(c in warning for c in missing)
