@@ -85,10 +85,10 @@ def shared() -> dict:
         for c in PHYSICS:
             same &= (m[c].astype(str) == m[f"{c}_old"].astype(str))
         lag = (m.phase_lag - m.phase_lag_old).abs()
-        # the config column: the same fields and values, but MuJoCo's condim key (null) added since (README)
-        cfg = [({k: v for k, v in json.loads(a).items() if k != "condim"}, json.loads(b))
-               for a, b in zip(m.config, m.config_old, strict=True)]
-        assert all(a == b for a, b in cfg) and all(json.loads(a).get("condim") is None for a in m.config)
+        # the config column: the same fields and values, but MuJoCo's condim key (null), which the older of the
+        # reduced pass's rows lack (README)
+        cfg = [(json.loads(a), json.loads(b)) for a, b in zip(m.config, m.config_old, strict=True)]
+        assert all(a.pop("condim", None) is None and b.pop("condim", None) is None and a == b for a, b in cfg)
         k = engine[0]
         out |= {f"{k}_shared": len(m), f"{k}_same": int((same & (lag < PHASE_TOL)).sum()), f"{k}_folder": folder,
                 f"{k}_lagoff": int((lag != 0).sum()), f"{k}_lagmax": sci(lag.max()) if lag.max() else "0",
@@ -186,7 +186,11 @@ def back40() -> dict:
         out[f"{engine[0]}40"] = listing([f_at(engine, mu, 40) for mu in mus(engine)])
         out[f"{engine[0]}mus"] = fmt_mus(mus(engine))
     s = summary()
-    back = s[s.crossings.astype(str).str.contains(r"-\+")]
+
+    def back_above_37(crossings: str) -> bool:  # "+-33.05;-+39.85": a - to + crossing between N = 37 and 40
+        return any(c.startswith("-+") and float(c[2:]) > 37 for c in str(crossings).split(";"))
+
+    back = s[s.crossings.map(back_above_37)]
     out["back"] = fmt_mus(sorted(back[back.engine == "mujoco"].mu_floor))
     assert set(back.engine) <= {"mujoco"}
     for engine in ENGINES:  # "the dense pack at N = 40 turns slower than at N = 37 in every cell"
