@@ -143,6 +143,8 @@ def point_share(engine: Any, scene: Scene, config: Any, periods: float, settle: 
     task its set-up and disk-steps only (the per-step overhead is the task's; :func:`batch_cost`)."""
     m = model(engine.cost_variant(config))
     if m is None or not engine.batched:
-        return run_cost(engine, scene, config, periods, settle)
+        # The engine's own cost: an entry may price a variant without rows from another's (Bullet's floor,
+        # MuJoCo's condim-6 floor), which run_cost alone would price by the generic guess.
+        return engine.cost(scene, config, periods, settle)
     return m.setup_s(scene.n) + steps_of(scene, config, periods, settle) * scene.n * m.disk_step(
         scene.packing_fraction)

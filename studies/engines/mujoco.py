@@ -130,11 +130,36 @@ class MujocoEngine(Engine):
         return self.cost_per_disk_step * (self.floor_cost_factor if config.floor else 1.0)
 
     def cost_variant(self, config):
-        """The planar model, the frictionless floor, or the floor with friction (its friction rows cost ~1.4x
-        the frictionless floor: studies/results/mujoco_floor/cost.csv; priced at mu_floor = 0.5)."""
+        """The planar model, the frictionless floor, the floor with friction (its friction rows cost ~1.4x
+        the frictionless floor: studies/results/mujoco_floor/cost.csv; priced at mu_floor = 0.5), or the floor
+        with rolling friction (condim 6: :attr:`rolling_cost_factor` times the friction floor, :meth:`cost`)."""
         if not config.floor:
             return "mujoco"
+        if config.floor_condim() == 6:
+            return "mujoco-floor-rolling"
         return "mujoco-floor" if config.mu_floor == 0 else "mujoco-floor-friction"
+
+    #: CPU per step on the floor at condim 6 (rolling friction: three more rows per sphere-floor contact) over
+    #: condim 3, the same spheres, mu_floor and dt. Measured, not guessed: ``python -m
+    #: studies.bench.floor_study_cost --condim-ratio`` (studies/results/bench/cost/mujoco_floor_condim.csv: the
+    #: floor study's configs of its cells mu_floor 0.5 with mu_roll 0.01 and 0, from the crystal placement, one
+    #: warm process, the runs interleaved, medians of 5 repeats of (1.5-period run - tiny run) per step):
+    #: 1.97 at N = 26 (per-repeat 1.3-2.3) and 1.87 at 37 (1.65-1.98), load 2.4-2.5 on 2 cores, nice 10; priced at
+    #: their mean. The condim-6 floor has no rows of its own in engine_cost.csv: :meth:`cost` prices it from the
+    #: friction floor's (a second calibrated floor variant would double the dearest part of cost_bench).
+    rolling_cost_factor = 1.92
+
+    def cost(self, scene, config, periods, settle=0.0):
+        """The table's model of :meth:`cost_variant`; the condim-6 floor :attr:`rolling_cost_factor` times the
+        condim-3 floor's of the same N, mu_floor, dt and run length (the ``mujoco-floor-friction`` rows)."""
+        if self.cost_variant(config) != "mujoco-floor-rolling":
+            return super().cost(scene, config, periods, settle)
+        sliding = config.replace(floor_rolling_friction=0.0, floor_torsional_friction=0.0)
+        return self.rolling_cost_factor * super().cost(scene, sliding, periods, settle)
+
+    def batch_cost(self, scenes, config, periods, settle=0.0):
+        # Not batched: a task's runs one after the other, each priced by cost (the condim-6 floor's from condim 3).
+        return sum(self.cost(sc, config, periods, settle) for sc in scenes)
 
     def cost_variants(self):
         return {"mujoco": {}, "mujoco-floor": {"floor": True},
