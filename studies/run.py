@@ -4,7 +4,9 @@ units.
 Both read the same options: one ``--field-name`` per Scene field (:func:`add_scene_options`, defaults the paper's)
 and the engine's ``--dt`` and ``--set KEY=VALUE`` (:func:`add_engine_options`). ``swirl run`` checks everything
 it can before its first step (:func:`check_run`: placement, the engine's guard, run length, frames in memory,
-the output file), each error one line naming the option. ``--json`` prints the keys :data:`RUN_JSON_KEYS`.
+the output file), each error one line naming the option. ``--json`` prints the keys :data:`RUN_JSON_KEYS`; a
+run on a floor also prints its floor contact (:data:`FLOOR_KEYS`), which ``--json`` carries always (null off the
+floor, so the key set is the same for every run).
 """
 
 from __future__ import annotations
@@ -22,6 +24,7 @@ from pathlib import Path
 from typing import Any
 
 from reference_dem import Scene, StabilityError
+from reference_dem import floor_contact as floor
 from reference_dem.observables import SUMMARY_KEYS
 from reference_dem.scene import SCENE_FIELDS
 
@@ -38,11 +41,16 @@ from .options import (
 )
 from .signals import checkpoint
 
+#: The floor-contact keys of a run on a floor (``reference_dem.floor_contact.KEYS``, the floor study's
+#: FLOOR_COLUMNS, computed by the same ``floor_contact``): airborne_fraction [-], max_hop, max_floor_penetration,
+#: mean_floor_penetration [cm] over the measured frames; null in ``--json`` for a run without a floor.
+FLOOR_KEYS = floor.KEYS
 #: Keys of ``swirl run --json`` (a contract with scripts: extend, never rename): the run's identity, every
-#: observable of ``reference_dem.observables.SUMMARY_KEYS``, then how it ran.
+#: observable of ``reference_dem.observables.SUMMARY_KEYS``, the floor contact (:data:`FLOOR_KEYS`, null off the
+#: floor), then how it ran.
 RUN_JSON_KEYS = (
-    "engine", "contact_model", "n", "seed", *SUMMARY_KEYS, "wall_s", "steps", "dt", "periods", "settle", "start",
-    "engine_code", "settings",
+    "engine", "contact_model", "n", "seed", *SUMMARY_KEYS, *FLOOR_KEYS, "wall_s", "steps", "dt", "periods",
+    "settle", "start", "engine_code", "settings",
 )  # fmt: skip
 #: How ``swirl run`` prints an estimate (a summary key with an ``_err`` partner): label and unit. An
 #: estimate not listed here prints under its key.
@@ -52,6 +60,13 @@ RUN_LABELS = {
     "omega_wall": ("wall-layer angular velocity", "rad/s"),
     "D": ("D (paper eq. diffusion)", "cm^2/s"),
     "phase_lag": ("phase lag behind inertial force", "rad"),
+}
+#: How ``swirl run`` prints the floor contact of a run on a floor: label and unit (``floor_contact.UNITS``).
+FLOOR_LABELS = {
+    "airborne_fraction": ("airborne (sphere-frames off floor)", "fraction"),
+    "max_hop": ("highest hop above touching", "cm"),
+    "max_floor_penetration": ("deepest floor penetration", "cm"),
+    "mean_floor_penetration": ("mean floor penetration", "cm"),
 }
 
 
@@ -237,12 +252,15 @@ def cmd_run(args: argparse.Namespace) -> int:
             bar.close()
     wall = time.perf_counter() - t0
     summary = observables.run_summary(traj)
+    # The floor study's own coding of the floor contact (studies.sweep_task._row): NaN each off the floor.
+    on_floor = floor.recorded(traj)
+    contact_keys = floor.floor_contact(traj) if on_floor else floor.no_floor()
     from studies.sweep_task import described_contact
 
     contact = described_contact(labels, config, scene)  # the law as run (a non-default k_t is named, not "default")
     values = {
         "engine": traj.engine, "engine_code": traj.engine_code, "contact_model": contact, "n": scene.n,
-        "seed": args.seed, **summary,
+        "seed": args.seed, **summary, **contact_keys,
         "wall_s": traj.info.get("wall_s", wall), "steps": traj.info.get("steps"),
         "dt": traj.info.get("dt", getattr(config, "dt", None)), "periods": args.periods, "settle": args.settle,
         "start": args.start, "settings": changed_settings(engine, config),
@@ -268,6 +286,10 @@ def cmd_run(args: argparse.Namespace) -> int:
         if key + "_err" in SUMMARY_KEYS:
             label, unit = RUN_LABELS.get(key, (key, ""))
             print(f"  {label:34s} {summary[key]: .5g} +- {summary[key + '_err']:.2g} {unit}")
+    if on_floor:
+        for key in FLOOR_KEYS:
+            label, unit = FLOOR_LABELS[key]
+            print(f"  {label:34s} {contact_keys[key]: .5g} {unit}")
     print(f"  wall time {result['wall_s']:.3g} s")
     if "out" in result:
         print(f"  trajectory written to {result['out']}")
@@ -327,7 +349,9 @@ def register(sub: argparse._SubParsersAction, groups: dict[str, argparse._SubPar
         description="Simulate one swirled dish and print its observables (angular velocities in rad/s, "
         "positive counterclockwise; D in cm^2/s). --json prints one JSON object with the keys "
         + ", ".join(RUN_JSON_KEYS)
-        + " (and more).",
+        + " (and more); a run on a floor (--set floor=true) also prints its floor contact over the measured "
+        "frames: airborne_fraction (fraction of sphere-frames off the floor), max_hop, max_floor_penetration, "
+        "mean_floor_penetration (cm), null in --json for a run without a floor (the key set is fixed).",
     )
     run.add_argument("--engine", choices=engines.names(), default=engines.names()[0],
                      help=f"engine (default {engines.names()[0]})")
