@@ -211,3 +211,33 @@ def bounds() -> dict:
                 f"{k}br": f"{b['below']:g} and {b['above']:g}", f"{k}c_old": f"{o['mu_c']:.3f}",
                 f"{k}ci_old": f"[{o['ci_low']:.3f}, {o['ci_high']:.3f}]"}
     return out
+
+
+def against_reduced() -> dict:
+    """Each cell both passes ran (this folder's cells of an engine that the reduced pass has without rolling
+    resistance): whether its verdict is the same, and where both have a first crossing whether their 95 % intervals
+    overlap (studies.floor_plane)."""
+    from studies.floor_plane import verdict
+
+    same, cells, overlap, apart, new = 0, 0, 0, [], []
+    for engine, folder in REDUCED.items():
+        old = csv(f"{folder}/summary.csv").query("engine == @engine and mu_roll == 0").set_index("mu_floor")
+        for mu in mus(engine):
+            if mu not in old.index:
+                continue
+            r, o = row(engine, mu), old.loc[mu]
+            cells += 1
+            same += verdict(r) == verdict(o)
+            if pd.isna(o.N_c) and not pd.isna(r.N_c):
+                assert o.n_min == 26  # "where the reduced pass had none: it ran N = 26 and 37 only there"
+                new.append(f"{'MuJoCo' if engine == 'mujoco' else 'Bullet'}'s {mu:g}")
+            elif not (pd.isna(o.N_c) or pd.isna(r.N_c)):
+                if r.ci_low <= o.ci_high and o.ci_low <= r.ci_high:
+                    overlap += 1
+                else:
+                    apart.append(f"{'MuJoCo' if engine == 'mujoco' else 'Bullet'}'s {mu:g}")
+    def words(items: list[str]) -> str:
+        return listing(items) if len(items) > 1 else "".join(items)
+
+    return {"cells": cells, "same": same, "overlap": overlap, "both": overlap + len(apart), "apart": words(apart),
+            "new": words(new)}

@@ -42,6 +42,14 @@ README_CLAIMS = [
      "are its rows the same way", nn.shared),
     ("to the last digit but `phase_lag` in {m_lagoff} MuJoCo and {b_lagoff} Bullet rows, which differs by at most "
      "{m_lagmax} rad", nn.shared),
+    ("All {same} of the {cells} cells both passes ran keep their verdict. Where both passes have a first crossing, "
+     "its 95 % interval here overlaps the reduced pass's in {overlap} of {both} cells, all but {apart}",
+     nn.against_reduced),
+    ("there the seed means change sign {m05_sc} times (first crossing N = {m05_nc}, last {m05_last}; the reduced "
+     "pass: {m05_nc_old})", nn.reduced),
+    ("New first crossings where the reduced pass had none (it ran N = 26 and 37 only there): {new}",
+     nn.against_reduced),
+    ("MuJoCo's seed mean crossing back above zero at μ_floor = {back}", nn.back40),
 ]
 
 #: The page's section: {placeholder: (phrase, fields)} (the placeholder names where it stands in the section).
@@ -56,6 +64,14 @@ PAGE = {
     "P_B005": ("Bullet reverses at N_c = {b005_nc} at μ_floor = 0.05 and {b01_nc} at 0.1 (the ring's reduced pass at "
                "0.1: {b01_nc_old}), against {d005} and {p005} at 0.05 on the soft engines' full grid (viscous and "
                "Cundall–Strack law)", lambda: nn.reduced() | nn.soft()),
+    "P_M0": ("on the frictionless floor {m00_nc} (reduced pass: {m00_nc_old})", nn.reduced),
+    "P_M05": ("At 0.5 its seed means change sign {m05_sc} times (first crossing N = {m05_nc}, last {m05_last}; the "
+              "reduced pass: {m05_nc_old})", nn.reduced),
+    "P_B0": ("On the frictionless floor Bullet reverses at N_c = {b00_nc} (the ring's reduced pass: {b00_nc_old})",
+             nn.reduced),
+    "P_B05": ("At 0.5 it crosses once, at N = {b05_nc} (the ring's reduced pass: {b05_nc_old}), f(26) = {b05_26} "
+              "rad/s", nn.reduced),
+    "P_B01CI": ("the 95 % interval of its N_c, {b_ci},", nn.dip),
     "P_B02": ("at 0.2 its first crossing lies at N = {b02_nc}, f(26) = {b02_26} rad/s", nn.reduced),
     "P_DIP": ("f(14) = {b14} and f(18) = {b18} rad/s against f(10) = {b10} and f(22) = {b22}, f(24) = {b24}", nn.dip),
     "P_DIPSOFT": ("the soft engines' full grid dips at N = 16–18 at the same μ_floor (lowest seed mean over N = "
