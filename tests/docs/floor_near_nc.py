@@ -93,8 +93,21 @@ def shared() -> dict:
         out |= {f"{k}_shared": len(m), f"{k}_same": int((same & (lag < PHASE_TOL)).sum()), f"{k}_folder": folder,
                 f"{k}_lagoff": int((lag != 0).sum()), f"{k}_lagmax": sci(lag.max()) if lag.max() else "0",
                 f"{k}_cells": fmt_mus(sorted(m.mu_floor.unique())),
-                f"{k}_ns": ", ".join(str(n) for n in sorted(m.n.unique()))}
+                f"{k}_ns": ", ".join(str(n) for n in sorted(m.n.unique())), f"{k}_seeds": _seeds(m)}
     return out
+
+
+def _seeds(m: pd.DataFrame) -> str:
+    """The seeds of the shared rows: "seeds 0 and 1", and where a (mu_floor, N) has more, which."""
+    per = m.groupby(["mu_floor", "n"]).seed.apply(lambda s: tuple(sorted(s)))
+    assert set(per) <= {(0, 1), (0, 1, 2, 3)}
+    more = per[per == (0, 1, 2, 3)]
+    if more.empty:
+        return "seeds 0 and 1"
+    ns = sorted({n for _, n in more.index})
+    assert len(ns) == 1  # one N with 4 seeds, at the cells listed
+    return (f"seeds 0 and 1, and 0–3 at N = {ns[0]} of μ_floor = "
+            f"{listing([f'{mu:g}' for mu in sorted({mu for mu, _ in more.index})])}")
 
 
 def boundary(engine: str) -> dict:

@@ -36,7 +36,7 @@ README_CLAIMS = [
     ("at git {rev}, {invocations} invocations (`provenance.json`; {wall} min of wall time in all", nn.grid),
     ("engine code fingerprints of every row: `mujoco` {m_code}, `bullet` {b_code}", nn.grid),
     ("{m_shared} MuJoCo rows share their cell, N and seed with the reduced pass (`{m_folder}/`: μ_floor = {m_cells}, "
-     "N = {m_ns}, seeds 0 and 1), and {m_same} of them are its rows in every column a run's physics decides",
+     "N = {m_ns}, {m_seeds}), and {m_same} of them are its rows in every column a run's physics decides",
      nn.shared),
     ("{b_shared} Bullet rows share them with `{b_folder}/` (μ_floor = {b_cells}, N = {b_ns}), and {b_same} of them "
      "are its rows the same way", nn.shared),
@@ -67,6 +67,8 @@ PAGE = {
     "P_M0": ("on the frictionless floor {m00_nc} (reduced pass: {m00_nc_old})", nn.reduced),
     "P_M05": ("At 0.5 its seed means change sign {m05_sc} times (first crossing N = {m05_nc}, last {m05_last}; the "
               "reduced pass: {m05_nc_old})", nn.reduced),
+    "P_M04": ("at 0.4 f(26) = {m04_26} rad/s, and the seed means change sign {m04_sc} times (first crossing N = "
+              "{m04_nc}, last {m04_last})", nn.reduced),
     "P_B0": ("On the frictionless floor Bullet reverses at N_c = {b00_nc} (the ring's reduced pass: {b00_nc_old})",
              nn.reduced),
     "P_B05": ("At 0.5 it crosses once, at N = {b05_nc} (the ring's reduced pass: {b05_nc_old}), f(26) = {b05_26} "
