@@ -254,7 +254,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     summary = observables.run_summary(traj)
     # The floor study's own coding of the floor contact (studies.sweep_task._row): NaN each off the floor.
     on_floor = floor.recorded(traj)
-    contact_keys = floor.floor_contact(traj) if on_floor else floor.no_floor()
+    contact_keys = floor.floor_contact(traj)
     from studies.sweep_task import described_contact
 
     contact = described_contact(labels, config, scene)  # the law as run (a non-default k_t is named, not "default")
